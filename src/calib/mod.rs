@@ -1,0 +1,15 @@
+//! Calibration: the 42-parameter error model (Eq. 7–12), identification by the paper's loop
+//! or the inverse-kinematics residual (Sec. 1.3, Eq. 13–14), and the error measures that
+//! compare a model with measurements. Pure nalgebra f64; no I/O.
+
+pub mod error_model;
+pub mod identify;
+pub mod metrics;
+pub mod params;
+
+pub use identify::{
+    CalibError, Combination, Identification, IdentifyOptions, MIN_POSES, Method, NoiseModel,
+    Weighting, identify, identify_with_progress,
+};
+pub use metrics::{ErrorSummary, PoseError, pose_errors, summarize};
+pub use params::{PARAMETERS, ParameterSet};

@@ -1,0 +1,508 @@
+//! The `hexcal` command line (FORMATS.md, "Command line"): argument parsing and the
+//! subcommands that tie the library's readers, model and writers together. Messages for
+//! people go to stderr and summaries to stdout; files are written atomically by `io`.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+use hexcal::calib::{self, IdentifyOptions, Method, PoseError, Weighting};
+use hexcal::io::report::{ErrorsBeforeAfter, IdentifyJson};
+use hexcal::io::{self, RobotDocument};
+use hexcal::measurement::{Measurement, PoseId};
+use hexcal::model::{LEGS, Pose};
+use hexcal::sim::{self, SimOptions};
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "hexcal",
+    version,
+    about = "Calibrate a 6-SPS precision hexapod from CMM measurements (Zhang & Du, 2013)",
+    long_about = "Calibrate a 6-SPS precision hexapod from CMM measurements, after Zhang & Du \
+                  (2013). Units are mm and rad in every file; summaries show µm and mrad."
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Identify the 42 parameters from measured poses and report errors before and after.
+    Identify(IdentifyArgs),
+    /// Commanded legs that put the calibrated robot on each target: IK(target) − leg_offsets.
+    Compensate(CompensateArgs),
+    /// Forward kinematics: platform poses for commanded leg lengths.
+    Fk(FkArgs),
+    /// Inverse kinematics: commanded leg lengths for target poses.
+    Ik(IkArgs),
+    /// Simulate a robot with joint errors and a CMM experiment on it.
+    Simulate(SimulateArgs),
+}
+
+#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
+pub enum MethodArg {
+    /// The paper's loop: forward kinematics from the recorded commanded legs.
+    FkLoop,
+    /// Inverse-kinematics residual at the measured poses.
+    IkResidual,
+}
+
+#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
+pub enum WeightingArg {
+    /// Inverse square root of each pose's residual covariance (leg clearance + CMM noise).
+    Covariance,
+    /// Angle rows scaled by the platform joint radius.
+    Radius,
+}
+
+#[derive(Args, Debug)]
+pub struct IdentifyArgs {
+    /// Nominal robot file (TOML).
+    #[arg(long)]
+    pub robot: PathBuf,
+    /// Measurement CSV: commanded legs and measured platform frames.
+    #[arg(long)]
+    pub measurements: PathBuf,
+    /// Validation measurement CSV, evaluated before and after but not used to identify.
+    #[arg(long)]
+    pub validate: Option<PathBuf>,
+    #[arg(long, value_enum, default_value = "fk-loop")]
+    pub method: MethodArg,
+    /// Row weighting of the least-squares problem.
+    #[arg(long, value_enum, default_value = "covariance")]
+    pub weighting: WeightingArg,
+    /// Leg clearance band assumed by the covariance weighting (mm, full width).
+    #[arg(long, default_value_t = 0.0091, value_name = "MM")]
+    pub leg_clearance: f64,
+    /// CMM position noise assumed by the weighting (mm, standard deviation per axis).
+    #[arg(long, default_value_t = 0.0006, value_name = "MM")]
+    pub cmm_noise: f64,
+    /// Write the identification results as JSON.
+    #[arg(long, value_name = "OUT.json")]
+    pub json: Option<PathBuf>,
+    /// Write the identified (calibrated) robot file.
+    #[arg(long, value_name = "CAL.toml")]
+    pub out_robot: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+pub struct CompensateArgs {
+    /// Calibrated robot file (TOML).
+    #[arg(long)]
+    pub robot: PathBuf,
+    /// Targets CSV: pose,x,y,z,alpha,beta,gamma.
+    #[arg(long)]
+    pub targets: PathBuf,
+    /// Legs CSV to write: pose,l1..l6.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+#[derive(Args, Debug)]
+pub struct FkArgs {
+    /// Robot file (TOML).
+    #[arg(long)]
+    pub robot: PathBuf,
+    /// Legs CSV of commanded lengths: pose,l1..l6.
+    #[arg(long)]
+    pub legs: PathBuf,
+    /// Poses CSV to write: pose,x,y,z,alpha,beta,gamma,converged,iterations.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+#[derive(Args, Debug)]
+pub struct IkArgs {
+    /// Robot file (TOML).
+    #[arg(long)]
+    pub robot: PathBuf,
+    /// Targets CSV: pose,x,y,z,alpha,beta,gamma.
+    #[arg(long)]
+    pub targets: PathBuf,
+    /// Legs CSV to write: pose,l1..l6 (commanded: IK − leg_offsets).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+#[derive(Args, Debug)]
+pub struct SimulateArgs {
+    /// Nominal robot file (TOML).
+    #[arg(long)]
+    pub robot: PathBuf,
+    /// Number of calibration poses.
+    #[arg(long, default_value_t = 13)]
+    pub poses: usize,
+    /// Number of validation poses.
+    #[arg(long, default_value_t = 20)]
+    pub validation_poses: usize,
+    /// Random seed: the same seed gives the same robot and data.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Directory for measurements.csv, validation.csv and truth.toml.
+    #[arg(long)]
+    pub out_dir: PathBuf,
+    /// Standard deviation of each joint coordinate error (mm).
+    #[arg(long, default_value_t = SimOptions::default().joint_error_mm, value_name = "MM")]
+    pub joint_error: f64,
+    /// Standard deviation of each leg offset error (mm).
+    #[arg(long, default_value_t = SimOptions::default().offset_error_mm, value_name = "MM")]
+    pub offset_error: f64,
+    /// Range of the per-leg clearance band δ_i (mm), MIN:MAX or one number.
+    #[arg(long, default_value = "0.0083:0.0099", value_name = "MIN:MAX")]
+    pub clearance: String,
+    /// CMM position noise, standard deviation per axis (mm).
+    #[arg(long, default_value_t = 0.0006, value_name = "MM")]
+    pub cmm_noise: f64,
+    /// No clearance and no CMM noise.
+    #[arg(long)]
+    pub noise_free: bool,
+}
+
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Some(Command::Identify(a)) => identify(a),
+        Some(Command::Compensate(a)) => legs_for_targets(&a.robot, &a.targets, &a.out),
+        Some(Command::Ik(a)) => legs_for_targets(&a.robot, &a.targets, &a.out),
+        Some(Command::Fk(a)) => fk(a),
+        Some(Command::Simulate(a)) => simulate(a),
+        None => {
+            use clap::CommandFactory;
+            Cli::command().print_help()?;
+            Ok(())
+        }
+    }
+}
+
+fn read_robot(path: &Path) -> Result<RobotDocument> {
+    let doc = io::read_robot(path)?;
+    eprintln!("loaded robot '{}' from {}", doc.robot.name, path.display());
+    Ok(doc)
+}
+
+fn read_measurements(path: &Path, robot: &hexcal::model::Robot) -> Result<Vec<Measurement>> {
+    let file = io::read_measurements(path, robot)?;
+    for w in &file.warnings {
+        eprintln!("warning: {w}");
+    }
+    eprintln!(
+        "imported {} poses from {}",
+        file.measurements.len(),
+        path.display()
+    );
+    Ok(file.measurements)
+}
+
+fn errors(
+    robot: &hexcal::model::Robot,
+    data: &[Measurement],
+    file: &Path,
+    which: &str,
+) -> Result<Vec<PoseError>> {
+    calib::pose_errors(robot, data)
+        .with_context(|| format!("{}: evaluating the {which} model", file.display()))
+}
+
+fn identify(a: IdentifyArgs) -> Result<()> {
+    let doc = read_robot(&a.robot)?;
+    let nominal = &doc.robot;
+    let data = read_measurements(&a.measurements, nominal)?;
+    let validation = match &a.validate {
+        Some(p) => Some((p.clone(), read_measurements(p, nominal)?)),
+        None => None,
+    };
+    if !(a.leg_clearance > 0.0 && a.leg_clearance.is_finite()) {
+        bail!("--leg-clearance: expected a positive number of mm, found {}", a.leg_clearance);
+    }
+    if !(a.cmm_noise >= 0.0 && a.cmm_noise.is_finite()) {
+        bail!("--cmm-noise: expected a non-negative number of mm, found {}", a.cmm_noise);
+    }
+    let mut options = IdentifyOptions {
+        method: match a.method {
+            MethodArg::FkLoop => Method::FkLoop,
+            MethodArg::IkResidual => Method::IkResidual,
+        },
+        weighting: match a.weighting {
+            WeightingArg::Covariance => Weighting::Covariance,
+            WeightingArg::Radius => Weighting::Radius,
+        },
+        ..Default::default()
+    };
+    options.noise.leg_mm = a.leg_clearance / 12f64.sqrt();
+    options.noise.cmm_position_mm = a.cmm_noise;
+    options.noise.cmm_angle_rad = a.cmm_noise / nominal.platform_radius().max(1.0);
+
+    let before = errors(nominal, &data, &a.measurements, "nominal")?;
+    eprintln!(
+        "identification started: {} poses, method {}, {} weighting",
+        data.len(),
+        options.method.name(),
+        options.weighting.name()
+    );
+    let started = std::time::Instant::now();
+    let id = calib::identify(nominal, &data, &options)
+        .with_context(|| format!("{}: identification failed", a.measurements.display()))?;
+    eprintln!(
+        "identification finished in {} iterations ({:.1} ms)",
+        id.iterations,
+        started.elapsed().as_secs_f64() * 1e3
+    );
+    let after = errors(&id.robot, &data, &a.measurements, "identified")?;
+    let val = match &validation {
+        Some((p, v)) => Some((
+            errors(nominal, v, p, "nominal")?,
+            errors(&id.robot, v, p, "identified")?,
+        )),
+        None => None,
+    };
+
+    print_identification(nominal, &id, &before, &after, val.as_ref());
+
+    if let Some(path) = &a.json {
+        let doc = IdentifyJson::new(
+            &id,
+            ErrorsBeforeAfter {
+                before: &before,
+                after: &after,
+            },
+            val.as_ref().map(|(b, af)| ErrorsBeforeAfter {
+                before: b,
+                after: af,
+            }),
+        );
+        doc.write(path)?;
+        eprintln!("wrote results to {}", path.display());
+    }
+    if let Some(path) = &a.out_robot {
+        let comment = format!(
+            "Identified by hexcal {} ({}, {} weighting) from {} poses of {}",
+            env!("CARGO_PKG_VERSION"),
+            id.method.name(),
+            id.weighting.name(),
+            id.poses,
+            a.measurements.display()
+        );
+        io::write_robot(path, &id.robot, &doc.extra, &comment)?;
+        eprintln!("wrote calibrated robot to {}", path.display());
+    }
+    Ok(())
+}
+
+fn print_identification(
+    nominal: &hexcal::model::Robot,
+    id: &calib::Identification,
+    before: &[PoseError],
+    after: &[PoseError],
+    validation: Option<&(Vec<PoseError>, Vec<PoseError>)>,
+) {
+    println!(
+        "Identification: {} poses, method {}, {} weighting, {} in {} iterations",
+        id.poses,
+        id.method.name(),
+        id.weighting.name(),
+        if id.converged { "converged" } else { "NOT converged" },
+        id.iterations
+    );
+    let costs: Vec<String> = id.cost_history.iter().map(|c| format!("{c:.4e}")).collect();
+    println!("cost per iteration: {}", costs.join(" → "));
+    println!();
+    println!(
+        "{:<22}{:>16}{:>16}{:>16}{:>16}",
+        "", "max position", "rms position", "max angle", "rms angle"
+    );
+    println!("{:<22}{:>16}{:>16}{:>16}{:>16}", "", "(µm)", "(µm)", "(mrad)", "(mrad)");
+    let row = |name: &str, e: &[PoseError]| {
+        let s = calib::summarize(e);
+        println!(
+            "{:<22}{:>16.2}{:>16.2}{:>16.4}{:>16.4}",
+            name,
+            s.max_position_mm * 1e3,
+            s.rms_position_mm * 1e3,
+            s.max_angle_rad * 1e3,
+            s.rms_angle_rad * 1e3
+        );
+    };
+    row("before", before);
+    row("after", after);
+    if let Some((vb, va)) = validation {
+        row("validation before", vb);
+        row("validation after", va);
+    }
+    println!();
+    let sv = &id.singular_values;
+    println!(
+        "rank {}/{}, condition number {:.4e}, singular values {:.4e} … {:.4e}, variance factor {:.3}",
+        id.rank,
+        calib::PARAMETERS,
+        id.condition_number,
+        sv.first().copied().unwrap_or(0.0),
+        sv.last().copied().unwrap_or(0.0),
+        id.variance_factor
+    );
+    for c in &id.undetermined {
+        println!(
+            "warning: the data cannot determine {} (predicted σ {}); it is left at its nominal value",
+            c.describe(),
+            if c.std_mm.is_finite() {
+                format!("{:.3} mm", c.std_mm)
+            } else {
+                "infinite".into()
+            }
+        );
+    }
+    println!();
+    println!(
+        "{:<8}{:>14}{:>14}{:>14}{:>12}",
+        "param", "nominal (mm)", "identified", "change (µm)", "σ (µm)"
+    );
+    let old = calib::params::to_vector(nominal);
+    let new = calib::params::to_vector(&id.robot);
+    for k in 0..calib::PARAMETERS {
+        println!(
+            "{:<8}{:>14.4}{:>14.4}{:>14.2}{:>12.2}",
+            calib::params::parameter_name(k),
+            old[k],
+            new[k],
+            (new[k] - old[k]) * 1e3,
+            id.std_dev[k] * 1e3
+        );
+    }
+}
+
+fn legs_for_targets(robot: &Path, targets: &Path, out: &Path) -> Result<()> {
+    let doc = read_robot(robot)?;
+    let r = &doc.robot;
+    let targets = io::read_targets(targets)?;
+    let mut outside = Vec::new();
+    let legs: Vec<(PoseId, [f64; LEGS])> = targets
+        .iter()
+        .map(|(id, t)| {
+            let geometric = r.inverse_kinematics(t);
+            if !r.legs_outside_stroke(&geometric).is_empty() {
+                outside.push(id.to_string());
+            }
+            (id.clone(), r.commanded_from_geometric(&geometric))
+        })
+        .collect();
+    if !outside.is_empty() {
+        eprintln!(
+            "warning: legs outside the stroke {}–{} mm for pose {}",
+            r.leg_min,
+            r.leg_max,
+            outside.join(", ")
+        );
+    }
+    io::write_legs(out, &legs)?;
+    eprintln!("wrote {} leg sets to {}", legs.len(), out.display());
+    Ok(())
+}
+
+fn fk(a: FkArgs) -> Result<()> {
+    let doc = read_robot(&a.robot)?;
+    let legs = io::read_legs(&a.legs)?;
+    let poses: Vec<(PoseId, hexcal::model::FkResult)> = legs
+        .iter()
+        .map(|(id, l)| (id.clone(), doc.robot.forward_kinematics_commanded(l)))
+        .collect();
+    io::write_poses(&a.out, &poses)?;
+    eprintln!("wrote {} poses to {}", poses.len(), a.out.display());
+    let failed: Vec<String> = poses
+        .iter()
+        .filter(|(_, fk)| !fk.converged)
+        .map(|(id, fk)| {
+            let why = fk.failure.map(|f| f.to_string()).unwrap_or_default();
+            format!("{id} ({why})")
+        })
+        .collect();
+    if !failed.is_empty() {
+        bail!(
+            "{}: forward kinematics did not converge for pose {} (written with converged = false and nan)",
+            a.legs.display(),
+            failed.join(", ")
+        );
+    }
+    Ok(())
+}
+
+fn parse_range(s: &str) -> Result<(f64, f64)> {
+    let parse = |t: &str| -> Result<f64> {
+        let v: f64 = t
+            .trim()
+            .parse()
+            .with_context(|| format!("--clearance: expected MIN:MAX in mm, found '{s}'"))?;
+        if !(v.is_finite() && v >= 0.0) {
+            bail!("--clearance: expected non-negative numbers of mm, found '{s}'");
+        }
+        Ok(v)
+    };
+    match s.split_once(':') {
+        Some((a, b)) => {
+            let (lo, hi) = (parse(a)?, parse(b)?);
+            if lo > hi {
+                bail!("--clearance: MIN must not exceed MAX, found '{s}'");
+            }
+            Ok((lo, hi))
+        }
+        None => {
+            let v = parse(s)?;
+            Ok((v, v))
+        }
+    }
+}
+
+fn simulate(a: SimulateArgs) -> Result<()> {
+    let doc = read_robot(&a.robot)?;
+    let mut options = SimOptions {
+        joint_error_mm: a.joint_error,
+        offset_error_mm: a.offset_error,
+        clearance_mm: parse_range(&a.clearance)?,
+        cmm_position_mm: a.cmm_noise,
+        cmm_angle_rad: a.cmm_noise / doc.robot.platform_radius().max(1.0),
+        ..Default::default()
+    };
+    if a.noise_free {
+        options = options.noise_free();
+    }
+    let exp = sim::simulate_experiment(&doc.robot, options, a.seed, a.poses, a.validation_poses)
+        .with_context(|| format!("{}: simulation failed", a.robot.display()))?;
+    std::fs::create_dir_all(&a.out_dir)
+        .with_context(|| format!("{}: cannot create the directory", a.out_dir.display()))?;
+    let s = &exp.simulator;
+    let clearance: Vec<String> = s.clearance.iter().map(|c| format!("{:.2}", c * 1e3)).collect();
+    let header = format!(
+        "Simulated by hexcal {} from {} with seed {}\n\
+         joint errors σ {} mm, leg offset errors σ {} mm, leg clearance δ {} µm, CMM noise σ {} mm\n\
+         units: mm and rad; l1..l6 are the commanded leg lengths, x..r33 the measured platform frame",
+        env!("CARGO_PKG_VERSION"),
+        a.robot.display(),
+        a.seed,
+        options.joint_error_mm,
+        options.offset_error_mm,
+        clearance.join(" / "),
+        options.cmm_position_mm,
+    );
+    let m = a.out_dir.join("measurements.csv");
+    let v = a.out_dir.join("validation.csv");
+    let t = a.out_dir.join("truth.toml");
+    let rows = |set: &[(Measurement, Pose)]| -> Vec<(Measurement, Option<Pose>)> {
+        set.iter().map(|(m, p)| (m.clone(), Some(*p))).collect()
+    };
+    io::write_measurements(&m, &rows(&exp.calibration), &header)?;
+    io::write_measurements(&v, &rows(&exp.validation), &header)?;
+    let mut extra = doc.extra.clone();
+    extra.insert(
+        "simulated_leg_clearance_mm".into(),
+        toml::Value::Array(s.clearance.iter().map(|c| toml::Value::Float(*c)).collect()),
+    );
+    io::write_robot(&t, &s.truth, &extra, &header)?;
+    eprintln!(
+        "wrote {} calibration poses to {}, {} validation poses to {}, the true robot to {}",
+        exp.calibration.len(),
+        m.display(),
+        exp.validation.len(),
+        v.display(),
+        t.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,375 @@
+//! The CSV formats of FORMATS.md: measurements, targets, legs and forward-kinematics poses.
+//!
+//! Readers find columns by header name in any order, skip `#` comment lines and ignore extra
+//! columns; each bad cell is reported with its file, line and column. Writers use Rust's
+//! shortest round-trip float formatting so numbers parse back to the same `f64`.
+
+use std::collections::HashMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::FileError;
+use super::atomic::write_atomic;
+use super::text::{parse_finite, read_text};
+use crate::measurement::{Measurement, PoseId};
+use crate::model::pose::orthonormality_error;
+use crate::model::{FkResult, LEGS, Pose, Robot};
+
+/// Largest `|RᵀR − I|` entry accepted in a measured rotation matrix. Six-decimal exports
+/// round each entry by up to 5e-7, so the tolerance sits just above that.
+pub const ORTHONORMAL_TOLERANCE: f64 = 2e-6;
+
+const LEG_COLUMNS: [&str; 6] = ["l1", "l2", "l3", "l4", "l5", "l6"];
+const CMD_COLUMNS: [&str; 6] = [
+    "cmd_x",
+    "cmd_y",
+    "cmd_z",
+    "cmd_alpha",
+    "cmd_beta",
+    "cmd_gamma",
+];
+const POSE_COLUMNS: [&str; 6] = ["x", "y", "z", "alpha", "beta", "gamma"];
+const ROTATION_COLUMNS: [&str; 9] = ["r11", "r12", "r13", "r21", "r22", "r23", "r31", "r32", "r33"];
+
+/// A CSV table with its header indexed by name.
+struct Table<'a> {
+    path: &'a Path,
+    columns: HashMap<String, usize>,
+    rows: Vec<(usize, csv::StringRecord)>,
+}
+
+impl<'a> Table<'a> {
+    fn read(path: &'a Path, what: &str) -> Result<Self, FileError> {
+        let text = read_text(path, what)?;
+        let mut reader = csv::ReaderBuilder::new()
+            .comment(Some(b'#'))
+            .trim(csv::Trim::All)
+            .flexible(false)
+            .has_headers(true)
+            .from_reader(text.as_bytes());
+        let headers = reader
+            .headers()
+            .map_err(|e| csv_error(path, e, what))?
+            .clone();
+        let mut columns = HashMap::new();
+        for (i, h) in headers.iter().enumerate() {
+            let name = h.trim().to_ascii_lowercase();
+            if columns.insert(name.clone(), i).is_some() {
+                return Err(FileError::new(path, "the header names this column twice")
+                    .field(format!("column '{name}'"))
+                    .at_line_opt(headers.position().map(|p| p.line() as usize)));
+            }
+        }
+        let mut rows = Vec::new();
+        for rec in reader.records() {
+            let rec = rec.map_err(|e| csv_error(path, e, what))?;
+            let line = rec.position().map_or(0, |p| p.line() as usize);
+            rows.push((line, rec));
+        }
+        if rows.is_empty() {
+            return Err(FileError::new(
+                path,
+                format!("the file has a header but no data rows, expected {what}"),
+            ));
+        }
+        Ok(Self {
+            path,
+            columns,
+            rows,
+        })
+    }
+
+    fn has(&self, name: &str) -> bool {
+        self.columns.contains_key(name)
+    }
+
+    fn has_all(&self, names: &[&str]) -> bool {
+        names.iter().all(|n| self.has(n))
+    }
+
+    /// The first of `names` missing from the header, as an error.
+    fn require(&self, names: &[&str], expected: &str) -> Result<(), FileError> {
+        match names.iter().find(|n| !self.has(n)) {
+            None => Ok(()),
+            Some(n) => Err(FileError::new(
+                self.path,
+                format!("missing from the header; expected {expected}"),
+            )
+            .field(format!("column '{n}'"))
+            .at_line(1)),
+        }
+    }
+
+    fn cell<'r>(&self, rec: &'r csv::StringRecord, name: &str) -> &'r str {
+        self.columns
+            .get(name)
+            .and_then(|&i| rec.get(i))
+            .unwrap_or("")
+    }
+
+    fn number(&self, line: usize, rec: &csv::StringRecord, name: &str) -> Result<f64, FileError> {
+        parse_finite(self.cell(rec, name)).map_err(|m| {
+            FileError::new(self.path, m)
+                .field(format!("column '{name}'"))
+                .at_line(line)
+        })
+    }
+
+    fn numbers<const N: usize>(
+        &self,
+        line: usize,
+        rec: &csv::StringRecord,
+        names: &[&str; N],
+    ) -> Result<[f64; N], FileError> {
+        let mut out = [0.0; N];
+        for (o, n) in out.iter_mut().zip(names.iter()) {
+            *o = self.number(line, rec, n)?;
+        }
+        Ok(out)
+    }
+
+    /// Pose ids of every row, refusing duplicates.
+    fn pose_ids(&self) -> Result<Vec<PoseId>, FileError> {
+        self.require(&["pose"], "a 'pose' id column")?;
+        let mut seen: HashMap<PoseId, usize> = HashMap::new();
+        let mut out = Vec::with_capacity(self.rows.len());
+        for (line, rec) in &self.rows {
+            let raw = self.cell(rec, "pose");
+            if raw.is_empty() {
+                return Err(FileError::new(self.path, "expected a pose id, found an empty cell")
+                    .field("column 'pose'")
+                    .at_line(*line));
+            }
+            let id = PoseId::parse(raw);
+            if let Some(first) = seen.insert(id.clone(), *line) {
+                return Err(FileError::new(
+                    self.path,
+                    format!("pose id '{id}' appears twice (first on line {first}); ids must be unique"),
+                )
+                .field("column 'pose'")
+                .at_line(*line));
+            }
+            out.push(id);
+        }
+        Ok(out)
+    }
+}
+
+fn csv_error(path: &Path, e: csv::Error, what: &str) -> FileError {
+    let line = e.position().map(|p| p.line() as usize);
+    let message = match e.kind() {
+        csv::ErrorKind::UnequalLengths {
+            expected_len, len, ..
+        } => format!("expected {expected_len} fields like the header, found {len}"),
+        csv::ErrorKind::Utf8 { .. } => format!("not UTF-8 text, expected {what}"),
+        _ => format!("cannot read {what}: {e}"),
+    };
+    FileError::new(path, message).at_line_opt(line)
+}
+
+/// Measurements read from a file, with warnings that do not stop identification.
+#[derive(Debug, Clone)]
+pub struct MeasurementFile {
+    pub measurements: Vec<Measurement>,
+    /// E.g. commanded legs outside the stroke, naming the poses.
+    pub warnings: Vec<String>,
+}
+
+/// Reads a measurement CSV. `robot` is the nominal model: it turns `cmd_*` commanded poses
+/// into commanded legs (`IK(cmd) − δl`, what its controller would have sent) and gives the
+/// stroke that commanded legs are checked against.
+pub fn read_measurements(path: &Path, robot: &Robot) -> Result<MeasurementFile, FileError> {
+    let t = Table::read(path, "a measurement CSV (pose, l1..l6, x, y, z, r11..r33)")?;
+    let ids = t.pose_ids()?;
+    let use_legs = t.has_all(&LEG_COLUMNS);
+    if !use_legs && !t.has_all(&CMD_COLUMNS) {
+        let missing = if LEG_COLUMNS.iter().any(|c| t.has(c)) || !CMD_COLUMNS.iter().any(|c| t.has(c)) {
+            t.require(&LEG_COLUMNS, "commanded legs l1..l6 (or cmd_x..cmd_gamma)")
+        } else {
+            t.require(&CMD_COLUMNS, "a commanded pose cmd_x..cmd_gamma (or legs l1..l6)")
+        };
+        missing?;
+    }
+    t.require(&["x", "y", "z"], "the measured position x, y, z")?;
+    let use_matrix = t.has_all(&ROTATION_COLUMNS);
+    if !use_matrix {
+        let partial = ROTATION_COLUMNS.iter().any(|c| t.has(c));
+        if partial || !["alpha", "beta", "gamma"].iter().any(|c| t.has(c)) {
+            t.require(&ROTATION_COLUMNS, "a measured rotation r11..r33 (or alpha, beta, gamma)")?;
+        } else {
+            t.require(&["alpha", "beta", "gamma"], "measured angles alpha, beta, gamma (or r11..r33)")?;
+        }
+    }
+
+    let mut measurements = Vec::with_capacity(t.rows.len());
+    let mut outside = Vec::new();
+    for ((line, rec), id) in t.rows.iter().zip(ids) {
+        let line = *line;
+        let commanded_legs = if use_legs {
+            t.numbers(line, rec, &LEG_COLUMNS)?
+        } else {
+            let cmd = Pose::from_array(t.numbers(line, rec, &CMD_COLUMNS)?);
+            robot.commanded_legs(&cmd)
+        };
+        if commanded_legs.iter().any(|l| *l <= 0.0) {
+            return Err(FileError::new(path, "commanded leg lengths must be positive (mm)")
+                .field("columns 'l1'..'l6'")
+                .at_line(line));
+        }
+        let position = Vector3::from(t.numbers(line, rec, &["x", "y", "z"])?);
+        let measured = if use_matrix {
+            let r = t.numbers(line, rec, &ROTATION_COLUMNS)?;
+            let m = Matrix3::from_row_slice(&r);
+            let (err, det) = orthonormality_error(&m);
+            if err > ORTHONORMAL_TOLERANCE || det <= 0.0 {
+                return Err(FileError::new(
+                    path,
+                    format!(
+                        "the rotation matrix is not a rotation: max |RᵀR − I| = {err:.2e} (tolerance {ORTHONORMAL_TOLERANCE:e}), det = {det:.6}"
+                    ),
+                )
+                .field("columns 'r11'..'r33'")
+                .at_line(line));
+            }
+            Pose::from_position_rotation(position, &m)
+        } else {
+            let [a, b, g] = t.numbers(line, rec, &["alpha", "beta", "gamma"])?;
+            Pose {
+                position,
+                angles: Vector3::new(a, b, g),
+            }
+        };
+        let real = robot.geometric_from_commanded(&commanded_legs);
+        if !robot.legs_outside_stroke(&real).is_empty() {
+            outside.push(format!("{id} (line {line})"));
+        }
+        measurements.push(Measurement {
+            id,
+            commanded_legs,
+            measured,
+            line,
+        });
+    }
+    let mut warnings = Vec::new();
+    if !outside.is_empty() {
+        warnings.push(format!(
+            "{}: commanded legs outside the stroke {}–{} mm for pose {}",
+            path.display(),
+            robot.leg_min,
+            robot.leg_max,
+            outside.join(", ")
+        ));
+    }
+    Ok(MeasurementFile {
+        measurements,
+        warnings,
+    })
+}
+
+/// Reads a targets CSV (`pose,x,y,z,alpha,beta,gamma`).
+pub fn read_targets(path: &Path) -> Result<Vec<(PoseId, Pose)>, FileError> {
+    let t = Table::read(path, "a targets CSV (pose, x, y, z, alpha, beta, gamma)")?;
+    let ids = t.pose_ids()?;
+    t.require(&POSE_COLUMNS, "pose, x, y, z, alpha, beta, gamma")?;
+    t.rows
+        .iter()
+        .zip(ids)
+        .map(|((line, rec), id)| Ok((id, Pose::from_array(t.numbers(*line, rec, &POSE_COLUMNS)?))))
+        .collect()
+}
+
+/// Reads a legs CSV (`pose,l1..l6`).
+pub fn read_legs(path: &Path) -> Result<Vec<(PoseId, [f64; LEGS])>, FileError> {
+    let t = Table::read(path, "a legs CSV (pose, l1..l6)")?;
+    let ids = t.pose_ids()?;
+    t.require(&LEG_COLUMNS, "pose, l1..l6")?;
+    t.rows
+        .iter()
+        .zip(ids)
+        .map(|((line, rec), id)| {
+            let legs = t.numbers(*line, rec, &LEG_COLUMNS)?;
+            if legs.iter().any(|l| *l <= 0.0) {
+                return Err(FileError::new(path, "leg lengths must be positive (mm)")
+                    .field("columns 'l1'..'l6'")
+                    .at_line(*line));
+            }
+            Ok((id, legs))
+        })
+        .collect()
+}
+
+fn join(values: &[f64]) -> String {
+    values.iter().map(|v| format!("{v}")).collect::<Vec<_>>().join(",")
+}
+
+/// Writes a targets CSV.
+pub fn write_targets(path: &Path, targets: &[(PoseId, Pose)]) -> Result<(), FileError> {
+    let mut s = String::from("pose,x,y,z,alpha,beta,gamma\n");
+    for (id, p) in targets {
+        let _ = writeln!(s, "{id},{}", join(&p.to_array()));
+    }
+    write_atomic(path, s.as_bytes())
+}
+
+/// Writes a legs CSV of commanded lengths.
+pub fn write_legs(path: &Path, legs: &[(PoseId, [f64; LEGS])]) -> Result<(), FileError> {
+    let mut s = String::from("pose,l1,l2,l3,l4,l5,l6\n");
+    for (id, l) in legs {
+        let _ = writeln!(s, "{id},{}", join(l));
+    }
+    write_atomic(path, s.as_bytes())
+}
+
+/// Writes the poses CSV of forward kinematics. A row that did not converge has `nan` in
+/// place of the pose, so no tool can mistake the last iterate for an answer.
+pub fn write_poses(path: &Path, poses: &[(PoseId, FkResult)]) -> Result<(), FileError> {
+    let mut s = String::from("pose,x,y,z,alpha,beta,gamma,converged,iterations\n");
+    for (id, fk) in poses {
+        let values = if fk.converged {
+            join(&fk.pose.to_array())
+        } else {
+            vec!["nan"; 6].join(",")
+        };
+        let _ = writeln!(s, "{id},{values},{},{}", fk.converged, fk.iterations);
+    }
+    write_atomic(path, s.as_bytes())
+}
+
+/// Writes a measurement CSV: commanded legs, measured position and rotation matrix by rows,
+/// and the commanded pose (`cmd_*`) when known, for people reading the file.
+pub fn write_measurements(
+    path: &Path,
+    rows: &[(Measurement, Option<Pose>)],
+    comment: &str,
+) -> Result<(), FileError> {
+    let mut s = String::new();
+    for line in comment.lines() {
+        let _ = writeln!(s, "# {line}");
+    }
+    let with_cmd = rows.iter().all(|(_, c)| c.is_some());
+    s.push_str("pose,l1,l2,l3,l4,l5,l6,x,y,z,r11,r12,r13,r21,r22,r23,r31,r32,r33");
+    if with_cmd {
+        s.push_str(",cmd_x,cmd_y,cmd_z,cmd_alpha,cmd_beta,cmd_gamma");
+    }
+    s.push('\n');
+    for (m, cmd) in rows {
+        let r = m.measured.rotation();
+        let rot: Vec<f64> = (0..3).flat_map(|i| (0..3).map(move |j| r[(i, j)])).collect();
+        let p = m.measured.position;
+        let _ = write!(
+            s,
+            "{},{},{},{}",
+            m.id,
+            join(&m.commanded_legs),
+            join(&[p.x, p.y, p.z]),
+            join(&rot)
+        );
+        if let (true, Some(c)) = (with_cmd, cmd) {
+            let _ = write!(s, ",{}", join(&c.to_array()));
+        }
+        s.push('\n');
+    }
+    write_atomic(path, s.as_bytes())
+}

@@ -1,0 +1,130 @@
+//! The `identify --json` document of FORMATS.md, plus optional extensions (rank, weighting,
+//! per-pose errors, undetermined combinations) that other tools may ignore.
+
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::FileError;
+use super::atomic::write_atomic;
+use crate::calib::{ErrorSummary, Identification, ParameterSet, PoseError, params};
+
+#[derive(Debug, Serialize)]
+pub struct PoseErrorJson {
+    pub pose: String,
+    pub position_mm: f64,
+    pub angle_rad: f64,
+}
+
+impl From<&PoseError> for PoseErrorJson {
+    fn from(e: &PoseError) -> Self {
+        Self {
+            pose: e.id.to_string(),
+            position_mm: e.position_mm,
+            angle_rad: e.angle_rad,
+        }
+    }
+}
+
+#[derive(Debug, Serialize)]
+pub struct CombinationJson {
+    /// Readable form, e.g. `0.71·δl1 − 0.70·b1.z`.
+    pub combination: String,
+    pub std_mm: Option<f64>,
+    pub singular_value: f64,
+}
+
+/// Errors of one data set before and after calibration, per pose.
+#[derive(Debug, Serialize)]
+pub struct PerPoseJson {
+    pub before: Vec<PoseErrorJson>,
+    pub after: Vec<PoseErrorJson>,
+}
+
+#[derive(Debug, Serialize)]
+pub struct IdentifyJson {
+    pub method: String,
+    pub converged: bool,
+    pub iterations: usize,
+    pub poses: usize,
+    pub before: ErrorSummary,
+    pub after: ErrorSummary,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub validation_before: Option<ErrorSummary>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub validation_after: Option<ErrorSummary>,
+    pub parameters: ParameterSet,
+    pub std_dev: ParameterSet,
+    pub singular_values: Vec<f64>,
+    /// `null` when the Jacobian is rank deficient (infinite condition number).
+    pub condition_number: Option<f64>,
+    // Extensions.
+    pub weighting: String,
+    pub rank: usize,
+    pub variance_factor: f64,
+    pub cost_history: Vec<f64>,
+    pub undetermined: Vec<CombinationJson>,
+    pub per_pose: PerPoseJson,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub validation_per_pose: Option<PerPoseJson>,
+}
+
+/// Errors before and after calibration of one data set.
+pub struct ErrorsBeforeAfter<'a> {
+    pub before: &'a [PoseError],
+    pub after: &'a [PoseError],
+}
+
+fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+impl IdentifyJson {
+    pub fn new(
+        id: &Identification,
+        calibration: ErrorsBeforeAfter<'_>,
+        validation: Option<ErrorsBeforeAfter<'_>>,
+    ) -> Self {
+        use crate::calib::summarize;
+        let per_pose = |e: &ErrorsBeforeAfter<'_>| PerPoseJson {
+            before: e.before.iter().map(Into::into).collect(),
+            after: e.after.iter().map(Into::into).collect(),
+        };
+        Self {
+            method: id.method.name().into(),
+            converged: id.converged,
+            iterations: id.iterations,
+            poses: id.poses,
+            before: summarize(calibration.before),
+            after: summarize(calibration.after),
+            validation_before: validation.as_ref().map(|v| summarize(v.before)),
+            validation_after: validation.as_ref().map(|v| summarize(v.after)),
+            parameters: ParameterSet::from_vector(&params::to_vector(&id.robot)),
+            std_dev: ParameterSet::from_vector(&id.std_dev),
+            singular_values: id.singular_values.clone(),
+            condition_number: finite(id.condition_number),
+            weighting: id.weighting.name().into(),
+            rank: id.rank,
+            variance_factor: id.variance_factor,
+            cost_history: id.cost_history.clone(),
+            undetermined: id
+                .undetermined
+                .iter()
+                .map(|c| CombinationJson {
+                    combination: c.describe(),
+                    std_mm: finite(c.std_mm),
+                    singular_value: c.singular_value,
+                })
+                .collect(),
+            per_pose: per_pose(&calibration),
+            validation_per_pose: validation.as_ref().map(per_pose),
+        }
+    }
+
+    /// Writes the document, atomically.
+    pub fn write(&self, path: &Path) -> Result<(), FileError> {
+        let text = serde_json::to_string_pretty(self)
+            .map_err(|e| FileError::new(path, format!("cannot encode JSON: {e}")))?;
+        write_atomic(path, text.as_bytes())
+    }
+}

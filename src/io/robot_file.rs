@@ -1,0 +1,227 @@
+//! The robot file (TOML, FORMATS.md "Robot file"): nominal and identified models alike.
+//!
+//! Keys are extracted one by one rather than through a derived struct so that every message
+//! names the key and its line. Unknown keys are kept in [`RobotDocument::extra`] and written
+//! back, so a calibrated robot file keeps whatever the user's tools put in the original.
+
+use std::path::Path;
+
+use nalgebra::Vector3;
+
+use super::FileError;
+use super::atomic::write_atomic;
+use super::text::{line_of_offset, read_text};
+use crate::model::{LEGS, Pose, Robot};
+
+const KNOWN_KEYS: [&str; 8] = [
+    "name",
+    "units",
+    "base_joints",
+    "platform_joints",
+    "leg_offsets",
+    "leg_min",
+    "leg_max",
+    "home",
+];
+
+/// A robot together with the keys of its file that hexcal does not use.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotDocument {
+    pub robot: Robot,
+    pub extra: toml::Table,
+}
+
+/// Reads and checks a robot file.
+pub fn read_robot(path: &Path) -> Result<RobotDocument, FileError> {
+    let text = read_text(path, "a robot file (TOML)")?;
+    parse_robot(&text, path)
+}
+
+/// Line of top-level key `key` in `text`: robot files are flat, so the key starts a line.
+fn key_line(text: &str, key: &str) -> Option<usize> {
+    text.lines().position(|l| {
+        let t = l.trim_start();
+        t.strip_prefix(key)
+            .is_some_and(|rest| rest.trim_start().starts_with('='))
+    })
+    .map(|i| i + 1)
+}
+
+/// Parses robot-file text; `path` is only used in messages.
+pub fn parse_robot(text: &str, path: &Path) -> Result<RobotDocument, FileError> {
+    let table: toml::Table = toml::from_str(text).map_err(|e| {
+        let line = e.span().map(|s| line_of_offset(text, s.start));
+        FileError::new(
+            path,
+            format!("not a valid TOML robot file: {}", e.message().trim()),
+        )
+        .at_line_opt(line)
+    })?;
+    let err = |key: &str, msg: String| {
+        FileError::new(path, msg)
+            .field(format!("key '{key}'"))
+            .at_line_opt(key_line(text, key))
+    };
+    let get = |key: &str| -> Result<&toml::Value, FileError> {
+        table
+            .get(key)
+            .ok_or_else(|| err(key, "missing; every robot file needs it".into()))
+    };
+    let number = |key: &str, v: &toml::Value| -> Result<f64, FileError> {
+        let x = match v {
+            toml::Value::Float(f) => *f,
+            toml::Value::Integer(i) => *i as f64,
+            other => {
+                return Err(err(
+                    key,
+                    format!("expected a number, found {}", other.type_str()),
+                ));
+            }
+        };
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(err(key, format!("expected a finite number, found {x}")))
+        }
+    };
+    let numbers = |key: &str, v: &toml::Value, n: usize| -> Result<Vec<f64>, FileError> {
+        let arr = v
+            .as_array()
+            .ok_or_else(|| err(key, format!("expected an array of {n} numbers, found {}", v.type_str())))?;
+        if arr.len() != n {
+            return Err(err(
+                key,
+                format!("expected {n} numbers, found {}", arr.len()),
+            ));
+        }
+        arr.iter().map(|x| number(key, x)).collect()
+    };
+    let joints = |key: &str| -> Result<[Vector3<f64>; LEGS], FileError> {
+        let v = get(key)?;
+        let rows = v.as_array().ok_or_else(|| {
+            err(key, format!("expected {LEGS} rows of [x, y, z], found {}", v.type_str()))
+        })?;
+        if rows.len() != LEGS {
+            return Err(err(
+                key,
+                format!("expected {LEGS} joints (rows of [x, y, z]), found {}", rows.len()),
+            ));
+        }
+        let mut out = [Vector3::zeros(); LEGS];
+        for (i, row) in rows.iter().enumerate() {
+            let xyz = numbers(key, row, 3).map_err(|e| FileError {
+                message: format!("joint {}: {}", i + 1, e.message),
+                ..e
+            })?;
+            out[i] = Vector3::new(xyz[0], xyz[1], xyz[2]);
+        }
+        Ok(out)
+    };
+
+    if let Some(units) = table.get("units") {
+        match units.as_str() {
+            Some("mm") => {}
+            Some(other) => {
+                return Err(err("units", format!("only \"mm\" is accepted, found \"{other}\"")));
+            }
+            None => return Err(err("units", format!("expected \"mm\", found {}", units.type_str()))),
+        }
+    }
+    let name = match table.get("name") {
+        None => String::new(),
+        Some(v) => v
+            .as_str()
+            .ok_or_else(|| err("name", format!("expected text, found {}", v.type_str())))?
+            .to_string(),
+    };
+    let base_joints = joints("base_joints")?;
+    let platform_joints = joints("platform_joints")?;
+    let leg_offsets = match table.get("leg_offsets") {
+        None => [0.0; LEGS],
+        Some(v) => {
+            let n = numbers("leg_offsets", v, LEGS)?;
+            std::array::from_fn(|i| n[i])
+        }
+    };
+    let leg_min = number("leg_min", get("leg_min")?)?;
+    let leg_max = number("leg_max", get("leg_max")?)?;
+    if leg_min <= 0.0 || leg_min >= leg_max {
+        return Err(err(
+            "leg_max",
+            format!("expected 0 < leg_min < leg_max, found leg_min = {leg_min}, leg_max = {leg_max}"),
+        ));
+    }
+    let home = numbers("home", get("home")?, 6)?;
+    let robot = Robot {
+        name,
+        base_joints,
+        platform_joints,
+        leg_offsets,
+        leg_min,
+        leg_max,
+        home: Pose::from_array(std::array::from_fn(|i| home[i])),
+    };
+    let home_legs = robot.inverse_kinematics(&robot.home);
+    if robot.jacobian(&robot.home).determinant().abs() < 1e-9 {
+        return Err(err(
+            "home",
+            "the home pose is singular for these joints (check base_joints and platform_joints)"
+                .into(),
+        ));
+    }
+    if home_legs.iter().any(|l| !l.is_finite()) {
+        return Err(err("home", "the home pose gives non-finite leg lengths".into()));
+    }
+    let extra = table
+        .iter()
+        .filter(|(k, _)| !KNOWN_KEYS.contains(&k.as_str()))
+        .map(|(k, v)| (k.clone(), v.clone()))
+        .collect();
+    Ok(RobotDocument { robot, extra })
+}
+
+fn vec3(v: &Vector3<f64>) -> toml::Value {
+    toml::Value::Array(v.iter().map(|x| toml::Value::Float(*x)).collect())
+}
+
+/// The robot file text of `robot`, keeping `extra` keys. Numbers round-trip exactly.
+pub fn robot_to_toml(robot: &Robot, extra: &toml::Table, comment: &str) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    for line in comment.lines() {
+        let _ = writeln!(s, "# {line}");
+    }
+    let name = toml::Value::String(robot.name.clone());
+    let _ = writeln!(s, "name = {name}");
+    let _ = writeln!(s, "units = \"mm\"");
+    let rows = |joints: &[Vector3<f64>; LEGS]| {
+        joints
+            .iter()
+            .map(|j| format!("  {},", vec3(j)))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    let _ = writeln!(s, "base_joints = [\n{}\n]", rows(&robot.base_joints));
+    let _ = writeln!(s, "platform_joints = [\n{}\n]", rows(&robot.platform_joints));
+    let offsets = toml::Value::Array(robot.leg_offsets.iter().map(|x| toml::Value::Float(*x)).collect());
+    let _ = writeln!(s, "leg_offsets = {offsets}");
+    let _ = writeln!(s, "leg_min = {}", toml::Value::Float(robot.leg_min));
+    let _ = writeln!(s, "leg_max = {}", toml::Value::Float(robot.leg_max));
+    let home = toml::Value::Array(robot.home.to_array().iter().map(|x| toml::Value::Float(*x)).collect());
+    let _ = writeln!(s, "home = {home}");
+    if !extra.is_empty() {
+        s.push('\n');
+        s.push_str(&toml::to_string(extra).unwrap_or_default());
+    }
+    s
+}
+
+/// Writes `robot` as a robot file, atomically.
+pub fn write_robot(
+    path: &Path,
+    robot: &Robot,
+    extra: &toml::Table,
+    comment: &str,
+) -> Result<(), FileError> {
+    write_atomic(path, robot_to_toml(robot, extra, comment).as_bytes())
+}

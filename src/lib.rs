@@ -1,0 +1,10 @@
+//! hexcal: calibration of 6-SPS precision hexapods from CMM measurements, after Zhang & Du
+//! (2013). The library holds everything that needs no window: the kinematic model
+//! ([`model`]), the error model and identification ([`calib`]), the simulated robot and CMM
+//! ([`sim`]) and the file formats ([`io`]). The `hexcal` binary puts a command line on top.
+
+pub mod calib;
+pub mod measurement;
+pub mod model;
+pub mod io;
+pub mod sim;

@@ -1,0 +1,89 @@
+//! The measurement set that identification takes: per pose, the commanded leg lengths the
+//! robot was driven with and the platform frame the CMM measured (FORMATS.md, "Measurement
+//! CSV"). Shared by the readers in `io`, the simulator and the calibration engine.
+
+use std::cmp::Ordering;
+use std::fmt;
+
+use crate::model::{LEGS, Pose};
+
+/// A pose id as written in a file. Integers compare as integers, so `7` and `007` are the
+/// same pose; anything else compares as text.
+#[derive(Debug, Clone)]
+pub enum PoseId {
+    Number(i64),
+    Text(String),
+}
+
+impl PoseId {
+    pub fn parse(s: &str) -> Self {
+        let t = s.trim();
+        match t.parse::<i64>() {
+            Ok(n) => PoseId::Number(n),
+            Err(_) => PoseId::Text(t.to_string()),
+        }
+    }
+}
+
+impl From<usize> for PoseId {
+    fn from(n: usize) -> Self {
+        PoseId::Number(n as i64)
+    }
+}
+
+impl fmt::Display for PoseId {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            PoseId::Number(n) => write!(f, "{n}"),
+            PoseId::Text(s) => f.write_str(s),
+        }
+    }
+}
+
+impl PartialEq for PoseId {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == Ordering::Equal
+    }
+}
+impl Eq for PoseId {}
+impl PartialOrd for PoseId {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for PoseId {
+    fn cmp(&self, other: &Self) -> Ordering {
+        match (self, other) {
+            (PoseId::Number(a), PoseId::Number(b)) => a.cmp(b),
+            (PoseId::Number(_), PoseId::Text(_)) => Ordering::Less,
+            (PoseId::Text(_), PoseId::Number(_)) => Ordering::Greater,
+            (PoseId::Text(a), PoseId::Text(b)) => a.cmp(b),
+        }
+    }
+}
+impl std::hash::Hash for PoseId {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        match self {
+            PoseId::Number(n) => {
+                0u8.hash(state);
+                n.hash(state)
+            }
+            PoseId::Text(s) => {
+                1u8.hash(state);
+                s.hash(state)
+            }
+        }
+    }
+}
+
+/// One measured pose: what the robot was told and where the CMM found its platform.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Measurement {
+    pub id: PoseId,
+    /// Commanded joint-to-joint leg lengths as recorded when the robot was driven (mm).
+    pub commanded_legs: [f64; LEGS],
+    /// Measured platform frame in the base frame (`base_from_platform`).
+    pub measured: Pose,
+    /// Line of the source file the row came from, for messages (0 when not from a file).
+    pub line: usize,
+}

@@ -1,0 +1,192 @@
+//! Platform pose `X = [x y z α β γ]` and its rotation, in the paper's Z-Y-X convention.
+//!
+//! `R = Rot(z,γ) Rot(y,β) Rot(x,α)` (MODEL.md, "Frames and pose"). Everything that turns
+//! angles into matrices and back lives here so the convention is written down once: the
+//! error model needs `∂R/∂α, ∂R/∂β, ∂R/∂γ` (Eq. 9) and forward kinematics needs the map
+//! `E` from Euler-angle rates to the base-frame angular velocity.
+
+use nalgebra::{Matrix3, Rotation3, Vector3, Vector6};
+
+/// A platform pose in the base frame: position in mm, Z-Y-X Euler angles in rad.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pose {
+    /// Origin of the platform frame `p-uvw` in the base frame `o-xyz` (mm).
+    pub position: Vector3<f64>,
+    /// `[α, β, γ]`: rotations about the fixed x, y and z axes, applied in that order (rad).
+    pub angles: Vector3<f64>,
+}
+
+impl Pose {
+    pub fn new(x: f64, y: f64, z: f64, alpha: f64, beta: f64, gamma: f64) -> Self {
+        Self {
+            position: Vector3::new(x, y, z),
+            angles: Vector3::new(alpha, beta, gamma),
+        }
+    }
+
+    pub fn from_array(v: [f64; 6]) -> Self {
+        Self::new(v[0], v[1], v[2], v[3], v[4], v[5])
+    }
+
+    pub fn to_array(&self) -> [f64; 6] {
+        [
+            self.position.x,
+            self.position.y,
+            self.position.z,
+            self.angles.x,
+            self.angles.y,
+            self.angles.z,
+        ]
+    }
+
+    pub fn to_vector(&self) -> Vector6<f64> {
+        Vector6::from(self.to_array())
+    }
+
+    /// Builds the pose of a frame given by its origin and rotation matrix (columns u, v, w).
+    pub fn from_position_rotation(position: Vector3<f64>, rotation: &Matrix3<f64>) -> Self {
+        Self {
+            position,
+            angles: euler_from_rotation(rotation),
+        }
+    }
+
+    /// `base_from_platform` rotation `R = Rot(z,γ) Rot(y,β) Rot(x,α)`.
+    pub fn rotation(&self) -> Matrix3<f64> {
+        rotation_from_euler(&self.angles)
+    }
+
+    /// Whether every component is finite.
+    pub fn is_finite(&self) -> bool {
+        self.to_array().iter().all(|v| v.is_finite())
+    }
+}
+
+/// `R = Rot(z,γ) Rot(y,β) Rot(x,α)` written out, as in the paper's Eq. 1 matrix.
+pub fn rotation_from_euler(angles: &Vector3<f64>) -> Matrix3<f64> {
+    let (sa, ca) = angles.x.sin_cos();
+    let (sb, cb) = angles.y.sin_cos();
+    let (sg, cg) = angles.z.sin_cos();
+    Matrix3::new(
+        cg * cb,
+        cg * sb * sa - sg * ca,
+        cg * sb * ca + sg * sa,
+        sg * cb,
+        sg * sb * sa + cg * ca,
+        sg * sb * ca - cg * sa,
+        -sb,
+        cb * sa,
+        cb * ca,
+    )
+}
+
+/// Inverse of [`rotation_from_euler`]: `β = −asin(r31)`, `α = atan2(r32, r33)`,
+/// `γ = atan2(r21, r11)` (MODEL.md). `r31` is clamped so a matrix that is orthonormal only to
+/// rounding does not produce NaN.
+pub fn euler_from_rotation(r: &Matrix3<f64>) -> Vector3<f64> {
+    let beta = -r[(2, 0)].clamp(-1.0, 1.0).asin();
+    let alpha = r[(2, 1)].atan2(r[(2, 2)]);
+    let gamma = r[(1, 0)].atan2(r[(0, 0)]);
+    Vector3::new(alpha, beta, gamma)
+}
+
+/// `[∂R/∂α, ∂R/∂β, ∂R/∂γ]`, the three matrices the paper lists under Eq. 9.
+pub fn rotation_derivatives(angles: &Vector3<f64>) -> [Matrix3<f64>; 3] {
+    let (sa, ca) = angles.x.sin_cos();
+    let (sb, cb) = angles.y.sin_cos();
+    let (sg, cg) = angles.z.sin_cos();
+    let d_alpha = Matrix3::new(
+        0.0,
+        cg * sb * ca + sg * sa,
+        -cg * sb * sa + sg * ca,
+        0.0,
+        sg * sb * ca - cg * sa,
+        -sg * sb * sa - cg * ca,
+        0.0,
+        cb * ca,
+        -cb * sa,
+    );
+    let d_beta = Matrix3::new(
+        -cg * sb,
+        cg * cb * sa,
+        cg * cb * ca,
+        -sg * sb,
+        sg * cb * sa,
+        sg * cb * ca,
+        -cb,
+        -sb * sa,
+        -sb * ca,
+    );
+    let d_gamma = Matrix3::new(
+        -sg * cb,
+        -sg * sb * sa - cg * ca,
+        -sg * sb * ca + cg * sa,
+        cg * cb,
+        cg * sb * sa - sg * ca,
+        cg * sb * ca + sg * sa,
+        0.0,
+        0.0,
+        0.0,
+    );
+    [d_alpha, d_beta, d_gamma]
+}
+
+/// `E(α,β,γ)` with `ω = E [α̇ β̇ γ̇]ᵀ`: the base-frame angular velocity produced by Euler-angle
+/// rates. Its columns are the x axis after the β and γ rotations, the y axis after γ, and z.
+/// This is the map MODEL.md warns the paper leaves out (it takes `E = I`).
+pub fn angular_velocity_from_euler_rates(angles: &Vector3<f64>) -> Matrix3<f64> {
+    let (sb, cb) = angles.y.sin_cos();
+    let (sg, cg) = angles.z.sin_cos();
+    Matrix3::new(cg * cb, -sg, 0.0, sg * cb, cg, 0.0, -sb, 0.0, 1.0)
+}
+
+/// Rotation angle of `aᵀ b` (rad): the angle error measure of FORMATS.md.
+pub fn rotation_angle_between(a: &Matrix3<f64>, b: &Matrix3<f64>) -> f64 {
+    // The axis-angle log is better conditioned than acos((tr − 1)/2) for small angles,
+    // which is the range calibration residuals live in.
+    let rel = a.transpose() * b;
+    Rotation3::from_matrix_unchecked(rel).angle()
+}
+
+/// Small rotation vector `ω` with `b ≈ exp([ω]×) a`, expressed in the base frame.
+pub fn rotation_vector_between(a: &Matrix3<f64>, b: &Matrix3<f64>) -> Vector3<f64> {
+    let rel = b * a.transpose();
+    Rotation3::from_matrix_unchecked(rel).scaled_axis()
+}
+
+/// How far a matrix is from a proper rotation: max |RᵀR − I| entry, and its determinant.
+pub fn orthonormality_error(r: &Matrix3<f64>) -> (f64, f64) {
+    let e = (r.transpose() * r - Matrix3::identity()).abs().max();
+    (e, r.determinant())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn euler_round_trip() {
+        let a = Vector3::new(0.1, -0.2, 0.3);
+        let r = rotation_from_euler(&a);
+        assert_relative_eq!(euler_from_rotation(&r), a, epsilon = 1e-14);
+        let composed = Rotation3::from_axis_angle(&Vector3::z_axis(), 0.3)
+            * Rotation3::from_axis_angle(&Vector3::y_axis(), -0.2)
+            * Rotation3::from_axis_angle(&Vector3::x_axis(), 0.1);
+        assert_relative_eq!(r, *composed.matrix(), epsilon = 1e-14);
+    }
+
+    #[test]
+    fn angular_velocity_map_matches_finite_difference() {
+        let a = Vector3::new(0.2, 0.3, -0.4);
+        let e = angular_velocity_from_euler_rates(&a);
+        let r = rotation_from_euler(&a);
+        for k in 0..3 {
+            let h = 1e-7;
+            let mut ah = a;
+            ah[k] += h;
+            let w = rotation_vector_between(&r, &rotation_from_euler(&ah)) / h;
+            assert_relative_eq!(w, e.column(k).into_owned(), epsilon = 1e-6);
+        }
+    }
+}
