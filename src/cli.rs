@@ -2,6 +2,8 @@
 //! subcommands that tie the library's readers, model and writers together. Messages for
 //! people go to stderr and summaries to stdout; files are written atomically by `io`.
 
+use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
@@ -213,10 +215,16 @@ fn identify(a: IdentifyArgs) -> Result<()> {
         None => None,
     };
     if !(a.leg_clearance > 0.0 && a.leg_clearance.is_finite()) {
-        bail!("--leg-clearance: expected a positive number of mm, found {}", a.leg_clearance);
+        bail!(
+            "--leg-clearance: expected a positive number of mm, found {}",
+            a.leg_clearance
+        );
     }
     if !(a.cmm_noise >= 0.0 && a.cmm_noise.is_finite()) {
-        bail!("--cmm-noise: expected a non-negative number of mm, found {}", a.cmm_noise);
+        bail!(
+            "--cmm-noise: expected a non-negative number of mm, found {}",
+            a.cmm_noise
+        );
     }
     let mut options = IdentifyOptions {
         method: match a.method {
@@ -257,7 +265,13 @@ fn identify(a: IdentifyArgs) -> Result<()> {
         None => None,
     };
 
-    print_identification(nominal, &id, &before, &after, val.as_ref());
+    print_stdout(&identification_summary(
+        nominal,
+        &id,
+        &before,
+        &after,
+        val.as_ref(),
+    ));
 
     if let Some(path) = &a.json {
         let doc = IdentifyJson::new(
@@ -289,32 +303,44 @@ fn identify(a: IdentifyArgs) -> Result<()> {
     Ok(())
 }
 
-fn print_identification(
+fn identification_summary(
     nominal: &hexcal::model::Robot,
     id: &calib::Identification,
     before: &[PoseError],
     after: &[PoseError],
     validation: Option<&(Vec<PoseError>, Vec<PoseError>)>,
-) {
-    println!(
+) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
         "Identification: {} poses, method {}, {} weighting, {} in {} iterations",
         id.poses,
         id.method.name(),
         id.weighting.name(),
-        if id.converged { "converged" } else { "NOT converged" },
+        if id.converged {
+            "converged"
+        } else {
+            "NOT converged"
+        },
         id.iterations
     );
     let costs: Vec<String> = id.cost_history.iter().map(|c| format!("{c:.4e}")).collect();
-    println!("cost per iteration: {}", costs.join(" → "));
-    println!();
-    println!(
+    let _ = writeln!(out, "cost per iteration: {}", costs.join(" → "));
+    let _ = writeln!(out);
+    let _ = writeln!(
+        out,
         "{:<22}{:>16}{:>16}{:>16}{:>16}",
         "", "max position", "rms position", "max angle", "rms angle"
     );
-    println!("{:<22}{:>16}{:>16}{:>16}{:>16}", "", "(µm)", "(µm)", "(mrad)", "(mrad)");
-    let row = |name: &str, e: &[PoseError]| {
+    let _ = writeln!(
+        out,
+        "{:<22}{:>16}{:>16}{:>16}{:>16}",
+        "", "(µm)", "(µm)", "(mrad)", "(mrad)"
+    );
+    let mut row = |name: &str, e: &[PoseError]| {
         let s = calib::summarize(e);
-        println!(
+        let _ = writeln!(
+            out,
             "{:<22}{:>16.2}{:>16.2}{:>16.4}{:>16.4}",
             name,
             s.max_position_mm * 1e3,
@@ -329,9 +355,10 @@ fn print_identification(
         row("validation before", vb);
         row("validation after", va);
     }
-    println!();
+    let _ = writeln!(out);
     let sv = &id.singular_values;
-    println!(
+    let _ = writeln!(
+        out,
         "rank {}/{}, condition number {:.4e}, singular values {:.4e} … {:.4e}, variance factor {:.3}",
         id.rank,
         calib::PARAMETERS,
@@ -341,7 +368,8 @@ fn print_identification(
         id.variance_factor
     );
     for c in &id.undetermined {
-        println!(
+        let _ = writeln!(
+            out,
             "warning: the data cannot determine {} (predicted σ {}); it is left at its nominal value",
             c.describe(),
             if c.std_mm.is_finite() {
@@ -351,15 +379,17 @@ fn print_identification(
             }
         );
     }
-    println!();
-    println!(
+    let _ = writeln!(out);
+    let _ = writeln!(
+        out,
         "{:<8}{:>14}{:>14}{:>14}{:>12}",
         "param", "nominal (mm)", "identified", "change (µm)", "σ (µm)"
     );
     let old = calib::params::to_vector(nominal);
     let new = calib::params::to_vector(&id.robot);
     for k in 0..calib::PARAMETERS {
-        println!(
+        let _ = writeln!(
+            out,
             "{:<8}{:>14.4}{:>14.4}{:>14.2}{:>12.2}",
             calib::params::parameter_name(k),
             old[k],
@@ -368,6 +398,7 @@ fn print_identification(
             id.std_dev[k] * 1e3
         );
     }
+    out
 }
 
 fn legs_for_targets(robot: &Path, targets: &Path, out: &Path) -> Result<()> {
@@ -469,7 +500,11 @@ fn simulate(a: SimulateArgs) -> Result<()> {
     std::fs::create_dir_all(&a.out_dir)
         .with_context(|| format!("{}: cannot create the directory", a.out_dir.display()))?;
     let s = &exp.simulator;
-    let clearance: Vec<String> = s.clearance.iter().map(|c| format!("{:.2}", c * 1e3)).collect();
+    let clearance: Vec<String> = s
+        .clearance
+        .iter()
+        .map(|c| format!("{:.2}", c * 1e3))
+        .collect();
     let header = format!(
         "Simulated by hexcal {} from {} with seed {}\n\
          joint errors σ {} mm, leg offset errors σ {} mm, leg clearance δ {} µm, CMM noise σ {} mm\n\
@@ -505,4 +540,10 @@ fn simulate(a: SimulateArgs) -> Result<()> {
         t.display()
     );
     Ok(())
+}
+
+/// Prints to stdout; a closed pipe (`hexcal identify … | head`) is not an error.
+fn print_stdout(text: &str) {
+    let mut out = std::io::stdout().lock();
+    let _ = out.write_all(text.as_bytes()).and_then(|()| out.flush());
 }

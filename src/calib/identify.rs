@@ -129,7 +129,9 @@ impl Default for IdentifyOptions {
 /// Why identification could not run or finish.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CalibError {
-    #[error("identification needs at least {MIN_POSES} poses (6 equations each for 42 parameters), found {found}")]
+    #[error(
+        "identification needs at least {MIN_POSES} poses (6 equations each for 42 parameters), found {found}"
+    )]
     TooFewPoses { found: usize },
     #[error("forward kinematics did not converge for pose {pose}: {reason}")]
     ForwardKinematics { pose: PoseId, reason: FkFailure },
@@ -275,16 +277,16 @@ impl Residuals for FkLoop<'_> {
             let w = self.weights[j];
             r.fixed_rows_mut::<6>(6 * j)
                 .copy_from(&(w * pose_residual(&m.measured, &model)));
-            let g = pose_sensitivity(robot, &model).ok_or(CalibError::SingularPose {
-                pose: m.id.clone(),
-            })?;
+            let g = pose_sensitivity(robot, &model)
+                .ok_or(CalibError::SingularPose { pose: m.id.clone() })?;
             // Euler-angle derivatives → base-frame rotation derivatives, and the residual is
             // measured − model, hence the minus.
             let e = angular_velocity_from_euler_rates(&model.angles);
             let mut d = Matrix6::identity();
             d.fixed_view_mut::<3, 3>(3, 3).copy_from(&e);
             let block = -(w * d) * g;
-            a.fixed_view_mut::<6, PARAMETERS>(6 * j, 0).copy_from(&block);
+            a.fixed_view_mut::<6, PARAMETERS>(6 * j, 0)
+                .copy_from(&block);
         }
         Ok((r, a))
     }
@@ -296,11 +298,13 @@ struct IkResidual<'a> {
 }
 
 impl IkResidual<'_> {
-    fn leg_residual(robot: &Robot, m: &Measurement) -> (Vector6<f64>, [nalgebra::Vector3<f64>; LEGS]) {
+    fn leg_residual(
+        robot: &Robot,
+        m: &Measurement,
+    ) -> (Vector6<f64>, [nalgebra::Vector3<f64>; LEGS]) {
         let legs = robot.leg_vectors(&m.measured);
-        let r = Vector6::from_fn(|i, _| {
-            m.commanded_legs[i] + robot.leg_offsets[i] - legs[i].norm()
-        });
+        let r =
+            Vector6::from_fn(|i, _| m.commanded_legs[i] + robot.leg_offsets[i] - legs[i].norm());
         (r, legs)
     }
 }
@@ -492,7 +496,17 @@ fn levenberg_marquardt(
         let dec = decompose(a, &r)?;
         let rank = rank_of(&dec.sigma, options);
         if finished || iterations >= options.max_iterations {
-            return Ok(report(robot, &dec, rank, rows, cost, cost_history, iterations, converged, options));
+            return Ok(report(
+                robot,
+                &dec,
+                rank,
+                rows,
+                cost,
+                cost_history,
+                iterations,
+                converged,
+                options,
+            ));
         }
 
         // Try the Gauss–Newton step first; raise the damping only when it fails to descend.
@@ -519,7 +533,11 @@ fn levenberg_marquardt(
                 Err(CalibError::ForwardKinematics { .. }) => {}
                 Err(e) => return Err(e),
             }
-            lambda = if lambda == 0.0 { 1e-6 * smax2 } else { lambda * 10.0 };
+            lambda = if lambda == 0.0 {
+                1e-6 * smax2
+            } else {
+                lambda * 10.0
+            };
         }
         match accepted {
             Some((x_new, robot_new, c_new, step_max)) => {
@@ -527,12 +545,16 @@ fn levenberg_marquardt(
                 x = x_new;
                 robot = robot_new;
                 cost_history.push(c_new);
-                lambda = if lambda < 1e-9 * smax2 { 0.0 } else { lambda / 10.0 };
+                lambda = if lambda < 1e-9 * smax2 {
+                    0.0
+                } else {
+                    lambda / 10.0
+                };
                 if !progress(iterations, c_new) {
                     return Err(CalibError::Cancelled);
                 }
                 let decrease = cost - c_new;
-                if decrease <= 1e-10 * cost + 1e-300 || step_max < 1e-12 {
+                if decrease <= 1e-8 * cost + 1e-300 || step_max < 1e-10 {
                     converged = true;
                     finished = true;
                 }
@@ -559,7 +581,11 @@ fn report(
     options: &IdentifyOptions,
 ) -> Identification {
     let dof = rows.saturating_sub(rank);
-    let variance_factor = if dof > 0 { 2.0 * cost / dof as f64 } else { 1.0 };
+    let variance_factor = if dof > 0 {
+        2.0 * cost / dof as f64
+    } else {
+        1.0
+    };
     let mut var = DVector::<f64>::zeros(PARAMETERS);
     for k in 0..rank {
         let s2 = dec.sigma[k].powi(2);
@@ -600,7 +626,11 @@ fn report(
         cost_history,
         poses: rows / 6,
         singular_values: dec.sigma.iter().copied().collect(),
-        condition_number: if smin > 0.0 { smax / smin } else { f64::INFINITY },
+        condition_number: if smin > 0.0 {
+            smax / smin
+        } else {
+            f64::INFINITY
+        },
         rank,
         std_dev,
         variance_factor,

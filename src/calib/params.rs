@@ -76,7 +76,9 @@ impl ParameterSet {
     pub fn from_vector(v: &DVector<f64>) -> Self {
         Self {
             leg_offsets: std::array::from_fn(|i| v[leg_offset_index(i)]),
-            base_joints: std::array::from_fn(|i| std::array::from_fn(|a| v[base_joint_index(i, a)])),
+            base_joints: std::array::from_fn(|i| {
+                std::array::from_fn(|a| v[base_joint_index(i, a)])
+            }),
             platform_joints: std::array::from_fn(|i| {
                 std::array::from_fn(|a| v[platform_joint_index(i, a)])
             }),

@@ -20,6 +20,7 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), FileError> {
         .map_err(|e| fail("create a file in this directory", e))?;
     tmp.write_all(contents).map_err(|e| fail("write", e))?;
     tmp.as_file().sync_all().map_err(|e| fail("write", e))?;
-    tmp.persist(path).map_err(|e| fail("replace the file", e.error))?;
+    tmp.persist(path)
+        .map_err(|e| fail("replace the file", e.error))?;
     Ok(())
 }

@@ -31,7 +31,9 @@ const CMD_COLUMNS: [&str; 6] = [
     "cmd_gamma",
 ];
 const POSE_COLUMNS: [&str; 6] = ["x", "y", "z", "alpha", "beta", "gamma"];
-const ROTATION_COLUMNS: [&str; 9] = ["r11", "r12", "r13", "r21", "r22", "r23", "r31", "r32", "r33"];
+const ROTATION_COLUMNS: [&str; 9] = [
+    "r11", "r12", "r13", "r21", "r22", "r23", "r31", "r32", "r33",
+];
 
 /// A CSV table with its header indexed by name.
 struct Table<'a> {
@@ -138,15 +140,19 @@ impl<'a> Table<'a> {
         for (line, rec) in &self.rows {
             let raw = self.cell(rec, "pose");
             if raw.is_empty() {
-                return Err(FileError::new(self.path, "expected a pose id, found an empty cell")
-                    .field("column 'pose'")
-                    .at_line(*line));
+                return Err(
+                    FileError::new(self.path, "expected a pose id, found an empty cell")
+                        .field("column 'pose'")
+                        .at_line(*line),
+                );
             }
             let id = PoseId::parse(raw);
             if let Some(first) = seen.insert(id.clone(), *line) {
                 return Err(FileError::new(
                     self.path,
-                    format!("pose id '{id}' appears twice (first on line {first}); ids must be unique"),
+                    format!(
+                        "pose id '{id}' appears twice (first on line {first}); ids must be unique"
+                    ),
                 )
                 .field("column 'pose'")
                 .at_line(*line));
@@ -185,11 +191,15 @@ pub fn read_measurements(path: &Path, robot: &Robot) -> Result<MeasurementFile, 
     let ids = t.pose_ids()?;
     let use_legs = t.has_all(&LEG_COLUMNS);
     if !use_legs && !t.has_all(&CMD_COLUMNS) {
-        let missing = if LEG_COLUMNS.iter().any(|c| t.has(c)) || !CMD_COLUMNS.iter().any(|c| t.has(c)) {
-            t.require(&LEG_COLUMNS, "commanded legs l1..l6 (or cmd_x..cmd_gamma)")
-        } else {
-            t.require(&CMD_COLUMNS, "a commanded pose cmd_x..cmd_gamma (or legs l1..l6)")
-        };
+        let missing =
+            if LEG_COLUMNS.iter().any(|c| t.has(c)) || !CMD_COLUMNS.iter().any(|c| t.has(c)) {
+                t.require(&LEG_COLUMNS, "commanded legs l1..l6 (or cmd_x..cmd_gamma)")
+            } else {
+                t.require(
+                    &CMD_COLUMNS,
+                    "a commanded pose cmd_x..cmd_gamma (or legs l1..l6)",
+                )
+            };
         missing?;
     }
     t.require(&["x", "y", "z"], "the measured position x, y, z")?;
@@ -197,9 +207,15 @@ pub fn read_measurements(path: &Path, robot: &Robot) -> Result<MeasurementFile, 
     if !use_matrix {
         let partial = ROTATION_COLUMNS.iter().any(|c| t.has(c));
         if partial || !["alpha", "beta", "gamma"].iter().any(|c| t.has(c)) {
-            t.require(&ROTATION_COLUMNS, "a measured rotation r11..r33 (or alpha, beta, gamma)")?;
+            t.require(
+                &ROTATION_COLUMNS,
+                "a measured rotation r11..r33 (or alpha, beta, gamma)",
+            )?;
         } else {
-            t.require(&["alpha", "beta", "gamma"], "measured angles alpha, beta, gamma (or r11..r33)")?;
+            t.require(
+                &["alpha", "beta", "gamma"],
+                "measured angles alpha, beta, gamma (or r11..r33)",
+            )?;
         }
     }
 
@@ -214,9 +230,11 @@ pub fn read_measurements(path: &Path, robot: &Robot) -> Result<MeasurementFile, 
             robot.commanded_legs(&cmd)
         };
         if commanded_legs.iter().any(|l| *l <= 0.0) {
-            return Err(FileError::new(path, "commanded leg lengths must be positive (mm)")
-                .field("columns 'l1'..'l6'")
-                .at_line(line));
+            return Err(
+                FileError::new(path, "commanded leg lengths must be positive (mm)")
+                    .field("columns 'l1'..'l6'")
+                    .at_line(line),
+            );
         }
         let position = Vector3::from(t.numbers(line, rec, &["x", "y", "z"])?);
         let measured = if use_matrix {
@@ -301,7 +319,11 @@ pub fn read_legs(path: &Path) -> Result<Vec<(PoseId, [f64; LEGS])>, FileError> {
 }
 
 fn join(values: &[f64]) -> String {
-    values.iter().map(|v| format!("{v}")).collect::<Vec<_>>().join(",")
+    values
+        .iter()
+        .map(|v| format!("{v}"))
+        .collect::<Vec<_>>()
+        .join(",")
 }
 
 /// Writes a targets CSV.
@@ -356,7 +378,9 @@ pub fn write_measurements(
     s.push('\n');
     for (m, cmd) in rows {
         let r = m.measured.rotation();
-        let rot: Vec<f64> = (0..3).flat_map(|i| (0..3).map(move |j| r[(i, j)])).collect();
+        let rot: Vec<f64> = (0..3)
+            .flat_map(|i| (0..3).map(move |j| r[(i, j)]))
+            .collect();
         let p = m.measured.position;
         let _ = write!(
             s,

@@ -39,12 +39,13 @@ pub fn read_robot(path: &Path) -> Result<RobotDocument, FileError> {
 
 /// Line of top-level key `key` in `text`: robot files are flat, so the key starts a line.
 fn key_line(text: &str, key: &str) -> Option<usize> {
-    text.lines().position(|l| {
-        let t = l.trim_start();
-        t.strip_prefix(key)
-            .is_some_and(|rest| rest.trim_start().starts_with('='))
-    })
-    .map(|i| i + 1)
+    text.lines()
+        .position(|l| {
+            let t = l.trim_start();
+            t.strip_prefix(key)
+                .is_some_and(|rest| rest.trim_start().starts_with('='))
+        })
+        .map(|i| i + 1)
 }
 
 /// Parses robot-file text; `path` is only used in messages.
@@ -85,9 +86,12 @@ pub fn parse_robot(text: &str, path: &Path) -> Result<RobotDocument, FileError> 
         }
     };
     let numbers = |key: &str, v: &toml::Value, n: usize| -> Result<Vec<f64>, FileError> {
-        let arr = v
-            .as_array()
-            .ok_or_else(|| err(key, format!("expected an array of {n} numbers, found {}", v.type_str())))?;
+        let arr = v.as_array().ok_or_else(|| {
+            err(
+                key,
+                format!("expected an array of {n} numbers, found {}", v.type_str()),
+            )
+        })?;
         if arr.len() != n {
             return Err(err(
                 key,
@@ -99,12 +103,18 @@ pub fn parse_robot(text: &str, path: &Path) -> Result<RobotDocument, FileError> 
     let joints = |key: &str| -> Result<[Vector3<f64>; LEGS], FileError> {
         let v = get(key)?;
         let rows = v.as_array().ok_or_else(|| {
-            err(key, format!("expected {LEGS} rows of [x, y, z], found {}", v.type_str()))
+            err(
+                key,
+                format!("expected {LEGS} rows of [x, y, z], found {}", v.type_str()),
+            )
         })?;
         if rows.len() != LEGS {
             return Err(err(
                 key,
-                format!("expected {LEGS} joints (rows of [x, y, z]), found {}", rows.len()),
+                format!(
+                    "expected {LEGS} joints (rows of [x, y, z]), found {}",
+                    rows.len()
+                ),
             ));
         }
         let mut out = [Vector3::zeros(); LEGS];
@@ -122,9 +132,17 @@ pub fn parse_robot(text: &str, path: &Path) -> Result<RobotDocument, FileError> 
         match units.as_str() {
             Some("mm") => {}
             Some(other) => {
-                return Err(err("units", format!("only \"mm\" is accepted, found \"{other}\"")));
+                return Err(err(
+                    "units",
+                    format!("only \"mm\" is accepted, found \"{other}\""),
+                ));
             }
-            None => return Err(err("units", format!("expected \"mm\", found {}", units.type_str()))),
+            None => {
+                return Err(err(
+                    "units",
+                    format!("expected \"mm\", found {}", units.type_str()),
+                ));
+            }
         }
     }
     let name = match table.get("name") {
@@ -148,7 +166,9 @@ pub fn parse_robot(text: &str, path: &Path) -> Result<RobotDocument, FileError> 
     if leg_min <= 0.0 || leg_min >= leg_max {
         return Err(err(
             "leg_max",
-            format!("expected 0 < leg_min < leg_max, found leg_min = {leg_min}, leg_max = {leg_max}"),
+            format!(
+                "expected 0 < leg_min < leg_max, found leg_min = {leg_min}, leg_max = {leg_max}"
+            ),
         ));
     }
     let home = numbers("home", get("home")?, 6)?;
@@ -170,7 +190,10 @@ pub fn parse_robot(text: &str, path: &Path) -> Result<RobotDocument, FileError> 
         ));
     }
     if home_legs.iter().any(|l| !l.is_finite()) {
-        return Err(err("home", "the home pose gives non-finite leg lengths".into()));
+        return Err(err(
+            "home",
+            "the home pose gives non-finite leg lengths".into(),
+        ));
     }
     let extra = table
         .iter()
@@ -202,12 +225,29 @@ pub fn robot_to_toml(robot: &Robot, extra: &toml::Table, comment: &str) -> Strin
             .join("\n")
     };
     let _ = writeln!(s, "base_joints = [\n{}\n]", rows(&robot.base_joints));
-    let _ = writeln!(s, "platform_joints = [\n{}\n]", rows(&robot.platform_joints));
-    let offsets = toml::Value::Array(robot.leg_offsets.iter().map(|x| toml::Value::Float(*x)).collect());
+    let _ = writeln!(
+        s,
+        "platform_joints = [\n{}\n]",
+        rows(&robot.platform_joints)
+    );
+    let offsets = toml::Value::Array(
+        robot
+            .leg_offsets
+            .iter()
+            .map(|x| toml::Value::Float(*x))
+            .collect(),
+    );
     let _ = writeln!(s, "leg_offsets = {offsets}");
     let _ = writeln!(s, "leg_min = {}", toml::Value::Float(robot.leg_min));
     let _ = writeln!(s, "leg_max = {}", toml::Value::Float(robot.leg_max));
-    let home = toml::Value::Array(robot.home.to_array().iter().map(|x| toml::Value::Float(*x)).collect());
+    let home = toml::Value::Array(
+        robot
+            .home
+            .to_array()
+            .iter()
+            .map(|x| toml::Value::Float(*x))
+            .collect(),
+    );
     let _ = writeln!(s, "home = {home}");
     if !extra.is_empty() {
         s.push('\n');

@@ -20,7 +20,10 @@ pub fn read_text(path: &Path, what: &str) -> Result<String, FileError> {
 /// The checks of [`read_text`] on bytes already in memory.
 pub fn text_from_bytes(path: &Path, bytes: Vec<u8>, what: &str) -> Result<String, FileError> {
     if bytes.iter().all(|b| b.is_ascii_whitespace()) {
-        return Err(FileError::new(path, format!("the file is empty, expected {what}")));
+        return Err(FileError::new(
+            path,
+            format!("the file is empty, expected {what}"),
+        ));
     }
     if let Some(pos) = bytes.iter().position(|&b| b == 0) {
         let line = 1 + bytes[..pos].iter().filter(|&&b| b == b'\n').count();

@@ -118,7 +118,11 @@ impl Robot {
         }
         let sv = j.singular_values();
         let (max, min) = (sv.max(), sv.min());
-        if min <= f64::EPSILON * max { f64::INFINITY } else { max / min }
+        if min <= f64::EPSILON * max {
+            f64::INFINITY
+        } else {
+            max / min
+        }
     }
 
     /// Forward kinematics from home for the real (geometric) leg lengths.

@@ -99,8 +99,7 @@ impl Robot {
         if !finite {
             return Err("every coordinate must be a finite number".into());
         }
-        if !(self.leg_min.is_finite() && self.leg_max.is_finite() && self.leg_min < self.leg_max)
-        {
+        if !(self.leg_min.is_finite() && self.leg_max.is_finite() && self.leg_min < self.leg_max) {
             return Err(format!(
                 "leg_min ({}) must be a finite number below leg_max ({})",
                 self.leg_min, self.leg_max

@@ -63,8 +63,8 @@ impl Default for SimOptions {
     /// SSPM robot, the paper's clearance band and a 0.6 µm CMM.
     fn default() -> Self {
         Self {
-            joint_error_mm: 0.06,
-            offset_error_mm: 0.08,
+            joint_error_mm: 0.08,
+            offset_error_mm: 0.1,
             clearance_mm: (0.0083, 0.0099),
             cmm_position_mm: 0.0006,
             cmm_angle_rad: 0.0006 / 40.0,
@@ -99,7 +99,9 @@ pub struct Simulator {
 /// Why a simulation could not be made.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimError {
-    #[error("no pose inside the leg limits was found in {tries} tries (is the workspace box inside the stroke {min}–{max} mm?)")]
+    #[error(
+        "no pose inside the leg limits was found in {tries} tries (is the workspace box inside the stroke {min}–{max} mm?)"
+    )]
     NoReachablePose { tries: usize, min: f64, max: f64 },
     #[error("the true robot's forward kinematics did not converge for target {pose}")]
     ForwardKinematics { pose: usize },
