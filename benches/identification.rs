@@ -1,1 +1,107 @@
-fn main() {}
+//! Cost of identifying the 42 parameters (`hexcal::calib::identify`) on the SSPM robot.
+//!
+//! - `identify_demo_13_poses/{fk-loop,ik-residual}`: the 13-pose demo dataset
+//!   (`assets/datasets/sspm-demo/measurements.csv`) with each residual formulation; one
+//!   iteration is one complete identification (`benches/scipy_compare.py` solves the same
+//!   fk-loop problem with scipy for comparison).
+//! - `identify_fk_loop_scaling/{300,1000,3000}`: fk-loop on simulated experiments
+//!   (`simulate_experiment(.., SimOptions::default(), seed, n, 0)`). One iteration is one
+//!   complete identification of `n` poses; the throughput line (poses/s) shows whether the
+//!   cost grows linearly with the pose count.
+//!
+//! Before timing, each problem is solved once and its iteration count and final error are
+//! printed (stderr), so a change in the number of solver steps is not mistaken for a change
+//! in the cost per step.
+//!
+//! Run with `cargo bench --bench identification`.
+
+use std::path::Path;
+use std::time::Duration;
+
+use criterion::{
+    BenchmarkId, Criterion, SamplingMode, Throughput, criterion_group, criterion_main,
+};
+use hexcal::calib::{IdentifyOptions, Method, identify, pose_errors, summarize};
+use hexcal::measurement::Measurement;
+use hexcal::model::Robot;
+use hexcal::sim::{SimOptions, simulate_experiment};
+
+/// Seed of the simulated experiments.
+const SEED: u64 = 7;
+/// Pose counts of the scaling benchmark.
+const SIZES: [usize; 3] = [300, 1000, 3000];
+
+fn asset(rel: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
+}
+
+fn options(method: Method) -> IdentifyOptions {
+    IdentifyOptions {
+        method,
+        ..Default::default()
+    }
+}
+
+/// Solves once outside the timing and reports what the solver did.
+fn report(label: &str, robot: &Robot, data: &[Measurement], method: Method) {
+    let id = identify(robot, data, &options(method)).unwrap_or_else(|e| panic!("{label}: {e}"));
+    let after = pose_errors(&id.robot, data)
+        .map(|e| summarize(&e).max_position_mm * 1000.0)
+        .unwrap_or(f64::NAN);
+    eprintln!(
+        "identification check: {label} {}: {} poses, converged {}, {} iterations, rank {}, max position error after {after:.2} µm",
+        method.name(),
+        data.len(),
+        id.converged,
+        id.iterations,
+        id.rank,
+    );
+}
+
+fn bench_demo(c: &mut Criterion) {
+    let robot = hexcal::io::read_robot(&asset("assets/robots/sspm.toml"))
+        .unwrap_or_else(|e| panic!("{e}"))
+        .robot;
+    let data =
+        hexcal::io::read_measurements(&asset("assets/datasets/sspm-demo/measurements.csv"), &robot)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .measurements;
+
+    let mut group = c.benchmark_group(format!("identify_demo_{}_poses", data.len()));
+    for method in [Method::FkLoop, Method::IkResidual] {
+        report("demo", &robot, &data, method);
+        group.bench_function(method.name(), |b| {
+            b.iter(|| identify(&robot, &data, &options(method)).expect("identification"))
+        });
+    }
+    group.finish();
+}
+
+fn bench_scaling(c: &mut Criterion) {
+    let robot = hexcal::io::read_robot(&asset("assets/robots/sspm.toml"))
+        .unwrap_or_else(|e| panic!("{e}"))
+        .robot;
+
+    let mut group = c.benchmark_group("identify_fk_loop_scaling");
+    // Each iteration is a whole identification (up to a few hundred ms at 3000 poses):
+    // few samples, flat sampling, short warm-up, so the suite runs in minutes on 2 cores.
+    group
+        .sample_size(10)
+        .sampling_mode(SamplingMode::Flat)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(5));
+    for n in SIZES {
+        let data = simulate_experiment(&robot, SimOptions::default(), SEED, n, 0)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .calibration_measurements();
+        report("simulated", &robot, &data, Method::FkLoop);
+        group.throughput(Throughput::Elements(n as u64));
+        group.bench_with_input(BenchmarkId::from_parameter(n), &data, |b, data| {
+            b.iter(|| identify(&robot, data, &options(Method::FkLoop)).expect("identification"))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_demo, bench_scaling);
+criterion_main!(benches);

@@ -142,16 +142,37 @@ pub fn angular_velocity_from_euler_rates(angles: &Vector3<f64>) -> Matrix3<f64> 
 
 /// Rotation angle of `aᵀ b` (rad): the angle error measure of FORMATS.md.
 pub fn rotation_angle_between(a: &Matrix3<f64>, b: &Matrix3<f64>) -> f64 {
-    // The axis-angle log is better conditioned than acos((tr − 1)/2) for small angles,
-    // which is the range calibration residuals live in.
-    let rel = a.transpose() * b;
-    Rotation3::from_matrix_unchecked(rel).angle()
+    log_rotation(&(a.transpose() * b)).norm()
 }
 
 /// Small rotation vector `ω` with `b ≈ exp([ω]×) a`, expressed in the base frame.
 pub fn rotation_vector_between(a: &Matrix3<f64>, b: &Matrix3<f64>) -> Vector3<f64> {
-    let rel = b * a.transpose();
-    Rotation3::from_matrix_unchecked(rel).scaled_axis()
+    log_rotation(&(b * a.transpose()))
+}
+
+/// The rotation vector (axis × angle) of a rotation matrix.
+///
+/// The angle is taken as `atan2(sin θ, cos θ)` from the skew and trace parts together:
+/// `acos((tr R − 1)/2)` alone, which nalgebra's `angle()` uses, loses half the digits near
+/// zero (1e-8 rad resolution), exactly where calibration residuals live.
+pub fn log_rotation(r: &Matrix3<f64>) -> Vector3<f64> {
+    let skew = Vector3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    ) * 0.5;
+    let sin = skew.norm();
+    let cos = ((r.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
+    let angle = sin.atan2(cos);
+    if sin > 1e-6 {
+        skew * (angle / sin)
+    } else if cos > 0.0 {
+        // θ/sin θ = 1 + θ²/6 + …, and θ ≈ sin θ here.
+        skew * (1.0 + sin * sin / 6.0)
+    } else {
+        // Near a half turn the skew part vanishes; nalgebra's axis extraction is exact enough.
+        Rotation3::from_matrix_unchecked(*r).scaled_axis()
+    }
 }
 
 /// How far a matrix is from a proper rotation: max |RᵀR − I| entry, and its determinant.
@@ -174,6 +195,15 @@ mod tests {
             * Rotation3::from_axis_angle(&Vector3::y_axis(), -0.2)
             * Rotation3::from_axis_angle(&Vector3::x_axis(), 0.1);
         assert_relative_eq!(r, *composed.matrix(), epsilon = 1e-14);
+    }
+
+    #[test]
+    fn log_rotation_keeps_small_angles() {
+        for angle in [1e-12, 3e-9, 1e-5, 0.3, 2.0, 3.1] {
+            let w = Vector3::new(0.3, -0.5, 0.8).normalize() * angle;
+            let r = *Rotation3::new(w).matrix();
+            assert_relative_eq!(log_rotation(&r), w, max_relative = 1e-9, epsilon = 1e-20);
+        }
     }
 
     #[test]
