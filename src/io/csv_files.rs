@@ -12,7 +12,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::FileError;
 use super::atomic::write_atomic;
-use super::text::{parse_finite, read_text};
+use super::text::{line_of_offset, parse_finite, read_text};
 use crate::measurement::{Measurement, PoseId};
 use crate::model::pose::orthonormality_error;
 use crate::model::{FkResult, LEGS, Pose, Robot};
@@ -39,6 +39,8 @@ const ROTATION_COLUMNS: [&str; 9] = [
 struct Table<'a> {
     path: &'a Path,
     columns: HashMap<String, usize>,
+    /// Line of the header row (after any leading comments).
+    header_line: usize,
     rows: Vec<(usize, csv::StringRecord)>,
 }
 
@@ -53,21 +55,27 @@ impl<'a> Table<'a> {
             .from_reader(text.as_bytes());
         let headers = reader
             .headers()
-            .map_err(|e| csv_error(path, e, what))?
+            .map_err(|e| csv_error(path, &text, e, what))?
             .clone();
+        let header_line = headers
+            .position()
+            .map(|p| record_line(&text, p.byte() as usize));
         let mut columns = HashMap::new();
         for (i, h) in headers.iter().enumerate() {
             let name = h.trim().to_ascii_lowercase();
             if columns.insert(name.clone(), i).is_some() {
                 return Err(FileError::new(path, "the header names this column twice")
                     .field(format!("column '{name}'"))
-                    .at_line_opt(headers.position().map(|p| p.line() as usize)));
+                    .at_line_opt(header_line));
             }
         }
         let mut rows = Vec::new();
         for rec in reader.records() {
-            let rec = rec.map_err(|e| csv_error(path, e, what))?;
-            let line = rec.position().map_or(0, |p| p.line() as usize);
+            let rec = rec.map_err(|e| csv_error(path, &text, e, what))?;
+            // csv counts lines without the comment lines; byte offsets are exact.
+            let line = rec
+                .position()
+                .map_or(0, |p| record_line(&text, p.byte() as usize));
             rows.push((line, rec));
         }
         if rows.is_empty() {
@@ -79,6 +87,7 @@ impl<'a> Table<'a> {
         Ok(Self {
             path,
             columns,
+            header_line: header_line.unwrap_or(1),
             rows,
         })
     }
@@ -100,7 +109,7 @@ impl<'a> Table<'a> {
                 format!("missing from the header; expected {expected}"),
             )
             .field(format!("column '{n}'"))
-            .at_line(1)),
+            .at_line(self.header_line)),
         }
     }
 
@@ -163,8 +172,25 @@ impl<'a> Table<'a> {
     }
 }
 
-fn csv_error(path: &Path, e: csv::Error, what: &str) -> FileError {
-    let line = e.position().map(|p| p.line() as usize);
+/// Line of the record that csv reports at byte `offset`. csv positions a record where its
+/// reading began, which is before any comment or blank lines it skipped, so skip those too.
+fn record_line(text: &str, offset: usize) -> usize {
+    let mut line = line_of_offset(text, offset);
+    let start = text[..offset.min(text.len())]
+        .rfind('\n')
+        .map_or(0, |i| i + 1);
+    for l in text[start..].lines() {
+        if l.trim().is_empty() || l.starts_with('#') {
+            line += 1;
+        } else {
+            break;
+        }
+    }
+    line
+}
+
+fn csv_error(path: &Path, text: &str, e: csv::Error, what: &str) -> FileError {
+    let line = e.position().map(|p| record_line(text, p.byte() as usize));
     let message = match e.kind() {
         csv::ErrorKind::UnequalLengths {
             expected_len, len, ..
