@@ -113,6 +113,10 @@ pub struct FkArgs {
     /// Poses CSV to write: pose,x,y,z,alpha,beta,gamma,converged,iterations.
     #[arg(long)]
     pub out: PathBuf,
+    /// Write the file even if some poses do not converge (their rows get converged = false
+    /// and nan) and exit 0; without it such input is an error and nothing is written.
+    #[arg(long)]
+    pub allow_unconverged: bool,
 }
 
 #[derive(Args, Debug)]
@@ -373,7 +377,7 @@ fn identification_summary(
             "warning: the data cannot determine {} (predicted σ {}); it is left at its nominal value",
             c.describe(),
             if c.std_mm.is_finite() {
-                format!("{:.3} mm", c.std_mm)
+                format!("{:.3e} mm", c.std_mm)
             } else {
                 "infinite".into()
             }
@@ -436,8 +440,6 @@ fn fk(a: FkArgs) -> Result<()> {
         .iter()
         .map(|(id, l)| (id.clone(), doc.robot.forward_kinematics_commanded(l)))
         .collect();
-    io::write_poses(&a.out, &poses)?;
-    eprintln!("wrote {} poses to {}", poses.len(), a.out.display());
     let failed: Vec<String> = poses
         .iter()
         .filter(|(_, fk)| !fk.converged)
@@ -447,12 +449,18 @@ fn fk(a: FkArgs) -> Result<()> {
         })
         .collect();
     if !failed.is_empty() {
-        bail!(
-            "{}: forward kinematics did not converge for pose {} (written with converged = false and nan)",
+        let msg = format!(
+            "{}: forward kinematics did not converge for pose {}",
             a.legs.display(),
             failed.join(", ")
         );
+        if !a.allow_unconverged {
+            bail!("{msg}; nothing written (--allow-unconverged writes them as converged = false)");
+        }
+        eprintln!("warning: {msg}; written with converged = false and nan");
     }
+    io::write_poses(&a.out, &poses)?;
+    eprintln!("wrote {} poses to {}", poses.len(), a.out.display());
     Ok(())
 }
 

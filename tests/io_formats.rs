@@ -91,8 +91,8 @@ fn columns_are_found_by_name_with_comments_and_extra_columns() {
     std::fs::write(&path, text).unwrap();
     let m = io::read_measurements(&path, &r).unwrap().measurements;
     assert_eq!(m[0].id, PoseId::Text("a".into()));
-    for i in 0..6 {
-        assert!((m[0].commanded_legs[i] - legs[i]).abs() < 1e-12);
+    for (got, want) in m[0].commanded_legs.iter().zip(legs) {
+        assert!((got - want).abs() < 1e-12);
     }
 }
 

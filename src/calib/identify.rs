@@ -133,14 +133,27 @@ pub enum CalibError {
         "identification needs at least {MIN_POSES} poses (6 equations each for 42 parameters), found {found}"
     )]
     TooFewPoses { found: usize },
-    #[error("forward kinematics did not converge for pose {pose}: {reason}")]
-    ForwardKinematics { pose: PoseId, reason: FkFailure },
+    #[error("forward kinematics did not converge for pose {pose}{}: {reason}", line_note(*.line))]
+    ForwardKinematics {
+        pose: PoseId,
+        /// Line of the measurement in its file (0 when not from a file).
+        line: usize,
+        reason: FkFailure,
+    },
     #[error("pose {pose} is singular: its Jacobian cannot be inverted")]
     SingularPose { pose: PoseId },
     #[error("the residuals are not finite numbers (check the input for extreme values)")]
     NonFinite,
     #[error("identification was cancelled")]
     Cancelled,
+}
+
+fn line_note(line: usize) -> String {
+    if line > 0 {
+        format!(" (line {line})")
+    } else {
+        String::new()
+    }
 }
 
 /// A parameter combination the data cannot determine: a right singular vector of the
@@ -245,6 +258,7 @@ impl FkLoop<'_> {
         } else {
             Err(CalibError::ForwardKinematics {
                 pose: m.id.clone(),
+                line: m.line,
                 reason: fk.failure.unwrap_or(FkFailure::IterationLimit),
             })
         }

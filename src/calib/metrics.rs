@@ -44,6 +44,7 @@ pub fn pose_errors(robot: &Robot, data: &[Measurement]) -> Result<Vec<PoseError>
             if !fk.converged {
                 return Err(CalibError::ForwardKinematics {
                     pose: m.id.clone(),
+                    line: m.line,
                     reason: fk.failure.unwrap_or(FkFailure::IterationLimit),
                 });
             }

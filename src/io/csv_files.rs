@@ -160,7 +160,7 @@ impl<'a> Table<'a> {
                 return Err(FileError::new(
                     self.path,
                     format!(
-                        "pose id '{id}' appears twice (first on line {first}); ids must be unique"
+                        "duplicate pose id '{raw}': pose {id} is already on line {first}; ids must be unique"
                     ),
                 )
                 .field("column 'pose'")
@@ -201,6 +201,19 @@ fn csv_error(path: &Path, text: &str, e: csv::Error, what: &str) -> FileError {
     FileError::new(path, message).at_line_opt(line)
 }
 
+/// Refuses a leg length that is not positive, naming its column.
+fn positive_legs(path: &Path, line: usize, legs: &[f64; LEGS]) -> Result<(), FileError> {
+    match legs.iter().position(|l| *l <= 0.0) {
+        None => Ok(()),
+        Some(i) => Err(FileError::new(
+            path,
+            format!("expected a positive leg length (mm), found {}", legs[i]),
+        )
+        .field(format!("column '{}'", LEG_COLUMNS[i]))
+        .at_line(line)),
+    }
+}
+
 /// Measurements read from a file, with warnings that do not stop identification.
 #[derive(Debug, Clone)]
 pub struct MeasurementFile {
@@ -216,17 +229,15 @@ pub fn read_measurements(path: &Path, robot: &Robot) -> Result<MeasurementFile, 
     let t = Table::read(path, "a measurement CSV (pose, l1..l6, x, y, z, r11..r33)")?;
     let ids = t.pose_ids()?;
     let use_legs = t.has_all(&LEG_COLUMNS);
-    if !use_legs && !t.has_all(&CMD_COLUMNS) {
-        let missing =
-            if LEG_COLUMNS.iter().any(|c| t.has(c)) || !CMD_COLUMNS.iter().any(|c| t.has(c)) {
-                t.require(&LEG_COLUMNS, "commanded legs l1..l6 (or cmd_x..cmd_gamma)")
-            } else {
-                t.require(
-                    &CMD_COLUMNS,
-                    "a commanded pose cmd_x..cmd_gamma (or legs l1..l6)",
-                )
-            };
-        missing?;
+    if LEG_COLUMNS.iter().any(|c| t.has(c)) && !use_legs {
+        // Some leg columns but not all: a damaged file, not a request to use cmd_*.
+        t.require(&LEG_COLUMNS, "all of the commanded legs l1..l6")?;
+    }
+    if !use_legs {
+        t.require(
+            &CMD_COLUMNS,
+            "commanded legs l1..l6 or a commanded pose cmd_x..cmd_gamma",
+        )?;
     }
     t.require(&["x", "y", "z"], "the measured position x, y, z")?;
     let use_matrix = t.has_all(&ROTATION_COLUMNS);
@@ -255,13 +266,7 @@ pub fn read_measurements(path: &Path, robot: &Robot) -> Result<MeasurementFile, 
             let cmd = Pose::from_array(t.numbers(line, rec, &CMD_COLUMNS)?);
             robot.commanded_legs(&cmd)
         };
-        if commanded_legs.iter().any(|l| *l <= 0.0) {
-            return Err(
-                FileError::new(path, "commanded leg lengths must be positive (mm)")
-                    .field("columns 'l1'..'l6'")
-                    .at_line(line),
-            );
-        }
+        positive_legs(path, line, &commanded_legs)?;
         let position = Vector3::from(t.numbers(line, rec, &["x", "y", "z"])?);
         let measured = if use_matrix {
             let r = t.numbers(line, rec, &ROTATION_COLUMNS)?;
@@ -334,11 +339,7 @@ pub fn read_legs(path: &Path) -> Result<Vec<(PoseId, [f64; LEGS])>, FileError> {
         .zip(ids)
         .map(|((line, rec), id)| {
             let legs = t.numbers(*line, rec, &LEG_COLUMNS)?;
-            if legs.iter().any(|l| *l <= 0.0) {
-                return Err(FileError::new(path, "leg lengths must be positive (mm)")
-                    .field("columns 'l1'..'l6'")
-                    .at_line(*line));
-            }
+            positive_legs(path, *line, &legs)?;
             Ok((id, legs))
         })
         .collect()
@@ -378,7 +379,7 @@ pub fn write_poses(path: &Path, poses: &[(PoseId, FkResult)]) -> Result<(), File
         let values = if fk.converged {
             join(&fk.pose.to_array())
         } else {
-            vec!["nan"; 6].join(",")
+            ["nan"; 6].join(",")
         };
         let _ = writeln!(s, "{id},{values},{},{}", fk.converged, fk.iterations);
     }

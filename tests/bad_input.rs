@@ -1,0 +1,1194 @@
+//! The command-line contract of FORMATS.md on bad input, run against the real binary.
+//!
+//! Every case starts from the good demo files (`assets/robots/sspm.toml`,
+//! `assets/datasets/sspm-demo/measurements.csv`), copies them into a fresh temporary
+//! directory, makes one minimal corruption and runs `hexcal` there with relative paths, so
+//! messages name the files as the user typed them. A bad input must give a non-zero exit,
+//! exactly one `error:` line on stderr (after informational lines such as `loaded robot …`)
+//! naming the file, the line, the column or key and what was expected, no panic, and no
+//! output file (or a pre-existing good output left byte-for-byte unchanged).
+//!
+//! A few positive tests (identify, ik/fk round trip, compensate, simulate, `--help`) pin
+//! the good path the bad cases are measured against.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+const ROBOT: &str = "assets/robots/sspm.toml";
+const MEASUREMENTS: &str = "assets/datasets/sspm-demo/measurements.csv";
+const VALIDATION: &str = "assets/datasets/sspm-demo/validation.csv";
+const TRUTH: &str = "assets/datasets/sspm-demo/truth.toml";
+
+/// Lines that may precede the one `error:` line on stderr.
+const INFORMATIONAL: [&str; 5] = [
+    "loaded robot ",
+    "imported ",
+    "warning: ",
+    "identification started",
+    "identification finished",
+];
+
+fn asset(rel: &str) -> String {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(rel);
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// A fresh temporary directory the binary runs in.
+struct Sandbox {
+    dir: tempfile::TempDir,
+}
+
+impl Sandbox {
+    fn new() -> Self {
+        Self {
+            dir: tempfile::tempdir().expect("temporary directory"),
+        }
+    }
+
+    fn path(&self, name: &str) -> PathBuf {
+        self.dir.path().join(name)
+    }
+
+    fn write(&self, name: &str, contents: impl AsRef<[u8]>) {
+        std::fs::write(self.path(name), contents).expect("write fixture");
+    }
+
+    fn read(&self, name: &str) -> Vec<u8> {
+        std::fs::read(self.path(name)).unwrap_or_else(|e| panic!("{name}: {e}"))
+    }
+
+    fn read_string(&self, name: &str) -> String {
+        String::from_utf8(self.read(name)).expect("UTF-8 output")
+    }
+
+    fn exists(&self, name: &str) -> bool {
+        self.path(name).exists()
+    }
+
+    /// Sandbox with the good robot file as `robot.toml`.
+    fn with_robot() -> Self {
+        let s = Self::new();
+        s.write("robot.toml", asset(ROBOT));
+        s
+    }
+
+    fn run(&self, args: &[&str]) -> Output {
+        Command::new(env!("CARGO_BIN_EXE_hexcal"))
+            .args(args)
+            .current_dir(self.dir.path())
+            .output()
+            .expect("run hexcal")
+    }
+
+    /// `hexcal identify` on `robot.toml` and `m.csv`, asking for both outputs.
+    fn identify(&self) -> Output {
+        self.run(&[
+            "identify",
+            "--robot",
+            "robot.toml",
+            "--measurements",
+            "m.csv",
+            "--json",
+            "out.json",
+            "--out-robot",
+            "cal.toml",
+        ])
+    }
+
+    /// Neither `names` nor any temporary file of the atomic writer exists.
+    fn assert_not_written(&self, names: &[&str]) {
+        for n in names {
+            assert!(!self.exists(n), "{n} was written although the run failed");
+        }
+        for entry in std::fs::read_dir(self.dir.path()).expect("list sandbox") {
+            let name = entry.expect("entry").file_name();
+            let name = name.to_string_lossy();
+            assert!(
+                !(name.starts_with(".hexcal-") || name.ends_with(".tmp")),
+                "a temporary output file was left behind: {name}"
+            );
+        }
+    }
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+/// Checks the failure contract and returns the `error:` line. Every needle must occur in
+/// that line.
+fn assert_one_error(out: &Output, needles: &[&str]) -> String {
+    let stderr = text(&out.stderr);
+    assert!(
+        !out.status.success(),
+        "expected a failure, got {:?}\nstderr:\n{stderr}",
+        out.status
+    );
+    assert!(!stderr.contains("panicked"), "panic:\n{stderr}");
+    assert!(
+        !stderr.contains("RUST_BACKTRACE"),
+        "looks like a panic:\n{stderr}"
+    );
+    let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
+    let errors: Vec<&&str> = lines.iter().filter(|l| l.starts_with("error:")).collect();
+    assert_eq!(
+        errors.len(),
+        1,
+        "expected exactly one error line:\n{stderr}"
+    );
+    let error = *errors[0];
+    assert_eq!(
+        lines.last(),
+        Some(&error),
+        "the error must be the last line:\n{stderr}"
+    );
+    for l in &lines[..lines.len() - 1] {
+        assert!(
+            INFORMATIONAL.iter().any(|p| l.starts_with(p)),
+            "unexpected line before the error: {l:?}\nstderr:\n{stderr}"
+        );
+    }
+    for n in needles {
+        assert!(
+            error.contains(n),
+            "the error line does not contain {n:?}:\n{error}"
+        );
+    }
+    error.to_string()
+}
+
+fn assert_success(out: &Output) {
+    assert!(
+        out.status.success(),
+        "expected success, got {:?}\nstdout:\n{}\nstderr:\n{}",
+        out.status,
+        text(&out.stdout),
+        text(&out.stderr)
+    );
+    assert!(!text(&out.stderr).contains("panicked"));
+}
+
+/// A CSV file as lines, with the header found after the `#` comment lines.
+#[derive(Clone)]
+struct Csv {
+    lines: Vec<String>,
+    header: usize,
+}
+
+impl Csv {
+    fn parse(s: &str) -> Self {
+        let lines: Vec<String> = s.lines().map(str::to_string).collect();
+        let header = lines
+            .iter()
+            .position(|l| !l.starts_with('#'))
+            .expect("a header line");
+        Self { lines, header }
+    }
+
+    fn demo() -> Self {
+        Self::parse(&asset(MEASUREMENTS))
+    }
+
+    fn columns(&self) -> Vec<String> {
+        self.lines[self.header]
+            .split(',')
+            .map(str::to_string)
+            .collect()
+    }
+
+    fn col(&self, name: &str) -> usize {
+        self.columns()
+            .iter()
+            .position(|c| c == name)
+            .unwrap_or_else(|| panic!("no column {name}"))
+    }
+
+    /// 1-based line in the file of the header.
+    fn header_line(&self) -> usize {
+        self.header + 1
+    }
+
+    /// 1-based line in the file of data row `row` (1-based).
+    fn line_of(&self, row: usize) -> usize {
+        self.header + 1 + row
+    }
+
+    fn rows(&self) -> usize {
+        self.lines.len() - self.header - 1
+    }
+
+    fn get(&self, row: usize, col: &str) -> String {
+        let c = self.col(col);
+        self.lines[self.header + row]
+            .split(',')
+            .nth(c)
+            .unwrap()
+            .into()
+    }
+
+    fn set(&mut self, row: usize, col: &str, value: &str) -> &mut Self {
+        let c = self.col(col);
+        let line = &mut self.lines[self.header + row];
+        let mut cells: Vec<String> = line.split(',').map(str::to_string).collect();
+        cells[c] = value.to_string();
+        *line = cells.join(",");
+        self
+    }
+
+    /// Removes column `name` from the header and every row.
+    fn drop_column(&mut self, name: &str) -> &mut Self {
+        let c = self.col(name);
+        for line in &mut self.lines[self.header..] {
+            let cells: Vec<&str> = line.split(',').collect();
+            let kept: Vec<&str> = cells
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| *i != c)
+                .map(|(_, s)| *s)
+                .collect();
+            *line = kept.join(",");
+        }
+        self
+    }
+
+    fn keep_rows(&mut self, n: usize) -> &mut Self {
+        self.lines.truncate(self.header + 1 + n);
+        self
+    }
+
+    fn row_line(&self, row: usize) -> &str {
+        &self.lines[self.header + row]
+    }
+
+    fn text(&self) -> String {
+        let mut s = self.lines.join("\n");
+        s.push('\n');
+        s
+    }
+}
+
+/// Runs identify on the demo robot and `m.csv` and checks the failure contract.
+fn identify_fails(m: impl AsRef<[u8]>, needles: &[&str]) -> String {
+    let s = Sandbox::with_robot();
+    s.write("m.csv", m);
+    let out = s.identify();
+    let e = assert_one_error(&out, needles);
+    s.assert_not_written(&["out.json", "cal.toml"]);
+    e
+}
+
+fn at(file: &str, line: usize) -> String {
+    format!("{file}:{line}:")
+}
+
+// ---------------------------------------------------------------------------------------
+// Measurement CSV
+// ---------------------------------------------------------------------------------------
+
+#[test]
+fn measurements_nan_in_a_number() {
+    let mut m = Csv::demo();
+    m.set(3, "x", "NaN");
+    identify_fails(
+        m.text(),
+        &[
+            &at("m.csv", m.line_of(3)),
+            "column 'x'",
+            "expected a finite number",
+            "NaN",
+        ],
+    );
+}
+
+#[test]
+fn measurements_inf_in_a_number() {
+    let mut m = Csv::demo();
+    m.set(2, "l4", "inf");
+    identify_fails(
+        m.text(),
+        &[
+            &at("m.csv", m.line_of(2)),
+            "column 'l4'",
+            "expected a finite number",
+            "inf",
+        ],
+    );
+}
+
+#[test]
+fn measurements_text_in_a_number() {
+    let mut m = Csv::demo();
+    m.set(5, "z", "abc");
+    identify_fails(
+        m.text(),
+        &[
+            &at("m.csv", m.line_of(5)),
+            "column 'z'",
+            "expected a number",
+            "'abc'",
+        ],
+    );
+}
+
+#[test]
+fn measurements_empty_cell() {
+    let mut m = Csv::demo();
+    m.set(4, "r23", "");
+    identify_fails(
+        m.text(),
+        &[
+            &at("m.csv", m.line_of(4)),
+            "column 'r23'",
+            "expected a number",
+            "empty cell",
+        ],
+    );
+}
+
+#[test]
+fn measurements_missing_rotation_column() {
+    let mut m = Csv::demo();
+    m.drop_column("r22");
+    // The line is the header's, after the comment lines.
+    identify_fails(
+        m.text(),
+        &[
+            &at("m.csv", m.header_line()),
+            "column 'r22'",
+            "missing",
+            "expected",
+        ],
+    );
+}
+
+#[test]
+fn measurements_missing_leg_column_without_commanded_pose() {
+    let mut m = Csv::demo();
+    for c in [
+        "cmd_x",
+        "cmd_y",
+        "cmd_z",
+        "cmd_alpha",
+        "cmd_beta",
+        "cmd_gamma",
+    ] {
+        m.drop_column(c);
+    }
+    m.drop_column("l3");
+    identify_fails(
+        m.text(),
+        &[
+            &at("m.csv", m.header_line()),
+            "column 'l3'",
+            "missing",
+            "expected",
+        ],
+    );
+}
+
+#[test]
+fn measurements_missing_leg_column() {
+    // l3 is gone but cmd_* are present (the demo file): five recorded leg columns are
+    // there, so the file is damaged; it must be refused rather than silently answered
+    // from the commanded pose through the nominal model.
+    let mut m = Csv::demo();
+    m.drop_column("l3");
+    identify_fails(m.text(), &["m.csv:", "column 'l3'", "missing", "expected"]);
+}
+
+#[test]
+fn measurements_duplicate_pose_id() {
+    let mut m = Csv::demo();
+    m.set(2, "pose", "1");
+    let e = identify_fails(
+        m.text(),
+        &[
+            &at("m.csv", m.line_of(2)),
+            "column 'pose'",
+            "duplicate pose id",
+            "unique",
+        ],
+    );
+    assert!(e.contains(&format!("line {}", m.line_of(1))), "{e}");
+}
+
+#[test]
+fn measurements_duplicate_pose_id_with_leading_zeros() {
+    // Integers compare as integers: 007 is pose 7.
+    let mut m = Csv::demo();
+    assert_eq!(m.get(7, "pose"), "7");
+    m.set(8, "pose", "007");
+    let e = identify_fails(
+        m.text(),
+        &[
+            &at("m.csv", m.line_of(8)),
+            "column 'pose'",
+            "duplicate pose id '007'",
+        ],
+    );
+    assert!(e.contains(&format!("line {}", m.line_of(7))), "{e}");
+}
+
+#[test]
+fn measurements_fewer_than_seven_poses() {
+    let mut m = Csv::demo();
+    m.keep_rows(6);
+    identify_fails(m.text(), &["m.csv", "at least 7 poses", "found 6"]);
+}
+
+#[test]
+fn measurements_rotation_not_orthonormal() {
+    let mut m = Csv::demo();
+    let r11: f64 = m.get(6, "r11").parse().unwrap();
+    m.set(6, "r11", &format!("{}", r11 + 1e-3));
+    identify_fails(
+        m.text(),
+        &[
+            &at("m.csv", m.line_of(6)),
+            "columns 'r11'..'r33'",
+            "not a rotation",
+        ],
+    );
+}
+
+#[test]
+fn measurements_empty_file() {
+    identify_fails("", &["m.csv", "empty", "expected a measurement CSV"]);
+}
+
+#[test]
+fn measurements_whitespace_only_file() {
+    identify_fails(
+        " \n\t\n  \r\n",
+        &["m.csv", "empty", "expected a measurement CSV"],
+    );
+}
+
+#[test]
+fn measurements_header_only() {
+    let mut m = Csv::demo();
+    m.keep_rows(0);
+    identify_fails(m.text(), &["m.csv", "no data rows", "expected"]);
+}
+
+#[test]
+fn measurements_binary_file() {
+    let mut bytes = b"pose,l1\x00\x01\x02\xff\xfe".to_vec();
+    bytes.extend_from_slice(&[0u8; 16]);
+    identify_fails(bytes, &["m.csv:1:", "binary", "expected a measurement CSV"]);
+}
+
+#[test]
+fn measurements_missing_file() {
+    let s = Sandbox::with_robot();
+    let out = s.identify();
+    assert_one_error(&out, &["m.csv", "no such file", "measurement CSV"]);
+    s.assert_not_written(&["out.json", "cal.toml"]);
+}
+
+#[test]
+fn measurements_row_with_wrong_number_of_fields() {
+    let mut m = Csv::demo();
+    let fields = m.columns().len();
+    let line = &mut m.lines[m.header + 3];
+    let cut = line.rfind(',').unwrap();
+    line.truncate(cut);
+    identify_fails(
+        m.text(),
+        &[
+            &at("m.csv", m.line_of(3)),
+            &format!("expected {fields} fields"),
+            &format!("found {}", fields - 1),
+        ],
+    );
+}
+
+#[test]
+fn identify_keeps_an_existing_json_when_the_measurements_are_bad() {
+    let s = Sandbox::with_robot();
+    s.write("m.csv", asset(MEASUREMENTS));
+    assert_success(&s.identify());
+    let json = s.read("out.json");
+    let cal = s.read("cal.toml");
+
+    let mut m = Csv::demo();
+    m.set(3, "x", "NaN");
+    s.write("m.csv", m.text());
+    assert_one_error(&s.identify(), &[&at("m.csv", m.line_of(3)), "column 'x'"]);
+    assert_eq!(s.read("out.json"), json, "out.json was changed");
+    assert_eq!(s.read("cal.toml"), cal, "cal.toml was changed");
+    s.assert_not_written(&[]);
+
+    // The same for a measurement file that fails only in identification.
+    m = Csv::demo();
+    m.keep_rows(6);
+    s.write("m.csv", m.text());
+    assert_one_error(&s.identify(), &["at least 7 poses"]);
+    assert_eq!(s.read("out.json"), json, "out.json was changed");
+    assert_eq!(s.read("cal.toml"), cal, "cal.toml was changed");
+}
+
+// ---------------------------------------------------------------------------------------
+// Robot file
+// ---------------------------------------------------------------------------------------
+
+/// 1-based line of the first line of the demo robot file that starts with `prefix`.
+fn robot_line(prefix: &str) -> usize {
+    asset(ROBOT)
+        .lines()
+        .position(|l| l.starts_with(prefix))
+        .unwrap_or_else(|| panic!("no line starting with {prefix}"))
+        + 1
+}
+
+/// Runs identify with `robot` as the robot file and good measurements.
+fn robot_fails(robot: &str, needles: &[&str]) -> String {
+    let s = Sandbox::new();
+    s.write("robot.toml", robot);
+    s.write("m.csv", asset(MEASUREMENTS));
+    let e = assert_one_error(&s.identify(), needles);
+    s.assert_not_written(&["out.json", "cal.toml"]);
+    e
+}
+
+#[test]
+fn robot_truncated_toml() {
+    let good = asset(ROBOT);
+    let cut = good.find("base_joints = [").unwrap();
+    let bad = format!("{}base_joints = [[1,2", &good[..cut]);
+    let line = robot_line("base_joints");
+    robot_fails(&bad, &[&at("robot.toml", line), "not a valid TOML"]);
+}
+
+#[test]
+fn robot_plain_text() {
+    robot_fails(
+        "This is the hexapod in lab 3, ask Anna for the drawings.\n",
+        &["robot.toml:1:", "not a valid TOML"],
+    );
+}
+
+#[test]
+fn robot_five_base_joints() {
+    let good = asset(ROBOT);
+    let bad = good.replacen("  [-20.5212, 56.3816, 0.0],\n", "", 1);
+    assert_ne!(bad, good);
+    robot_fails(
+        &bad,
+        &[
+            &at("robot.toml", robot_line("base_joints")),
+            "key 'base_joints'",
+            "expected 6 joints",
+            "found 5",
+        ],
+    );
+}
+
+#[test]
+fn robot_joint_row_with_two_numbers() {
+    let good = asset(ROBOT);
+    let bad = good.replacen("[13.6808, 37.5877, 0.0]", "[13.6808, 37.5877]", 1);
+    assert_ne!(bad, good);
+    // The line named is the key's line (the row itself is a few lines below).
+    robot_fails(
+        &bad,
+        &[
+            &at("robot.toml", robot_line("platform_joints")),
+            "key 'platform_joints'",
+            "joint 2",
+            "expected 3 numbers, found 2",
+        ],
+    );
+}
+
+#[test]
+fn robot_missing_leg_max() {
+    let good = asset(ROBOT);
+    let bad = good.replacen("leg_max = 130.0\n", "", 1);
+    assert_ne!(bad, good);
+    robot_fails(&bad, &["robot.toml", "key 'leg_max'", "missing"]);
+}
+
+#[test]
+fn robot_units_inch() {
+    let good = asset(ROBOT);
+    let bad = good.replacen("units = \"mm\"", "units = \"inch\"", 1);
+    assert_ne!(bad, good);
+    robot_fails(
+        &bad,
+        &[
+            &at("robot.toml", robot_line("units")),
+            "key 'units'",
+            "only \"mm\"",
+            "inch",
+        ],
+    );
+}
+
+#[test]
+fn robot_string_for_a_number() {
+    let good = asset(ROBOT);
+    let bad = good.replacen("leg_min = 85.0", "leg_min = \"85\"", 1);
+    assert_ne!(bad, good);
+    robot_fails(
+        &bad,
+        &[
+            &at("robot.toml", robot_line("leg_min")),
+            "key 'leg_min'",
+            "expected a number",
+            "string",
+        ],
+    );
+}
+
+#[test]
+fn robot_string_for_a_joint_coordinate() {
+    let good = asset(ROBOT);
+    let bad = good.replacen("[59.0885, 10.4189, 0.0]", "[59.0885, \"10.4189\", 0.0]", 1);
+    assert_ne!(bad, good);
+    robot_fails(
+        &bad,
+        &[
+            &at("robot.toml", robot_line("base_joints")),
+            "key 'base_joints'",
+            "joint 1",
+            "expected a number",
+        ],
+    );
+}
+
+// ---------------------------------------------------------------------------------------
+// Stroke, forward kinematics, identifiability
+// ---------------------------------------------------------------------------------------
+
+#[test]
+fn commanded_legs_outside_the_stroke_warn_naming_the_pose() {
+    let mut m = Csv::demo();
+    m.set(4, "l1", "200.0");
+    let s = Sandbox::with_robot();
+    s.write("m.csv", m.text());
+    let out = s.identify();
+    let stderr = text(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    let warning = stderr
+        .lines()
+        .find(|l| l.starts_with("warning:") && l.contains("stroke"))
+        .unwrap_or_else(|| panic!("no stroke warning:\n{stderr}"));
+    assert!(warning.contains("m.csv"), "{warning}");
+    assert!(warning.contains("pose 4"), "{warning}");
+    assert!(
+        warning.contains(&format!("line {}", m.line_of(4))),
+        "{warning}"
+    );
+    // Current behaviour: forward kinematics of the nominal model cannot reach l1 = 200
+    // with the other legs unchanged, so the run then fails cleanly naming pose 4. A
+    // successful run would be fine too.
+    if !out.status.success() {
+        assert_one_error(&out, &["m.csv", "pose 4"]);
+        s.assert_not_written(&["out.json", "cal.toml"]);
+    }
+}
+
+#[test]
+fn fk_that_does_not_converge_names_the_pose() {
+    // A row that does not converge is an error naming the pose, and nothing is written;
+    // `--allow-unconverged` writes every row, with `converged = false` and `nan` for those.
+    let s = Sandbox::with_robot();
+    s.write(
+        "legs.csv",
+        "pose,l1,l2,l3,l4,l5,l6\n1,10,10,10,300,300,300\n2,100,100,100,100,100,100\n",
+    );
+    let out = s.run(&[
+        "fk",
+        "--robot",
+        "robot.toml",
+        "--legs",
+        "legs.csv",
+        "--out",
+        "P.csv",
+    ]);
+    let stderr = text(&out.stderr);
+    assert!(!out.status.success(), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    let errors: Vec<&str> = stderr.lines().filter(|l| l.starts_with("error:")).collect();
+    assert_eq!(errors.len(), 1, "{stderr}");
+    assert_eq!(stderr.lines().last(), Some(errors[0]), "{stderr}");
+    assert!(errors[0].contains("legs.csv"), "{stderr}");
+    assert!(errors[0].contains("did not converge"), "{stderr}");
+    assert!(errors[0].contains("pose 1"), "{stderr}");
+    assert!(!errors[0].contains("pose 2"), "{stderr}");
+    assert!(
+        !s.exists("P.csv"),
+        "nothing is written without --allow-unconverged"
+    );
+
+    let out = s.run(&[
+        "fk",
+        "--robot",
+        "robot.toml",
+        "--legs",
+        "legs.csv",
+        "--out",
+        "P.csv",
+        "--allow-unconverged",
+    ]);
+    let stderr = text(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("warning:") && stderr.contains("pose 1"),
+        "{stderr}"
+    );
+    // Never a bogus pose for a row that did not converge.
+    let poses = Csv::parse(&s.read_string("P.csv"));
+    assert_eq!(poses.rows(), 2);
+    assert_eq!(poses.get(1, "converged"), "false");
+    for c in ["x", "y", "z", "alpha", "beta", "gamma"] {
+        assert_eq!(poses.get(1, c), "nan", "{c}");
+    }
+    assert_eq!(poses.get(2, "converged"), "true");
+}
+
+#[test]
+fn identical_poses_cannot_determine_all_parameters() {
+    let demo = Csv::demo();
+    let mut m = demo.clone();
+    m.keep_rows(0);
+    let row = demo.row_line(1);
+    let rest = &row[row.find(',').unwrap()..];
+    for k in 1..=13 {
+        m.lines.push(format!("{k}{rest}"));
+    }
+    let s = Sandbox::with_robot();
+    s.write("m.csv", m.text());
+    let out = s.identify();
+    let stdout = text(&out.stdout);
+    let stderr = text(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    if !out.status.success() {
+        // Acceptable only if the message says the data cannot determine the parameters.
+        assert_one_error(&out, &["m.csv", "cannot determine"]);
+        return;
+    }
+    let all = format!("{stdout}{stderr}");
+    assert!(all.contains("cannot determine"), "{all}");
+    let rank_line = stdout
+        .lines()
+        .find(|l| l.starts_with("rank "))
+        .unwrap_or_else(|| panic!("no rank line:\n{stdout}"));
+    let rank: usize = rank_line[5..rank_line.find('/').unwrap()].parse().unwrap();
+    assert!(rank < 42, "{rank_line}");
+
+    let json: Value = serde_json::from_str(&s.read_string("out.json")).unwrap();
+    let jrank = json["rank"].as_u64().expect("rank");
+    assert!(jrank < 42, "rank {jrank}");
+    assert_eq!(jrank as usize, rank);
+    let und = json["undetermined"].as_array().expect("undetermined");
+    assert!(!und.is_empty());
+    assert_eq!(und.len(), 42 - rank);
+    // Undetermined combinations are left at nominal: the identified geometry is not noise.
+    let nominal = hexcal::io::read_robot(&s.path("robot.toml")).unwrap().robot;
+    let cal = hexcal::io::read_robot(&s.path("cal.toml")).unwrap().robot;
+    for i in 0..6 {
+        let d = (cal.base_joints[i] - nominal.base_joints[i]).norm()
+            + (cal.platform_joints[i] - nominal.platform_joints[i]).norm()
+            + (cal.leg_offsets[i] - nominal.leg_offsets[i]).abs();
+        assert!(d < 5.0, "joint {} moved by {d} mm", i + 1);
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Targets and legs files, simulate options
+// ---------------------------------------------------------------------------------------
+
+const TARGETS: &str = "# four targets near home\n\
+                       pose,x,y,z,alpha,beta,gamma\n\
+                       1,0,0,100,0,0,0\n\
+                       2,1.5,-2.25,104,0.01,-0.02,0.03\n\
+                       3,-5,3,110,0,0.05,-0.04\n\
+                       4,2,1,95,-0.03,0,0.1\n";
+
+fn drop_gamma(targets: &str) -> String {
+    let mut t = Csv::parse(targets);
+    t.drop_column("gamma");
+    t.text()
+}
+
+#[test]
+fn compensate_targets_missing_gamma() {
+    let s = Sandbox::with_robot();
+    s.write("targets.csv", drop_gamma(TARGETS));
+    let out = s.run(&[
+        "compensate",
+        "--robot",
+        "robot.toml",
+        "--targets",
+        "targets.csv",
+        "--out",
+        "legs.csv",
+    ]);
+    assert_one_error(
+        &out,
+        &["targets.csv:2:", "column 'gamma'", "missing", "expected"],
+    );
+    s.assert_not_written(&["legs.csv"]);
+}
+
+#[test]
+fn ik_targets_missing_gamma() {
+    let s = Sandbox::with_robot();
+    s.write("targets.csv", drop_gamma(TARGETS));
+    let out = s.run(&[
+        "ik",
+        "--robot",
+        "robot.toml",
+        "--targets",
+        "targets.csv",
+        "--out",
+        "legs.csv",
+    ]);
+    assert_one_error(
+        &out,
+        &["targets.csv:2:", "column 'gamma'", "missing", "expected"],
+    );
+    s.assert_not_written(&["legs.csv"]);
+}
+
+#[test]
+fn fk_negative_leg_length() {
+    let s = Sandbox::with_robot();
+    s.write(
+        "legs.csv",
+        "pose,l1,l2,l3,l4,l5,l6\n1,110,110,110,110,110,110\n2,110,-110,110,110,110,110\n",
+    );
+    let out = s.run(&[
+        "fk",
+        "--robot",
+        "robot.toml",
+        "--legs",
+        "legs.csv",
+        "--out",
+        "P.csv",
+    ]);
+    assert_one_error(&out, &["legs.csv:3:", "column 'l2'", "positive"]);
+    s.assert_not_written(&["P.csv"]);
+}
+
+#[test]
+fn fk_negative_leg_length_keeps_an_existing_output() {
+    let s = Sandbox::with_robot();
+    s.write(
+        "legs.csv",
+        "pose,l1,l2,l3,l4,l5,l6\n1,110,110,110,110,110,110\n",
+    );
+    let fk = [
+        "fk",
+        "--robot",
+        "robot.toml",
+        "--legs",
+        "legs.csv",
+        "--out",
+        "P.csv",
+    ];
+    assert_success(&s.run(&fk));
+    let good = s.read("P.csv");
+    s.write(
+        "legs.csv",
+        "pose,l1,l2,l3,l4,l5,l6\n1,110,110,-110,110,110,110\n",
+    );
+    assert_one_error(&s.run(&fk), &["legs.csv:2:", "positive"]);
+    assert_eq!(s.read("P.csv"), good, "P.csv was changed");
+}
+
+fn simulate_with_clearance(clearance: &str, needles: &[&str]) {
+    let s = Sandbox::with_robot();
+    let out = s.run(&[
+        "simulate",
+        "--robot",
+        "robot.toml",
+        "--seed",
+        "3",
+        "--clearance",
+        clearance,
+        "--out-dir",
+        "sim",
+    ]);
+    assert_one_error(&out, needles);
+    s.assert_not_written(&["sim"]);
+}
+
+#[test]
+fn simulate_clearance_min_above_max() {
+    simulate_with_clearance("5:1", &["--clearance", "MIN must not exceed MAX", "5:1"]);
+}
+
+#[test]
+fn simulate_clearance_not_a_number() {
+    simulate_with_clearance("abc", &["--clearance", "expected MIN:MAX", "abc"]);
+}
+
+// ---------------------------------------------------------------------------------------
+// Good input
+// ---------------------------------------------------------------------------------------
+
+fn assert_summary(v: &Value, what: &str) {
+    for k in [
+        "max_position_mm",
+        "rms_position_mm",
+        "max_angle_rad",
+        "rms_angle_rad",
+    ] {
+        let x = v[k]
+            .as_f64()
+            .unwrap_or_else(|| panic!("{what}.{k} missing: {v}"));
+        assert!(x.is_finite() && x >= 0.0, "{what}.{k} = {x}");
+    }
+}
+
+fn assert_parameter_set(v: &Value, what: &str) {
+    let offsets = v["leg_offsets"].as_array().expect("leg_offsets");
+    assert_eq!(offsets.len(), 6, "{what}.leg_offsets");
+    assert!(offsets.iter().all(|x| x.as_f64().is_some()), "{what}");
+    for key in ["base_joints", "platform_joints"] {
+        let rows = v[key].as_array().unwrap_or_else(|| panic!("{what}.{key}"));
+        assert_eq!(rows.len(), 6, "{what}.{key}");
+        for r in rows {
+            let r = r.as_array().expect("row");
+            assert_eq!(r.len(), 3, "{what}.{key}");
+            assert!(r.iter().all(|x| x.as_f64().is_some()), "{what}.{key}");
+        }
+    }
+}
+
+#[test]
+fn identify_good_demo() {
+    let s = Sandbox::with_robot();
+    s.write("m.csv", asset(MEASUREMENTS));
+    s.write("v.csv", asset(VALIDATION));
+    let out = s.run(&[
+        "identify",
+        "--robot",
+        "robot.toml",
+        "--measurements",
+        "m.csv",
+        "--validate",
+        "v.csv",
+        "--json",
+        "out.json",
+        "--out-robot",
+        "cal.toml",
+    ]);
+    assert_success(&out);
+    let j: Value = serde_json::from_str(&s.read_string("out.json")).unwrap();
+    assert_eq!(j["method"], "fk-loop");
+    assert_eq!(j["converged"], true);
+    assert!(j["iterations"].as_u64().unwrap() >= 1);
+    assert_eq!(j["poses"], 13);
+    for k in ["before", "after", "validation_before", "validation_after"] {
+        assert_summary(&j[k], k);
+    }
+    assert!(
+        j["after"]["rms_position_mm"].as_f64().unwrap()
+            < j["before"]["rms_position_mm"].as_f64().unwrap()
+    );
+    assert_parameter_set(&j["parameters"], "parameters");
+    assert_parameter_set(&j["std_dev"], "std_dev");
+    let sv = j["singular_values"].as_array().expect("singular_values");
+    assert_eq!(sv.len(), 42);
+    assert!(j["condition_number"].as_f64().unwrap() >= 1.0);
+    // The calibrated robot file loads wherever a robot file is taken.
+    let cal = hexcal::io::read_robot(&s.path("cal.toml")).expect("cal.toml reads back");
+    let p = &j["parameters"]["leg_offsets"];
+    for i in 0..6 {
+        assert_eq!(cal.robot.leg_offsets[i], p[i].as_f64().unwrap());
+    }
+
+    // Without --validate there are no validation keys.
+    let out = s.run(&[
+        "identify",
+        "--robot",
+        "robot.toml",
+        "--measurements",
+        "m.csv",
+        "--json",
+        "plain.json",
+    ]);
+    assert_success(&out);
+    let j: Value = serde_json::from_str(&s.read_string("plain.json")).unwrap();
+    assert!(j.get("validation_before").is_none());
+    assert!(j.get("validation_after").is_none());
+}
+
+/// Rows of a targets or poses CSV as (pose, [x y z α β γ]).
+fn read_poses(text: &str) -> Vec<(String, [f64; 6])> {
+    let t = Csv::parse(text);
+    (1..=t.rows())
+        .map(|r| {
+            let p = ["x", "y", "z", "alpha", "beta", "gamma"].map(|c| t.get(r, c).parse().unwrap());
+            (t.get(r, "pose"), p)
+        })
+        .collect()
+}
+
+fn assert_same_poses(got: &[(String, [f64; 6])], want: &[(String, [f64; 6])]) {
+    assert_eq!(got.len(), want.len());
+    for ((gid, g), (wid, w)) in got.iter().zip(want) {
+        assert_eq!(gid, wid);
+        for k in 0..6 {
+            assert!(
+                (g[k] - w[k]).abs() < 1e-9,
+                "pose {gid} coordinate {k}: {} vs {}",
+                g[k],
+                w[k]
+            );
+        }
+    }
+}
+
+#[test]
+fn ik_then_fk_round_trip() {
+    let s = Sandbox::with_robot();
+    s.write("targets.csv", TARGETS);
+    assert_success(&s.run(&[
+        "ik",
+        "--robot",
+        "robot.toml",
+        "--targets",
+        "targets.csv",
+        "--out",
+        "legs.csv",
+    ]));
+    assert_success(&s.run(&[
+        "fk",
+        "--robot",
+        "robot.toml",
+        "--legs",
+        "legs.csv",
+        "--out",
+        "P.csv",
+    ]));
+    let poses = s.read_string("P.csv");
+    let p = Csv::parse(&poses);
+    for r in 1..=p.rows() {
+        assert_eq!(p.get(r, "converged"), "true");
+    }
+    assert_same_poses(&read_poses(&poses), &read_poses(TARGETS));
+}
+
+#[test]
+fn compensate_good() {
+    // With the true robot of the demo (non-zero leg offsets) the compensated commands put
+    // that robot on the targets, and they equal `ik` (both are IK − leg_offsets).
+    let s = Sandbox::new();
+    s.write("truth.toml", asset(TRUTH));
+    s.write("targets.csv", TARGETS);
+    let out = s.run(&[
+        "compensate",
+        "--robot",
+        "truth.toml",
+        "--targets",
+        "targets.csv",
+        "--out",
+        "comp.csv",
+    ]);
+    assert_success(&out);
+    let comp = s.read_string("comp.csv");
+    assert!(comp.starts_with("pose,l1,l2,l3,l4,l5,l6\n"), "{comp}");
+    assert_eq!(Csv::parse(&comp).rows(), 4);
+
+    let robot = hexcal::io::read_robot(&s.path("truth.toml")).unwrap().robot;
+    assert!(robot.leg_offsets.iter().any(|d| *d != 0.0));
+    let legs = hexcal::io::read_legs(&s.path("comp.csv")).unwrap();
+    let targets = read_poses(TARGETS);
+    for ((_, l), (_, t)) in legs.iter().zip(&targets) {
+        let geometric = robot.inverse_kinematics(&hexcal::model::Pose::from_array(*t));
+        for i in 0..6 {
+            let want = geometric[i] - robot.leg_offsets[i];
+            assert!(
+                (l[i] - want).abs() < 1e-9,
+                "leg {}: {} vs {want}",
+                i + 1,
+                l[i]
+            );
+        }
+    }
+
+    assert_success(&s.run(&[
+        "fk",
+        "--robot",
+        "truth.toml",
+        "--legs",
+        "comp.csv",
+        "--out",
+        "P.csv",
+    ]));
+    assert_same_poses(&read_poses(&s.read_string("P.csv")), &targets);
+}
+
+#[test]
+fn simulate_good_and_reproducible() {
+    let s = Sandbox::with_robot();
+    let sim = |dir: &str, seed: &str| {
+        s.run(&[
+            "simulate",
+            "--robot",
+            "robot.toml",
+            "--poses",
+            "13",
+            "--seed",
+            seed,
+            "--out-dir",
+            dir,
+        ])
+    };
+    assert_success(&sim("a", "5"));
+    assert_success(&sim("b", "5"));
+    assert_success(&sim("c", "6"));
+    let files = ["measurements.csv", "validation.csv", "truth.toml"];
+    for f in files {
+        let a = s.read(&format!("a/{f}"));
+        assert_eq!(
+            a,
+            s.read(&format!("b/{f}")),
+            "{f} differs for the same seed"
+        );
+        assert_ne!(a, s.read(&format!("c/{f}")), "{f} equal for another seed");
+    }
+    let nominal = hexcal::io::read_robot(&s.path("robot.toml")).unwrap().robot;
+    let truth = hexcal::io::read_robot(&s.path("a/truth.toml")).expect("truth.toml reads back");
+    assert_ne!(truth.robot, nominal);
+    let m = hexcal::io::read_measurements(&s.path("a/measurements.csv"), &nominal)
+        .expect("measurements.csv reads back");
+    assert_eq!(m.measurements.len(), 13);
+    let v = hexcal::io::read_measurements(&s.path("a/validation.csv"), &nominal)
+        .expect("validation.csv reads back");
+    assert!(!v.measurements.is_empty());
+
+    // The simulated data identify.
+    assert_success(&s.run(&[
+        "identify",
+        "--robot",
+        "robot.toml",
+        "--measurements",
+        "a/measurements.csv",
+        "--validate",
+        "a/validation.csv",
+    ]));
+}
+
+#[test]
+fn every_subcommand_has_help() {
+    let s = Sandbox::new();
+    let out = s.run(&["--help"]);
+    assert_success(&out);
+    let top = text(&out.stdout);
+    for sub in ["identify", "compensate", "fk", "ik", "simulate"] {
+        assert!(top.contains(sub), "top-level help does not list {sub}");
+        let out = s.run(&[sub, "--help"]);
+        assert_success(&out);
+        let help = text(&out.stdout);
+        assert!(help.contains("Usage"), "{sub} --help:\n{help}");
+        assert!(help.contains("--robot"), "{sub} --help:\n{help}");
+    }
+}
