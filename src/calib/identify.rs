@@ -459,17 +459,24 @@ fn decompose(a: DMatrix<f64>, r: &DVector<f64>) -> Result<Decomposition, CalibEr
     let mut qtr = r.clone();
     qr.q_tr_mul(&mut qtr);
     let rmat = qr.r();
-    let svd = rmat.svd(true, true);
-    let (Some(u), Some(vt)) = (svd.u, svd.v_t) else {
+    // Only V is formed: with R = UΣVᵀ, Uᵀc = Σ⁻¹Vᵀ(Rᵀc), which saves a quarter of the SVD.
+    let rtc = rmat.transpose() * qtr.rows(0, PARAMETERS);
+    let svd = rmat.svd(false, true);
+    let Some(vt) = svd.v_t else {
         return Err(CalibError::NonFinite);
     };
-    let g = u.transpose() * qtr.rows(0, PARAMETERS);
     // nalgebra's SVD is not sorted; order by decreasing singular value.
     let mut order: Vec<usize> = (0..PARAMETERS).collect();
     order.sort_by(|&i, &j| svd.singular_values[j].total_cmp(&svd.singular_values[i]));
     let sigma = DVector::from_fn(PARAMETERS, |k, _| svd.singular_values[order[k]]);
-    let g = DVector::from_fn(PARAMETERS, |k, _| g[order[k]]);
     let v = DMatrix::from_fn(PARAMETERS, PARAMETERS, |row, k| vt[(order[k], row)]);
+    let g = DVector::from_fn(PARAMETERS, |k, _| {
+        if sigma[k] > 0.0 {
+            v.column(k).dot(&rtc) / sigma[k]
+        } else {
+            0.0
+        }
+    });
     if !(sigma.iter().all(|s| s.is_finite()) && g.iter().all(|x| x.is_finite())) {
         return Err(CalibError::NonFinite);
     }
@@ -496,8 +503,6 @@ fn levenberg_marquardt(
     let mut cost_history = Vec::new();
     let mut iterations = 0;
     let mut lambda = 0.0;
-    let mut converged = false;
-    let mut finished = false;
     loop {
         let (r, a) = problem.residual_and_jacobian(&robot)?;
         let cost = 0.5 * r.norm_squared();
@@ -509,8 +514,8 @@ fn levenberg_marquardt(
         }
         let dec = decompose(a, &r)?;
         let rank = rank_of(&dec.sigma, options);
-        if finished || iterations >= options.max_iterations {
-            return Ok(report(
+        let finish = |robot, cost, cost_history, iterations, converged| {
+            Ok(report(
                 robot,
                 &dec,
                 rank,
@@ -520,7 +525,10 @@ fn levenberg_marquardt(
                 iterations,
                 converged,
                 options,
-            ));
+            ))
+        };
+        if iterations >= options.max_iterations {
+            return finish(robot, cost, cost_history, iterations, false);
         }
 
         // Try the Gauss–Newton step first; raise the damping only when it fails to descend.
@@ -569,14 +577,15 @@ fn levenberg_marquardt(
                 }
                 let decrease = cost - c_new;
                 if decrease <= 1e-8 * cost + 1e-300 || step_max < 1e-10 {
-                    converged = true;
-                    finished = true;
+                    // The step changed nothing that matters: the Jacobian at the new point
+                    // equals this one to that precision, so report from this decomposition
+                    // rather than factorising again.
+                    return finish(robot, c_new, cost_history, iterations, true);
                 }
             }
             None => {
                 // No damping gives descent: the cost is at its minimum to rounding.
-                converged = true;
-                finished = true;
+                return finish(robot, cost, cost_history, iterations, true);
             }
         }
     }
