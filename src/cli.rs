@@ -360,6 +360,28 @@ fn identification_summary(
         row("validation after", va);
     }
     let _ = writeln!(out);
+    let _ = writeln!(
+        out,
+        "{:<10}{:>18}{:>18}{:>18}{:>18}",
+        "pose", "position before", "position after", "angle before", "angle after"
+    );
+    let _ = writeln!(
+        out,
+        "{:<10}{:>18}{:>18}{:>18}{:>18}",
+        "", "(µm)", "(µm)", "(mrad)", "(mrad)"
+    );
+    for (b, a) in before.iter().zip(after) {
+        let _ = writeln!(
+            out,
+            "{:<10}{:>18.2}{:>18.2}{:>18.4}{:>18.4}",
+            b.id.to_string(),
+            b.position_mm * 1e3,
+            a.position_mm * 1e3,
+            b.angle_rad * 1e3,
+            a.angle_rad * 1e3
+        );
+    }
+    let _ = writeln!(out);
     let sv = &id.singular_values;
     let _ = writeln!(
         out,
