@@ -27,6 +27,32 @@ use hexcal::sim::{self, SimOptions};
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
+    #[command(flatten)]
+    pub window: WindowArgs,
+}
+
+/// Flags of the workbench window (no subcommand).
+#[derive(Args, Debug, Default)]
+pub struct WindowArgs {
+    /// Robot file to open instead of the built-in demo robot.
+    #[arg(long)]
+    pub robot: Option<PathBuf>,
+    /// Measurement CSV to import instead of the built-in demo data.
+    #[arg(long)]
+    pub measurements: Option<PathBuf>,
+    /// Run identification once the data is loaded.
+    #[arg(long)]
+    pub identify: bool,
+    /// Write a PNG of the whole window once the scene (and identification) is complete, then exit.
+    #[arg(long, value_name = "OUT.png")]
+    pub screenshot: Option<PathBuf>,
+    /// Open a 1280×800 window, render N frames with the camera orbiting, print
+    /// `frames N median X ms p95 Y ms` and exit.
+    #[arg(long, value_name = "N")]
+    pub bench_frames: Option<usize>,
+    /// With --bench-frames: the same window with an empty central panel (the floor).
+    #[arg(long, requires = "bench_frames")]
+    pub bench_baseline: bool,
 }
 
 #[derive(Subcommand, Debug)]
@@ -174,9 +200,21 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Fk(a)) => fk(a),
         Some(Command::Simulate(a)) => simulate(a),
         None => {
-            use clap::CommandFactory;
-            Cli::command().print_help()?;
-            Ok(())
+            let w = cli.window;
+            for p in w.robot.iter().chain(w.measurements.iter()) {
+                if !p.exists() {
+                    bail!("{}: no such file", p.display());
+                }
+            }
+            hexcal::ui::run(hexcal::ui::LaunchOptions {
+                robot: w.robot,
+                measurements: w.measurements,
+                identify: w.identify,
+                screenshot: w.screenshot,
+                bench_frames: w.bench_frames,
+                bench_baseline: w.bench_baseline,
+            })
+            .map_err(|e| anyhow::anyhow!("the window could not be opened: {e}"))
         }
     }
 }

@@ -7,4 +7,6 @@ pub mod calib;
 pub mod io;
 pub mod measurement;
 pub mod model;
+pub mod render;
 pub mod sim;
+pub mod ui;

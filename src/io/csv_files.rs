@@ -47,6 +47,10 @@ struct Table<'a> {
 impl<'a> Table<'a> {
     fn read(path: &'a Path, what: &str) -> Result<Self, FileError> {
         let text = read_text(path, what)?;
+        Self::parse(path, &text, what)
+    }
+
+    fn parse(path: &'a Path, text: &str, what: &str) -> Result<Self, FileError> {
         let mut reader = csv::ReaderBuilder::new()
             .comment(Some(b'#'))
             .trim(csv::Trim::All)
@@ -55,11 +59,11 @@ impl<'a> Table<'a> {
             .from_reader(text.as_bytes());
         let headers = reader
             .headers()
-            .map_err(|e| csv_error(path, &text, e, what))?
+            .map_err(|e| csv_error(path, text, e, what))?
             .clone();
         let header_line = headers
             .position()
-            .map(|p| record_line(&text, p.byte() as usize));
+            .map(|p| record_line(text, p.byte() as usize));
         let mut columns = HashMap::new();
         for (i, h) in headers.iter().enumerate() {
             let name = h.trim().to_ascii_lowercase();
@@ -71,11 +75,11 @@ impl<'a> Table<'a> {
         }
         let mut rows = Vec::new();
         for rec in reader.records() {
-            let rec = rec.map_err(|e| csv_error(path, &text, e, what))?;
+            let rec = rec.map_err(|e| csv_error(path, text, e, what))?;
             // csv counts lines without the comment lines; byte offsets are exact.
             let line = rec
                 .position()
-                .map_or(0, |p| record_line(&text, p.byte() as usize));
+                .map_or(0, |p| record_line(text, p.byte() as usize));
             rows.push((line, rec));
         }
         if rows.is_empty() {
@@ -226,7 +230,25 @@ pub struct MeasurementFile {
 /// into commanded legs (`IK(cmd) − δl`, what its controller would have sent) and gives the
 /// stroke that commanded legs are checked against.
 pub fn read_measurements(path: &Path, robot: &Robot) -> Result<MeasurementFile, FileError> {
-    let t = Table::read(path, "a measurement CSV (pose, l1..l6, x, y, z, r11..r33)")?;
+    let text = read_text(path, MEASUREMENT_CSV)?;
+    parse_measurements(&text, path, robot)
+}
+
+const MEASUREMENT_CSV: &str = "a measurement CSV (pose, l1..l6, x, y, z, r11..r33)";
+
+/// [`read_measurements`] on text already in memory; `path` is only used in messages.
+pub fn parse_measurements(
+    text: &str,
+    path: &Path,
+    robot: &Robot,
+) -> Result<MeasurementFile, FileError> {
+    if text.trim().is_empty() {
+        return Err(FileError::new(
+            path,
+            format!("the file is empty, expected {MEASUREMENT_CSV}"),
+        ));
+    }
+    let t = Table::parse(path, text, MEASUREMENT_CSV)?;
     let ids = t.pose_ids()?;
     let use_legs = t.has_all(&LEG_COLUMNS);
     if LEG_COLUMNS.iter().any(|c| t.has(c)) && !use_legs {

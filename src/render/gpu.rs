@@ -1,0 +1,576 @@
+//! The wgpu side: pipelines, meshes and buffers, created once; per frame only uploads.
+//!
+//! A frame is drawn into an offscreen multisampled colour target with a depth buffer, then
+//! resolved into a single-sample texture that the window blits into its own pass and the
+//! tests read back. Targets are re-created only when the viewport's size changes and the
+//! instance buffer only when it must grow (doubling), so nothing is re-created per frame.
+
+use std::collections::HashMap;
+
+use bytemuck::{Pod, Zeroable};
+use wgpu::util::DeviceExt;
+
+use super::mesh::{Vertex, mesh_for};
+use super::scene::{Instance, LineVertex, Scene, Shape};
+
+/// Colour format of the offscreen target (stored sRGB-encoded, blended in linear).
+pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+/// Multisampling of the 3D view.
+pub const MSAA_SAMPLES: u32 = 4;
+
+/// Uniforms shared by the mesh and line shaders. 96 bytes.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+struct FrameUniforms {
+    clip_from_world: [[f32; 4]; 4],
+    eye_position: [f32; 4],
+    light_direction: [f32; 4],
+}
+
+struct GpuMesh {
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    index_count: u32,
+}
+
+struct Targets {
+    size: [u32; 2],
+    msaa: wgpu::TextureView,
+    depth: wgpu::TextureView,
+    resolved: wgpu::Texture,
+    resolved_view: wgpu::TextureView,
+    blit_bind_group: Option<wgpu::BindGroup>,
+}
+
+/// A growable GPU buffer: recreated only when the data outgrows it.
+struct GrowBuffer {
+    buffer: wgpu::Buffer,
+    capacity: u64,
+    usage: wgpu::BufferUsages,
+    label: &'static str,
+}
+
+impl GrowBuffer {
+    fn new(device: &wgpu::Device, label: &'static str, usage: wgpu::BufferUsages) -> Self {
+        let capacity = 64 * 1024;
+        Self {
+            buffer: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: capacity,
+                usage: usage | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            capacity,
+            usage,
+            label,
+        }
+    }
+
+    fn write(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, bytes: &[u8]) {
+        let needed = bytes.len() as u64;
+        if needed > self.capacity {
+            self.capacity = needed.next_power_of_two();
+            self.buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(self.label),
+                size: self.capacity,
+                usage: self.usage | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+        }
+        if !bytes.is_empty() {
+            queue.write_buffer(&self.buffer, 0, bytes);
+        }
+    }
+}
+
+/// Draw ranges of the last uploaded scene.
+#[derive(Default, Clone)]
+struct Batches {
+    shapes: Vec<(Shape, u32, u32)>,
+    translucent: Option<(u32, u32)>,
+    line_vertices: u32,
+    background: [f32; 4],
+}
+
+/// The renderer's GPU state. Create once; call [`Renderer::render`] each frame.
+pub struct Renderer {
+    mesh_pipeline: wgpu::RenderPipeline,
+    translucent_pipeline: wgpu::RenderPipeline,
+    line_pipeline: wgpu::RenderPipeline,
+    blit_pipeline: Option<wgpu::RenderPipeline>,
+    blit_layout: wgpu::BindGroupLayout,
+    sampler: wgpu::Sampler,
+    uniforms: wgpu::Buffer,
+    frame_bind_group: wgpu::BindGroup,
+    meshes: HashMap<Shape, GpuMesh>,
+    instances: GrowBuffer,
+    lines: GrowBuffer,
+    targets: Option<Targets>,
+    batches: Batches,
+}
+
+fn shader(device: &wgpu::Device, name: &str) -> wgpu::ShaderModule {
+    let source = super::SHADERS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, s)| *s)
+        .unwrap_or_default();
+    device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(name),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    })
+}
+
+impl Renderer {
+    /// Builds pipelines and meshes. `output_format` is the format of the pass the image is
+    /// blitted into (the window's), or `None` when it is only read back.
+    pub fn new(device: &wgpu::Device, output_format: Option<wgpu::TextureFormat>) -> Self {
+        let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("hexcal frame"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: wgpu::BufferSize::new(
+                        std::mem::size_of::<FrameUniforms>() as u64
+                    ),
+                },
+                count: None,
+            }],
+        });
+        let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("hexcal frame uniforms"),
+            size: std::mem::size_of::<FrameUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let frame_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("hexcal frame"),
+            layout: &frame_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniforms.as_entire_binding(),
+            }],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("hexcal 3d"),
+            bind_group_layouts: &[Some(&frame_layout)],
+            immediate_size: 0,
+        });
+
+        let depth = Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: wgpu::StencilState::default(),
+            bias: wgpu::DepthBiasState::default(),
+        });
+        let multisample = wgpu::MultisampleState {
+            count: MSAA_SAMPLES,
+            mask: !0,
+            alpha_to_coverage_enabled: false,
+        };
+        let color_target = [Some(wgpu::ColorTargetState {
+            format: COLOR_FORMAT,
+            blend: Some(wgpu::BlendState::ALPHA_BLENDING),
+            write_mask: wgpu::ColorWrites::ALL,
+        })];
+
+        let mesh_module = shader(device, "mesh.wgsl");
+        let mesh_buffers = [
+            Some(wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<Vertex>() as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
+            }),
+            Some(wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<Instance>() as u64,
+                step_mode: wgpu::VertexStepMode::Instance,
+                attributes: &wgpu::vertex_attr_array![
+                    2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4
+                ],
+            }),
+        ];
+        let mesh_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("hexcal meshes"),
+            layout: Some(&layout),
+            vertex: wgpu::VertexState {
+                module: &mesh_module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &mesh_buffers,
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: depth.clone(),
+            multisample,
+            fragment: Some(wgpu::FragmentState {
+                module: &mesh_module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &color_target,
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+
+        let translucent_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("hexcal translucent meshes"),
+            layout: Some(&layout),
+            vertex: wgpu::VertexState {
+                module: &mesh_module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &mesh_buffers,
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: depth.clone().map(|d| wgpu::DepthStencilState {
+                depth_write_enabled: Some(false),
+                ..d
+            }),
+            multisample,
+            fragment: Some(wgpu::FragmentState {
+                module: &mesh_module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &color_target,
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+
+        let line_module = shader(device, "line.wgsl");
+        let line_buffers = [Some(wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<LineVertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &wgpu::vertex_attr_array![0 => Float32x4, 1 => Float32x4],
+        })];
+        let line_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("hexcal lines"),
+            layout: Some(&layout),
+            vertex: wgpu::VertexState {
+                module: &line_module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &line_buffers,
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::LineList,
+                ..Default::default()
+            },
+            depth_stencil: depth,
+            multisample,
+            fragment: Some(wgpu::FragmentState {
+                module: &line_module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &color_target,
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+
+        let blit_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("hexcal blit"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
+        let blit_pipeline = output_format.map(|format| {
+            let module = shader(device, "blit.wgsl");
+            let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("hexcal blit"),
+                bind_group_layouts: &[Some(&blit_layout)],
+                immediate_size: 0,
+            });
+            let entry = if format.is_srgb() {
+                "fs_to_srgb_target"
+            } else {
+                "fs_to_linear_target"
+            };
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("hexcal blit"),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[],
+                },
+                primitive: wgpu::PrimitiveState::default(),
+                depth_stencil: None,
+                multisample: wgpu::MultisampleState::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some(entry),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        });
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("hexcal blit"),
+            mag_filter: wgpu::FilterMode::Nearest,
+            min_filter: wgpu::FilterMode::Nearest,
+            ..Default::default()
+        });
+
+        let meshes = Shape::ALL
+            .iter()
+            .map(|&shape| {
+                let data = mesh_for(shape);
+                let mesh = GpuMesh {
+                    vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("hexcal mesh vertices"),
+                        contents: bytemuck::cast_slice(&data.vertices),
+                        usage: wgpu::BufferUsages::VERTEX,
+                    }),
+                    indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("hexcal mesh indices"),
+                        contents: bytemuck::cast_slice(&data.indices),
+                        usage: wgpu::BufferUsages::INDEX,
+                    }),
+                    index_count: data.indices.len() as u32,
+                };
+                (shape, mesh)
+            })
+            .collect();
+
+        Self {
+            mesh_pipeline,
+            translucent_pipeline,
+            line_pipeline,
+            blit_pipeline,
+            blit_layout,
+            sampler,
+            uniforms,
+            frame_bind_group,
+            meshes,
+            instances: GrowBuffer::new(device, "hexcal instances", wgpu::BufferUsages::VERTEX),
+            lines: GrowBuffer::new(device, "hexcal lines", wgpu::BufferUsages::VERTEX),
+            targets: None,
+            batches: Batches::default(),
+        }
+    }
+
+    fn ensure_targets(&mut self, device: &wgpu::Device, size: [u32; 2]) {
+        let size = [size[0].clamp(1, 8192), size[1].clamp(1, 8192)];
+        if self.targets.as_ref().is_some_and(|t| t.size == size) {
+            return;
+        }
+        let extent = wgpu::Extent3d {
+            width: size[0],
+            height: size[1],
+            depth_or_array_layers: 1,
+        };
+        let texture = |label, format, samples, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: extent,
+                mip_level_count: 1,
+                sample_count: samples,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let msaa = texture(
+            "hexcal msaa colour",
+            COLOR_FORMAT,
+            MSAA_SAMPLES,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        );
+        let depth = texture(
+            "hexcal depth",
+            DEPTH_FORMAT,
+            MSAA_SAMPLES,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        );
+        let resolved = texture(
+            "hexcal resolved colour",
+            COLOR_FORMAT,
+            1,
+            wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC,
+        );
+        let resolved_view = resolved.create_view(&Default::default());
+        let blit_bind_group = self.blit_pipeline.as_ref().map(|_| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("hexcal blit"),
+                layout: &self.blit_layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: wgpu::BindingResource::TextureView(&resolved_view),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::Sampler(&self.sampler),
+                    },
+                ],
+            })
+        });
+        self.targets = Some(Targets {
+            size,
+            msaa: msaa.create_view(&Default::default()),
+            depth: depth.create_view(&Default::default()),
+            resolved,
+            resolved_view,
+            blit_bind_group,
+        });
+    }
+
+    /// Uploads `scene` and records its drawing into the offscreen target of `size` pixels.
+    pub fn render(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &Scene,
+        size: [u32; 2],
+    ) {
+        self.ensure_targets(device, size);
+        let uniforms = FrameUniforms {
+            clip_from_world: scene.clip_from_world.to_cols_array_2d(),
+            eye_position: scene.eye_position.extend(1.0).to_array(),
+            light_direction: scene.light_direction.extend(0.0).to_array(),
+        };
+        queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&uniforms));
+
+        // One buffer for every shape's instances, each shape a contiguous range.
+        let mut all: Vec<Instance> = Vec::with_capacity(scene.instance_count());
+        let mut shapes = Vec::new();
+        for shape in Shape::ALL {
+            let list = scene.instances(shape);
+            if !list.is_empty() {
+                let start = all.len() as u32;
+                all.extend_from_slice(list);
+                shapes.push((shape, start, all.len() as u32));
+            }
+        }
+        let translucent = (!scene.translucent_cylinders.is_empty()).then(|| {
+            let start = all.len() as u32;
+            all.extend_from_slice(&scene.translucent_cylinders);
+            (start, all.len() as u32)
+        });
+        self.instances
+            .write(device, queue, bytemuck::cast_slice(&all));
+        self.lines
+            .write(device, queue, bytemuck::cast_slice(&scene.lines));
+        self.batches = Batches {
+            shapes,
+            translucent,
+            line_vertices: scene.lines.len() as u32,
+            background: scene.background,
+        };
+
+        let Some(t) = &self.targets else { return };
+        let [r, g, b, a] = self.batches.background.map(f64::from);
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("hexcal 3d"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &t.msaa,
+                depth_slice: None,
+                resolve_target: Some(&t.resolved_view),
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a }),
+                    store: wgpu::StoreOp::Discard,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &t.depth,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, &self.frame_bind_group, &[]);
+        if self.batches.line_vertices > 0 {
+            pass.set_pipeline(&self.line_pipeline);
+            pass.set_vertex_buffer(0, self.lines.buffer.slice(..));
+            pass.draw(0..self.batches.line_vertices, 0..1);
+        }
+        pass.set_pipeline(&self.mesh_pipeline);
+        pass.set_vertex_buffer(1, self.instances.buffer.slice(..));
+        for &(shape, start, end) in &self.batches.shapes {
+            if let Some(mesh) = self.meshes.get(&shape) {
+                pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+                pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+                pass.draw_indexed(0..mesh.index_count, 0, start..end);
+            }
+        }
+        if let (Some((start, end)), Some(mesh)) =
+            (self.batches.translucent, self.meshes.get(&Shape::Cylinder))
+        {
+            pass.set_pipeline(&self.translucent_pipeline);
+            pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+            pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..mesh.index_count, 0, start..end);
+        }
+    }
+
+    /// Draws the last rendered image over the current viewport of `pass` (the window's).
+    pub fn blit(&self, pass: &mut wgpu::RenderPass<'_>) {
+        let (Some(pipeline), Some(bind_group)) = (
+            &self.blit_pipeline,
+            self.targets
+                .as_ref()
+                .and_then(|t| t.blit_bind_group.as_ref()),
+        ) else {
+            return;
+        };
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(0, bind_group, &[]);
+        pass.draw(0..3, 0..1);
+    }
+
+    /// The resolved texture of the last frame, for reading back.
+    pub fn resolved_texture(&self) -> Option<&wgpu::Texture> {
+        self.targets.as_ref().map(|t| &t.resolved)
+    }
+
+    /// Number of instanced draw calls the last frame issued (one per non-empty shape).
+    pub fn draw_calls(&self) -> usize {
+        self.batches.shapes.len()
+            + usize::from(self.batches.translucent.is_some())
+            + usize::from(self.batches.line_vertices > 0)
+    }
+}

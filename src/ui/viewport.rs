@@ -1,0 +1,356 @@
+//! The 3D view inside egui: camera input, picking, overlays, and the one bridge to the
+//! renderer, an `egui_wgpu::CallbackTrait` whose [`Renderer`] lives in egui-wgpu's
+//! `callback_resources`, created once at start-up (egui's `custom3d_wgpu` pattern).
+
+use eframe::egui;
+use eframe::egui_wgpu;
+use glam::{Vec2, Vec3};
+
+use crate::render::camera::ViewPreset;
+use crate::render::{Renderer, Scene};
+
+use super::scene::{ErrorShow, GRID_MM, SceneInput, build_scene, error_color, scene_bounds, v3};
+use super::workbench::Workbench;
+
+/// Registers the renderer in egui-wgpu's callback resources. Call once at start-up.
+pub fn install_renderer(render_state: &egui_wgpu::RenderState) {
+    let renderer = Renderer::new(&render_state.device, Some(render_state.target_format));
+    render_state
+        .renderer
+        .write()
+        .callback_resources
+        .insert(renderer);
+}
+
+/// One frame's drawing request: plain data, uploaded in `prepare`, drawn in `paint`.
+struct ViewCallback {
+    scene: Scene,
+    size_px: [u32; 2],
+}
+
+impl egui_wgpu::CallbackTrait for ViewCallback {
+    fn prepare(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        _screen: &egui_wgpu::ScreenDescriptor,
+        encoder: &mut wgpu::CommandEncoder,
+        resources: &mut egui_wgpu::CallbackResources,
+    ) -> Vec<wgpu::CommandBuffer> {
+        if let Some(renderer) = resources.get_mut::<Renderer>() {
+            renderer.render(device, queue, encoder, &self.scene, self.size_px);
+        }
+        Vec::new()
+    }
+
+    fn paint(
+        &self,
+        _info: egui::PaintCallbackInfo,
+        pass: &mut wgpu::RenderPass<'static>,
+        resources: &egui_wgpu::CallbackResources,
+    ) {
+        if let Some(renderer) = resources.get::<Renderer>() {
+            renderer.blit(pass);
+        }
+    }
+}
+
+/// Shows the 3D view in the remaining space of `ui`. `gpu` says whether a wgpu renderer
+/// is installed (it is not in UI tests).
+pub fn show(ui: &mut egui::Ui, wb: &mut Workbench, gpu: bool) {
+    let rect = ui.available_rect_before_wrap();
+    let response = ui.allocate_rect(rect, egui::Sense::click_and_drag());
+    let aspect = rect.width() / rect.height().max(1.0);
+    let overlay = wb.overlay();
+
+    if wb.fit_requested {
+        let (c, r) = scene_bounds(wb.jog_robot(), &wb.jog.pose, &overlay);
+        wb.camera.fit(c, r, aspect);
+        wb.fit_requested = false;
+    }
+    handle_camera_input(ui, &response, rect, wb, aspect, &overlay);
+
+    let largest = overlay
+        .iter()
+        .flat_map(|o| {
+            let m = o.measured.position;
+            let d = |p: &Option<crate::model::Pose>| p.map(|p| (m - p.position).norm());
+            let before = if wb.show != ErrorShow::After {
+                d(&o.before)
+            } else {
+                None
+            };
+            let after = if wb.show != ErrorShow::Before {
+                d(&o.after)
+            } else {
+                None
+            };
+            [before, after]
+        })
+        .flatten()
+        .fold(0.0f64, f64::max);
+    let scale_max_mm = nice_ceiling(largest.max(1e-6)) as f32;
+
+    let ghost = wb.ghost();
+    let input = SceneInput {
+        robot: wb.jog_robot(),
+        pose: wb.jog.pose,
+        ghost,
+        overlay: &overlay,
+        show: wb.show,
+        magnification: wb.magnification,
+        scale_max_mm,
+        selected: wb.selected,
+        hovered: wb.hovered,
+        camera: &wb.camera,
+        aspect,
+    };
+    let scene = build_scene(&input);
+    let ppp = ui.ctx().pixels_per_point();
+    let size_px = [
+        (rect.width() * ppp).round().max(1.0) as u32,
+        (rect.height() * ppp).round().max(1.0) as u32,
+    ];
+    if gpu {
+        ui.painter().add(egui_wgpu::Callback::new_paint_callback(
+            rect,
+            ViewCallback { scene, size_px },
+        ));
+    } else {
+        ui.painter()
+            .rect_filled(rect, 0.0, egui::Color32::from_rgb(30, 33, 38));
+        ui.painter().text(
+            rect.center(),
+            egui::Align2::CENTER_CENTER,
+            "3D view needs the wgpu renderer",
+            egui::FontId::proportional(14.0),
+            egui::Color32::GRAY,
+        );
+    }
+    draw_overlays(ui, rect, wb, !overlay.is_empty(), scale_max_mm);
+}
+
+/// 1, 2 or 5 times a power of ten, at least `x`.
+pub fn nice_ceiling(x: f64) -> f64 {
+    let p = 10f64.powf(x.log10().floor());
+    for m in [1.0, 2.0, 5.0, 10.0] {
+        if m * p >= x * 0.999_999 {
+            return m * p;
+        }
+    }
+    10.0 * p
+}
+
+fn to_ndc(rect: egui::Rect, pos: egui::Pos2) -> Vec2 {
+    Vec2::new(
+        (pos.x - rect.left()) / rect.width() * 2.0 - 1.0,
+        1.0 - (pos.y - rect.top()) / rect.height() * 2.0,
+    )
+}
+
+fn to_screen(rect: egui::Rect, ndc: Vec3) -> egui::Pos2 {
+    egui::pos2(
+        rect.left() + (ndc.x + 1.0) * 0.5 * rect.width(),
+        rect.top() + (1.0 - ndc.y) * 0.5 * rect.height(),
+    )
+}
+
+/// Index of the measured pose drawn nearest `pos`, within 14 points.
+fn pick(
+    rect: egui::Rect,
+    pos: egui::Pos2,
+    wb: &Workbench,
+    aspect: f32,
+    overlay: &[super::scene::OverlayPose],
+) -> Option<usize> {
+    let m = wb.camera.clip_from_world(aspect);
+    overlay
+        .iter()
+        .enumerate()
+        .filter_map(|(j, o)| {
+            let p = m.project_point3(v3(&o.measured.position));
+            (p.z > 0.0 && p.z < 1.0).then(|| (j, to_screen(rect, p).distance(pos)))
+        })
+        .filter(|(_, d)| *d < 14.0)
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(j, _)| j)
+}
+
+/// World point under the cursor: the nearest measured pose or joint near the ray, else
+/// the ray's crossing of the ground plane, else a point at the target's distance.
+fn point_under(
+    rect: egui::Rect,
+    pos: egui::Pos2,
+    wb: &Workbench,
+    aspect: f32,
+    overlay: &[super::scene::OverlayPose],
+) -> Vec3 {
+    let (o, d) = wb.camera.ray(to_ndc(rect, pos), aspect);
+    if let Some(j) = pick(rect, pos, wb, aspect, overlay) {
+        return v3(&overlay[j].measured.position);
+    }
+    if d.z.abs() > 1e-6 {
+        let t = -o.z / d.z;
+        if t > 0.0 && t < wb.camera.distance * 10.0 {
+            return o + d * t;
+        }
+    }
+    o + d * wb.camera.distance
+}
+
+fn handle_camera_input(
+    ui: &mut egui::Ui,
+    response: &egui::Response,
+    rect: egui::Rect,
+    wb: &mut Workbench,
+    aspect: f32,
+    overlay: &[super::scene::OverlayPose],
+) {
+    if response.dragged_by(egui::PointerButton::Primary) {
+        let d = response.drag_delta();
+        wb.camera.orbit(Vec2::new(d.x, d.y) * 0.008);
+    }
+    if response.dragged_by(egui::PointerButton::Secondary)
+        || response.dragged_by(egui::PointerButton::Middle)
+    {
+        let d = response.drag_delta();
+        wb.camera.pan(Vec2::new(d.x, d.y), rect.height());
+    }
+    if let Some(pos) = response.hover_pos() {
+        let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+        if scroll != 0.0 {
+            let toward = point_under(rect, pos, wb, aspect, overlay);
+            wb.camera
+                .zoom_toward((-scroll * 0.0025).exp(), Some(toward));
+        }
+        wb.hovered = pick(rect, pos, wb, aspect, overlay);
+    } else {
+        wb.hovered = None;
+    }
+    if response.double_clicked() {
+        if let Some(pos) = response.interact_pointer_pos() {
+            let p = point_under(rect, pos, wb, aspect, overlay);
+            wb.camera.target = p.to_array();
+        }
+    } else if response.clicked()
+        && let Some(pos) = response.interact_pointer_pos()
+    {
+        let j = pick(rect, pos, wb, aspect, overlay);
+        if j.is_some() {
+            wb.select_pose(j);
+        }
+    }
+}
+
+fn draw_overlays(
+    ui: &mut egui::Ui,
+    rect: egui::Rect,
+    wb: &mut Workbench,
+    has_overlay: bool,
+    scale_max_mm: f32,
+) {
+    let painter = ui.painter_at(rect);
+    let text = egui::Color32::from_rgb(220, 222, 226);
+    let font = egui::FontId::proportional(13.0);
+
+    // View buttons, top left.
+    let mut child = ui.new_child(
+        egui::UiBuilder::new()
+            .max_rect(rect.shrink(8.0))
+            .layout(egui::Layout::left_to_right(egui::Align::Min)),
+    );
+    for (label, preset, tip) in [
+        ("Iso", ViewPreset::Iso, "Isometric view"),
+        ("Top", ViewPreset::Top, "Look down the z axis"),
+        ("Front", ViewPreset::Front, "Look along +y"),
+        ("Side", ViewPreset::Side, "Look along −x"),
+    ] {
+        if child.button(label).on_hover_text(tip).clicked() {
+            wb.camera.preset(preset);
+        }
+    }
+    if child
+        .button("Fit")
+        .on_hover_text("Fit the view to the scene (F)")
+        .clicked()
+    {
+        wb.fit_requested = true;
+    }
+
+    // Grid scale, bottom left.
+    painter.text(
+        rect.left_bottom() + egui::vec2(10.0, -10.0),
+        egui::Align2::LEFT_BOTTOM,
+        format!(
+            "grid {GRID_MM:.0} mm (major {:.0} mm) · drag: orbit · right drag: pan · wheel: zoom · double-click: focus",
+            GRID_MM * 5.0
+        ),
+        font.clone(),
+        egui::Color32::from_gray(160),
+    );
+
+    if !has_overlay {
+        return;
+    }
+    // Error colour legend, top right.
+    let w = 200.0;
+    let bar = egui::Rect::from_min_size(
+        egui::pos2(rect.right() - w - 16.0, rect.top() + 34.0),
+        egui::vec2(w, 12.0),
+    );
+    painter.text(
+        bar.left_top() - egui::vec2(0.0, 4.0),
+        egui::Align2::LEFT_BOTTOM,
+        format!(
+            "position error (µm), arrows ×{}",
+            format_magnification(wb.magnification)
+        ),
+        font.clone(),
+        text,
+    );
+    let steps = 40;
+    for i in 0..steps {
+        let t0 = i as f32 / steps as f32;
+        let c = error_color(t0);
+        let srgb = linear_to_color32(c);
+        let r = egui::Rect::from_min_max(
+            egui::pos2(bar.left() + t0 * w, bar.top()),
+            egui::pos2(
+                bar.left() + (i + 1) as f32 / steps as f32 * w + 0.5,
+                bar.bottom(),
+            ),
+        );
+        painter.rect_filled(r, 0.0, srgb);
+    }
+    for t in [0.0f32, 0.5, 1.0] {
+        painter.text(
+            egui::pos2(bar.left() + t * w, bar.bottom() + 3.0),
+            egui::Align2::CENTER_TOP,
+            format!("{:.1}", scale_max_mm * t * 1000.0),
+            font.clone(),
+            text,
+        );
+    }
+}
+
+pub fn format_magnification(m: f32) -> String {
+    if m >= 10.0 {
+        format!("{m:.0}")
+    } else {
+        format!("{m:.1}")
+    }
+}
+
+/// egui colour from the scene's linear RGBA.
+pub fn linear_to_color32(c: [f32; 4]) -> egui::Color32 {
+    let enc = |x: f32| {
+        let x = x.clamp(0.0, 1.0);
+        let s = if x <= 0.003_130_8 {
+            x * 12.92
+        } else {
+            1.055 * x.powf(1.0 / 2.4) - 0.055
+        };
+        (s * 255.0).round() as u8
+    };
+    egui::Color32::from_rgb(enc(c[0]), enc(c[1]), enc(c[2]))
+}
