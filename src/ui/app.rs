@@ -66,6 +66,7 @@ enum Purpose {
 struct Bench {
     frames: usize,
     baseline: bool,
+    done: bool,
     last: Option<Instant>,
     times_ms: Vec<f64>,
 }
@@ -133,6 +134,7 @@ impl HexcalApp {
         let bench = launch.bench_frames.map(|frames| Bench {
             frames,
             baseline: launch.bench_baseline,
+            done: false,
             last: None,
             times_ms: Vec::with_capacity(frames),
         });
@@ -599,7 +601,8 @@ impl HexcalApp {
         self.wb.camera.orbit(glam::Vec2::new(0.01, 0.0));
         // The first frames include start-up work; time the rest.
         let warmup = 5;
-        if b.times_ms.len() >= b.frames + warmup {
+        if !b.done && b.times_ms.len() >= b.frames + warmup {
+            b.done = true;
             let mut t: Vec<f64> = b.times_ms[warmup..].to_vec();
             t.sort_by(f64::total_cmp);
             let median = t[t.len() / 2];
