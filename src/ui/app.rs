@@ -54,6 +54,7 @@ struct Dialog {
 enum Purpose {
     OpenRobot,
     ImportMeasurements,
+    ImportValidation,
     SaveCalibrated,
     ExportJson,
     ExportLegsTargets,
@@ -195,6 +196,10 @@ impl HexcalApp {
                     .set_title("Import measurements")
                     .add_filter("Measurement CSV", &csv)
                     .pick_file(),
+                Purpose::ImportValidation => d
+                    .set_title("Import validation set")
+                    .add_filter("Measurement CSV", &csv)
+                    .pick_file(),
                 Purpose::SaveCalibrated => d
                     .set_title("Save calibrated robot")
                     .set_file_name("calibrated.toml")
@@ -246,6 +251,7 @@ impl HexcalApp {
         let result = match purpose {
             Purpose::OpenRobot => self.wb.open_robot(&path),
             Purpose::ImportMeasurements => self.wb.import_measurements(&path),
+            Purpose::ImportValidation => self.wb.import_validation(&path),
             Purpose::SaveCalibrated => self.wb.save_calibrated(&path),
             Purpose::ExportJson => self.wb.export_json(&path),
             Purpose::ExportLegsTargets => {
@@ -286,6 +292,7 @@ impl HexcalApp {
         match r {
             Request::OpenRobot => self.open_dialog(Purpose::OpenRobot),
             Request::ImportMeasurements => self.open_dialog(Purpose::ImportMeasurements),
+            Request::ImportValidation => self.open_dialog(Purpose::ImportValidation),
             Request::SaveCalibrated => self.open_dialog(Purpose::SaveCalibrated),
             Request::ExportJson => self.open_dialog(Purpose::ExportJson),
             Request::ExportLegs => self.open_dialog(Purpose::ExportLegsTargets),
@@ -357,6 +364,9 @@ impl HexcalApp {
                 }
                 if item(ui, "Import measurements…", Some(&sc::IMPORT)) {
                     requests.push(Request::ImportMeasurements);
+                }
+                if item(ui, "Import validation set…", None) {
+                    requests.push(Request::ImportValidation);
                 }
                 ui.separator();
                 let has = self.wb.result.is_some();

@@ -17,6 +17,7 @@ use super::workbench::{JOG_STEPS, JogMode, JogModel, Workbench};
 pub enum Request {
     OpenRobot,
     ImportMeasurements,
+    ImportValidation,
     SaveCalibrated,
     ExportJson,
     ExportLegs,
@@ -259,6 +260,21 @@ pub fn data(
     if shortcut_button(ui, "Import measurements…", Some(&sc::IMPORT)).clicked() {
         requests.push(Request::ImportMeasurements);
     }
+    match &wb.validation {
+        Some(v) => ui.label(format!(
+            "validation: {} poses from {}",
+            v.data.len(),
+            v.name
+        )),
+        None => ui.label("validation: none"),
+    };
+    if ui
+        .button("Import validation set…")
+        .on_hover_text("Poses evaluated before and after calibration but not used to identify")
+        .clicked()
+    {
+        requests.push(Request::ImportValidation);
+    }
     ui.small("or drop a .toml robot or .csv measurement file on the window");
     ui.separator();
     ui.label(egui::RichText::new("Export").strong());
@@ -459,7 +475,7 @@ pub fn identify(ui: &mut egui::Ui, wb: &mut Workbench, requests: &mut Vec<Reques
         id.iterations,
         r.elapsed_ms
     ));
-    results_table(ui, r);
+    results_table(ui, r, wb.validation.as_ref());
     ui.label(format!(
         "rank {}/{PARAMETERS}, condition number {:.3e}, variance factor {:.3}",
         id.rank, id.condition_number, id.variance_factor
@@ -492,9 +508,18 @@ fn error_display(ui: &mut egui::Ui, wb: &mut Workbench) {
     });
 }
 
-pub fn results_table(ui: &mut egui::Ui, r: &super::workbench::IdentifyResult) {
+pub fn results_table(
+    ui: &mut egui::Ui,
+    r: &super::workbench::IdentifyResult,
+    validation: Option<&super::workbench::MeasurementSet>,
+) {
     let b = calib::summarize(&r.before);
     let a = calib::summarize(&r.after);
+    let mut rows = vec![("before", b), ("after", a)];
+    if let (Some(v), Some(va)) = (validation, &r.validation_after) {
+        rows.push(("validation before", calib::summarize(&v.before)));
+        rows.push(("validation after", calib::summarize(va)));
+    }
     egui::Grid::new("results")
         .striped(true)
         .num_columns(5)
@@ -505,7 +530,7 @@ pub fn results_table(ui: &mut egui::Ui, r: &super::workbench::IdentifyResult) {
             ui.strong("max angle (mrad)");
             ui.strong("rms angle (mrad)");
             ui.end_row();
-            for (name, s) in [("before", b), ("after", a)] {
+            for (name, s) in rows {
                 ui.label(name);
                 ui.monospace(um(s.max_position_mm));
                 ui.monospace(um(s.rms_position_mm));

@@ -122,22 +122,22 @@ pub fn robot_size(robot: &Robot) -> f32 {
     (robot.base_radius() * 2.0).max(1.0) as f32
 }
 
-/// Magnification that makes the largest error about a sixth of the robot, rounded to
-/// 1, 2 or 5 times a power of ten.
+/// Magnification that makes the largest error about a sixth of the robot, rounded to the
+/// nearest 1, 2 or 5 times a power of ten.
 pub fn default_magnification(robot: &Robot, largest_error_mm: f64) -> f32 {
     if largest_error_mm <= 0.0 || !largest_error_mm.is_finite() {
         return 100.0;
     }
     let raw = f64::from(robot_size(robot)) / 6.0 / largest_error_mm;
+    // The 1-2-5 value nearest on a log scale.
     let p = 10f64.powf(raw.log10().floor());
-    let m = raw / p;
-    let nice = if m >= 5.0 {
-        5.0
-    } else if m >= 2.0 {
-        2.0
-    } else {
-        1.0
-    };
+    let nice = [1.0, 2.0, 5.0, 10.0]
+        .into_iter()
+        .min_by(|a, b| {
+            let d = |m: f64| ((m * p) / raw).ln().abs();
+            d(*a).total_cmp(&d(*b))
+        })
+        .unwrap_or(1.0);
     (nice * p).clamp(1.0, 10_000.0) as f32
 }
 
@@ -289,4 +289,83 @@ pub fn scene_bounds(robot: &Robot, pose: &Pose, overlay: &[OverlayPose]) -> (Vec
         .map(|p| (*p - center).length())
         .fold(0.0, f32::max);
     (center, radius + 10.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sspm() -> Robot {
+        crate::io::parse_robot(
+            super::super::workbench::DEMO_ROBOT,
+            std::path::Path::new("sspm.toml"),
+        )
+        .unwrap()
+        .robot
+    }
+
+    #[test]
+    fn magnification_makes_the_largest_arrow_about_a_sixth_of_the_robot() {
+        let r = sspm();
+        for err in [0.002, 0.007, 0.2, 0.35, 3.0] {
+            let m = default_magnification(&r, err);
+            let arrow = f64::from(m) * err;
+            let sixth = f64::from(robot_size(&r)) / 6.0;
+            assert!(
+                (arrow / sixth) > 0.45 && (arrow / sixth) < 2.2,
+                "error {err} mm: ×{m} gives {arrow:.1} mm against {sixth:.1} mm"
+            );
+        }
+        assert_eq!(default_magnification(&r, 0.35), 50.0);
+        // The control stops at ×10 000.
+        assert_eq!(default_magnification(&r, 1e-5), 10_000.0);
+    }
+
+    #[test]
+    fn legs_at_or_beyond_a_limit_take_the_warning_colour() {
+        let [r, g, b] = WARNING_SRGB;
+        let warn = srgb(r, g, b, 1.0);
+        assert_eq!(leg_color(1.0), warn);
+        assert_eq!(leg_color(1.2), warn);
+        assert_eq!(leg_color(0.0), warn);
+        assert_eq!(leg_color(-0.1), warn);
+        assert_ne!(leg_color(0.5), warn);
+        assert_ne!(leg_color(0.97), warn);
+    }
+
+    #[test]
+    fn the_scene_has_the_robot_and_an_arrow_per_error() {
+        let r = sspm();
+        let cam = OrbitCamera::default();
+        let measured = Pose::new(1.0, 2.0, 101.0, 0.0, 0.0, 0.0);
+        let mut before = measured;
+        before.position.x -= 0.2;
+        let overlay = [OverlayPose {
+            measured,
+            before: Some(before),
+            after: None,
+        }];
+        let input = SceneInput {
+            robot: &r,
+            pose: r.home,
+            ghost: None,
+            overlay: &overlay,
+            show: ErrorShow::Both,
+            magnification: 100.0,
+            scale_max_mm: 0.5,
+            selected: None,
+            hovered: None,
+            camera: &cam,
+            aspect: 1.5,
+        };
+        let s = build_scene(&input);
+        // 12 joints + the predicted position's marker; 6 legs + base plate + arrow shafts.
+        assert_eq!(s.spheres.len(), 13);
+        // Base triad (3) and platform triad (3) shafts, 6 legs, base plate, one error shaft.
+        assert_eq!(s.cylinders.len(), 3 + 3 + 6 + 1 + 1);
+        assert_eq!(s.translucent_cylinders.len(), 1, "the platform plate");
+        // The error arrow starts 100 × 0.2 mm = 20 mm before the measured point.
+        let start = s.spheres.last().unwrap().translation();
+        assert!((start - Vec3::new(1.0 - 20.0, 2.0, 101.0)).length() < 1e-3);
+    }
 }

@@ -289,6 +289,39 @@ fn draw_overlays(
         egui::Color32::from_gray(160),
     );
 
+    // The hovered or selected pose's numbers, bottom right.
+    if let (Some(j), Some(m)) = (wb.hovered.or(wb.selected), &wb.measurements)
+        && let Some(before) = m.before.get(j)
+    {
+        let mut lines = vec![
+            format!("pose {}", before.id),
+            format!(
+                "before: {:.2} µm, {:.4} mrad",
+                before.position_mm * 1e3,
+                before.angle_rad * 1e3
+            ),
+        ];
+        if let Some(a) = wb.result.as_ref().and_then(|r| r.after.get(j)) {
+            lines.push(format!(
+                "after: {:.2} µm, {:.4} mrad",
+                a.position_mm * 1e3,
+                a.angle_rad * 1e3
+            ));
+        }
+        let p = m.data[j].measured.position;
+        lines.push(format!(
+            "measured at x {:.3}, y {:.3}, z {:.3} mm",
+            p.x, p.y, p.z
+        ));
+        painter.text(
+            rect.right_bottom() + egui::vec2(-12.0, -12.0),
+            egui::Align2::RIGHT_BOTTOM,
+            lines.join("\n"),
+            font.clone(),
+            text,
+        );
+    }
+
     if !has_overlay {
         return;
     }

@@ -21,6 +21,8 @@ use super::scene::{ErrorShow, OverlayPose, default_magnification};
 pub const DEMO_ROBOT: &str = include_str!("../../assets/robots/sspm.toml");
 pub const DEMO_MEASUREMENTS: &str =
     include_str!("../../assets/datasets/sspm-demo/measurements.csv");
+pub const DEMO_VALIDATION: &str = include_str!("../../assets/datasets/sspm-demo/validation.csv");
+pub const DEMO_VALIDATION_NAME: &str = "assets/datasets/sspm-demo/validation.csv (built in)";
 pub const DEMO_ROBOT_NAME: &str = "assets/robots/sspm.toml (built in)";
 pub const DEMO_MEASUREMENTS_NAME: &str = "assets/datasets/sspm-demo/measurements.csv (built in)";
 
@@ -82,6 +84,8 @@ pub struct IdentifyResult {
     pub identification: Identification,
     pub before: Vec<PoseError>,
     pub after: Vec<PoseError>,
+    /// Errors of the calibrated model on the validation set, when one is loaded.
+    pub validation_after: Option<Vec<PoseError>>,
     pub elapsed_ms: f64,
 }
 
@@ -120,6 +124,8 @@ pub struct Workbench {
     pub robot_name: String,
     pub robot_text: String,
     pub measurements: Option<MeasurementSet>,
+    /// Poses measured for checking only: evaluated before and after, never identified on.
+    pub validation: Option<MeasurementSet>,
     pub result: Option<IdentifyResult>,
     pub job: Option<IdentifyJob>,
     pub method: Method,
@@ -147,6 +153,12 @@ impl Workbench {
         ) {
             wb.notify_error(e);
         }
+        if let Err(e) = wb.import_validation_text(
+            DEMO_VALIDATION.to_string(),
+            DEMO_VALIDATION_NAME.to_string(),
+        ) {
+            wb.notify_error(e);
+        }
         wb
     }
 
@@ -158,6 +170,7 @@ impl Workbench {
             robot_name: name,
             robot_text: text,
             measurements: None,
+            validation: None,
             result: None,
             job: None,
             method: Method::FkLoop,
@@ -242,13 +255,16 @@ impl Workbench {
     pub fn load_robot_text(&mut self, text: String, name: String) -> Result<(), String> {
         let doc = io::parse_robot(&text, Path::new(&name)).map_err(|e| e.to_string())?;
         // Measurements given as cmd_* poses depend on the nominal robot: re-read them.
-        let remeasured = match &self.measurements {
-            Some(m) => Some(
-                Self::parse_measurement_set(&doc.robot, m.text.clone(), m.name.clone())
-                    .map_err(|e| format!("{e} (with the new robot {name})"))?,
-            ),
-            None => None,
+        let reread = |set: &Option<MeasurementSet>| -> Result<Option<MeasurementSet>, String> {
+            match set {
+                Some(m) => Self::parse_measurement_set(&doc.robot, m.text.clone(), m.name.clone())
+                    .map(Some)
+                    .map_err(|e| format!("{e} (with the new robot {name})")),
+                None => Ok(None),
+            }
         };
+        let remeasured = reread(&self.measurements)?;
+        let revalidated = reread(&self.validation)?;
         eprintln!("loaded robot '{}' from {name}", doc.robot.name);
         let camera = self.camera;
         let show = self.show;
@@ -268,6 +284,7 @@ impl Workbench {
         if let Some(m) = remeasured {
             self.set_measurements(m);
         }
+        self.validation = revalidated;
         self.notify(format!(
             "Loaded robot '{}' from {name}",
             self.nominal.robot.name
@@ -312,6 +329,32 @@ impl Workbench {
         for w in warnings {
             self.notify_error(w);
         }
+        Ok(())
+    }
+
+    /// Imports a validation set (same format); on failure nothing changes.
+    pub fn import_validation(&mut self, path: &Path) -> Result<(), String> {
+        let text = io::read_text(path, "a measurement CSV").map_err(|e| e.to_string())?;
+        self.import_validation_text(text, path.display().to_string())
+    }
+
+    pub fn import_validation_text(&mut self, text: String, name: String) -> Result<(), String> {
+        let set = Self::parse_measurement_set(&self.nominal.robot, text, name)?;
+        eprintln!(
+            "imported {} validation poses from {}",
+            set.data.len(),
+            set.name
+        );
+        let note = format!(
+            "Imported {} validation poses from {}",
+            set.data.len(),
+            set.name
+        );
+        if let Some(r) = &mut self.result {
+            r.validation_after = calib::pose_errors(&r.identification.robot, &set.data).ok();
+        }
+        self.validation = Some(set);
+        self.notify(note);
         Ok(())
     }
 
@@ -371,6 +414,7 @@ impl Workbench {
         let robot = self.nominal.robot.clone();
         let data = m.data.clone();
         let before = m.before.clone();
+        let validation = self.validation.as_ref().map(|v| v.data.clone());
         let options = IdentifyOptions {
             method: self.method,
             ..Default::default()
@@ -396,10 +440,18 @@ impl Workbench {
             .and_then(|identification| {
                 let after =
                     calib::pose_errors(&identification.robot, &data).map_err(|e| e.to_string())?;
+                let validation_after = match &validation {
+                    Some(v) => Some(
+                        calib::pose_errors(&identification.robot, v)
+                            .map_err(|e| format!("validation set: {e}"))?,
+                    ),
+                    None => None,
+                };
                 Ok(IdentifyResult {
                     identification,
                     before,
                     after,
+                    validation_after,
                     elapsed_ms: started.elapsed().as_secs_f64() * 1e3,
                 })
             });
@@ -595,7 +647,13 @@ impl Workbench {
                 before: &r.before,
                 after: &r.after,
             },
-            None,
+            match (&self.validation, &r.validation_after) {
+                (Some(v), Some(a)) => Some(io::report::ErrorsBeforeAfter {
+                    before: &v.before,
+                    after: a,
+                }),
+                _ => None,
+            },
         );
         doc.write(path).map_err(|e| e.to_string())?;
         self.wrote(path);
@@ -631,6 +689,8 @@ impl Workbench {
             robot_toml: self.robot_text.clone(),
             measurements_name: self.measurements.as_ref().map(|m| m.name.clone()),
             measurements_csv: self.measurements.as_ref().map(|m| m.text.clone()),
+            validation_name: self.validation.as_ref().map(|m| m.name.clone()),
+            validation_csv: self.validation.as_ref().map(|m| m.text.clone()),
             method: self.method.name().into(),
             identified: self.result.is_some(),
             camera: self.camera,
@@ -678,6 +738,19 @@ impl Workbench {
             ),
             _ => None,
         };
+        let validation = match &s.validation_csv {
+            Some(csv) => Some(
+                Self::parse_measurement_set(
+                    &doc.robot,
+                    csv.clone(),
+                    s.validation_name
+                        .clone()
+                        .unwrap_or_else(|| "validation".into()),
+                )
+                .map_err(|e| format!("{e} (in session {})", path.display()))?,
+            ),
+            None => None,
+        };
         let notes = std::mem::take(&mut self.notifications);
         let next_id = self.next_id;
         if let Some(j) = self.job.take() {
@@ -691,6 +764,7 @@ impl Workbench {
             eprintln!("imported {} poses from {}", set.data.len(), set.name);
             self.set_measurements(set);
         }
+        self.validation = validation;
         self.camera = s.camera;
         self.magnification = s.magnification.clamp(1.0, 10_000.0);
         self.fit_requested = false;
@@ -717,6 +791,10 @@ pub struct Session {
     pub robot_toml: String,
     pub measurements_name: Option<String>,
     pub measurements_csv: Option<String>,
+    #[serde(default)]
+    pub validation_name: Option<String>,
+    #[serde(default)]
+    pub validation_csv: Option<String>,
     pub method: String,
     /// Whether identification had been run; it is re-run on load.
     pub identified: bool,
