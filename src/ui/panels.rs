@@ -72,14 +72,16 @@ pub fn jog(ui: &mut egui::Ui, wb: &mut Workbench) {
         ui.selectable_value(&mut wb.jog.mode, JogMode::Legs, "Leg lengths");
     });
     ui.horizontal(|ui| {
-        ui.label("Step:");
+        let label = ui.label("Step:");
         egui::ComboBox::from_id_salt("jog-step")
             .selected_text(JOG_STEPS[wb.jog.step].0)
             .show_ui(ui, |ui| {
                 for (i, (label, _, _)) in JOG_STEPS.iter().enumerate() {
                     ui.selectable_value(&mut wb.jog.step, i, *label);
                 }
-            });
+            })
+            .response
+            .labelled_by(label.id);
     });
     ui.separator();
     let (_, step_mm, step_deg) = JOG_STEPS[wb.jog.step];
@@ -98,7 +100,7 @@ pub fn jog(ui: &mut egui::Ui, wb: &mut Workbench) {
                         } else {
                             ("mm", step_mm)
                         };
-                        ui.label(format!("{name} ({unit})"));
+                        let label = ui.label(format!("{name} ({unit})"));
                         let mut shown = if angle {
                             values[k].to_degrees()
                         } else {
@@ -112,12 +114,14 @@ pub fn jog(ui: &mut egui::Ui, wb: &mut Workbench) {
                             shown -= step;
                             changed = true;
                         }
-                        let r = ui.add(
-                            egui::DragValue::new(&mut shown)
-                                .speed(step.max(0.001))
-                                .max_decimals(4)
-                                .min_decimals(3),
-                        );
+                        let r = ui
+                            .add(
+                                egui::DragValue::new(&mut shown)
+                                    .speed(step.max(0.001))
+                                    .max_decimals(4)
+                                    .min_decimals(3),
+                            )
+                            .labelled_by(label.id);
                         changed |= r.changed();
                         if ui
                             .small_button("+")
@@ -143,7 +147,7 @@ pub fn jog(ui: &mut egui::Ui, wb: &mut Workbench) {
                 .striped(true)
                 .show(ui, |ui| {
                     for (i, l) in legs.iter_mut().enumerate() {
-                        ui.label(format!("l{} (mm)", i + 1));
+                        let label = ui.label(format!("l{} (mm)", i + 1));
                         if ui.small_button("−").clicked() {
                             *l -= step_mm;
                             changed = true;
@@ -154,6 +158,7 @@ pub fn jog(ui: &mut egui::Ui, wb: &mut Workbench) {
                                     .speed(step_mm.max(0.001))
                                     .min_decimals(3),
                             )
+                            .labelled_by(label.id)
                             .changed();
                         if ui.small_button("+").clicked() {
                             *l += step_mm;
@@ -499,12 +504,13 @@ fn error_display(ui: &mut egui::Ui, wb: &mut Workbench) {
         ui.selectable_value(&mut wb.show, ErrorShow::Both, "both");
     });
     ui.horizontal(|ui| {
-        ui.label("Magnification ×");
+        let label = ui.label("Magnification ×");
         ui.add(
             egui::Slider::new(&mut wb.magnification, 1.0..=10_000.0)
                 .logarithmic(true)
                 .custom_formatter(|v, _| format_magnification(v as f32)),
-        );
+        )
+        .labelled_by(label.id);
     });
 }
 
