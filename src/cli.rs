@@ -53,6 +53,18 @@ pub struct WindowArgs {
     /// With --bench-frames: the same window with an empty central panel (the floor).
     #[arg(long, requires = "bench_frames")]
     pub bench_baseline: bool,
+    /// 4× multisampling of the 3D view: auto is on for a GPU, off for a software renderer.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub msaa: MsaaArg,
+}
+
+#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum, Default)]
+pub enum MsaaArg {
+    /// On for a GPU, off for a software rasteriser (or as last chosen in the View menu).
+    #[default]
+    Auto,
+    On,
+    Off,
 }
 
 #[derive(Subcommand, Debug)]
@@ -213,6 +225,11 @@ pub fn run(cli: Cli) -> Result<()> {
                 screenshot: w.screenshot,
                 bench_frames: w.bench_frames,
                 bench_baseline: w.bench_baseline,
+                msaa: match w.msaa {
+                    MsaaArg::Auto => None,
+                    MsaaArg::On => Some(true),
+                    MsaaArg::Off => Some(false),
+                },
             })
             .map_err(|e| anyhow::anyhow!("the window could not be opened: {e}"))
         }

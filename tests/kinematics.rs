@@ -114,13 +114,16 @@ proptest! {
         let commanded = robot.commanded_legs(&pose);
         let g = pose_sensitivity(&robot, &pose).expect("regular pose");
         let s0 = to_vector(&robot);
-        let h = 1e-5;
+        let h = 1e-4;
+        // The default tolerance (1e-9 mm) would let a parameter whose effect on the legs is
+        // below it leave the start pose unchanged; solve to rounding instead.
+        let tight = FkOptions { tolerance_mm: 1e-12, ..FkOptions::default() };
         for k in 0..PARAMETERS {
             let fk = |sign: f64| {
                 let mut s = s0.clone();
                 s[k] += sign * h;
                 let r = with_vector(&robot, &s);
-                let fk = r.forward_kinematics_from(&r.geometric_from_commanded(&commanded), &pose, &FkOptions::default());
+                let fk = r.forward_kinematics_from(&r.geometric_from_commanded(&commanded), &pose, &tight);
                 assert!(fk.converged);
                 fk.pose.to_vector()
             };

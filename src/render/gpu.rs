@@ -16,7 +16,7 @@ use super::scene::{Instance, LineVertex, Scene, Shape};
 /// Colour format of the offscreen target (stored sRGB-encoded, blended in linear).
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
-/// Multisampling of the 3D view.
+/// Samples per pixel when multisampling is on (4 is the count every adapter supports).
 pub const MSAA_SAMPLES: u32 = 4;
 
 /// Uniforms shared by the mesh and line shaders. 96 bytes.
@@ -36,7 +36,8 @@ struct GpuMesh {
 
 struct Targets {
     size: [u32; 2],
-    msaa: wgpu::TextureView,
+    /// The multisampled colour target, absent when rendering one sample per pixel.
+    msaa: Option<wgpu::TextureView>,
     depth: wgpu::TextureView,
     resolved: wgpu::Texture,
     resolved_view: wgpu::TextureView,
@@ -95,6 +96,7 @@ struct Batches {
 
 /// The renderer's GPU state. Create once; call [`Renderer::render`] each frame.
 pub struct Renderer {
+    samples: u32,
     mesh_pipeline: wgpu::RenderPipeline,
     translucent_pipeline: wgpu::RenderPipeline,
     line_pipeline: wgpu::RenderPipeline,
@@ -108,6 +110,10 @@ pub struct Renderer {
     lines: GrowBuffer,
     targets: Option<Targets>,
     batches: Batches,
+    /// The scene in the target now: an unchanged frame is not drawn again.
+    last_scene: Option<Scene>,
+    /// Frames actually drawn, for tests and diagnostics.
+    frames_drawn: u64,
 }
 
 fn shader(device: &wgpu::Device, name: &str) -> wgpu::ShaderModule {
@@ -124,8 +130,14 @@ fn shader(device: &wgpu::Device, name: &str) -> wgpu::ShaderModule {
 
 impl Renderer {
     /// Builds pipelines and meshes. `output_format` is the format of the pass the image is
-    /// blitted into (the window's), or `None` when it is only read back.
-    pub fn new(device: &wgpu::Device, output_format: Option<wgpu::TextureFormat>) -> Self {
+    /// blitted into (the window's), or `None` when it is only read back; `msaa` turns 4×
+    /// multisampling on.
+    pub fn new(
+        device: &wgpu::Device,
+        output_format: Option<wgpu::TextureFormat>,
+        msaa: bool,
+    ) -> Self {
+        let samples = if msaa { MSAA_SAMPLES } else { 1 };
         let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("hexcal frame"),
             entries: &[wgpu::BindGroupLayoutEntry {
@@ -169,11 +181,18 @@ impl Renderer {
             bias: wgpu::DepthBiasState::default(),
         });
         let multisample = wgpu::MultisampleState {
-            count: MSAA_SAMPLES,
+            count: samples,
             mask: !0,
             alpha_to_coverage_enabled: false,
         };
+        // Opaque geometry replaces; only the translucent pass blends. A software
+        // rasteriser pays for blending on every sample, so this matters there.
         let color_target = [Some(wgpu::ColorTargetState {
+            format: COLOR_FORMAT,
+            blend: None,
+            write_mask: wgpu::ColorWrites::ALL,
+        })];
+        let blended_target = [Some(wgpu::ColorTargetState {
             format: COLOR_FORMAT,
             blend: Some(wgpu::BlendState::ALPHA_BLENDING),
             write_mask: wgpu::ColorWrites::ALL,
@@ -243,7 +262,7 @@ impl Renderer {
                 module: &mesh_module,
                 entry_point: Some("fs_main"),
                 compilation_options: Default::default(),
-                targets: &color_target,
+                targets: &blended_target,
             }),
             multiview_mask: None,
             cache: None,
@@ -368,6 +387,7 @@ impl Renderer {
             .collect();
 
         Self {
+            samples,
             mesh_pipeline,
             translucent_pipeline,
             line_pipeline,
@@ -381,6 +401,8 @@ impl Renderer {
             lines: GrowBuffer::new(device, "hexcal lines", wgpu::BufferUsages::VERTEX),
             targets: None,
             batches: Batches::default(),
+            last_scene: None,
+            frames_drawn: 0,
         }
     }
 
@@ -406,16 +428,18 @@ impl Renderer {
                 view_formats: &[],
             })
         };
-        let msaa = texture(
-            "hexcal msaa colour",
-            COLOR_FORMAT,
-            MSAA_SAMPLES,
-            wgpu::TextureUsages::RENDER_ATTACHMENT,
-        );
+        let msaa = (self.samples > 1).then(|| {
+            texture(
+                "hexcal msaa colour",
+                COLOR_FORMAT,
+                self.samples,
+                wgpu::TextureUsages::RENDER_ATTACHMENT,
+            )
+        });
         let depth = texture(
             "hexcal depth",
             DEPTH_FORMAT,
-            MSAA_SAMPLES,
+            self.samples,
             wgpu::TextureUsages::RENDER_ATTACHMENT,
         );
         let resolved = texture(
@@ -445,7 +469,7 @@ impl Renderer {
         });
         self.targets = Some(Targets {
             size,
-            msaa: msaa.create_view(&Default::default()),
+            msaa: msaa.map(|m| m.create_view(&Default::default())),
             depth: depth.create_view(&Default::default()),
             resolved,
             resolved_view,
@@ -462,7 +486,16 @@ impl Renderer {
         scene: &Scene,
         size: [u32; 2],
     ) {
+        let wanted = [size[0].clamp(1, 8192), size[1].clamp(1, 8192)];
+        let resized = self.targets.as_ref().is_none_or(|t| t.size != wanted);
         self.ensure_targets(device, size);
+        // Most frames of a workbench change nothing in 3D (a hovered button, a tooltip):
+        // keep the image instead of drawing it again.
+        if !resized && self.last_scene.as_ref() == Some(scene) {
+            return;
+        }
+        self.last_scene = Some(scene.clone());
+        self.frames_drawn += 1;
         let uniforms = FrameUniforms {
             clip_from_world: scene.clip_from_world.to_cols_array_2d(),
             eye_position: scene.eye_position.extend(1.0).to_array(),
@@ -499,15 +532,20 @@ impl Renderer {
 
         let Some(t) = &self.targets else { return };
         let [r, g, b, a] = self.batches.background.map(f64::from);
+        // Multisampled: draw into the MSAA target and resolve; otherwise draw directly.
+        let (view, resolve_target, store) = match &t.msaa {
+            Some(msaa) => (msaa, Some(&t.resolved_view), wgpu::StoreOp::Discard),
+            None => (&t.resolved_view, None, wgpu::StoreOp::Store),
+        };
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("hexcal 3d"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &t.msaa,
+                view,
                 depth_slice: None,
-                resolve_target: Some(&t.resolved_view),
+                resolve_target,
                 ops: wgpu::Operations {
                     load: wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a }),
-                    store: wgpu::StoreOp::Discard,
+                    store,
                 },
             })],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
@@ -565,6 +603,16 @@ impl Renderer {
     /// The resolved texture of the last frame, for reading back.
     pub fn resolved_texture(&self) -> Option<&wgpu::Texture> {
         self.targets.as_ref().map(|t| &t.resolved)
+    }
+
+    /// Frames drawn so far (unchanged frames are skipped).
+    pub fn frames_drawn(&self) -> u64 {
+        self.frames_drawn
+    }
+
+    /// Whether this renderer multisamples (4×).
+    pub fn msaa(&self) -> bool {
+        self.samples > 1
     }
 
     /// Number of instanced draw calls the last frame issued (one per non-empty shape).

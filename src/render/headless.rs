@@ -46,7 +46,12 @@ pub struct Headless {
 }
 
 impl Headless {
+    /// A headless renderer with 4× multisampling.
     pub fn new() -> Result<Self, HeadlessError> {
+        Self::with_msaa(true)
+    }
+
+    pub fn with_msaa(msaa: bool) -> Result<Self, HeadlessError> {
         let instance =
             wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
@@ -62,7 +67,7 @@ impl Headless {
             ..Default::default()
         }))
         .map_err(|e| HeadlessError::NoDevice(e.to_string()))?;
-        let renderer = Renderer::new(&device, None);
+        let renderer = Renderer::new(&device, None, msaa);
         Ok(Self {
             device,
             queue,
@@ -151,6 +156,11 @@ impl Headless {
             height,
             pixels,
         })
+    }
+
+    /// Frames the renderer actually drew (an unchanged scene is not drawn again).
+    pub fn frames_drawn(&self) -> u64 {
+        self.renderer.frames_drawn()
     }
 
     /// Draw calls of the last frame.

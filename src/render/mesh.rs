@@ -37,9 +37,10 @@ impl MeshData {
 
 pub fn mesh_for(shape: Shape) -> MeshData {
     match shape {
-        Shape::Sphere => sphere(24, 14),
-        Shape::Cylinder => cylinder(20),
-        Shape::Cone => cone(20),
+        Shape::Sphere => sphere(20, 12),
+        Shape::Marker => sphere(8, 5),
+        Shape::Cylinder => cylinder(32),
+        Shape::Cone => cone(14),
         Shape::Point => octahedron(),
     }
 }

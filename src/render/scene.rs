@@ -8,6 +8,8 @@ use glam::{Mat4, Quat, Vec3, Vec4};
 pub enum Shape {
     /// Unit sphere at the origin.
     Sphere,
+    /// A coarse unit sphere for markers a few pixels across.
+    Marker,
     /// Unit-radius cylinder from z = 0 to z = 1, with caps.
     Cylinder,
     /// Unit-radius cone from its base at z = 0 to its tip at z = 1.
@@ -17,7 +19,13 @@ pub enum Shape {
 }
 
 impl Shape {
-    pub const ALL: [Shape; 4] = [Shape::Sphere, Shape::Cylinder, Shape::Cone, Shape::Point];
+    pub const ALL: [Shape; 5] = [
+        Shape::Sphere,
+        Shape::Marker,
+        Shape::Cylinder,
+        Shape::Cone,
+        Shape::Point,
+    ];
 }
 
 /// One drawn copy of a mesh. 80 bytes, read as five vertex attributes.
@@ -82,7 +90,7 @@ impl LineVertex {
 }
 
 /// Everything one frame of the 3D view shows.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct Scene {
     /// Maps world (the robot's base frame, mm) to clip space.
     pub clip_from_world: Mat4,
@@ -92,6 +100,7 @@ pub struct Scene {
     /// Linear RGBA the view is cleared to.
     pub background: [f32; 4],
     pub spheres: Vec<Instance>,
+    pub markers: Vec<Instance>,
     pub cylinders: Vec<Instance>,
     pub cones: Vec<Instance>,
     pub points: Vec<Instance>,
@@ -106,6 +115,7 @@ impl Scene {
     pub fn instances(&self, shape: Shape) -> &[Instance] {
         match shape {
             Shape::Sphere => &self.spheres,
+            Shape::Marker => &self.markers,
             Shape::Cylinder => &self.cylinders,
             Shape::Cone => &self.cones,
             Shape::Point => &self.points,

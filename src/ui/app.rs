@@ -42,6 +42,8 @@ pub struct LaunchOptions {
     pub screenshot: Option<PathBuf>,
     pub bench_frames: Option<usize>,
     pub bench_baseline: bool,
+    /// 4× multisampling of the 3D view; `None` chooses by adapter (or the saved choice).
+    pub msaa: Option<bool>,
 }
 
 /// A file dialog running on a helper thread.
@@ -76,6 +78,8 @@ struct Bench {
 struct Persisted {
     recent: RecentFiles,
     tab: Tab,
+    #[serde(default)]
+    msaa: Option<bool>,
 }
 
 const PERSIST_KEY: &str = "hexcal";
@@ -95,26 +99,44 @@ pub struct HexcalApp {
     wait_for_identify: bool,
     frames: u64,
     bench: Option<Bench>,
+    /// 4× multisampling of the 3D view.
+    pub msaa: bool,
+    msaa_changed: bool,
     note_times: Vec<(u64, f64)>,
 }
 
 impl HexcalApp {
     pub fn new(cc: &eframe::CreationContext<'_>, launch: LaunchOptions) -> Self {
-        let gpu = match cc.wgpu_render_state.as_ref() {
-            Some(rs) => {
-                viewport::install_renderer(rs);
-                true
-            }
-            None => false,
-        };
+        let msaa_default = cc
+            .wgpu_render_state
+            .as_ref()
+            .is_some_and(viewport::msaa_by_default);
+        let gpu = cc.wgpu_render_state.is_some();
         let persisted: Persisted = cc
             .storage
             .and_then(|s| eframe::get_value(s, PERSIST_KEY))
             .unwrap_or_default();
+        let scripted = launch.screenshot.is_some() || launch.bench_frames.is_some();
+        let launch_msaa = launch.msaa;
         let mut app = Self::from_launch(launch, gpu);
         app.recent = persisted.recent;
-        if !app.wait_for_identify {
+        // Scripted runs (screenshots, benchmarks) start from the defaults so they repeat.
+        if !app.wait_for_identify && !scripted {
             app.tab = persisted.tab;
+        }
+        app.msaa = match (launch_msaa, scripted, persisted.msaa) {
+            (Some(m), _, _) => m,
+            (None, false, Some(m)) => m,
+            _ => msaa_default,
+        };
+        if let Some(rs) = cc.wgpu_render_state.as_ref() {
+            viewport::install_renderer(rs, app.msaa);
+            eprintln!(
+                "3D view on {} ({:?}), anti-aliasing {}",
+                rs.adapter.get_info().name,
+                rs.adapter.get_info().device_type,
+                if app.msaa { "MSAA 4×" } else { "off" }
+            );
         }
         app
     }
@@ -152,6 +174,8 @@ impl HexcalApp {
             wait_for_identify: launch.identify,
             frames: 0,
             bench,
+            msaa: true,
+            msaa_changed: false,
             note_times: Vec::new(),
         };
         if launch.identify {
@@ -641,8 +665,17 @@ fn write_png(path: &Path, img: &egui::ColorImage) -> Result<(), String> {
 use image::ImageEncoder as _;
 
 impl eframe::App for HexcalApp {
-    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
+        if std::mem::take(&mut self.msaa_changed)
+            && let Some(rs) = frame.wgpu_render_state()
+        {
+            viewport::install_renderer(rs, self.msaa);
+            eprintln!(
+                "anti-aliasing {}",
+                if self.msaa { "MSAA 4×" } else { "off" }
+            );
+        }
         if self.bench_frame(&ctx) {
             // The baseline: the same window and options with an empty central panel.
             egui::CentralPanel::default().show(ui, |_| {});
@@ -656,6 +689,7 @@ impl eframe::App for HexcalApp {
         let p = Persisted {
             recent: self.recent.clone(),
             tab: self.tab,
+            msaa: Some(self.msaa),
         };
         eframe::set_value(storage, PERSIST_KEY, &p);
     }

@@ -248,7 +248,7 @@ pub fn build_scene(input: &SceneInput<'_>) -> Scene {
             let error = pm - v3(&model.position);
             let at = pm - error * k;
             let color = error_color(error.length() / scale);
-            s.spheres
+            s.markers
                 .push(Instance::sphere(at, thin * 1.8 * emphasis, color));
             s.arrow(at, pm, thin * 1.2 * emphasis, color);
         };
@@ -359,13 +359,14 @@ mod tests {
             aspect: 1.5,
         };
         let s = build_scene(&input);
-        // 12 joints + the predicted position's marker; 6 legs + base plate + arrow shafts.
-        assert_eq!(s.spheres.len(), 13);
+        // 12 joints, and a marker at the predicted position.
+        assert_eq!(s.spheres.len(), 12);
+        assert_eq!(s.markers.len(), 1);
         // Base triad (3) and platform triad (3) shafts, 6 legs, base plate, one error shaft.
         assert_eq!(s.cylinders.len(), 3 + 3 + 6 + 1 + 1);
         assert_eq!(s.translucent_cylinders.len(), 1, "the platform plate");
         // The error arrow starts 100 × 0.2 mm = 20 mm before the measured point.
-        let start = s.spheres.last().unwrap().translation();
+        let start = s.markers[0].translation();
         assert!((start - Vec3::new(1.0 - 20.0, 2.0, 101.0)).length() < 1e-3);
     }
 }

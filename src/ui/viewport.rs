@@ -12,9 +12,16 @@ use crate::render::{Renderer, Scene};
 use super::scene::{ErrorShow, GRID_MM, SceneInput, build_scene, error_color, scene_bounds, v3};
 use super::workbench::Workbench;
 
-/// Registers the renderer in egui-wgpu's callback resources. Call once at start-up.
-pub fn install_renderer(render_state: &egui_wgpu::RenderState) {
-    let renderer = Renderer::new(&render_state.device, Some(render_state.target_format));
+/// Whether 4× multisampling is the sensible default on this adapter: yes on a GPU; no on
+/// a software rasteriser (lavapipe, llvmpipe), where it triples the 3D view's cost.
+pub fn msaa_by_default(render_state: &egui_wgpu::RenderState) -> bool {
+    render_state.adapter.get_info().device_type != wgpu::DeviceType::Cpu
+}
+
+/// Registers the renderer in egui-wgpu's callback resources. Call at start-up, and again
+/// only when the anti-aliasing setting changes (it rebuilds the pipelines).
+pub fn install_renderer(render_state: &egui_wgpu::RenderState, msaa: bool) {
+    let renderer = Renderer::new(&render_state.device, Some(render_state.target_format), msaa);
     render_state
         .renderer
         .write()
