@@ -13,9 +13,17 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), FileError> {
         _ => Path::new("."),
     };
     let fail = |what: &str, e: std::io::Error| FileError::new(path, format!("cannot {what}: {e}"));
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".hexcal-")
-        .suffix(".tmp")
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(".hexcal-").suffix(".tmp");
+    // A temporary file is private (0600); the result should have the permissions of the
+    // file it replaces, or those of an ordinary new file.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = std::fs::metadata(path).map_or(0o644, |m| m.permissions().mode() & 0o777);
+        builder.permissions(std::fs::Permissions::from_mode(mode));
+    }
+    let mut tmp = builder
         .tempfile_in(dir)
         .map_err(|e| fail("create a file in this directory", e))?;
     tmp.write_all(contents).map_err(|e| fail("write", e))?;
