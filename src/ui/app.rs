@@ -102,6 +102,8 @@ pub struct HexcalApp {
     /// 4× multisampling of the 3D view.
     pub msaa: bool,
     msaa_changed: bool,
+    /// Where the 3D view was last laid out, for placing notifications over it.
+    view_rect: Option<egui::Rect>,
     note_times: Vec<(u64, f64)>,
 }
 
@@ -176,6 +178,7 @@ impl HexcalApp {
             bench,
             msaa: true,
             msaa_changed: false,
+            view_rect: None,
             note_times: Vec::new(),
         };
         if launch.identify {
@@ -504,7 +507,11 @@ impl HexcalApp {
         ctx.request_repaint_after(std::time::Duration::from_millis(250));
         let mut close = None;
         egui::Area::new(egui::Id::unique("hexcal-notifications"))
-            .anchor(egui::Align2::RIGHT_TOP, egui::vec2(-12.0, 96.0))
+            // Bottom left of the 3D view: over background, clear of the robot and the legend.
+            .pivot(egui::Align2::LEFT_BOTTOM)
+            .fixed_pos(self.view_rect.map_or(egui::pos2(12.0, 400.0), |r| {
+                r.left_bottom() + egui::vec2(10.0, -34.0)
+            }))
             .order(egui::Order::Foreground)
             .show(ctx, |ui| {
                 ui.set_max_width(460.0);
@@ -576,7 +583,12 @@ impl HexcalApp {
             .default_size(210.0)
             .min_size(120.0)
             .show(ui, |ui| panels::charts(ui, &mut self.wb));
-        egui::CentralPanel::no_frame().show(ui, |ui| viewport::show(ui, &mut self.wb, self.gpu));
+        let view = egui::CentralPanel::no_frame().show(ui, |ui| {
+            let rect = ui.available_rect_before_wrap();
+            viewport::show(ui, &mut self.wb, self.gpu);
+            rect
+        });
+        self.view_rect = Some(view.inner);
         self.notifications(&ctx);
 
         for r in requests {
