@@ -248,6 +248,18 @@ pub fn build_scene(input: &SceneInput<'_>) -> Scene {
             let error = pm - v3(&model.position);
             let at = pm - error * k;
             let color = error_color(error.length() / scale);
+            // The predicted frame, moved with the magnified error so it sits at the arrow's
+            // tail, in dimmed axis colours.
+            let frame = world_from_pose(model);
+            let shifted = Mat4::from_translation(at - frame.transform_point3(Vec3::ZERO)) * frame;
+            let o = shifted.transform_point3(Vec3::ZERO);
+            for (axis, c) in [
+                (Vec3::X, srgb(150, 90, 80, 1.0)),
+                (Vec3::Y, srgb(90, 140, 90, 1.0)),
+                (Vec3::Z, srgb(90, 110, 160, 1.0)),
+            ] {
+                s.line(o, shifted.transform_point3(axis * triad_len * 0.7), c);
+            }
             s.markers
                 .push(Instance::sphere(at, thin * 1.8 * emphasis, color));
             s.arrow(at, pm, thin * 1.2 * emphasis, color);
