@@ -386,15 +386,10 @@ fn identification_summary(
     let costs: Vec<String> = id.cost_history.iter().map(|c| format!("{c:.4e}")).collect();
     let _ = writeln!(out, "cost per iteration: {}", costs.join(" → "));
     let _ = writeln!(out);
-    let _ = writeln!(
-        out,
-        "{:<22}{:>16}{:>16}{:>16}{:>16}",
-        "", "max position", "rms position", "max angle", "rms angle"
-    );
-    let _ = writeln!(
-        out,
-        "{:<22}{:>16}{:>16}{:>16}{:>16}",
-        "", "(µm)", "(µm)", "(mrad)", "(mrad)"
+    table_header(
+        &mut out,
+        (22, 16),
+        ["", "max position", "rms position", "max angle", "rms angle"],
     );
     let mut row = |name: &str, e: &[PoseError]| {
         let s = calib::summarize(e);
@@ -415,15 +410,16 @@ fn identification_summary(
         row("validation after", va);
     }
     let _ = writeln!(out);
-    let _ = writeln!(
-        out,
-        "{:<10}{:>18}{:>18}{:>18}{:>18}",
-        "pose", "position before", "position after", "angle before", "angle after"
-    );
-    let _ = writeln!(
-        out,
-        "{:<10}{:>18}{:>18}{:>18}{:>18}",
-        "", "(µm)", "(µm)", "(mrad)", "(mrad)"
+    table_header(
+        &mut out,
+        (10, 18),
+        [
+            "pose",
+            "position before",
+            "position after",
+            "angle before",
+            "angle after",
+        ],
     );
     for (b, a) in before.iter().zip(after) {
         let _ = writeln!(
@@ -480,6 +476,19 @@ fn identification_summary(
         );
     }
     out
+}
+
+/// Two header lines of an error table: the names, then the units (µm, µm, mrad, mrad).
+fn table_header(out: &mut String, (first, col): (usize, usize), names: [&str; 5]) {
+    let _ = write!(out, "{:<first$}", names[0]);
+    for n in &names[1..] {
+        let _ = write!(out, "{n:>col$}");
+    }
+    let _ = write!(out, "\n{:<first$}", "");
+    for u in ["(µm)", "(µm)", "(mrad)", "(mrad)"] {
+        let _ = write!(out, "{u:>col$}");
+    }
+    out.push('\n');
 }
 
 fn legs_for_targets(robot: &Path, targets: &Path, out: &Path) -> Result<()> {

@@ -805,45 +805,8 @@ fn read_texture(
     texture: &wgpu::Texture,
     (width, height): (u32, u32),
 ) -> Vec<u8> {
-    let unpadded = width * 4;
-    let padded =
-        unpadded.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("hexcal test readback"),
-        size: u64::from(padded * height),
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    });
-    let mut encoder = device.create_command_encoder(&Default::default());
-    encoder.copy_texture_to_buffer(
-        texture.as_image_copy(),
-        wgpu::TexelCopyBufferInfo {
-            buffer: &buffer,
-            layout: wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(padded),
-                rows_per_image: Some(height),
-            },
-        },
-        wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        },
-    );
-    queue.submit([encoder.finish()]);
-    let slice = buffer.slice(..);
-    slice.map_async(wgpu::MapMode::Read, |r| {
-        r.expect("maps the readback buffer")
-    });
-    device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .expect("the GPU finishes");
-    let data = slice.get_mapped_range().expect("a mapped range");
-    data.chunks(padded as usize)
-        .take(height as usize)
-        .flat_map(|row| row[..unpadded as usize].iter().copied())
-        .collect()
+    hexcal::render::headless::read_texture(device, queue, texture, width, height)
+        .expect("reads the texture back")
 }
 
 #[test]

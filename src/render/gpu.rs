@@ -213,60 +213,40 @@ impl Renderer {
                 ],
             }),
         ];
-        let mesh_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("hexcal meshes"),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &mesh_module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &mesh_buffers,
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                cull_mode: None,
-                ..Default::default()
-            },
-            depth_stencil: depth.clone(),
-            multisample,
-            fragment: Some(wgpu::FragmentState {
-                module: &mesh_module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &color_target,
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-
-        let translucent_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("hexcal translucent meshes"),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &mesh_module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &mesh_buffers,
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                cull_mode: None,
-                ..Default::default()
-            },
-            depth_stencil: depth.clone().map(|d| wgpu::DepthStencilState {
-                depth_write_enabled: Some(false),
-                ..d
-            }),
-            multisample,
-            fragment: Some(wgpu::FragmentState {
-                module: &mesh_module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &blended_target,
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        // Opaque and translucent meshes differ only in blending and depth writes.
+        let mesh_pipeline_with = |label, targets: &[Option<wgpu::ColorTargetState>], write| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &mesh_module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &mesh_buffers,
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    cull_mode: None,
+                    ..Default::default()
+                },
+                depth_stencil: depth.clone().map(|d| wgpu::DepthStencilState {
+                    depth_write_enabled: Some(write),
+                    ..d
+                }),
+                multisample,
+                fragment: Some(wgpu::FragmentState {
+                    module: &mesh_module,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets,
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let mesh_pipeline = mesh_pipeline_with("hexcal meshes", &color_target, true);
+        let translucent_pipeline =
+            mesh_pipeline_with("hexcal translucent meshes", &blended_target, false);
 
         let line_module = shader(device, "line.wgsl");
         let line_buffers = [Some(wgpu::VertexBufferLayout {

@@ -2,7 +2,7 @@
 //! read back to RGBA bytes. Used by the rendering tests and by tools that want a picture of
 //! the 3D view alone.
 
-use super::gpu::{COLOR_FORMAT, Renderer};
+use super::gpu::Renderer;
 use super::scene::Scene;
 
 /// Why no headless device could be made.
@@ -95,62 +95,12 @@ impl Headless {
             scene,
             [width, height],
         );
+        self.queue.submit([encoder.finish()]);
         let texture = self
             .renderer
             .resolved_texture()
             .ok_or_else(|| HeadlessError::Readback("no target".into()))?;
-        let bytes_per_pixel = COLOR_FORMAT.block_copy_size(None).unwrap_or(4);
-        let unpadded = width * bytes_per_pixel;
-        let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-        let padded = unpadded.div_ceil(align) * align;
-        let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("hexcal readback"),
-            size: u64::from(padded) * u64::from(height),
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
-        encoder.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &buffer,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(padded),
-                    rows_per_image: Some(height),
-                },
-            },
-            wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
-        );
-        self.queue.submit([encoder.finish()]);
-        let slice = buffer.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        self.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| HeadlessError::Readback(e.to_string()))?;
-        rx.recv()
-            .map_err(|e| HeadlessError::Readback(e.to_string()))?
-            .map_err(|e| HeadlessError::Readback(e.to_string()))?;
-        let data = slice
-            .get_mapped_range()
-            .map_err(|e| HeadlessError::Readback(e.to_string()))?;
-        let mut pixels = Vec::with_capacity((unpadded * height) as usize);
-        for row in data.chunks(padded as usize).take(height as usize) {
-            pixels.extend_from_slice(&row[..unpadded as usize]);
-        }
-        drop(data);
-        buffer.unmap();
+        let pixels = read_texture(&self.device, &self.queue, texture, width, height)?;
         Ok(RgbaImage {
             width,
             height,
@@ -167,4 +117,64 @@ impl Headless {
     pub fn draw_calls(&self) -> usize {
         self.renderer.draw_calls()
     }
+}
+
+/// The bytes of a 4-byte-per-texel texture of `width × height`, rows top to bottom.
+pub fn read_texture(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    texture: &wgpu::Texture,
+    width: u32,
+    height: u32,
+) -> Result<Vec<u8>, HeadlessError> {
+    let unpadded = width * 4;
+    let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let padded = unpadded.div_ceil(align) * align;
+    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("hexcal readback"),
+        size: u64::from(padded) * u64::from(height),
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+        label: Some("hexcal readback"),
+    });
+    encoder.copy_texture_to_buffer(
+        texture.as_image_copy(),
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buffer,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(padded),
+                rows_per_image: Some(height),
+            },
+        },
+        wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+    );
+    queue.submit([encoder.finish()]);
+    let slice = buffer.slice(..);
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| HeadlessError::Readback(e.to_string()))?;
+    rx.recv()
+        .map_err(|e| HeadlessError::Readback(e.to_string()))?
+        .map_err(|e| HeadlessError::Readback(e.to_string()))?;
+    let data = slice
+        .get_mapped_range()
+        .map_err(|e| HeadlessError::Readback(e.to_string()))?;
+    let mut pixels = Vec::with_capacity((unpadded * height) as usize);
+    for row in data.chunks(padded as usize).take(height as usize) {
+        pixels.extend_from_slice(&row[..unpadded as usize]);
+    }
+    drop(data);
+    buffer.unmap();
+    Ok(pixels)
 }
