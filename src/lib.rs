@@ -4,6 +4,7 @@
 //! ([`sim`]) and the file formats ([`io`]). The `hexcal` binary puts a command line on top.
 
 pub mod calib;
+pub mod cmm;
 pub mod io;
 pub mod measurement;
 pub mod model;
