@@ -9,6 +9,8 @@
 //! normal is oriented toward the platform and the platform normal to agree with it.
 //! `base_from_platform = mcs_from_base⁻¹ · mcs_from_platform`.
 
+pub mod assemble;
+
 use nalgebra::{Matrix3, Matrix4, Vector3};
 
 use crate::measurement::PoseId;

@@ -7,6 +7,7 @@
 
 mod atomic;
 pub mod csv_files;
+pub mod features;
 pub mod report;
 pub mod robot_file;
 mod text;

@@ -1,0 +1,590 @@
+//! Readers of probed CMM features (FORMATS.md, "CMM features"): the features CSV, DMIS
+//! output, and the label-map TOML. Every error names the file and line; nothing panics on
+//! user data. Lengths are converted to mm on the way in.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use nalgebra::Vector3;
+
+use super::FileError;
+use super::text::{line_of_offset, parse_finite, read_text};
+use crate::cmm::assemble::LabelMap;
+use crate::cmm::{Feature, Geometry, Role};
+
+/// The formats a features file can be in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FeatureFormat {
+    Csv,
+    Dmis,
+}
+
+/// Guesses the format from the content, not the name: DMIS has `FEAT/` statements or
+/// `FILNAM/`, `UNITS/`, `DMISMN/` headers.
+pub fn detect_format(text: &str) -> FeatureFormat {
+    let head: String = text
+        .lines()
+        .take(50)
+        .collect::<Vec<_>>()
+        .join("\n")
+        .to_ascii_uppercase();
+    if head.contains("FEAT/")
+        || head.contains("FILNAM/")
+        || head.contains("UNITS/")
+        || head.contains("DMISMN/")
+    {
+        FeatureFormat::Dmis
+    } else {
+        FeatureFormat::Csv
+    }
+}
+
+/// Features read from one file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FeatureFile {
+    pub format: FeatureFormat,
+    pub features: Vec<Feature>,
+    /// Statements that are not feature actuals, skipped: `(line, first word)`.
+    pub skipped: Vec<(usize, String)>,
+}
+
+/// Reads a features file in any supported format.
+pub fn read_features(path: &Path) -> Result<FeatureFile, FileError> {
+    let text = read_text(path, "a CMM features file (features CSV or DMIS)")?;
+    parse_features(&text, path)
+}
+
+pub fn parse_features(text: &str, path: &Path) -> Result<FeatureFile, FileError> {
+    match detect_format(text) {
+        FeatureFormat::Csv => parse_features_csv(text, path),
+        FeatureFormat::Dmis => parse_dmis(text, path),
+    }
+}
+
+fn source(path: &Path, line: usize) -> String {
+    format!("{}:{line}", path.display())
+}
+
+/// Features CSV: `pose,feature,x,y,z` with optional `i,j,k` (normal) and `d` (diameter).
+/// A row with a diameter is a hole; one with a normal and no diameter a fitted plane; any
+/// other row a probed point. Base rows carry `pose` = `base` or nothing.
+pub fn parse_features_csv(text: &str, path: &Path) -> Result<FeatureFile, FileError> {
+    let mut reader = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .trim(csv::Trim::All)
+        .has_headers(true)
+        .from_reader(text.as_bytes());
+    let header = reader
+        .headers()
+        .map_err(|e| FileError::new(path, format!("cannot read the header: {e}")))?
+        .clone();
+    let col = |name: &str| header.iter().position(|h| h.eq_ignore_ascii_case(name));
+    let need = |name: &str| {
+        col(name).ok_or_else(|| {
+            FileError::new(
+                path,
+                "missing from the header; expected pose,feature,x,y,z[,i,j,k][,d]",
+            )
+            .field(format!("column '{name}'"))
+            .at_line(1)
+        })
+    };
+    let (cp, cf, cx, cy, cz) = (
+        need("pose")?,
+        need("feature")?,
+        need("x")?,
+        need("y")?,
+        need("z")?,
+    );
+    let (ci, cj, ck, cd) = (col("i"), col("j"), col("k"), col("d"));
+    let mut features = Vec::new();
+    for rec in reader.records() {
+        let rec = rec.map_err(|e| {
+            let line = e
+                .position()
+                .map(|p| line_of_offset(text, p.byte() as usize));
+            FileError::new(path, format!("cannot read the row: {e}")).at_line_opt(line)
+        })?;
+        let line = rec
+            .position()
+            .map_or(0, |p| first_content_line(text, p.byte() as usize));
+        let cell = |c: usize| rec.get(c).unwrap_or("");
+        let num = |c: usize, name: &str| {
+            parse_finite(cell(c)).map_err(|m| {
+                FileError::new(path, m)
+                    .field(format!("column '{name}'"))
+                    .at_line(line)
+            })
+        };
+        let label = cell(cf).to_string();
+        if label.is_empty() {
+            return Err(
+                FileError::new(path, "expected a feature label, found an empty cell")
+                    .field("column 'feature'")
+                    .at_line(line),
+            );
+        }
+        let p = Vector3::new(num(cx, "x")?, num(cy, "y")?, num(cz, "z")?);
+        let present = |c: Option<usize>| c.is_some_and(|c| !cell(c).is_empty());
+        let normal = if present(ci) || present(cj) || present(ck) {
+            match (ci, cj, ck) {
+                (Some(i), Some(j), Some(k)) => {
+                    Some(Vector3::new(num(i, "i")?, num(j, "j")?, num(k, "k")?))
+                }
+                _ => {
+                    return Err(FileError::new(path, "a normal needs all of i, j, k")
+                        .field("columns 'i','j','k'")
+                        .at_line(line));
+                }
+            }
+        } else {
+            None
+        };
+        let diameter = match cd {
+            Some(c) if !cell(c).is_empty() => Some(num(c, "d")?),
+            _ => None,
+        };
+        let geometry = match (normal, diameter) {
+            (_, Some(d)) => Geometry::Circle {
+                center: p,
+                normal,
+                diameter: Some(d),
+            },
+            (Some(n), None) => Geometry::Plane {
+                point: p,
+                normal: n,
+            },
+            (None, None) => Geometry::Point(p),
+        };
+        let pose = cell(cp).to_string();
+        features.push(Feature {
+            label,
+            pose: (!pose.is_empty()).then_some(pose),
+            geometry,
+            source: source(path, line),
+        });
+    }
+    if features.is_empty() {
+        return Err(FileError::new(
+            path,
+            "no feature rows, expected pose,feature,x,y,z rows",
+        ));
+    }
+    Ok(FeatureFile {
+        format: FeatureFormat::Csv,
+        features,
+        skipped: Vec::new(),
+    })
+}
+
+/// Line of the first non-comment, non-blank line at or after byte `offset`.
+fn first_content_line(text: &str, offset: usize) -> usize {
+    let mut line = line_of_offset(text, offset);
+    let start = text[..offset.min(text.len())]
+        .rfind('\n')
+        .map_or(0, |i| i + 1);
+    for l in text[start..].lines() {
+        if l.trim().is_empty() || l.starts_with('#') {
+            line += 1;
+        } else {
+            break;
+        }
+    }
+    line
+}
+
+/// One DMIS statement with continuations joined and comments removed.
+struct Statement {
+    line: usize,
+    text: String,
+}
+
+/// Splits DMIS text into statements: `$$` starts a comment, a trailing `$` continues the
+/// statement on the next line.
+fn statements(text: &str, path: &Path) -> Result<Vec<Statement>, FileError> {
+    let mut out = Vec::new();
+    let mut current: Option<Statement> = None;
+    let mut last_line = 0;
+    for (i, raw) in text.lines().enumerate() {
+        let n = i + 1;
+        last_line = n;
+        let code = match raw.find("$$") {
+            Some(c) => &raw[..c],
+            None => raw,
+        };
+        let code = code.trim();
+        let (body, continues) = match code.strip_suffix('$') {
+            Some(b) => (b.trim_end(), true),
+            None => (code, false),
+        };
+        match &mut current {
+            Some(s) => {
+                s.text.push(' ');
+                s.text.push_str(body);
+            }
+            None if body.is_empty() && !continues => continue,
+            None => {
+                current = Some(Statement {
+                    line: n,
+                    text: body.to_string(),
+                })
+            }
+        }
+        if !continues && let Some(s) = current.take() {
+            out.push(s);
+        }
+    }
+    if let Some(s) = current {
+        return Err(FileError::new(
+            path,
+            format!("the statement continues ($) past the end of the file (at line {last_line})"),
+        )
+        .at_line(s.line));
+    }
+    Ok(out)
+}
+
+/// DMIS output: `FA(label) = FEAT/PLANE|CIRCLE|POINT|CYLNDR, …` actuals in `CART` or `POL`
+/// coordinates; `UNITS/MM|INCH` honoured (inches become mm; other units are refused).
+pub fn parse_dmis(text: &str, path: &Path) -> Result<FeatureFile, FileError> {
+    let mut scale = 1.0;
+    let mut degrees = true;
+    let mut features = Vec::new();
+    let mut skipped = Vec::new();
+    for st in statements(text, path)? {
+        let line = st.line;
+        let err = |m: String| FileError::new(path, m).at_line(line);
+        let upper = st.text.to_ascii_uppercase();
+        if let Some(rest) = upper.strip_prefix("UNITS/") {
+            let parts: Vec<&str> = rest.split(',').map(str::trim).collect();
+            scale = match parts.first().copied() {
+                Some("MM") => 1.0,
+                Some("INCH") => 25.4,
+                Some(u) => {
+                    return Err(err(format!(
+                        "unknown length unit '{u}' in UNITS/, expected MM or INCH"
+                    )));
+                }
+                None => return Err(err("UNITS/ names no unit, expected MM or INCH".into())),
+            };
+            if let Some(a) = parts.get(1) {
+                degrees = match *a {
+                    "ANGDEC" => true,
+                    "ANGRAD" => false,
+                    other => {
+                        return Err(err(format!(
+                            "angle unit '{other}' is not supported, expected ANGDEC or ANGRAD"
+                        )));
+                    }
+                };
+            }
+            continue;
+        }
+        let Some((lhs, rhs)) = st.text.split_once('=') else {
+            skipped.push((line, first_word(&st.text)));
+            continue;
+        };
+        let lhs = lhs.trim();
+        let rhs = rhs.trim();
+        let is_actual = lhs.len() > 3 && lhs[..3].eq_ignore_ascii_case("FA(") && lhs.ends_with(')');
+        if !is_actual || !rhs.to_ascii_uppercase().starts_with("FEAT/") {
+            skipped.push((line, first_word(&st.text)));
+            continue;
+        }
+        let label = lhs[3..lhs.len() - 1].trim().to_string();
+        if label.is_empty() {
+            return Err(err("FA() has an empty label".into()));
+        }
+        let args: Vec<&str> = rhs[5..].split(',').map(str::trim).collect();
+        let kind = args[0].to_ascii_uppercase();
+        let mut rest: Vec<&str> = args[1..].to_vec();
+        // INNER/OUTER of circles and cylinders says which side was probed; the centre is the same.
+        if matches!(kind.as_str(), "CIRCLE" | "CYLNDR")
+            && rest
+                .first()
+                .is_some_and(|a| a.eq_ignore_ascii_case("INNER") || a.eq_ignore_ascii_case("OUTER"))
+        {
+            rest.remove(0);
+        }
+        let coords = match rest.first().map(|s| s.to_ascii_uppercase()) {
+            Some(c) if c == "CART" || c == "POL" => c,
+            other => {
+                return Err(err(format!(
+                    "FA({label}) = FEAT/{kind}: expected CART or POL, found '{}'",
+                    other.unwrap_or_default()
+                )));
+            }
+        };
+        let nums: Vec<f64> = rest[1..]
+            .iter()
+            .enumerate()
+            .map(|(k, s)| {
+                parse_finite(s)
+                    .map_err(|m| err(format!("FA({label}) = FEAT/{kind}, value {}: {m}", k + 1)))
+            })
+            .collect::<Result<_, _>>()?;
+        let need = |n: usize| -> Result<(), FileError> {
+            if nums.len() < n {
+                Err(err(format!(
+                    "FA({label}) = FEAT/{kind}: expected at least {n} numbers after {coords}, found {}",
+                    nums.len()
+                )))
+            } else {
+                Ok(())
+            }
+        };
+        let position = |nums: &[f64]| {
+            let (a, b, c) = (nums[0], nums[1], nums[2]);
+            let p = if coords == "POL" {
+                let ang = if degrees { b.to_radians() } else { b };
+                Vector3::new(a * ang.cos(), a * ang.sin(), c)
+            } else {
+                Vector3::new(a, b, c)
+            };
+            p * scale
+        };
+        let geometry = match kind.as_str() {
+            "POINT" => {
+                need(3)?;
+                Geometry::Point(position(&nums))
+            }
+            "PLANE" => {
+                need(6)?;
+                Geometry::Plane {
+                    point: position(&nums),
+                    normal: Vector3::new(nums[3], nums[4], nums[5]),
+                }
+            }
+            "CIRCLE" | "CYLNDR" => {
+                need(7)?;
+                Geometry::Circle {
+                    center: position(&nums),
+                    normal: Some(Vector3::new(nums[3], nums[4], nums[5])),
+                    diameter: Some(nums[6] * scale),
+                }
+            }
+            other => {
+                skipped.push((line, format!("FEAT/{other}")));
+                continue;
+            }
+        };
+        features.push(Feature {
+            label,
+            pose: None,
+            geometry,
+            source: source(path, line),
+        });
+    }
+    if features.is_empty() {
+        return Err(FileError::new(
+            path,
+            "no feature actuals (FA(label) = FEAT/…) in this DMIS file",
+        ));
+    }
+    Ok(FeatureFile {
+        format: FeatureFormat::Dmis,
+        features,
+        skipped,
+    })
+}
+
+fn first_word(s: &str) -> String {
+    s.split(['/', '(', ' ', '='])
+        .next()
+        .unwrap_or("")
+        .to_ascii_uppercase()
+}
+
+/// The features as a features CSV (mm), as `hexcal features` prints them.
+pub fn features_to_csv(features: &[Feature]) -> String {
+    let mut s = String::from("pose,feature,x,y,z,i,j,k,d\n");
+    for f in features {
+        let pose = f.pose.as_deref().unwrap_or("");
+        let p = f.geometry.location();
+        let (n, d) = match f.geometry {
+            Geometry::Point(_) => (None, None),
+            Geometry::Plane { normal, .. } => (Some(normal), None),
+            Geometry::Circle {
+                normal, diameter, ..
+            } => (normal, diameter),
+        };
+        let _ = write!(s, "{pose},{},{},{},{}", csv_text(&f.label), p.x, p.y, p.z);
+        match n {
+            Some(n) => {
+                let _ = write!(s, ",{},{},{}", n.x, n.y, n.z);
+            }
+            None => s.push_str(",,,"),
+        }
+        match d {
+            Some(d) => {
+                let _ = writeln!(s, ",{d}");
+            }
+            None => s.push_str(",\n"),
+        }
+    }
+    s
+}
+
+fn csv_text(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// Reads a label map (TOML: role = "pattern"). Roles not given keep their default (the
+/// role name); an unknown key is an error naming it.
+pub fn read_label_map(path: &Path) -> Result<LabelMap, FileError> {
+    let text = read_text(path, "a label map (TOML)")?;
+    parse_label_map(&text, path)
+}
+
+pub fn parse_label_map(text: &str, path: &Path) -> Result<LabelMap, FileError> {
+    let table: toml::Table = toml::from_str(text).map_err(|e| {
+        let line = e.span().map(|s| line_of_offset(text, s.start));
+        FileError::new(
+            path,
+            format!("not a valid TOML label map: {}", e.message().trim()),
+        )
+        .at_line_opt(line)
+    })?;
+    let mut map = LabelMap::default();
+    for (key, value) in &table {
+        let line = text
+            .lines()
+            .position(|l| l.trim_start().starts_with(key.as_str()))
+            .map(|i| i + 1);
+        let Some(role) = Role::parse(key) else {
+            let roles: Vec<&str> = Role::ALL.iter().map(|r| r.name()).collect();
+            return Err(FileError::new(
+                path,
+                format!("unknown role, expected one of {}", roles.join(", ")),
+            )
+            .field(format!("key '{key}'"))
+            .at_line_opt(line));
+        };
+        let Some(pattern) = value.as_str() else {
+            return Err(FileError::new(
+                path,
+                format!(
+                    "expected a label pattern in quotes, found {}",
+                    value.type_str()
+                ),
+            )
+            .field(format!("key '{key}'"))
+            .at_line_opt(line));
+        };
+        if pattern.trim().is_empty() {
+            return Err(FileError::new(path, "the pattern is empty")
+                .field(format!("key '{key}'"))
+                .at_line_opt(line));
+        }
+        map.patterns.insert(role, pattern.to_string());
+    }
+    Ok(map)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dmis_statements_continuations_comments_and_units() {
+        let text = "FILNAM/'x'\nUNITS/INCH, ANGDEC\n$$ a comment\nFA(C1) = FEAT/CIRCLE, INNER, CART, $\n  1.0 , 2.0, 3.0, 0, 0, 1, 0.5 $$ hole\nF(N) = FEAT/POINT, CART, 1, 2, 3\nFA(P) = FEAT/POINT, POL, 2.0, 90, 1.0, 0, 0, 1\nENDFIL\n";
+        let f = parse_dmis(text, Path::new("t.dmo")).unwrap();
+        assert_eq!(f.features.len(), 2);
+        let Geometry::Circle {
+            center, diameter, ..
+        } = f.features[0].geometry
+        else {
+            panic!("a circle")
+        };
+        assert!((center - Vector3::new(25.4, 50.8, 76.2)).norm() < 1e-12);
+        assert_eq!(diameter, Some(12.7));
+        assert_eq!(f.features[0].source, "t.dmo:4");
+        let p = f.features[1].geometry.location();
+        assert!((p - Vector3::new(0.0, 50.8, 25.4)).norm() < 1e-9);
+        assert_eq!(
+            f.skipped.len(),
+            3,
+            "FILNAM, F(N) and ENDFIL: {:?}",
+            f.skipped
+        );
+    }
+
+    #[test]
+    fn dmis_errors_name_the_line() {
+        let e = parse_dmis(
+            "UNITS/CM\nFA(A)=FEAT/POINT,CART,1,2,3\n",
+            Path::new("u.dmo"),
+        )
+        .unwrap_err();
+        assert!(e.to_string().starts_with("u.dmo:1:"), "{e}");
+        assert!(e.to_string().contains("CM"), "{e}");
+        let e = parse_dmis("FA(A)=FEAT/POINT,CART,1,2,$\n", Path::new("t.dmo")).unwrap_err();
+        assert!(e.to_string().contains("past the end"), "{e}");
+        let e = parse_dmis(
+            "FA(A)=FEAT/CIRCLE,INNER,CART,1,2,3,0,0,1\n",
+            Path::new("s.dmo"),
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("at least 7 numbers"), "{e}");
+        let e = parse_dmis("FA(A)=FEAT/POINT,CART,1,NaN,3\n", Path::new("n.dmo")).unwrap_err();
+        assert!(
+            e.to_string().starts_with("n.dmo:1:") && e.to_string().contains("NaN"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn the_nist_fixture_reads() {
+        let text = include_str!("../../tests/fixtures/cmm/nist-ipp-simple-output.dms");
+        let f = parse_features(text, Path::new("nist.dms")).unwrap();
+        assert_eq!(f.format, FeatureFormat::Dmis);
+        assert_eq!(f.features.len(), 1);
+        assert_eq!(f.features[0].label, "A_CIRCLE");
+        let Geometry::Circle {
+            center,
+            normal,
+            diameter,
+        } = f.features[0].geometry
+        else {
+            panic!("a circle")
+        };
+        assert_eq!(center, Vector3::new(50.0, 50.0, 40.0));
+        assert_eq!(normal, Some(Vector3::new(0.0, 0.0, 1.0)));
+        assert_eq!(diameter, Some(50.0));
+    }
+
+    #[test]
+    fn features_csv_round_trips_through_the_printer() {
+        let text = "pose,feature,x,y,z,i,j,k,d\nbase,base_plane,1,2,3,,,,\n,base_center,0,0,0,,,,4\n7,platform_plane,1,2,3,0,0,1,\n";
+        let f = parse_features_csv(text, Path::new("f.csv")).unwrap();
+        assert_eq!(f.features.len(), 3);
+        assert!(matches!(f.features[0].geometry, Geometry::Point(_)));
+        assert!(matches!(f.features[1].geometry, Geometry::Circle { .. }));
+        assert!(matches!(f.features[2].geometry, Geometry::Plane { .. }));
+        let again = parse_features_csv(&features_to_csv(&f.features), Path::new("f.csv")).unwrap();
+        for (a, b) in f.features.iter().zip(&again.features) {
+            assert_eq!(a.label, b.label);
+            assert_eq!(a.geometry, b.geometry);
+        }
+    }
+
+    #[test]
+    fn label_maps_name_unknown_roles() {
+        let m = parse_label_map(
+            "base_plane = \"GRUND_EBENE*\"\nplatform_center = \"PL{pose}_MITTE\"\n",
+            Path::new("m.toml"),
+        )
+        .unwrap();
+        assert_eq!(m.patterns[&Role::BasePlane], "GRUND_EBENE*");
+        assert_eq!(m.patterns[&Role::BaseCenter], "base_center");
+        let e = parse_label_map("base_plan = \"X\"\n", Path::new("m.toml")).unwrap_err();
+        assert!(
+            e.to_string().contains("key 'base_plan'") && e.to_string().starts_with("m.toml:1:"),
+            "{e}"
+        );
+    }
+}
