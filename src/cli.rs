@@ -79,6 +79,38 @@ pub enum Command {
     Ik(IkArgs),
     /// Simulate a robot with joint errors and a CMM experiment on it.
     Simulate(SimulateArgs),
+    /// Print the probed features of a CMM export (features CSV or DMIS) as a features CSV (mm).
+    Features(FeaturesArgs),
+    /// Build one platform frame per pose from probed features and write a measurement CSV.
+    Frames(FramesArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct FeaturesArgs {
+    /// A features CSV or DMIS output file (the format is found from the content).
+    pub file: PathBuf,
+    /// Also list the statements that were skipped (DMIS), on stderr.
+    #[arg(long)]
+    pub list_skipped: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct FramesArgs {
+    /// Features files (features CSV or DMIS); base features may be in any of them.
+    #[arg(long, required = true, num_args = 1..)]
+    pub features: Vec<PathBuf>,
+    /// Label map (TOML): role = "label pattern" with {pose} and *.
+    #[arg(long, value_name = "MAP.toml")]
+    pub labels: Option<PathBuf>,
+    /// Plan CSV: pose and l1..l6 (or cmd_x..cmd_gamma), joined to the features by pose id.
+    #[arg(long)]
+    pub plan: PathBuf,
+    /// Measurement CSV to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Write the frames even if some poses fail the checks (they are listed either way).
+    #[arg(long)]
+    pub keep_flagged: bool,
 }
 
 #[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
@@ -202,6 +234,13 @@ pub struct SimulateArgs {
     /// No clearance and no CMM noise.
     #[arg(long)]
     pub noise_free: bool,
+    /// Also write the probed features (features.csv, features.dmo with site labels and
+    /// labels.toml), with the robot on its side in machine coordinates, and plan.csv.
+    #[arg(long)]
+    pub features: bool,
+    /// With --features: write the DMIS file in inches.
+    #[arg(long, requires = "features")]
+    pub inch: bool,
 }
 
 pub fn run(cli: Cli) -> Result<()> {
@@ -211,6 +250,8 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Ik(a)) => legs_for_targets(&a.robot, &a.targets, &a.out),
         Some(Command::Fk(a)) => fk(a),
         Some(Command::Simulate(a)) => simulate(a),
+        Some(Command::Features(a)) => features(a),
+        Some(Command::Frames(a)) => frames(a),
         None => {
             let w = cli.window;
             for p in w.robot.iter().chain(w.measurements.iter()) {
@@ -625,6 +666,32 @@ fn simulate(a: SimulateArgs) -> Result<()> {
         toml::Value::Array(s.clearance.iter().map(|c| toml::Value::Float(*c)).collect()),
     );
     io::write_robot(&t, &s.truth, &extra, &header)?;
+    if a.features {
+        use hexcal::sim::features as sf;
+        let data = exp.calibration_measurements();
+        let probed = sf::probe(&data, &sf::ProbeSetup::default(), a.seed);
+        let f = a.out_dir.join("features.csv");
+        let d = a.out_dir.join("features.dmo");
+        let l = a.out_dir.join("labels.toml");
+        let p = a.out_dir.join("plan.csv");
+        io::write_atomic(&f, io::features::features_to_csv(&probed).as_bytes())?;
+        io::write_atomic(&d, sf::to_dmis(&probed, a.inch).as_bytes())?;
+        io::write_atomic(&l, sf::SITE_LABEL_MAP.as_bytes())?;
+        let plan: Vec<(PoseId, [f64; LEGS])> = data
+            .iter()
+            .map(|m| (m.id.clone(), m.commanded_legs))
+            .collect();
+        io::write_legs(&p, &plan)?;
+        eprintln!(
+            "wrote {} probed features to {} and {} ({}), the label map {} and the plan {}",
+            probed.len(),
+            f.display(),
+            d.display(),
+            if a.inch { "inch" } else { "mm" },
+            l.display(),
+            p.display()
+        );
+    }
     eprintln!(
         "wrote {} calibration poses to {}, {} validation poses to {}, the true robot to {}",
         exp.calibration.len(),
@@ -640,4 +707,113 @@ fn simulate(a: SimulateArgs) -> Result<()> {
 fn print_stdout(text: &str) {
     let mut out = std::io::stdout().lock();
     let _ = out.write_all(text.as_bytes()).and_then(|()| out.flush());
+}
+
+fn features(a: FeaturesArgs) -> Result<()> {
+    let file = io::features::read_features(&a.file)?;
+    eprintln!(
+        "read {} features from {} ({:?}, {} other statements skipped)",
+        file.features.len(),
+        a.file.display(),
+        file.format,
+        file.skipped.len()
+    );
+    if a.list_skipped {
+        for (line, what) in &file.skipped {
+            eprintln!("skipped {}:{line}: {what}", a.file.display());
+        }
+    }
+    print_stdout(&io::features::features_to_csv(&file.features));
+    Ok(())
+}
+
+fn frames(a: FramesArgs) -> Result<()> {
+    use hexcal::cmm::assemble::{LabelMap, assemble};
+    use hexcal::cmm::{CheckLimits, check_poses};
+    let map = match &a.labels {
+        Some(p) => io::features::read_label_map(p)?,
+        None => LabelMap::default(),
+    };
+    let mut all = Vec::new();
+    for path in &a.features {
+        let f = io::features::read_features(path)?;
+        eprintln!(
+            "read {} features from {} ({:?})",
+            f.features.len(),
+            path.display(),
+            f.format
+        );
+        all.extend(f.features);
+    }
+    let plan = io::read_plan(&a.plan)?;
+    let ids: Vec<PoseId> = plan.iter().map(|(id, _)| id.clone()).collect();
+    let measured = assemble(&all, &map, &ids).with_context(|| {
+        format!(
+            "{}: building frames from the features",
+            a.features
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    })?;
+    let checks = check_poses(&measured, &CheckLimits::default());
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{:<8}{:>16}{:>16}{:>16}{:>16}{:>14}  checks",
+        "pose",
+        "flatness (µm)",
+        "centre off (µm)",
+        "marker off (µm)",
+        "marker Δ (µm)",
+        "base drift"
+    );
+    let mut flagged = Vec::new();
+    for c in &checks {
+        let _ = writeln!(
+            out,
+            "{:<8}{:>16.3}{:>16.3}{:>16.3}{:>16.3}{:>14}  {}",
+            c.pose.to_string(),
+            c.platform_flatness_max_mm * 1e3,
+            c.platform_center_offset_mm * 1e3,
+            c.platform_marker_offset_mm * 1e3,
+            c.marker_distance_deviation_mm * 1e3,
+            c.base_drift_mm
+                .map_or_else(|| "–".into(), |d| format!("{:.3} µm", d * 1e3)),
+            if c.flags.is_empty() {
+                "ok".to_string()
+            } else {
+                c.flags.join("; ")
+            }
+        );
+        if !c.flags.is_empty() {
+            flagged.push(c.pose.to_string());
+        }
+    }
+    print_stdout(&out);
+    if !flagged.is_empty() && !a.keep_flagged {
+        bail!(
+            "{}: poses {} fail the checks (listed above); nothing written (--keep-flagged writes them anyway)",
+            a.plan.display(),
+            flagged.join(", ")
+        );
+    }
+    let rows: Vec<(PoseId, io::Commanded, Pose)> = plan
+        .iter()
+        .zip(&measured)
+        .map(|((id, c), (_, m))| (id.clone(), *c, m.pose))
+        .collect();
+    let comment = format!(
+        "Frames built by hexcal {} from {}",
+        env!("CARGO_PKG_VERSION"),
+        a.features
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    io::write_measured_plan(&a.out, &rows, &comment)?;
+    eprintln!("wrote {} poses to {}", rows.len(), a.out.display());
+    Ok(())
 }

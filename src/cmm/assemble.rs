@@ -253,10 +253,11 @@ pub fn assemble(
             center: pc[one_hole(Role::PlatformCenter, id, pc)?],
             marker: pm[one_hole(Role::PlatformMarker, id, pm)?],
         };
-        let m = measure_pose(base, platform).map_err(|error| AssembleError::Frame {
+        let mut m = measure_pose(base, platform).map_err(|error| AssembleError::Frame {
             pose: id.to_string(),
             error,
         })?;
+        m.base_per_pose = lookup(Role::BasePlane, id).is_some();
         out.push((id.clone(), m));
     }
     Ok(out)

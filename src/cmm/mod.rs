@@ -325,6 +325,8 @@ pub struct MeasuredPose {
     pub platform: PlateFrame,
     /// `base_from_platform`.
     pub pose: Pose,
+    /// Whether the base was probed again for this pose (then its drift is checked).
+    pub base_per_pose: bool,
 }
 
 /// Builds `base_from_platform` from the base and platform features of one pose.
@@ -355,6 +357,7 @@ pub fn measure_pose(
         base: base_frame,
         platform: platform_frame,
         pose,
+        base_per_pose: false,
     })
 }
 
@@ -422,12 +425,17 @@ pub fn check_poses(poses: &[(PoseId, MeasuredPose)], limits: &CheckLimits) -> Ve
     } else {
         0.5 * (distances[distances.len() / 2 - 1] + distances[distances.len() / 2])
     };
-    let first_base = poses.first().map(|(_, m)| m.base.origin());
+    let first_base = poses
+        .iter()
+        .find(|(_, m)| m.base_per_pose)
+        .map(|(_, m)| m.base.origin());
     poses
         .iter()
         .map(|(id, m)| {
             let p = &m.platform;
-            let drift = first_base.map(|b| (m.base.origin() - b).norm());
+            let drift = first_base
+                .filter(|_| m.base_per_pose)
+                .map(|b| (m.base.origin() - b).norm());
             let deviation = p.marker_distance_mm - median;
             let mut flags = Vec::new();
             if p.plane.flatness_max_mm > limits.flatness_mm {

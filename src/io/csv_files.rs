@@ -446,3 +446,74 @@ pub fn write_measurements(
     }
     write_atomic(path, s.as_bytes())
 }
+
+/// What a plan row commands: recorded leg lengths, or a pose for the nominal controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Commanded {
+    Legs([f64; LEGS]),
+    Pose(Pose),
+}
+
+/// Reads a plan (`pose` and `l1..l6`, or the `cmd_*` columns), as `hexcal frames` joins
+/// it to the features by pose id.
+pub fn read_plan(path: &Path) -> Result<Vec<(PoseId, Commanded)>, FileError> {
+    let t = Table::read(path, "a plan CSV (pose, l1..l6 or cmd_x..cmd_gamma)")?;
+    let ids = t.pose_ids()?;
+    let legs = t.has_all(&LEG_COLUMNS);
+    if !legs {
+        if LEG_COLUMNS.iter().any(|c| t.has(c)) {
+            t.require(&LEG_COLUMNS, "all of the commanded legs l1..l6")?;
+        }
+        t.require(
+            &CMD_COLUMNS,
+            "commanded legs l1..l6 or a commanded pose cmd_x..cmd_gamma",
+        )?;
+    }
+    t.rows
+        .iter()
+        .zip(ids)
+        .map(|((line, rec), id)| {
+            let c = if legs {
+                let l = t.numbers(*line, rec, &LEG_COLUMNS)?;
+                positive_legs(path, *line, &l)?;
+                Commanded::Legs(l)
+            } else {
+                Commanded::Pose(Pose::from_array(t.numbers(*line, rec, &CMD_COLUMNS)?))
+            };
+            Ok((id, c))
+        })
+        .collect()
+}
+
+/// Writes a measurement CSV from plan rows and measured frames: `l1..l6` when the plan
+/// gave legs, `cmd_*` when it gave poses.
+pub fn write_measured_plan(
+    path: &Path,
+    rows: &[(PoseId, Commanded, Pose)],
+    comment: &str,
+) -> Result<(), FileError> {
+    let mut s = String::new();
+    for line in comment.lines() {
+        let _ = writeln!(s, "# {line}");
+    }
+    let legs = rows.iter().all(|(_, c, _)| matches!(c, Commanded::Legs(_)));
+    s.push_str(if legs {
+        "pose,l1,l2,l3,l4,l5,l6"
+    } else {
+        "pose,cmd_x,cmd_y,cmd_z,cmd_alpha,cmd_beta,cmd_gamma"
+    });
+    s.push_str(",x,y,z,r11,r12,r13,r21,r22,r23,r31,r32,r33\n");
+    for (id, c, m) in rows {
+        let cmd = match c {
+            Commanded::Legs(l) => join(l),
+            Commanded::Pose(p) => join(&p.to_array()),
+        };
+        let r = m.rotation();
+        let rot: Vec<f64> = (0..3)
+            .flat_map(|i| (0..3).map(move |j| r[(i, j)]))
+            .collect();
+        let p = m.position;
+        let _ = writeln!(s, "{id},{cmd},{},{}", join(&[p.x, p.y, p.z]), join(&rot));
+    }
+    write_atomic(path, s.as_bytes())
+}

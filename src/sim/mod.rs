@@ -7,6 +7,8 @@
 //! `±δ_i/2` for each move (ball-screw backlash plus two joint clearances, MODEL.md); the CMM
 //! then sees the true robot's forward kinematics of those legs with its own noise.
 
+pub mod features;
+
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -1,0 +1,204 @@
+//! Probed CMM features of simulated poses: what a CMM program would report for the base and
+//! platform plates of a robot mounted on its side, so the whole chain from features to
+//! identified parameters can be tested against a known truth.
+
+use std::fmt::Write as _;
+
+use nalgebra::{Matrix4, Rotation3, Vector3, Vector4};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+use crate::cmm::{Feature, Geometry, Role};
+use crate::measurement::Measurement;
+
+/// Where the robot stands in the machine and how the plates are probed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProbeSetup {
+    /// `mcs_from_base`: the robot lies on its side on an L-shaped fixture.
+    pub mcs_from_base: Matrix4<f64>,
+    /// Radius of the probed points on the base and platform plates (mm).
+    pub base_points_radius_mm: f64,
+    pub platform_points_radius_mm: f64,
+    /// Distance of the marker hole from the centre hole on each plate (mm).
+    pub base_marker_mm: f64,
+    pub platform_marker_mm: f64,
+    /// Probing noise per coordinate, standard deviation (mm).
+    pub noise_mm: f64,
+}
+
+impl Default for ProbeSetup {
+    fn default() -> Self {
+        let r = Rotation3::from_euler_angles(std::f64::consts::FRAC_PI_2, 0.0, 0.35);
+        let mut m = Matrix4::identity();
+        m.fixed_view_mut::<3, 3>(0, 0).copy_from(r.matrix());
+        m.fixed_view_mut::<3, 1>(0, 3)
+            .copy_from(&Vector3::new(420.0, 310.0, 180.0));
+        Self {
+            mcs_from_base: m,
+            base_points_radius_mm: 70.0,
+            platform_points_radius_mm: 35.0,
+            base_marker_mm: 50.0,
+            platform_marker_mm: 25.0,
+            noise_mm: 0.0,
+        }
+    }
+}
+
+fn transform(m: &Matrix4<f64>, p: Vector3<f64>) -> Vector3<f64> {
+    (m * Vector4::new(p.x, p.y, p.z, 1.0)).xyz()
+}
+
+/// Features of the base (once, `pose` = None) and of every measurement's platform, labelled
+/// with the role names (the features CSV convention).
+pub fn probe(data: &[Measurement], setup: &ProbeSetup, seed: u64) -> Vec<Feature> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let noise = Normal::new(0.0, setup.noise_mm.max(0.0)).ok();
+    let mut jitter = move || {
+        Vector3::from_fn(|_, _| match &noise {
+            Some(n) if setup.noise_mm > 0.0 => n.sample(&mut rng),
+            _ => 0.0,
+        })
+    };
+    let mut out = Vec::new();
+    let mut plate = |out: &mut Vec<Feature>,
+                     mcs_from_plate: &Matrix4<f64>,
+                     pose: Option<String>,
+                     roles: [Role; 3],
+                     radius: f64,
+                     marker: f64| {
+        for k in 0..4 {
+            let a = std::f64::consts::TAU * (k as f64 + 0.125) / 4.0;
+            let p = transform(
+                mcs_from_plate,
+                Vector3::new(radius * a.cos(), radius * a.sin(), 0.0),
+            );
+            out.push(Feature {
+                label: roles[0].name().into(),
+                pose: pose.clone(),
+                geometry: Geometry::Point(p + jitter()),
+                source: "simulated".into(),
+            });
+        }
+        let axis = (mcs_from_plate.fixed_view::<3, 1>(0, 2)).into_owned();
+        for (role, at) in [
+            (roles[1], Vector3::zeros()),
+            (roles[2], Vector3::new(0.0, marker, 0.0)),
+        ] {
+            out.push(Feature {
+                label: role.name().into(),
+                pose: pose.clone(),
+                geometry: Geometry::Circle {
+                    center: transform(mcs_from_plate, at) + jitter(),
+                    normal: Some(axis),
+                    diameter: Some(4.0),
+                },
+                source: "simulated".into(),
+            });
+        }
+    };
+    plate(
+        &mut out,
+        &setup.mcs_from_base,
+        None,
+        [Role::BasePlane, Role::BaseCenter, Role::BaseMarker],
+        setup.base_points_radius_mm,
+        setup.base_marker_mm,
+    );
+    for m in data {
+        let mut bp = Matrix4::identity();
+        bp.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&m.measured.rotation());
+        bp.fixed_view_mut::<3, 1>(0, 3)
+            .copy_from(&m.measured.position);
+        plate(
+            &mut out,
+            &(setup.mcs_from_base * bp),
+            Some(m.id.to_string()),
+            [
+                Role::PlatformPlane,
+                Role::PlatformCenter,
+                Role::PlatformMarker,
+            ],
+            setup.platform_points_radius_mm,
+            setup.platform_marker_mm,
+        );
+    }
+    out
+}
+
+/// Site-specific labels for the DMIS export, and the label map that reads them back.
+pub fn site_label(f: &Feature, index_in_role: usize) -> String {
+    let pose = f.pose.as_deref().unwrap_or("");
+    match Role::parse(&f.label) {
+        Some(Role::BasePlane) => format!("GRUND_EBENE_P{}", index_in_role + 1),
+        Some(Role::BaseCenter) => "GRUND_MITTE".into(),
+        Some(Role::BaseMarker) => "GRUND_MARKE".into(),
+        Some(Role::PlatformPlane) => format!("PL{pose}_EBENE_P{}", index_in_role + 1),
+        Some(Role::PlatformCenter) => format!("PL{pose}_MITTE"),
+        Some(Role::PlatformMarker) => format!("PL{pose}_MARKE"),
+        None => f.label.clone(),
+    }
+}
+
+pub const SITE_LABEL_MAP: &str =
+    "# Labels of the simulated DMIS export (hexcal simulate --features)
+base_plane = \"GRUND_EBENE_P*\"
+base_center = \"GRUND_MITTE\"
+base_marker = \"GRUND_MARKE\"
+platform_plane = \"PL{pose}_EBENE_P*\"
+platform_center = \"PL{pose}_MITTE\"
+platform_marker = \"PL{pose}_MARKE\"
+";
+
+/// DMIS output of `features` in mm or inch, with site-specific labels.
+pub fn to_dmis(features: &[Feature], inch: bool) -> String {
+    let scale = if inch { 1.0 / 25.4 } else { 1.0 };
+    let mut s = String::new();
+    let _ = writeln!(s, "$$ simulated by hexcal {}", env!("CARGO_PKG_VERSION"));
+    let _ = writeln!(s, "FILNAM/'HEXCAL SIMULATED CMM OUTPUT'");
+    let _ = writeln!(s, "UNITS/{}, ANGDEC", if inch { "INCH" } else { "MM" });
+    let _ = writeln!(s, "D(MCS) = DATSET/MCS");
+    let mut counts: std::collections::HashMap<(String, Option<String>), usize> = Default::default();
+    for f in features {
+        let c = counts.entry((f.label.clone(), f.pose.clone())).or_default();
+        let label = site_label(f, *c);
+        *c += 1;
+        let p = f.geometry.location() * scale;
+        match f.geometry {
+            Geometry::Point(_) => {
+                let _ = writeln!(
+                    s,
+                    "FA({label}) = FEAT/POINT, CART, {}, {}, {}, 0, 0, 1",
+                    p.x, p.y, p.z
+                );
+            }
+            Geometry::Plane { normal, .. } => {
+                let _ = writeln!(
+                    s,
+                    "FA({label}) = FEAT/PLANE, CART, {}, {}, {}, {}, {}, {}",
+                    p.x, p.y, p.z, normal.x, normal.y, normal.z
+                );
+            }
+            Geometry::Circle {
+                normal, diameter, ..
+            } => {
+                let n = normal.unwrap_or_else(Vector3::z);
+                // Split over two lines, as CMM software does with long statements.
+                let _ = writeln!(
+                    s,
+                    "FA({label}) = FEAT/CIRCLE, INNER, CART, {}, {}, {}, $\n    {}, {}, {}, {}",
+                    p.x,
+                    p.y,
+                    p.z,
+                    n.x,
+                    n.y,
+                    n.z,
+                    diameter.unwrap_or(4.0) * scale
+                );
+            }
+        }
+    }
+    s.push_str("ENDFIL\n");
+    s
+}
