@@ -57,8 +57,8 @@ pub fn match_label(pattern: &str, label: &str) -> Option<Option<String>> {
         match toks.split_first() {
             None => s.is_empty(),
             Some((Tok::Lit(l), more)) => {
-                s.len() >= l.len()
-                    && s[..l.len()].eq_ignore_ascii_case(l)
+                s.get(..l.len())
+                    .is_some_and(|head| head.eq_ignore_ascii_case(l))
                     && go(more, &s[l.len()..], pose)
             }
             Some((tok, more)) => {

@@ -17,11 +17,20 @@ use crate::cmm::{Feature, Geometry, Role};
 pub enum FeatureFormat {
     Csv,
     Dmis,
+    /// ZEISS CALYPSO table file (`*_chr.txt`).
+    Calypso,
 }
 
-/// Guesses the format from the content, not the name: DMIS has `FEAT/` statements or
-/// `FILNAM/`, `UNITS/`, `DMISMN/` headers.
+/// Guesses the format from the content, not the name: a CALYPSO table starts with a
+/// tab-separated header naming `planid` or `featureid`; DMIS has `FEAT/` statements or
+/// `FILNAM/`, `UNITS/`, `DMISMN/` headers; anything else is read as a features CSV.
 pub fn detect_format(text: &str) -> FeatureFormat {
+    let first = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
+    let first_lower = first.to_ascii_lowercase();
+    if first.contains('\t') && (first_lower.contains("planid") || first_lower.contains("featureid"))
+    {
+        return FeatureFormat::Calypso;
+    }
     let head: String = text
         .lines()
         .take(50)
@@ -50,7 +59,10 @@ pub struct FeatureFile {
 
 /// Reads a features file in any supported format.
 pub fn read_features(path: &Path) -> Result<FeatureFile, FileError> {
-    let text = read_text(path, "a CMM features file (features CSV or DMIS)")?;
+    let text = read_text(
+        path,
+        "a CMM features file (features CSV, DMIS or CALYPSO table)",
+    )?;
     parse_features(&text, path)
 }
 
@@ -58,7 +70,169 @@ pub fn parse_features(text: &str, path: &Path) -> Result<FeatureFile, FileError>
     match detect_format(text) {
         FeatureFormat::Csv => parse_features_csv(text, path),
         FeatureFormat::Dmis => parse_dmis(text, path),
+        FeatureFormat::Calypso => parse_calypso(text, path),
     }
+}
+
+/// The pose number in a file name: the last run of digits (`pose_07_chr.txt` → `07`).
+pub fn pose_from_file_name(path: &Path) -> Option<String> {
+    let name = path.file_name()?.to_string_lossy().into_owned();
+    let stem = name.strip_suffix("_chr.txt").unwrap_or(&name);
+    let mut runs = Vec::new();
+    let mut cur = String::new();
+    for c in stem.chars() {
+        if c.is_ascii_digit() {
+            cur.push(c);
+        } else if !cur.is_empty() {
+            runs.push(std::mem::take(&mut cur));
+        }
+    }
+    if !cur.is_empty() {
+        runs.push(cur);
+    }
+    runs.pop()
+}
+
+/// ZEISS CALYPSO table file: tab-separated, a header row, one row per characteristic,
+/// ending with a line `END`. Columns are found by name; a feature's position is the
+/// `actual` of its `xValue`, `yValue` and `zValue` characteristics, grouped by
+/// `featureid`. The pose is the number in the file name (a label map's `{pose}` wins).
+pub fn parse_calypso(text: &str, path: &Path) -> Result<FeatureFile, FileError> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
+    let Some((h, header)) = lines.next() else {
+        return Err(FileError::new(
+            path,
+            "the file is empty, expected a CALYPSO table",
+        ));
+    };
+    let cols: Vec<String> = header
+        .split('\t')
+        .map(|c| c.trim().to_ascii_lowercase())
+        .collect();
+    let col = |name: &str| cols.iter().position(|c| c == name);
+    let need = |name: &str| {
+        col(name).ok_or_else(|| {
+            FileError::new(path, "missing from the CALYPSO header")
+                .field(format!("column '{name}'"))
+                .at_line(h + 1)
+        })
+    };
+    let (c_actual, c_feature) = (need("actual")?, need("featureid")?);
+    // The characteristic's kind: `type` in most versions, `idsymbol` in some.
+    let kind_cols: Vec<usize> = ["type", "idsymbol", "id"]
+        .iter()
+        .filter_map(|n| col(n))
+        .collect();
+    if kind_cols.is_empty() {
+        return Err(FileError::new(path, "missing from the CALYPSO header")
+            .field("column 'type'")
+            .at_line(h + 1));
+    }
+    let c_unit = col("unit");
+    let pose = pose_from_file_name(path);
+    // featureid → (first line, [x, y, z])
+    let mut order: Vec<String> = Vec::new();
+    let mut found: std::collections::HashMap<String, (usize, [Option<f64>; 3])> =
+        Default::default();
+    let mut ended = false;
+    for (i, line) in lines {
+        let n = i + 1;
+        if line.trim() == "END" {
+            ended = true;
+            break;
+        }
+        let cells: Vec<&str> = line.split('\t').collect();
+        let cell = |c: usize| cells.get(c).map_or("", |s| s.trim());
+        let axis = kind_cols.iter().find_map(|&c| {
+            let k = cell(c).to_ascii_lowercase();
+            if k.ends_with("xvalue") {
+                Some(0)
+            } else if k.ends_with("yvalue") {
+                Some(1)
+            } else if k.ends_with("zvalue") {
+                Some(2)
+            } else {
+                None
+            }
+        });
+        let Some(axis) = axis else { continue };
+        let feature = cell(c_feature).to_string();
+        if feature.is_empty() {
+            return Err(
+                FileError::new(path, "expected a feature id, found an empty cell")
+                    .field("column 'featureid'")
+                    .at_line(n),
+            );
+        }
+        let scale = match c_unit.map(|c| cell(c).to_ascii_lowercase()) {
+            None => 1.0,
+            Some(u) if u.is_empty() || u == "mm" => 1.0,
+            Some(u) if u == "inch" || u == "in" => 25.4,
+            Some(u) => {
+                return Err(FileError::new(
+                    path,
+                    format!("unknown unit '{u}', expected mm or inch"),
+                )
+                .field("column 'unit'")
+                .at_line(n));
+            }
+        };
+        let v = parse_finite(cell(c_actual))
+            .map_err(|m| FileError::new(path, m).field("column 'actual'").at_line(n))?
+            * scale;
+        let entry = found.entry(feature.clone()).or_insert_with(|| {
+            order.push(feature.clone());
+            (n, [None; 3])
+        });
+        if entry.1[axis].is_some() {
+            return Err(FileError::new(
+                path,
+                format!(
+                    "feature '{feature}' has a second {} value",
+                    ["x", "y", "z"][axis]
+                ),
+            )
+            .at_line(n));
+        }
+        entry.1[axis] = Some(v);
+    }
+    if !ended {
+        return Err(FileError::new(
+            path,
+            "the table does not end with a line END (a truncated file?)",
+        ));
+    }
+    let mut features = Vec::with_capacity(order.len());
+    for id in order {
+        let (line, xyz) = found[&id];
+        let [Some(x), Some(y), Some(z)] = xyz else {
+            return Err(FileError::new(
+                path,
+                format!("feature '{id}' lacks one of its xValue, yValue, zValue characteristics"),
+            )
+            .at_line(line));
+        };
+        features.push(Feature {
+            label: id,
+            pose: pose.clone(),
+            geometry: Geometry::Point(Vector3::new(x, y, z)),
+            source: source(path, line),
+        });
+    }
+    if features.is_empty() {
+        return Err(FileError::new(
+            path,
+            "no xValue/yValue/zValue characteristics in this CALYPSO table",
+        ));
+    }
+    Ok(FeatureFile {
+        format: FeatureFormat::Calypso,
+        features,
+        skipped: Vec::new(),
+    })
 }
 
 fn source(path: &Path, line: usize) -> String {
@@ -286,7 +460,9 @@ pub fn parse_dmis(text: &str, path: &Path) -> Result<FeatureFile, FileError> {
         };
         let lhs = lhs.trim();
         let rhs = rhs.trim();
-        let is_actual = lhs.len() > 3 && lhs[..3].eq_ignore_ascii_case("FA(") && lhs.ends_with(')');
+        let is_actual = lhs.len() > 3
+            && lhs.get(..3).is_some_and(|p| p.eq_ignore_ascii_case("FA("))
+            && lhs.ends_with(')');
         if !is_actual || !rhs.to_ascii_uppercase().starts_with("FEAT/") {
             skipped.push((line, first_word(&st.text)));
             continue;
@@ -570,6 +746,35 @@ mod tests {
             assert_eq!(a.label, b.label);
             assert_eq!(a.geometry, b.geometry);
         }
+    }
+
+    #[test]
+    fn calypso_tables_group_values_by_feature_and_take_the_pose_from_the_name() {
+        let text = "planid\tpartnb\tid\ttype\tidsymbol\tactual\tnominal\tuppertol\tlowertol\tdeviation\tfeatureid\tfeaturePosX\tfeaturePosY\tfeaturePosZ\n\
+                    p\t1\tPL_MITTE.X\txValue\t\t1.5\t1.5\t0.1\t-0.1\t0\tPL_MITTE\t0\t0\t0\n\
+                    p\t1\tPL_MITTE.Y\tyValue\t\t2.5\t2.5\t0.1\t-0.1\t0\tPL_MITTE\t0\t0\t0\n\
+                    p\t1\tD\tdiameter\t\t4.0\t4.0\t0.1\t-0.1\t0\tPL_MITTE\t0\t0\t0\n\
+                    p\t1\tPL_MITTE.Z\tzValue\t\t3.5\t3.5\t0.1\t-0.1\t0\tPL_MITTE\t0\t0\t0\n\
+                    END\n";
+        let path = Path::new("run/pose_07_chr.txt");
+        assert_eq!(detect_format(text), FeatureFormat::Calypso);
+        let f = parse_features(text, path).unwrap();
+        assert_eq!(f.features.len(), 1);
+        assert_eq!(f.features[0].label, "PL_MITTE");
+        assert_eq!(f.features[0].pose.as_deref(), Some("07"));
+        assert_eq!(
+            f.features[0].geometry.location(),
+            Vector3::new(1.5, 2.5, 3.5)
+        );
+        let truncated = text.replace("END\n", "");
+        let e = parse_calypso(&truncated, path).unwrap_err();
+        assert!(e.to_string().contains("END"), "{e}");
+        let bad = text.replace("\t2.5\t2.5", "\tNaN\t2.5");
+        let e = parse_calypso(&bad, path).unwrap_err();
+        assert!(
+            e.to_string().contains(":3:") && e.to_string().contains("column 'actual'"),
+            "{e}"
+        );
     }
 
     #[test]

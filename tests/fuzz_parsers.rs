@@ -1,0 +1,105 @@
+//! Property-based fuzzing of every parser of user files: random bytes and randomly mutated
+//! valid files must give a result or an error, never a panic. `PROPTEST_CASES` raises the
+//! number of inputs (the README gives the count of the last long run).
+
+use std::path::Path;
+
+use hexcal::io;
+use proptest::prelude::*;
+
+const DMIS: &str = "FILNAM/'x'\nUNITS/INCH, ANGDEC\n$$ c\nFA(PL1_MITTE) = FEAT/CIRCLE, INNER, CART, $\n  1.0, 2.0, 3.0, 0, 0, 1, 0.2\nFA(P) = FEAT/POINT, POL, 2.0, 90, 1.0, 0, 0, 1\nFA(E) = FEAT/PLANE, CART, 1, 2, 3, 0, 0, 1\nENDFIL\n";
+const FEATURES_CSV: &str = "pose,feature,x,y,z,i,j,k,d\nbase,base_plane,1,2,3,,,,\n,base_center,0,0,0,,,,4\n7,platform_plane,1,2,3,0,0,1,\n";
+const CALYPSO: &str = "planid\tid\ttype\tactual\tfeatureid\np\tA.X\txValue\t1.5\tA\np\tA.Y\tyValue\t2.5\tA\np\tA.Z\tzValue\t3.5\tA\nEND\n";
+const ROBOT: &str = include_str!("../assets/robots/sspm.toml");
+const MEASUREMENTS: &str = include_str!("../assets/datasets/sspm-demo/measurements.csv");
+const LABELS: &str = "base_plane = \"GRUND_EBENE*\"\nplatform_center = \"PL{pose}_MITTE\"\n";
+
+/// `PROPTEST_CASES` if set, else `n`.
+fn cases(n: u32) -> u32 {
+    std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(n)
+}
+
+fn all_parsers(text: &str) {
+    let p = Path::new("fuzz.txt");
+    let _ = io::features::parse_features(text, p);
+    let _ = io::features::parse_dmis(text, p);
+    let _ = io::features::parse_features_csv(text, p);
+    let _ = io::features::parse_calypso(text, Path::new("fuzz_07_chr.txt"));
+    let _ = io::features::parse_label_map(text, p);
+    if let Ok(doc) = io::parse_robot(text, p) {
+        let _ = doc
+            .robot
+            .forward_kinematics(&doc.robot.inverse_kinematics(&doc.robot.home));
+    }
+    let robot = io::parse_robot(ROBOT, p)
+        .expect("the shipped robot parses")
+        .robot;
+    let _ = io::parse_measurements(text, p, &robot);
+}
+
+/// A valid file with a few random edits: a character replaced, inserted or deleted.
+fn mutated(base: &'static str) -> impl Strategy<Value = String> {
+    let len = base.len();
+    prop::collection::vec((0..len.max(1), 0u8..3, any::<char>()), 1..6).prop_map(move |edits| {
+        let mut chars: Vec<char> = base.chars().collect();
+        for (at, op, c) in edits {
+            let i = at.min(chars.len().saturating_sub(1));
+            match op {
+                0 if !chars.is_empty() => chars[i] = c,
+                1 => chars.insert(i, c),
+                _ if !chars.is_empty() => {
+                    chars.remove(i);
+                }
+                _ => {}
+            }
+        }
+        chars.into_iter().collect()
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: cases(3000), ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_text_never_panics(text in "\\PC{0,200}") {
+        all_parsers(&text);
+    }
+
+    #[test]
+    fn random_bytes_never_panic(bytes in prop::collection::vec(any::<u8>(), 0..300)) {
+        all_parsers(&String::from_utf8_lossy(&bytes));
+    }
+
+    #[test]
+    fn mutated_dmis_never_panics(text in mutated(DMIS)) {
+        all_parsers(&text);
+    }
+
+    #[test]
+    fn mutated_features_csv_never_panics(text in mutated(FEATURES_CSV)) {
+        all_parsers(&text);
+    }
+
+    #[test]
+    fn mutated_calypso_never_panics(text in mutated(CALYPSO)) {
+        all_parsers(&text);
+    }
+
+    #[test]
+    fn mutated_robot_and_labels_never_panic(robot in mutated(ROBOT), labels in mutated(LABELS)) {
+        all_parsers(&robot);
+        all_parsers(&labels);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: cases(300), ..ProptestConfig::default() })]
+
+    #[test]
+    fn mutated_measurements_never_panic(text in mutated(MEASUREMENTS)) {
+        all_parsers(&text);
+    }
+}
