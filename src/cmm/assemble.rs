@@ -131,7 +131,8 @@ pub enum AssembleError {
     Frame { pose: String, error: FrameError },
 }
 
-type Groups<'a> = BTreeMap<(Role, Option<String>), Vec<&'a Feature>>;
+/// Features by role and pose (`None`: shared base features), pose ids compared as ids.
+type Groups<'a> = BTreeMap<(Role, Option<PoseId>), Vec<&'a Feature>>;
 
 /// Groups features by role and pose; refuses the same label twice for one pose.
 fn group<'a>(
@@ -159,7 +160,10 @@ fn group<'a>(
                 second: f.source.clone(),
             });
         }
-        groups.entry((role, pose)).or_default().push(f);
+        groups
+            .entry((role, pose.as_deref().map(PoseId::parse)))
+            .or_default()
+            .push(f);
     }
     Ok((groups, unmatched))
 }
@@ -176,8 +180,7 @@ pub fn assemble(
     let plan_ids: BTreeSet<PoseId> = plan.iter().cloned().collect();
     let feature_ids: BTreeSet<PoseId> = groups
         .keys()
-        .filter_map(|(r, p)| (!r.is_base()).then_some(p.as_ref()).flatten())
-        .map(|p| PoseId::parse(p))
+        .filter_map(|(r, p)| (!r.is_base()).then_some(p.clone()).flatten())
         .collect();
     let extra: Vec<String> = feature_ids
         .difference(&plan_ids)
@@ -194,12 +197,7 @@ pub fn assemble(
         return Err(AssembleError::PlanWithoutFeatures(missing.join(", ")));
     }
 
-    let lookup = |role: Role, pose: &PoseId| -> Option<&Vec<&Feature>> {
-        groups
-            .iter()
-            .find(|((r, p), _)| *r == role && p.as_ref().is_some_and(|p| PoseId::parse(p) == *pose))
-            .map(|(_, v)| v)
-    };
+    let lookup = |role: Role, pose: &PoseId| groups.get(&(role, Some(pose.clone())));
     let one_hole = |role: Role, pose: &PoseId, list: &[&Feature]| -> Result<usize, AssembleError> {
         if list.len() == 1 {
             Ok(0)
