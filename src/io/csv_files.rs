@@ -12,7 +12,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::FileError;
 use super::atomic::write_atomic;
-use super::text::{line_of_offset, parse_finite, read_text};
+use super::text::{LineCursor, parse_finite, read_text};
 use crate::measurement::{Measurement, PoseId};
 use crate::model::pose::orthonormality_error;
 use crate::model::{FkResult, LEGS, Pose, Robot};
@@ -74,12 +74,13 @@ impl<'a> Table<'a> {
             }
         }
         let mut rows = Vec::new();
+        let mut cursor = LineCursor::new(text);
         for rec in reader.records() {
             let rec = rec.map_err(|e| csv_error(path, text, e, what))?;
             // csv counts lines without the comment lines; byte offsets are exact.
             let line = rec
                 .position()
-                .map_or(0, |p| record_line(text, p.byte() as usize));
+                .map_or(0, |p| cursor.record_line(p.byte() as usize));
             rows.push((line, rec));
         }
         if rows.is_empty() {
@@ -176,21 +177,9 @@ impl<'a> Table<'a> {
     }
 }
 
-/// Line of the record that csv reports at byte `offset`. csv positions a record where its
-/// reading began, which is before any comment or blank lines it skipped, so skip those too.
+/// Line of the record that csv reports at byte `offset` (for one-off lookups).
 fn record_line(text: &str, offset: usize) -> usize {
-    let mut line = line_of_offset(text, offset);
-    let start = text[..offset.min(text.len())]
-        .rfind('\n')
-        .map_or(0, |i| i + 1);
-    for l in text[start..].lines() {
-        if l.trim().is_empty() || l.starts_with('#') {
-            line += 1;
-        } else {
-            break;
-        }
-    }
-    line
+    LineCursor::new(text).record_line(offset)
 }
 
 fn csv_error(path: &Path, text: &str, e: csv::Error, what: &str) -> FileError {

@@ -8,7 +8,7 @@ use std::path::Path;
 use nalgebra::Vector3;
 
 use super::FileError;
-use super::text::{line_of_offset, parse_finite, read_text};
+use super::text::{LineCursor, line_of_offset, parse_finite, read_text};
 use crate::cmm::assemble::LabelMap;
 use crate::cmm::{Feature, Geometry, Role};
 
@@ -272,6 +272,7 @@ pub fn parse_features_csv(text: &str, path: &Path) -> Result<FeatureFile, FileEr
     );
     let (ci, cj, ck, cd) = (col("i"), col("j"), col("k"), col("d"));
     let mut features = Vec::new();
+    let mut cursor = LineCursor::new(text);
     for rec in reader.records() {
         let rec = rec.map_err(|e| {
             let line = e
@@ -281,7 +282,7 @@ pub fn parse_features_csv(text: &str, path: &Path) -> Result<FeatureFile, FileEr
         })?;
         let line = rec
             .position()
-            .map_or(0, |p| first_content_line(text, p.byte() as usize));
+            .map_or(0, |p| cursor.record_line(p.byte() as usize));
         let cell = |c: usize| rec.get(c).unwrap_or("");
         let num = |c: usize, name: &str| {
             parse_finite(cell(c)).map_err(|m| {
@@ -349,22 +350,6 @@ pub fn parse_features_csv(text: &str, path: &Path) -> Result<FeatureFile, FileEr
         features,
         skipped: Vec::new(),
     })
-}
-
-/// Line of the first non-comment, non-blank line at or after byte `offset`.
-fn first_content_line(text: &str, offset: usize) -> usize {
-    let mut line = line_of_offset(text, offset);
-    let start = text[..offset.min(text.len())]
-        .rfind('\n')
-        .map_or(0, |i| i + 1);
-    for l in text[start..].lines() {
-        if l.trim().is_empty() || l.starts_with('#') {
-            line += 1;
-        } else {
-            break;
-        }
-    }
-    line
 }
 
 /// One DMIS statement with continuations joined and comments removed.

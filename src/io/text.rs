@@ -64,3 +64,54 @@ pub fn parse_finite(cell: &str) -> Result<f64, String> {
         Err(_) => Err(format!("expected a number, found '{t}'")),
     }
 }
+
+/// Line numbers of increasing byte offsets in one pass: counting from the start for every
+/// record would make reading a large file quadratic.
+pub struct LineCursor<'a> {
+    text: &'a str,
+    pos: usize,
+    line: usize,
+}
+
+impl<'a> LineCursor<'a> {
+    pub fn new(text: &'a str) -> Self {
+        Self {
+            text,
+            pos: 0,
+            line: 1,
+        }
+    }
+
+    /// 1-based line of `offset`; offsets must not decrease between calls (a smaller one
+    /// restarts from the beginning).
+    pub fn line_of(&mut self, offset: usize) -> usize {
+        let offset = offset.min(self.text.len());
+        if offset < self.pos {
+            self.pos = 0;
+            self.line = 1;
+        }
+        self.line += self.text.as_bytes()[self.pos..offset]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count();
+        self.pos = offset;
+        self.line
+    }
+
+    /// Line of the first line at or after `offset` that is neither blank nor a `#` comment:
+    /// csv reports a record where its reading began, before the comments it skipped.
+    pub fn record_line(&mut self, offset: usize) -> usize {
+        let mut line = self.line_of(offset);
+        let start = self.text[..offset.min(self.text.len())]
+            .rfind('\n')
+            .map_or(0, |i| i + 1);
+        for l in self.text[start..].lines() {
+            if l.trim().is_empty() || l.starts_with('#') {
+                line += 1;
+            } else {
+                break;
+            }
+        }
+        line
+    }
+}
