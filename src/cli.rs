@@ -56,6 +56,15 @@ pub struct WindowArgs {
     /// 4× multisampling of the 3D view: auto is on for a GPU, off for a software renderer.
     #[arg(long, value_enum, default_value = "auto")]
     pub msaa: MsaaArg,
+    /// Open the CMM features import wizard with these feature files.
+    #[arg(long, value_name = "FILE", num_args = 1..)]
+    pub import_features: Vec<PathBuf>,
+    /// With --import-features: the label map (TOML) to start from.
+    #[arg(long, value_name = "MAP.toml", requires = "import_features")]
+    pub import_labels: Option<PathBuf>,
+    /// With --import-features: the plan CSV (pose and l1..l6 or cmd_x..cmd_gamma).
+    #[arg(long, value_name = "PLAN.csv", requires = "import_features")]
+    pub import_plan: Option<PathBuf>,
 }
 
 #[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum, Default)]
@@ -254,7 +263,14 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Frames(a)) => frames(a),
         None => {
             let w = cli.window;
-            for p in w.robot.iter().chain(w.measurements.iter()) {
+            for p in w
+                .robot
+                .iter()
+                .chain(w.measurements.iter())
+                .chain(w.import_features.iter())
+                .chain(w.import_labels.iter())
+                .chain(w.import_plan.iter())
+            {
                 if !p.exists() {
                     bail!("{}: no such file", p.display());
                 }
@@ -266,6 +282,9 @@ pub fn run(cli: Cli) -> Result<()> {
                 screenshot: w.screenshot,
                 bench_frames: w.bench_frames,
                 bench_baseline: w.bench_baseline,
+                import_features: w.import_features,
+                import_labels: w.import_labels,
+                import_plan: w.import_plan,
                 msaa: match w.msaa {
                     MsaaArg::Auto => None,
                     MsaaArg::On => Some(true),

@@ -168,6 +168,20 @@ fn group<'a>(
     Ok((groups, unmatched))
 }
 
+/// The pose ids the features name, in id order: the poses a preview shows before a plan
+/// is chosen.
+pub fn feature_pose_ids(
+    features: &[Feature],
+    map: &LabelMap,
+) -> Result<Vec<PoseId>, AssembleError> {
+    let (groups, _) = group(features, map)?;
+    let ids: BTreeSet<PoseId> = groups
+        .keys()
+        .filter_map(|(r, p)| (!r.is_base()).then_some(p.clone()).flatten())
+        .collect();
+    Ok(ids.into_iter().collect())
+}
+
 /// One measured pose per plan id, built from `features`. `plan` gives the poses wanted,
 /// in order.
 pub fn assemble(

@@ -481,6 +481,11 @@ pub fn write_measured_plan(
     rows: &[(PoseId, Commanded, Pose)],
     comment: &str,
 ) -> Result<(), FileError> {
+    write_atomic(path, measured_plan_csv(rows, comment).as_bytes())
+}
+
+/// The text [`write_measured_plan`] writes.
+pub fn measured_plan_csv(rows: &[(PoseId, Commanded, Pose)], comment: &str) -> String {
     let mut s = String::new();
     for line in comment.lines() {
         let _ = writeln!(s, "# {line}");
@@ -504,5 +509,5 @@ pub fn write_measured_plan(
         let p = m.position;
         let _ = writeln!(s, "{id},{cmd},{},{}", join(&[p.x, p.y, p.z]), join(&rot));
     }
-    write_atomic(path, s.as_bytes())
+    s
 }

@@ -594,6 +594,28 @@ fn csv_text(s: &str) -> String {
     }
 }
 
+/// A label map as TOML, in role order, that [`parse_label_map`] reads back.
+pub fn label_map_to_toml(map: &LabelMap, comment: &str) -> String {
+    let mut s = String::new();
+    for line in comment.lines() {
+        let _ = writeln!(s, "# {line}");
+    }
+    for (role, pattern) in &map.patterns {
+        let _ = writeln!(
+            s,
+            "{} = {}",
+            role.name(),
+            toml::Value::String(pattern.clone())
+        );
+    }
+    s
+}
+
+/// Writes a label map atomically.
+pub fn write_label_map(path: &Path, map: &LabelMap, comment: &str) -> Result<(), FileError> {
+    super::write_atomic(path, label_map_to_toml(map, comment).as_bytes())
+}
+
 /// Reads a label map (TOML: role = "pattern"). Roles not given keep their default (the
 /// role name); an unknown key is an error naming it.
 pub fn read_label_map(path: &Path) -> Result<LabelMap, FileError> {

@@ -17,8 +17,9 @@ use std::path::{Path, PathBuf};
 
 pub use atomic::write_atomic;
 pub use csv_files::{
-    Commanded, MeasurementFile, parse_measurements, read_legs, read_measurements, read_plan,
-    read_targets, write_legs, write_measured_plan, write_measurements, write_poses, write_targets,
+    Commanded, MeasurementFile, measured_plan_csv, parse_measurements, read_legs,
+    read_measurements, read_plan, read_targets, write_legs, write_measured_plan,
+    write_measurements, write_poses, write_targets,
 };
 pub use robot_file::{RobotDocument, parse_robot, read_robot, robot_to_toml, write_robot};
 pub use text::read_text;

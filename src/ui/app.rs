@@ -9,6 +9,7 @@ use std::time::Instant;
 
 use eframe::egui;
 
+use super::import::{self, ImportWizard, WizardAction};
 use super::panels::{self, Request, Tab};
 use super::viewport;
 use super::workbench::{RecentFiles, Workbench};
@@ -44,12 +45,17 @@ pub struct LaunchOptions {
     pub bench_baseline: bool,
     /// 4× multisampling of the 3D view; `None` chooses by adapter (or the saved choice).
     pub msaa: Option<bool>,
+    /// Feature files to open the import wizard with, and its map and plan.
+    pub import_features: Vec<PathBuf>,
+    pub import_labels: Option<PathBuf>,
+    pub import_plan: Option<PathBuf>,
 }
 
 /// A file dialog running on a helper thread.
 struct Dialog {
     purpose: Purpose,
-    rx: Receiver<Option<PathBuf>>,
+    /// The chosen paths (one, or several for a multi-select); `None` when cancelled.
+    rx: Receiver<Option<Vec<PathBuf>>>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -64,6 +70,11 @@ enum Purpose {
     SaveScreenshot,
     SaveSession,
     OpenSession,
+    AddFeatureFiles,
+    OpenLabelMap,
+    SaveLabelMap,
+    OpenPlan,
+    SaveFramesCsv,
 }
 
 struct Bench {
@@ -86,6 +97,8 @@ const PERSIST_KEY: &str = "hexcal";
 
 pub struct HexcalApp {
     pub wb: Workbench,
+    /// The CMM features import wizard, while it is open.
+    pub import: Option<ImportWizard>,
     gpu: bool,
     tab: Tab,
     recent: RecentFiles,
@@ -165,6 +178,7 @@ impl HexcalApp {
         });
         let mut app = Self {
             wb,
+            import: None,
             gpu,
             tab: Tab::Jog,
             recent: RecentFiles::default(),
@@ -183,6 +197,26 @@ impl HexcalApp {
         };
         if launch.identify {
             app.tab = Tab::Identify;
+        }
+        if !launch.import_features.is_empty() {
+            app.add_feature_files(&launch.import_features);
+            for (path, plan) in launch
+                .import_labels
+                .iter()
+                .map(|p| (p, false))
+                .chain(launch.import_plan.iter().map(|p| (p, true)))
+            {
+                let r = app.with_wizard(|w| {
+                    if plan {
+                        w.load_plan(path)
+                    } else {
+                        w.load_map(path)
+                    }
+                });
+                if let Err(e) = r {
+                    app.wb.notify_error(e);
+                }
+            }
         }
         app
     }
@@ -214,52 +248,79 @@ impl HexcalApp {
             let json = ["json"];
             let png = ["png"];
             let d = rfd::FileDialog::new();
+            let one = |p: Option<PathBuf>| p.map(|p| vec![p]);
             let picked = match &p {
-                Purpose::OpenRobot => d
-                    .set_title("Open robot")
-                    .add_filter("Robot file", &toml)
-                    .pick_file(),
-                Purpose::ImportMeasurements => d
-                    .set_title("Import measurements")
+                Purpose::AddFeatureFiles => d
+                    .set_title("Add CMM feature files")
+                    .add_filter("CMM exports", &["csv", "dmo", "dms", "dmi", "txt"])
+                    .add_filter("All files", &["*"])
+                    .pick_files(),
+                Purpose::OpenLabelMap => one(d
+                    .set_title("Open label map")
+                    .add_filter("Label map", &toml)
+                    .pick_file()),
+                Purpose::SaveLabelMap => one(d
+                    .set_title("Save label map")
+                    .set_file_name("labels.toml")
+                    .add_filter("Label map", &toml)
+                    .save_file()),
+                Purpose::OpenPlan => one(d
+                    .set_title("Choose plan (pose, l1..l6 or cmd_x..cmd_gamma)")
+                    .add_filter("Plan CSV", &csv)
+                    .pick_file()),
+                Purpose::SaveFramesCsv => one(d
+                    .set_title("Save measurement CSV")
+                    .set_file_name("measurements.csv")
                     .add_filter("Measurement CSV", &csv)
-                    .pick_file(),
-                Purpose::ImportValidation => d
-                    .set_title("Import validation set")
-                    .add_filter("Measurement CSV", &csv)
-                    .pick_file(),
-                Purpose::SaveCalibrated => d
-                    .set_title("Save calibrated robot")
-                    .set_file_name("calibrated.toml")
-                    .add_filter("Robot file", &toml)
-                    .save_file(),
-                Purpose::ExportJson => d
-                    .set_title("Export results JSON")
-                    .set_file_name("results.json")
-                    .add_filter("JSON", &json)
-                    .save_file(),
-                Purpose::ExportLegsTargets => d
-                    .set_title("Targets CSV (pose,x,y,z,alpha,beta,gamma)")
-                    .add_filter("Targets CSV", &csv)
-                    .pick_file(),
-                Purpose::ExportLegsOut(_) => d
-                    .set_title("Write commanded legs")
-                    .set_file_name("legs.csv")
-                    .add_filter("Legs CSV", &csv)
-                    .save_file(),
-                Purpose::SaveScreenshot => d
-                    .set_title("Save screenshot")
-                    .set_file_name("hexcal.png")
-                    .add_filter("PNG", &png)
-                    .save_file(),
-                Purpose::SaveSession => d
-                    .set_title("Save session")
-                    .set_file_name("session.hexcal.json")
-                    .add_filter("hexcal session", &json)
-                    .save_file(),
-                Purpose::OpenSession => d
-                    .set_title("Open session")
-                    .add_filter("hexcal session", &json)
-                    .pick_file(),
+                    .save_file()),
+                _ => one(match &p {
+                    Purpose::OpenRobot => d
+                        .set_title("Open robot")
+                        .add_filter("Robot file", &toml)
+                        .pick_file(),
+                    Purpose::ImportMeasurements => d
+                        .set_title("Import measurements")
+                        .add_filter("Measurement CSV", &csv)
+                        .pick_file(),
+                    Purpose::ImportValidation => d
+                        .set_title("Import validation set")
+                        .add_filter("Measurement CSV", &csv)
+                        .pick_file(),
+                    Purpose::SaveCalibrated => d
+                        .set_title("Save calibrated robot")
+                        .set_file_name("calibrated.toml")
+                        .add_filter("Robot file", &toml)
+                        .save_file(),
+                    Purpose::ExportJson => d
+                        .set_title("Export results JSON")
+                        .set_file_name("results.json")
+                        .add_filter("JSON", &json)
+                        .save_file(),
+                    Purpose::ExportLegsTargets => d
+                        .set_title("Targets CSV (pose,x,y,z,alpha,beta,gamma)")
+                        .add_filter("Targets CSV", &csv)
+                        .pick_file(),
+                    Purpose::ExportLegsOut(_) => d
+                        .set_title("Write commanded legs")
+                        .set_file_name("legs.csv")
+                        .add_filter("Legs CSV", &csv)
+                        .save_file(),
+                    Purpose::SaveScreenshot => d
+                        .set_title("Save screenshot")
+                        .set_file_name("hexcal.png")
+                        .add_filter("PNG", &png)
+                        .save_file(),
+                    Purpose::SaveSession => d
+                        .set_title("Save session")
+                        .set_file_name("session.hexcal.json")
+                        .add_filter("hexcal session", &json)
+                        .save_file(),
+                    Purpose::OpenSession => d
+                        .set_title("Open session")
+                        .add_filter("hexcal session", &json)
+                        .pick_file(),
+                    _ => None,
+                }),
             };
             let _ = tx.send(picked);
         });
@@ -271,11 +332,23 @@ impl HexcalApp {
         let Ok(picked) = d.rx.try_recv() else { return };
         let purpose = d.purpose.clone();
         self.dialog = None;
-        let Some(path) = picked else {
+        let Some(paths) = picked.filter(|p| !p.is_empty()) else {
             self.pending_screenshot_save = None;
             return;
         };
+        if purpose == Purpose::AddFeatureFiles {
+            self.add_feature_files(&paths);
+            return;
+        }
+        let path = paths[0].clone();
         let result = match purpose {
+            Purpose::AddFeatureFiles => Ok(()),
+            Purpose::OpenLabelMap => self.with_wizard(|w| w.load_map(&path)),
+            Purpose::SaveLabelMap => self
+                .with_wizard(|w| w.save_map(&path))
+                .map(|()| self.wb.wrote(&path)),
+            Purpose::OpenPlan => self.with_wizard(|w| w.load_plan(&path)),
+            Purpose::SaveFramesCsv => self.save_frames_csv(&path),
             Purpose::OpenRobot => self.wb.open_robot(&path),
             Purpose::ImportMeasurements => self.wb.import_measurements(&path),
             Purpose::ImportValidation => self.wb.import_validation(&path),
@@ -299,8 +372,80 @@ impl HexcalApp {
         }
     }
 
-    /// Opens a file by its kind: a session, a robot file, or a measurement CSV.
+    fn with_wizard(
+        &mut self,
+        f: impl FnOnce(&mut ImportWizard) -> Result<(), String>,
+    ) -> Result<(), String> {
+        match &mut self.import {
+            Some(w) => f(w),
+            None => Err("the import wizard was closed".into()),
+        }
+    }
+
+    /// Adds feature files to the wizard (opening it); each file that fails is reported.
+    pub fn add_feature_files(&mut self, paths: &[PathBuf]) {
+        let w = self.import.get_or_insert_with(ImportWizard::new);
+        let errors = w.add_files(paths);
+        let added = paths.len() - errors.len();
+        for e in errors {
+            self.wb.notify_error(e);
+        }
+        if added > 0 {
+            let w = self.import.as_ref().map_or(0, |w| w.features.len());
+            self.wb
+                .notify(format!("{added} feature files read, {w} features in all"));
+            for p in paths {
+                self.recent.add(p);
+            }
+        }
+    }
+
+    fn save_frames_csv(&mut self, path: &Path) -> Result<(), String> {
+        let Some(w) = &self.import else {
+            return Err("the import wizard was closed".into());
+        };
+        let (text, n) = w.measurement_csv()?;
+        crate::io::write_atomic(path, text.as_bytes()).map_err(|e| e.to_string())?;
+        self.wb
+            .notify(format!("Wrote {n} poses to {}", path.display()));
+        Ok(())
+    }
+
+    /// Makes the wizard's frames the measurement set and closes it; on failure the wizard
+    /// stays open and the old measurements stay loaded.
+    pub fn use_imported_frames(&mut self) {
+        let Some(w) = &self.import else { return };
+        let result = w
+            .measurement_csv()
+            .and_then(|(text, _)| self.wb.import_measurements_text(text, w.set_name()));
+        match result {
+            Ok(()) => {
+                self.import = None;
+                self.tab = Tab::Identify;
+            }
+            Err(e) => self.wb.notify_error(e),
+        }
+    }
+
+    /// Opens a file by its kind: a session, a robot file, or a measurement CSV. While the
+    /// import wizard is open, a `.toml` is a label map, and other files are feature files
+    /// unless they read as a plan.
     pub fn open_path(&mut self, path: &Path) {
+        if let Some(w) = &mut self.import {
+            let name = path.to_string_lossy().to_ascii_lowercase();
+            let result = if name.ends_with(".toml") {
+                w.load_map(path)
+            } else if crate::io::read_plan(path).is_ok() {
+                w.load_plan(path)
+            } else {
+                self.add_feature_files(&[path.to_path_buf()]);
+                return;
+            };
+            if let Err(e) = result {
+                self.wb.notify_error(e);
+            }
+            return;
+        }
         let name = path.to_string_lossy().to_ascii_lowercase();
         let result = if name.ends_with(".hexcal.json") || name.ends_with(".json") {
             self.wb.load_session(path)
@@ -327,6 +472,16 @@ impl HexcalApp {
             Request::OpenSession => self.open_dialog(Purpose::OpenSession),
             Request::OpenRecent(p) => self.open_path(&p),
             Request::Identify => self.start_identify(ctx),
+            Request::ImportFeatures => {
+                if self.import.is_none() {
+                    self.import = Some(ImportWizard::new());
+                }
+            }
+            Request::AddFeatureFiles => self.open_dialog(Purpose::AddFeatureFiles),
+            Request::OpenLabelMap => self.open_dialog(Purpose::OpenLabelMap),
+            Request::SaveLabelMap => self.open_dialog(Purpose::SaveLabelMap),
+            Request::OpenPlan => self.open_dialog(Purpose::OpenPlan),
+            Request::SaveFramesCsv => self.open_dialog(Purpose::SaveFramesCsv),
             Request::CancelIdentify => {
                 if let Some(j) = &self.wb.job {
                     j.cancel();
@@ -366,7 +521,10 @@ impl HexcalApp {
             }
             if !typing {
                 if i.consume_shortcut(&sc::FIT) {
-                    self.wb.fit_requested = true;
+                    match &mut self.import {
+                        Some(w) => w.fit_requested = true,
+                        None => self.wb.fit_requested = true,
+                    }
                 }
                 if i.consume_shortcut(&sc::HOME) {
                     self.wb.reset_jog();
@@ -394,6 +552,9 @@ impl HexcalApp {
                 }
                 if item(ui, "Import validation set…", None) {
                     requests.push(Request::ImportValidation);
+                }
+                if item(ui, "Import CMM features…", None) {
+                    requests.push(Request::ImportFeatures);
                 }
                 ui.separator();
                 let has = self.wb.result.is_some();
@@ -561,11 +722,28 @@ impl HexcalApp {
         self.shortcuts(&ctx, &mut requests);
 
         egui::Panel::top("menu").show(ui, |ui| self.menu(ui, &mut requests));
-        egui::Panel::left("side")
+        // The wizard has wider tables than the tabs: its own panel, with its own width.
+        let (side_id, side_width) = if self.import.is_some() {
+            ("import-side", 560.0)
+        } else {
+            ("side", 380.0)
+        };
+        egui::Panel::left(side_id)
             .resizable(true)
-            .default_size(380.0)
+            .default_size(side_width)
             .min_size(300.0)
             .show(ui, |ui| {
+                if let Some(w) = &mut self.import {
+                    let action = egui::ScrollArea::vertical()
+                        .show(ui, |ui| import::panel(ui, w, &mut requests))
+                        .inner;
+                    match action {
+                        Some(WizardAction::Close) => self.import = None,
+                        Some(WizardAction::Use) => self.use_imported_frames(),
+                        None => {}
+                    }
+                    return;
+                }
                 ui.horizontal(|ui| {
                     ui.selectable_value(&mut self.tab, Tab::Jog, "Jog");
                     ui.selectable_value(&mut self.tab, Tab::Data, "Data");
@@ -578,14 +756,20 @@ impl HexcalApp {
                     Tab::Identify => panels::identify(ui, &mut self.wb, &mut requests),
                 });
             });
-        egui::Panel::bottom("charts")
-            .resizable(true)
-            .default_size(210.0)
-            .min_size(120.0)
-            .show(ui, |ui| panels::charts(ui, &mut self.wb));
+        // The charts are of the loaded measurements; the wizard's preview needs the room.
+        if self.import.is_none() {
+            egui::Panel::bottom("charts")
+                .resizable(true)
+                .default_size(210.0)
+                .min_size(120.0)
+                .show(ui, |ui| panels::charts(ui, &mut self.wb));
+        }
         let view = egui::CentralPanel::no_frame().show(ui, |ui| {
             let rect = ui.available_rect_before_wrap();
-            viewport::show(ui, &mut self.wb, self.gpu);
+            match &mut self.import {
+                Some(w) => viewport::show_preview(ui, w, &self.wb.nominal.robot, self.gpu),
+                None => viewport::show(ui, &mut self.wb, self.gpu),
+            }
             rect
         });
         self.view_rect = Some(view.inner);

@@ -3,6 +3,7 @@
 //! [`panels`], and the conversion from the model to drawable data in [`scene`].
 
 pub mod app;
+pub mod import;
 pub mod panels;
 pub mod scene;
 pub mod viewport;

@@ -27,6 +27,13 @@ pub enum Request {
     OpenRecent(std::path::PathBuf),
     Identify,
     CancelIdentify,
+    /// Open the CMM features import wizard.
+    ImportFeatures,
+    AddFeatureFiles,
+    OpenLabelMap,
+    SaveLabelMap,
+    OpenPlan,
+    SaveFramesCsv,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -262,9 +269,20 @@ pub fn data(
             ui.label("none: import a measurement CSV");
         }
     }
-    if shortcut_button(ui, "Import measurements…", Some(&sc::IMPORT)).clicked() {
-        requests.push(Request::ImportMeasurements);
-    }
+    ui.horizontal(|ui| {
+        if shortcut_button(ui, "Import measurements…", Some(&sc::IMPORT)).clicked() {
+            requests.push(Request::ImportMeasurements);
+        }
+        if ui
+            .button("Import CMM features…")
+            .on_hover_text(
+                "Build the frames from probed features (DMIS, CALYPSO, features CSV) and a plan",
+            )
+            .clicked()
+        {
+            requests.push(Request::ImportFeatures);
+        }
+    });
     match &wb.validation {
         Some(v) => ui.label(format!(
             "validation: {} poses from {}",

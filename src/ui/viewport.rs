@@ -6,10 +6,18 @@ use eframe::egui;
 use eframe::egui_wgpu;
 use glam::{Vec2, Vec3};
 
+use crate::cmm::MeasuredPose;
+use crate::measurement::PoseId;
+use crate::model::Robot;
+use crate::render::OrbitCamera;
 use crate::render::camera::ViewPreset;
 use crate::render::{Renderer, Scene};
 
-use super::scene::{ErrorShow, GRID_MM, SceneInput, build_scene, error_color, scene_bounds, v3};
+use super::import::ImportWizard;
+use super::scene::{
+    ErrorShow, GRID_MM, McsSceneInput, SceneInput, build_mcs_scene, build_scene, error_color,
+    mcs_bounds, scene_bounds, table_grid, v3,
+};
 use super::workbench::Workbench;
 
 /// Whether 4× multisampling is the sensible default on this adapter: yes on a GPU; no on
@@ -75,7 +83,12 @@ pub fn show(ui: &mut egui::Ui, wb: &mut Workbench, gpu: bool) {
         wb.camera.fit(c, r, aspect);
         wb.fit_requested = false;
     }
-    handle_camera_input(ui, &response, rect, wb, aspect, &overlay);
+    let targets: Vec<Vec3> = overlay.iter().map(|o| v3(&o.measured.position)).collect();
+    let picked = handle_camera_input(ui, &response, rect, &mut wb.camera, aspect, &targets, 0.0);
+    wb.hovered = picked.hovered;
+    if picked.clicked.is_some() {
+        wb.select_pose(picked.clicked);
+    }
 
     let largest = overlay
         .iter()
@@ -113,6 +126,12 @@ pub fn show(ui: &mut egui::Ui, wb: &mut Workbench, gpu: bool) {
         aspect,
     };
     let scene = build_scene(&input);
+    paint_scene(ui, rect, scene, gpu);
+    draw_overlays(ui, rect, wb, !overlay.is_empty(), scale_max_mm);
+}
+
+/// Hands the scene to the renderer through the paint callback (or says why it cannot).
+fn paint_scene(ui: &mut egui::Ui, rect: egui::Rect, scene: Scene, gpu: bool) {
     let ppp = ui.ctx().pixels_per_point();
     let size_px = [
         (rect.width() * ppp).round().max(1.0) as u32,
@@ -134,7 +153,6 @@ pub fn show(ui: &mut egui::Ui, wb: &mut Workbench, gpu: bool) {
             egui::Color32::GRAY,
         );
     }
-    draw_overlays(ui, rect, wb, !overlay.is_empty(), scale_max_mm);
 }
 
 /// 1, 2 or 5 times a power of ten, at least `x`.
@@ -162,20 +180,20 @@ fn to_screen(rect: egui::Rect, ndc: Vec3) -> egui::Pos2 {
     )
 }
 
-/// Index of the measured pose drawn nearest `pos`, within 14 points.
+/// Index of the point of `targets` drawn nearest `pos`, within 14 points.
 fn pick(
     rect: egui::Rect,
     pos: egui::Pos2,
-    wb: &Workbench,
+    camera: &OrbitCamera,
     aspect: f32,
-    overlay: &[super::scene::OverlayPose],
+    targets: &[Vec3],
 ) -> Option<usize> {
-    let m = wb.camera.clip_from_world(aspect);
-    overlay
+    let m = camera.clip_from_world(aspect);
+    targets
         .iter()
         .enumerate()
-        .filter_map(|(j, o)| {
-            let p = m.project_point3(v3(&o.measured.position));
+        .filter_map(|(j, t)| {
+            let p = m.project_point3(*t);
             (p.z > 0.0 && p.z < 1.0).then(|| (j, to_screen(rect, p).distance(pos)))
         })
         .filter(|(_, d)| *d < 14.0)
@@ -183,69 +201,232 @@ fn pick(
         .map(|(j, _)| j)
 }
 
-/// World point under the cursor: the nearest measured pose or joint near the ray, else
-/// the ray's crossing of the ground plane, else a point at the target's distance.
+/// World point under the cursor: the nearest target near the ray, else the ray's crossing
+/// of the ground plane `z = ground_z`, else a point at the target's distance.
 fn point_under(
     rect: egui::Rect,
     pos: egui::Pos2,
-    wb: &Workbench,
+    camera: &OrbitCamera,
     aspect: f32,
-    overlay: &[super::scene::OverlayPose],
+    targets: &[Vec3],
+    ground_z: f32,
 ) -> Vec3 {
-    let (o, d) = wb.camera.ray(to_ndc(rect, pos), aspect);
-    if let Some(j) = pick(rect, pos, wb, aspect, overlay) {
-        return v3(&overlay[j].measured.position);
+    let (o, d) = camera.ray(to_ndc(rect, pos), aspect);
+    if let Some(j) = pick(rect, pos, camera, aspect, targets) {
+        return targets[j];
     }
     if d.z.abs() > 1e-6 {
-        let t = -o.z / d.z;
-        if t > 0.0 && t < wb.camera.distance * 10.0 {
+        let t = (ground_z - o.z) / d.z;
+        if t > 0.0 && t < camera.distance * 10.0 {
             return o + d * t;
         }
     }
-    o + d * wb.camera.distance
+    o + d * camera.distance
 }
 
+/// What the pointer did to the pickable points this frame.
+struct Picked {
+    hovered: Option<usize>,
+    clicked: Option<usize>,
+}
+
+/// Orbit, pan, zoom toward the cursor and double-click focus on `camera`; hover and click
+/// on `targets`.
 fn handle_camera_input(
     ui: &mut egui::Ui,
     response: &egui::Response,
     rect: egui::Rect,
-    wb: &mut Workbench,
+    camera: &mut OrbitCamera,
     aspect: f32,
-    overlay: &[super::scene::OverlayPose],
-) {
+    targets: &[Vec3],
+    ground_z: f32,
+) -> Picked {
     if response.dragged_by(egui::PointerButton::Primary) {
         let d = response.drag_delta();
-        wb.camera.orbit(Vec2::new(d.x, d.y) * 0.008);
+        camera.orbit(Vec2::new(d.x, d.y) * 0.008);
     }
     if response.dragged_by(egui::PointerButton::Secondary)
         || response.dragged_by(egui::PointerButton::Middle)
     {
         let d = response.drag_delta();
-        wb.camera.pan(Vec2::new(d.x, d.y), rect.height());
+        camera.pan(Vec2::new(d.x, d.y), rect.height());
     }
+    let mut hovered = None;
     if let Some(pos) = response.hover_pos() {
         let scroll = ui.input(|i| i.smooth_scroll_delta.y);
         if scroll != 0.0 {
-            let toward = point_under(rect, pos, wb, aspect, overlay);
-            wb.camera
-                .zoom_toward((-scroll * 0.0025).exp(), Some(toward));
+            let toward = point_under(rect, pos, camera, aspect, targets, ground_z);
+            camera.zoom_toward((-scroll * 0.0025).exp(), Some(toward));
         }
-        wb.hovered = pick(rect, pos, wb, aspect, overlay);
-    } else {
-        wb.hovered = None;
+        hovered = pick(rect, pos, camera, aspect, targets);
     }
+    let mut clicked = None;
     if response.double_clicked() {
         if let Some(pos) = response.interact_pointer_pos() {
-            let p = point_under(rect, pos, wb, aspect, overlay);
-            wb.camera.target = p.to_array();
+            let p = point_under(rect, pos, camera, aspect, targets, ground_z);
+            camera.target = p.to_array();
         }
     } else if response.clicked()
         && let Some(pos) = response.interact_pointer_pos()
     {
-        let j = pick(rect, pos, wb, aspect, overlay);
-        if j.is_some() {
-            wb.select_pose(j);
+        clicked = pick(rect, pos, camera, aspect, targets);
+    }
+    Picked { hovered, clicked }
+}
+
+/// The view preset and fit buttons, top left of the view.
+fn view_buttons(
+    ui: &mut egui::Ui,
+    rect: egui::Rect,
+    camera: &mut OrbitCamera,
+    fit_requested: &mut bool,
+) {
+    let mut child = ui.new_child(
+        egui::UiBuilder::new()
+            .max_rect(rect.shrink(8.0))
+            .layout(egui::Layout::left_to_right(egui::Align::Min)),
+    );
+    for (label, preset, tip) in [
+        ("Iso", ViewPreset::Iso, "Isometric view"),
+        ("Top", ViewPreset::Top, "Look down the z axis"),
+        ("Front", ViewPreset::Front, "Look along +y"),
+        ("Side", ViewPreset::Side, "Look along −x"),
+    ] {
+        if child.button(label).on_hover_text(tip).clicked() {
+            camera.preset(preset);
         }
+    }
+    if child
+        .button("Fit")
+        .on_hover_text("Fit the view to the scene (F)")
+        .clicked()
+    {
+        *fit_requested = true;
+    }
+}
+
+/// The import wizard's preview in machine coordinates, in place of the workbench's view.
+pub fn show_preview(ui: &mut egui::Ui, w: &mut ImportWizard, robot: &Robot, gpu: bool) {
+    let rect = ui.available_rect_before_wrap();
+    let response = ui.allocate_rect(rect, egui::Sense::click_and_drag());
+    let aspect = rect.width() / rect.height().max(1.0);
+    let empty: Vec<(PoseId, MeasuredPose)> = Vec::new();
+    let (poses, flagged): (&[(PoseId, MeasuredPose)], Vec<bool>) = match &w.preview {
+        Some(Ok(p)) => (
+            &p.poses,
+            p.checks.iter().map(|c| !c.flags.is_empty()).collect(),
+        ),
+        _ => (&empty, Vec::new()),
+    };
+    let bounds = mcs_bounds(&w.features, poses);
+    let grid = bounds.map(|(lo, hi)| table_grid(lo, hi));
+    if w.fit_requested
+        && let Some((lo, hi)) = bounds
+    {
+        let lo = lo.min(grid.map_or(lo, |g| g.min));
+        let c = (lo + hi) * 0.5;
+        w.camera.fit(c, (hi - lo).length() * 0.5 + 1.0, aspect);
+        w.fit_requested = false;
+    }
+    let targets: Vec<Vec3> = poses
+        .iter()
+        .map(|(_, m)| v3(&m.platform.origin()))
+        .collect();
+    let ground = grid.map_or(0.0, |g| g.z);
+    let picked = handle_camera_input(ui, &response, rect, &mut w.camera, aspect, &targets, ground);
+    w.hovered = picked.hovered;
+    if let Some(j) = picked.clicked {
+        w.selected = if w.selected == Some(j) { None } else { Some(j) };
+    }
+    let used: Vec<bool> = (0..poses.len()).map(|j| w.is_used(j)).collect();
+    let scene = build_mcs_scene(&McsSceneInput {
+        features: &w.features,
+        roles: &w.roles,
+        poses,
+        used: &used,
+        flagged: &flagged,
+        robot,
+        selected: w.selected,
+        hovered: w.hovered,
+        camera: &w.camera,
+        aspect,
+    });
+    paint_scene(ui, rect, scene, gpu);
+
+    let painter = ui.painter_at(rect);
+    let text = egui::Color32::from_rgb(220, 222, 226);
+    let font = egui::FontId::proportional(13.0);
+    let mut fit = w.fit_requested;
+    view_buttons(ui, rect, &mut w.camera, &mut fit);
+    w.fit_requested = fit;
+    let legend = if w.features.is_empty() {
+        "Machine coordinates (MCS): add feature files to see them here".to_string()
+    } else {
+        format!(
+            "Machine coordinates (MCS) · {} features · {} platform frames\n\
+             blue: base features · orange: platform features{} · grey: no role\n\
+             large triad: base frame · red dot: pose fails its checks · grey triad: left out\n\
+             wireframe: nominal robot at the {} pose",
+            w.features.len(),
+            poses.len(),
+            if w.selected.is_some() {
+                " of the selected pose"
+            } else {
+                ""
+            },
+            if w.selected.is_some() {
+                "selected"
+            } else {
+                "first"
+            },
+        )
+    };
+    painter.text(
+        rect.right_top() + egui::vec2(-12.0, 40.0),
+        egui::Align2::RIGHT_TOP,
+        legend,
+        font.clone(),
+        text,
+    );
+    if let Some(g) = grid {
+        painter.text(
+            rect.left_bottom() + egui::vec2(10.0, -10.0),
+            egui::Align2::LEFT_BOTTOM,
+            format!(
+                "CMM table grid {:.0} mm, drawn below the lowest feature · machine axes at its corner · drag: orbit · wheel: zoom",
+                g.spacing
+            ),
+            font.clone(),
+            egui::Color32::from_gray(160),
+        );
+    }
+    if let (Some(j), Some(Ok(p))) = (w.hovered.or(w.selected), &w.preview)
+        && let Some((id, m)) = p.poses.get(j)
+    {
+        let o = m.platform.origin();
+        let lines = [
+            format!("pose {id}"),
+            format!(
+                "platform origin in MCS: {:.3}, {:.3}, {:.3} mm",
+                o.x, o.y, o.z
+            ),
+            format!(
+                "in the base frame: {:.3}, {:.3}, {:.3} mm",
+                m.pose.position.x, m.pose.position.y, m.pose.position.z
+            ),
+            match p.checks.get(j) {
+                Some(c) if !c.flags.is_empty() => c.flags.join("\n"),
+                _ => "passes every check".into(),
+            },
+        ];
+        // Above the table note, which runs along the bottom.
+        painter.text(
+            rect.right_bottom() + egui::vec2(-12.0, -34.0),
+            egui::Align2::RIGHT_BOTTOM,
+            lines.join("\n"),
+            font,
+            text,
+        );
     }
 }
 
@@ -260,29 +441,7 @@ fn draw_overlays(
     let text = egui::Color32::from_rgb(220, 222, 226);
     let font = egui::FontId::proportional(13.0);
 
-    // View buttons, top left.
-    let mut child = ui.new_child(
-        egui::UiBuilder::new()
-            .max_rect(rect.shrink(8.0))
-            .layout(egui::Layout::left_to_right(egui::Align::Min)),
-    );
-    for (label, preset, tip) in [
-        ("Iso", ViewPreset::Iso, "Isometric view"),
-        ("Top", ViewPreset::Top, "Look down the z axis"),
-        ("Front", ViewPreset::Front, "Look along +y"),
-        ("Side", ViewPreset::Side, "Look along −x"),
-    ] {
-        if child.button(label).on_hover_text(tip).clicked() {
-            wb.camera.preset(preset);
-        }
-    }
-    if child
-        .button("Fit")
-        .on_hover_text("Fit the view to the scene (F)")
-        .clicked()
-    {
-        wb.fit_requested = true;
-    }
+    view_buttons(ui, rect, &mut wb.camera, &mut wb.fit_requested);
 
     // Grid scale, bottom left.
     painter.text(
