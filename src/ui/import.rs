@@ -710,7 +710,8 @@ fn families_table(ui: &mut egui::Ui, w: &mut ImportWizard) {
             ui.end_row();
             for i in 0..w.families.len() {
                 let f = &w.families[i];
-                ui.monospace(&f.shape)
+                let shape_label = ui
+                    .monospace(&f.shape)
                     .on_hover_text(format!("e.g. {} ({})", f.example, f.source));
                 ui.label(f.count.to_string());
                 let mut kinds = Vec::new();
@@ -744,6 +745,7 @@ fn families_table(ui: &mut egui::Ui, w: &mut ImportWizard) {
                         }
                     })
                     .response
+                    .labelled_by(shape_label.id)
                     .on_hover_text(format!("Role of the labels {shape}"));
                 ui.end_row();
             }
