@@ -730,25 +730,54 @@ fn print_stdout(text: &str) {
 
 fn features(a: FeaturesArgs) -> Result<()> {
     let file = io::features::read_features(&a.file)?;
+    let skipped = if file.format == io::features::FeatureFormat::Dmis {
+        format!(", {} other statements skipped", file.skipped.len())
+    } else {
+        String::new()
+    };
     eprintln!(
-        "read {} features from {} ({:?}, {} other statements skipped)",
+        "read {} features from {} ({:?}{skipped})",
         file.features.len(),
         a.file.display(),
         file.format,
-        file.skipped.len()
     );
     if a.list_skipped {
         for (line, what) in &file.skipped {
             eprintln!("skipped {}:{line}: {what}", a.file.display());
         }
     }
-    print_stdout(&io::features::features_to_csv(&file.features));
-    Ok(())
+    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+    let written =
+        io::features::write_features_csv(&mut out, &file.features).and_then(|()| out.flush());
+    match written {
+        // A closed pipe (`hexcal features f.dmo | head`) is not an error.
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            bail!("cannot write the features to stdout: {e}")
+        }
+        _ => Ok(()),
+    }
 }
 
 fn frames(a: FramesArgs) -> Result<()> {
     use hexcal::cmm::assemble::{LabelMap, assemble};
     use hexcal::cmm::{CheckLimits, check_poses};
+    // Writing the output over an input would lose it.
+    let same = |p: &Path| match (p.canonicalize(), a.out.canonicalize()) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => false,
+    };
+    if let Some(p) = a
+        .features
+        .iter()
+        .chain(a.labels.iter())
+        .chain(std::iter::once(&a.plan))
+        .find(|p| same(p))
+    {
+        bail!(
+            "{}: --out is one of the inputs; choose another file for the measurement CSV",
+            p.display()
+        );
+    }
     let map = match &a.labels {
         Some(p) => io::features::read_label_map(p)?,
         None => LabelMap::default(),
@@ -768,12 +797,16 @@ fn frames(a: FramesArgs) -> Result<()> {
     let ids: Vec<PoseId> = plan.iter().map(|(id, _)| id.clone()).collect();
     let measured = assemble(&all, &map, &ids).with_context(|| {
         format!(
-            "{}: building frames from the features",
+            "{} with plan {}{}: building frames from the features",
             a.features
                 .iter()
                 .map(|p| p.display().to_string())
                 .collect::<Vec<_>>()
-                .join(", ")
+                .join(", "),
+            a.plan.display(),
+            a.labels
+                .as_ref()
+                .map_or_else(String::new, |m| format!(" and label map {}", m.display()))
         )
     })?;
     let checks = check_poses(&measured, &CheckLimits::default());
@@ -812,9 +845,18 @@ fn frames(a: FramesArgs) -> Result<()> {
     }
     print_stdout(&out);
     if !flagged.is_empty() && !a.keep_flagged {
+        let (noun, verb) = if flagged.len() == 1 {
+            ("pose", "fails")
+        } else {
+            ("poses", "fail")
+        };
         bail!(
-            "{}: poses {} fail the checks (listed above); nothing written (--keep-flagged writes them anyway)",
-            a.plan.display(),
+            "{}: {noun} {} {verb} the checks (listed above); nothing written (--keep-flagged writes them anyway)",
+            a.features
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
             flagged.join(", ")
         );
     }

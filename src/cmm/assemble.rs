@@ -123,6 +123,18 @@ pub enum AssembleError {
         count: usize,
         sources: String,
     },
+    #[error(
+        "{at}: the {role} feature '{label}' belongs to no pose: give it a pose (features CSV) or put {{pose}} in the label map's {role} pattern"
+    )]
+    NoPose {
+        role: &'static str,
+        label: String,
+        at: String,
+    },
+    #[error(
+        "none of the {count} features matches a label map pattern (labels like '{example}'): choose a label map or edit the patterns"
+    )]
+    NothingMatched { count: usize, example: String },
     #[error("poses in the plan without features: {0}")]
     PlanWithoutFeatures(String),
     #[error("features for poses that are not in the plan: {0}")]
@@ -149,6 +161,13 @@ fn group<'a>(
         };
         // A base feature has no pose unless the file repeats it per pose.
         let pose = pose.filter(|p| !(p.is_empty() || p.eq_ignore_ascii_case("base")));
+        if pose.is_none() && !role.is_base() {
+            return Err(AssembleError::NoPose {
+                role: role.name(),
+                label: f.label.clone(),
+                at: f.source.clone(),
+            });
+        }
         // Plane points of a features CSV share their label; a hole is one feature.
         if !role.is_plane()
             && let Some(first) = seen.insert((f.label.clone(), pose.clone()), &f.source)
@@ -164,6 +183,14 @@ fn group<'a>(
             .entry((role, pose.as_deref().map(PoseId::parse)))
             .or_default()
             .push(f);
+    }
+    if groups.is_empty()
+        && let Some(first) = features.first()
+    {
+        return Err(AssembleError::NothingMatched {
+            count: unmatched,
+            example: first.label.clone(),
+        });
     }
     Ok((groups, unmatched))
 }

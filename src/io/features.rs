@@ -8,7 +8,7 @@ use std::path::Path;
 use nalgebra::Vector3;
 
 use super::FileError;
-use super::text::{LineCursor, line_of_offset, parse_finite, read_text};
+use super::text::{TextLines, line_of_offset, open_text, parse_finite, read_text};
 use crate::cmm::assemble::LabelMap;
 use crate::cmm::{Feature, Geometry, Role};
 
@@ -25,23 +25,28 @@ pub enum FeatureFormat {
 /// tab-separated header naming `planid` or `featureid`; DMIS has `FEAT/` statements or
 /// `FILNAM/`, `UNITS/`, `DMISMN/` headers; anything else is read as a features CSV.
 pub fn detect_format(text: &str) -> FeatureFormat {
-    let first = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
+    detect_format_lines(text.lines().take(SNIFF_LINES))
+}
+
+/// Lines looked at to tell the format.
+const SNIFF_LINES: usize = 50;
+
+fn detect_format_lines<'a>(lines: impl Iterator<Item = &'a str>) -> FeatureFormat {
+    let mut lines = lines.filter(|l| !l.trim().is_empty()).peekable();
+    let first = lines.peek().copied().unwrap_or("");
     let first_lower = first.to_ascii_lowercase();
     if first.contains('\t') && (first_lower.contains("planid") || first_lower.contains("featureid"))
     {
         return FeatureFormat::Calypso;
     }
-    let head: String = text
-        .lines()
-        .take(50)
-        .collect::<Vec<_>>()
-        .join("\n")
-        .to_ascii_uppercase();
-    if head.contains("FEAT/")
-        || head.contains("FILNAM/")
-        || head.contains("UNITS/")
-        || head.contains("DMISMN/")
-    {
+    let dmis = lines.take(SNIFF_LINES).any(|l| {
+        let u = l.to_ascii_uppercase();
+        u.contains("FEAT/")
+            || u.contains("FILNAM/")
+            || u.contains("UNITS/")
+            || u.contains("DMISMN/")
+    });
+    if dmis {
         FeatureFormat::Dmis
     } else {
         FeatureFormat::Csv
@@ -57,20 +62,49 @@ pub struct FeatureFile {
     pub skipped: Vec<(usize, String)>,
 }
 
-/// Reads a features file in any supported format.
+/// A numbered line of text, or why the stream ended.
+type Line = Result<(usize, String), FileError>;
+
+const WHAT: &str = "a CMM features file (features CSV, DMIS or CALYPSO table)";
+
+/// Reads a features file in any supported format, streaming: only the features and the
+/// current line are held, whatever the file's size.
 pub fn read_features(path: &Path) -> Result<FeatureFile, FileError> {
-    let text = read_text(
-        path,
-        "a CMM features file (features CSV, DMIS or CALYPSO table)",
-    )?;
-    parse_features(&text, path)
+    let reader = open_text(path, WHAT)?;
+    features_from_lines(TextLines::new(reader, path, WHAT), path)
 }
 
 pub fn parse_features(text: &str, path: &Path) -> Result<FeatureFile, FileError> {
-    match detect_format(text) {
-        FeatureFormat::Csv => parse_features_csv(text, path),
-        FeatureFormat::Dmis => parse_dmis(text, path),
-        FeatureFormat::Calypso => parse_calypso(text, path),
+    features_from_lines(TextLines::new(text.as_bytes(), path, WHAT), path)
+}
+
+fn features_from_lines(
+    mut lines: impl Iterator<Item = Line>,
+    path: &Path,
+) -> Result<FeatureFile, FileError> {
+    // The head decides the format; it is then read again from memory with the rest.
+    let mut head = Vec::new();
+    let mut text_lines = 0;
+    for l in lines.by_ref() {
+        let l = l?;
+        text_lines += usize::from(!l.1.trim().is_empty());
+        head.push(l);
+        if text_lines >= SNIFF_LINES {
+            break;
+        }
+    }
+    if text_lines == 0 {
+        return Err(FileError::new(
+            path,
+            format!("the file is empty, expected {WHAT}"),
+        ));
+    }
+    let format = detect_format_lines(head.iter().map(|(_, l)| l.as_str()));
+    let all = head.into_iter().map(Ok).chain(lines);
+    match format {
+        FeatureFormat::Csv => csv_from_lines(all, path),
+        FeatureFormat::Dmis => dmis_from_lines(all, path),
+        FeatureFormat::Calypso => calypso_from_lines(all, path),
     }
 }
 
@@ -98,11 +132,18 @@ pub fn pose_from_file_name(path: &Path) -> Option<String> {
 /// `actual` of its `xValue`, `yValue` and `zValue` characteristics, grouped by
 /// `featureid`. The pose is the number in the file name (a label map's `{pose}` wins).
 pub fn parse_calypso(text: &str, path: &Path) -> Result<FeatureFile, FileError> {
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty());
-    let Some((h, header)) = lines.next() else {
+    calypso_from_lines(
+        TextLines::new(text.as_bytes(), path, "a CALYPSO table"),
+        path,
+    )
+}
+
+fn calypso_from_lines(
+    lines: impl Iterator<Item = Line>,
+    path: &Path,
+) -> Result<FeatureFile, FileError> {
+    let mut lines = lines.filter(|l| l.as_ref().map_or(true, |(_, l)| !l.trim().is_empty()));
+    let Some((h, header)) = lines.next().transpose()? else {
         return Err(FileError::new(
             path,
             "the file is empty, expected a CALYPSO table",
@@ -117,7 +158,7 @@ pub fn parse_calypso(text: &str, path: &Path) -> Result<FeatureFile, FileError> 
         col(name).ok_or_else(|| {
             FileError::new(path, "missing from the CALYPSO header")
                 .field(format!("column '{name}'"))
-                .at_line(h + 1)
+                .at_line(h)
         })
     };
     let (c_actual, c_feature) = (need("actual")?, need("featureid")?);
@@ -129,7 +170,7 @@ pub fn parse_calypso(text: &str, path: &Path) -> Result<FeatureFile, FileError> 
     if kind_cols.is_empty() {
         return Err(FileError::new(path, "missing from the CALYPSO header")
             .field("column 'type'")
-            .at_line(h + 1));
+            .at_line(h));
     }
     let c_unit = col("unit");
     let pose = pose_from_file_name(path);
@@ -138,8 +179,8 @@ pub fn parse_calypso(text: &str, path: &Path) -> Result<FeatureFile, FileError> 
     let mut found: std::collections::HashMap<String, (usize, [Option<f64>; 3])> =
         Default::default();
     let mut ended = false;
-    for (i, line) in lines {
-        let n = i + 1;
+    for l in lines {
+        let (n, line) = l?;
         if line.trim() == "END" {
             ended = true;
             break;
@@ -183,6 +224,13 @@ pub fn parse_calypso(text: &str, path: &Path) -> Result<FeatureFile, FileError> 
         let v = parse_finite(cell(c_actual))
             .map_err(|m| FileError::new(path, m).field("column 'actual'").at_line(n))?
             * scale;
+        if !v.is_finite() {
+            return Err(
+                FileError::new(path, "the value is out of range once converted to mm")
+                    .field("column 'actual'")
+                    .at_line(n),
+            );
+        }
         let entry = found.entry(feature.clone()).or_insert_with(|| {
             order.push(feature.clone());
             (n, [None; 3])
@@ -243,15 +291,91 @@ fn source(path: &Path, line: usize) -> String {
 /// A row with a diameter is a hole; one with a normal and no diameter a fitted plane; any
 /// other row a probed point. Base rows carry `pose` = `base` or nothing.
 pub fn parse_features_csv(text: &str, path: &Path) -> Result<FeatureFile, FileError> {
+    csv_from_lines(
+        TextLines::new(text.as_bytes(), path, "a features CSV"),
+        path,
+    )
+}
+
+/// Feeds the csv reader the lines that are not blank or `#` comments, remembering the file
+/// line of each line it feeds, so a record's csv line maps back to its file line.
+struct CsvFeed<I> {
+    lines: I,
+    pending: Vec<u8>,
+    at: usize,
+    fed: usize,
+    /// (csv line, file line) of the lines fed and not yet looked up.
+    lines_fed: std::rc::Rc<std::cell::RefCell<std::collections::VecDeque<(u64, usize)>>>,
+    /// The error that ended the stream (binary, not UTF-8), for the caller.
+    error: std::rc::Rc<std::cell::RefCell<Option<FileError>>>,
+}
+
+impl<I: Iterator<Item = Line>> std::io::Read for CsvFeed<I> {
+    fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
+        while self.at >= self.pending.len() {
+            match self.lines.next() {
+                None => return Ok(0),
+                Some(Err(e)) => {
+                    *self.error.borrow_mut() = Some(e);
+                    return Err(std::io::Error::other("the text stream ended in an error"));
+                }
+                Some(Ok((n, l))) => {
+                    if l.trim().is_empty() || l.starts_with('#') {
+                        continue;
+                    }
+                    self.fed += 1;
+                    self.lines_fed.borrow_mut().push_back((self.fed as u64, n));
+                    self.pending = l.into_bytes();
+                    self.pending.push(b'\n');
+                    self.at = 0;
+                }
+            }
+        }
+        let n = out.len().min(self.pending.len() - self.at);
+        out[..n].copy_from_slice(&self.pending[self.at..self.at + n]);
+        self.at += n;
+        Ok(n)
+    }
+}
+
+fn csv_from_lines(
+    lines: impl Iterator<Item = Line>,
+    path: &Path,
+) -> Result<FeatureFile, FileError> {
+    let lines_fed = std::rc::Rc::new(std::cell::RefCell::new(std::collections::VecDeque::new()));
+    let stream_error = std::rc::Rc::new(std::cell::RefCell::new(None));
+    let feed = CsvFeed {
+        lines,
+        pending: Vec::new(),
+        at: 0,
+        fed: 0,
+        lines_fed: lines_fed.clone(),
+        error: stream_error.clone(),
+    };
+    // csv line → file line; lines before it are no longer needed.
+    let file_line = |csv_line: u64| -> usize {
+        let mut q = lines_fed.borrow_mut();
+        while q.len() > 1 && q.front().is_some_and(|(c, _)| *c < csv_line) {
+            q.pop_front();
+        }
+        q.front().map_or(0, |(_, n)| *n)
+    };
+    let fail = |e: csv::Error, what: &str| -> FileError {
+        if let Some(err) = stream_error.borrow_mut().take() {
+            return err;
+        }
+        let line = e.position().map(|p| file_line(p.line()));
+        FileError::new(path, format!("cannot read the {what}: {e}")).at_line_opt(line)
+    };
     let mut reader = csv::ReaderBuilder::new()
-        .comment(Some(b'#'))
         .trim(csv::Trim::All)
         .has_headers(true)
-        .from_reader(text.as_bytes());
-    let header = reader
-        .headers()
-        .map_err(|e| FileError::new(path, format!("cannot read the header: {e}")))?
-        .clone();
+        .from_reader(feed);
+    let header = match reader.headers() {
+        Ok(h) => h.clone(),
+        Err(e) => return Err(fail(e, "header")),
+    };
+    let header_line = file_line(1);
     let col = |name: &str| header.iter().position(|h| h.eq_ignore_ascii_case(name));
     let need = |name: &str| {
         col(name).ok_or_else(|| {
@@ -260,7 +384,7 @@ pub fn parse_features_csv(text: &str, path: &Path) -> Result<FeatureFile, FileEr
                 "missing from the header; expected pose,feature,x,y,z[,i,j,k][,d]",
             )
             .field(format!("column '{name}'"))
-            .at_line(1)
+            .at_line(header_line)
         })
     };
     let (cp, cf, cx, cy, cz) = (
@@ -272,17 +396,14 @@ pub fn parse_features_csv(text: &str, path: &Path) -> Result<FeatureFile, FileEr
     );
     let (ci, cj, ck, cd) = (col("i"), col("j"), col("k"), col("d"));
     let mut features = Vec::new();
-    let mut cursor = LineCursor::new(text);
-    for rec in reader.records() {
-        let rec = rec.map_err(|e| {
-            let line = e
-                .position()
-                .map(|p| line_of_offset(text, p.byte() as usize));
-            FileError::new(path, format!("cannot read the row: {e}")).at_line_opt(line)
-        })?;
-        let line = rec
-            .position()
-            .map_or(0, |p| cursor.record_line(p.byte() as usize));
+    let mut rec = csv::StringRecord::new();
+    loop {
+        match reader.read_record(&mut rec) {
+            Ok(true) => {}
+            Ok(false) => break,
+            Err(e) => return Err(fail(e, "row")),
+        }
+        let line = rec.position().map_or(0, |p| file_line(p.line()));
         let cell = |c: usize| rec.get(c).unwrap_or("");
         let num = |c: usize, name: &str| {
             parse_finite(cell(c)).map_err(|m| {
@@ -360,16 +481,19 @@ struct Statement {
 
 /// Splits DMIS text into statements: `$$` starts a comment, a trailing `$` continues the
 /// statement on the next line.
-fn statements(text: &str, path: &Path) -> Result<Vec<Statement>, FileError> {
-    let mut out = Vec::new();
+fn statements(
+    lines: impl Iterator<Item = Line>,
+    path: &Path,
+    mut each: impl FnMut(Statement) -> Result<(), FileError>,
+) -> Result<(), FileError> {
     let mut current: Option<Statement> = None;
     let mut last_line = 0;
-    for (i, raw) in text.lines().enumerate() {
-        let n = i + 1;
+    for l in lines {
+        let (n, raw) = l?;
         last_line = n;
         let code = match raw.find("$$") {
             Some(c) => &raw[..c],
-            None => raw,
+            None => raw.as_str(),
         };
         let code = code.trim();
         let (body, continues) = match code.strip_suffix('$') {
@@ -390,7 +514,7 @@ fn statements(text: &str, path: &Path) -> Result<Vec<Statement>, FileError> {
             }
         }
         if !continues && let Some(s) = current.take() {
-            out.push(s);
+            each(s)?;
         }
     }
     if let Some(s) = current {
@@ -400,17 +524,24 @@ fn statements(text: &str, path: &Path) -> Result<Vec<Statement>, FileError> {
         )
         .at_line(s.line));
     }
-    Ok(out)
+    Ok(())
 }
 
 /// DMIS output: `FA(label) = FEAT/PLANE|CIRCLE|POINT|CYLNDR, …` actuals in `CART` or `POL`
 /// coordinates; `UNITS/MM|INCH` honoured (inches become mm; other units are refused).
 pub fn parse_dmis(text: &str, path: &Path) -> Result<FeatureFile, FileError> {
+    dmis_from_lines(TextLines::new(text.as_bytes(), path, "a DMIS file"), path)
+}
+
+fn dmis_from_lines(
+    lines: impl Iterator<Item = Line>,
+    path: &Path,
+) -> Result<FeatureFile, FileError> {
     let mut scale = 1.0;
     let mut degrees = true;
     let mut features = Vec::new();
     let mut skipped = Vec::new();
-    for st in statements(text, path)? {
+    statements(lines, path, |st| {
         let line = st.line;
         let err = |m: String| FileError::new(path, m).at_line(line);
         let upper = st.text.to_ascii_uppercase();
@@ -437,11 +568,11 @@ pub fn parse_dmis(text: &str, path: &Path) -> Result<FeatureFile, FileError> {
                     }
                 };
             }
-            continue;
+            return Ok(());
         }
         let Some((lhs, rhs)) = st.text.split_once('=') else {
             skipped.push((line, first_word(&st.text)));
-            continue;
+            return Ok(());
         };
         let lhs = lhs.trim();
         let rhs = rhs.trim();
@@ -450,7 +581,7 @@ pub fn parse_dmis(text: &str, path: &Path) -> Result<FeatureFile, FileError> {
             && lhs.ends_with(')');
         if !is_actual || !rhs.to_ascii_uppercase().starts_with("FEAT/") {
             skipped.push((line, first_word(&st.text)));
-            continue;
+            return Ok(());
         }
         let label = lhs[3..lhs.len() - 1].trim().to_string();
         if label.is_empty() {
@@ -526,16 +657,22 @@ pub fn parse_dmis(text: &str, path: &Path) -> Result<FeatureFile, FileError> {
             }
             other => {
                 skipped.push((line, format!("FEAT/{other}")));
-                continue;
+                return Ok(());
             }
         };
+        finite_in_mm(&geometry).map_err(|what| {
+            err(format!(
+                "FA({label}) = FEAT/{kind}: the {what} is out of range once converted to mm"
+            ))
+        })?;
         features.push(Feature {
             label,
             pose: None,
             geometry,
             source: source(path, line),
         });
-    }
+        Ok(())
+    })?;
     if features.is_empty() {
         return Err(FileError::new(
             path,
@@ -549,6 +686,21 @@ pub fn parse_dmis(text: &str, path: &Path) -> Result<FeatureFile, FileError> {
     })
 }
 
+/// Which part of a converted geometry is not finite, if any: a finite number in inches
+/// can overflow in mm.
+fn finite_in_mm(g: &Geometry) -> Result<(), &'static str> {
+    let ok = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
+    match g {
+        Geometry::Point(p) if !ok(p) => Err("position"),
+        Geometry::Plane { point, .. } if !ok(point) => Err("position"),
+        Geometry::Circle { center, .. } if !ok(center) => Err("centre"),
+        Geometry::Circle {
+            diameter: Some(d), ..
+        } if !d.is_finite() => Err("diameter"),
+        _ => Ok(()),
+    }
+}
+
 fn first_word(s: &str) -> String {
     s.split(['/', '(', ' ', '='])
         .next()
@@ -558,7 +710,19 @@ fn first_word(s: &str) -> String {
 
 /// The features as a features CSV (mm), as `hexcal features` prints them.
 pub fn features_to_csv(features: &[Feature]) -> String {
-    let mut s = String::from("pose,feature,x,y,z,i,j,k,d\n");
+    let mut out = Vec::new();
+    // Writing to memory cannot fail.
+    let _ = write_features_csv(&mut out, features);
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+/// Writes the features as a features CSV (mm) row by row, for output larger than memory
+/// should hold twice.
+pub fn write_features_csv(
+    out: &mut impl std::io::Write,
+    features: &[Feature],
+) -> std::io::Result<()> {
+    out.write_all(b"pose,feature,x,y,z,i,j,k,d\n")?;
     for f in features {
         let pose = f.pose.as_deref().unwrap_or("");
         let p = f.geometry.location();
@@ -569,21 +733,17 @@ pub fn features_to_csv(features: &[Feature]) -> String {
                 normal, diameter, ..
             } => (normal, diameter),
         };
-        let _ = write!(s, "{pose},{},{},{},{}", csv_text(&f.label), p.x, p.y, p.z);
+        write!(out, "{pose},{},{},{},{}", csv_text(&f.label), p.x, p.y, p.z)?;
         match n {
-            Some(n) => {
-                let _ = write!(s, ",{},{},{}", n.x, n.y, n.z);
-            }
-            None => s.push_str(",,,"),
+            Some(n) => write!(out, ",{},{},{}", n.x, n.y, n.z)?,
+            None => out.write_all(b",,,")?,
         }
         match d {
-            Some(d) => {
-                let _ = writeln!(s, ",{d}");
-            }
-            None => s.push_str(",\n"),
+            Some(d) => writeln!(out, ",{d}")?,
+            None => out.write_all(b",\n")?,
         }
     }
-    s
+    Ok(())
 }
 
 fn csv_text(s: &str) -> String {
@@ -694,6 +854,38 @@ mod tests {
             "FILNAM, F(N) and ENDFIL: {:?}",
             f.skipped
         );
+    }
+
+    #[test]
+    fn features_csv_lines_count_comments_blanks_and_crlf() {
+        let text = "# exported\r\npose,feature,x,y,z\r\n\r\n# base\r\n,base_plane,1,2,3\r\n  \r\n1,platform_center,1,x,3\r\n";
+        let e = parse_features_csv(text, Path::new("c.csv")).unwrap_err();
+        assert!(e.to_string().starts_with("c.csv:7:"), "{e}");
+        let ok = parse_features_csv(&text.replace(",1,x,3", ",1,2,3"), Path::new("c.csv")).unwrap();
+        assert_eq!(ok.features[0].source, "c.csv:5");
+        assert_eq!(ok.features[1].source, "c.csv:7");
+        let e = parse_features_csv("# c\n\nfeature,x,y,z\n", Path::new("h.csv")).unwrap_err();
+        assert!(
+            e.to_string().starts_with("h.csv:3:") && e.to_string().contains("pose"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_binary_tail_is_refused_at_its_line() {
+        let mut bytes = b"pose,feature,x,y,z\n,base_plane,1,2,3\n".to_vec();
+        bytes.extend_from_slice(&[0x89, b'P', b'N', b'G', 0, 1, 2]);
+        for name in ["b.csv", "b.dmo"] {
+            let e = features_from_lines(
+                TextLines::new(bytes.as_slice(), Path::new(name), WHAT),
+                Path::new(name),
+            )
+            .unwrap_err();
+            assert!(e.to_string().starts_with(&format!("{name}:3:")), "{e}");
+            assert!(e.to_string().contains("binary"), "{e}");
+        }
+        let e = parse_features("\n  \n\n", Path::new("e.csv")).unwrap_err();
+        assert!(e.to_string().contains("empty"), "{e}");
     }
 
     #[test]

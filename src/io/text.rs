@@ -1,20 +1,115 @@
-//! Loading a text file with the checks every reader shares: missing, empty, binary.
+//! Loading a text file with the checks every reader shares: missing, empty, binary; whole
+//! (small files: robots, measurements) or as a stream of numbered lines (CMM exports, which
+//! run to hundreds of megabytes and are never held in memory whole).
 
+use std::io::BufRead;
 use std::path::Path;
 
 use super::FileError;
 
+fn cannot_read(path: &Path, what: &str, e: &std::io::Error) -> FileError {
+    let why = match e.kind() {
+        std::io::ErrorKind::NotFound => "no such file".to_string(),
+        _ => e.to_string(),
+    };
+    FileError::new(path, format!("cannot read {what}: {why}"))
+}
+
 /// Reads `path` as UTF-8 text; `what` names the expected content for messages
 /// (e.g. "a measurement CSV").
 pub fn read_text(path: &Path, what: &str) -> Result<String, FileError> {
-    let bytes = std::fs::read(path).map_err(|e| {
-        let why = match e.kind() {
-            std::io::ErrorKind::NotFound => "no such file".to_string(),
-            _ => e.to_string(),
-        };
-        FileError::new(path, format!("cannot read {what}: {why}"))
-    })?;
+    let bytes = std::fs::read(path).map_err(|e| cannot_read(path, what, &e))?;
     text_from_bytes(path, bytes, what)
+}
+
+/// Opens `path` for [`TextLines`], buffered.
+pub fn open_text(path: &Path, what: &str) -> Result<std::io::BufReader<std::fs::File>, FileError> {
+    let file = std::fs::File::open(path).map_err(|e| cannot_read(path, what, &e))?;
+    Ok(std::io::BufReader::with_capacity(1 << 16, file))
+}
+
+/// The lines of a text stream, numbered from 1, with `\n` or `\r\n` removed (as
+/// `str::lines`), and the checks of [`read_text`] made line by line: a NUL byte or bytes
+/// that are not UTF-8 end the stream with an error at their line. Only one line is held
+/// at a time.
+pub struct TextLines<'a, R> {
+    reader: R,
+    path: &'a Path,
+    what: &'a str,
+    line: usize,
+    done: bool,
+    /// Whether any line had more than white space.
+    pub saw_text: bool,
+}
+
+impl<'a, R: BufRead> TextLines<'a, R> {
+    pub fn new(reader: R, path: &'a Path, what: &'a str) -> Self {
+        Self {
+            reader,
+            path,
+            what,
+            line: 0,
+            done: false,
+            saw_text: false,
+        }
+    }
+}
+
+impl<R: BufRead> Iterator for TextLines<'_, R> {
+    type Item = Result<(usize, String), FileError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.done {
+            return None;
+        }
+        let mut buf = Vec::new();
+        match self.reader.read_until(b'\n', &mut buf) {
+            Ok(0) => {
+                self.done = true;
+                None
+            }
+            Err(e) => {
+                self.done = true;
+                Some(Err(
+                    cannot_read(self.path, self.what, &e).at_line(self.line + 1)
+                ))
+            }
+            Ok(_) => {
+                self.line += 1;
+                if buf.last() == Some(&b'\n') {
+                    buf.pop();
+                    if buf.last() == Some(&b'\r') {
+                        buf.pop();
+                    }
+                }
+                if buf.contains(&0) {
+                    self.done = true;
+                    return Some(Err(FileError::new(
+                        self.path,
+                        format!(
+                            "this is a binary file (a NUL byte), expected {} as text",
+                            self.what
+                        ),
+                    )
+                    .at_line(self.line)));
+                }
+                match String::from_utf8(buf) {
+                    Ok(s) => {
+                        self.saw_text |= !s.trim().is_empty();
+                        Some(Ok((self.line, s)))
+                    }
+                    Err(_) => {
+                        self.done = true;
+                        Some(Err(FileError::new(
+                            self.path,
+                            format!("not UTF-8 text (a binary file?), expected {}", self.what),
+                        )
+                        .at_line(self.line)))
+                    }
+                }
+            }
+        }
+    }
 }
 
 /// The checks of [`read_text`] on bytes already in memory.
