@@ -143,16 +143,21 @@ pub fn default_magnification(robot: &Robot, largest_error_mm: f64) -> f32 {
     (nice * p).clamp(1.0, 10_000.0) as f32
 }
 
-pub fn build_scene(input: &SceneInput<'_>) -> Scene {
+/// A scene with the camera, the light (over the viewer's shoulder) and the background.
+pub fn empty_scene(camera: &OrbitCamera, aspect: f32) -> Scene {
     let [br, bg, bb] = BACKGROUND_SRGB;
-    let mut s = Scene {
-        clip_from_world: input.camera.clip_from_world(input.aspect),
-        eye_position: input.camera.eye(),
-        light_direction: (input.camera.target() - input.camera.eye()).normalize_or_zero()
+    Scene {
+        clip_from_world: camera.clip_from_world(aspect),
+        eye_position: camera.eye(),
+        light_direction: (camera.target() - camera.eye()).normalize_or_zero()
             + Vec3::new(0.3, -0.2, -0.8),
         background: srgb(br, bg, bb, 1.0),
         ..Default::default()
-    };
+    }
+}
+
+pub fn build_scene(input: &SceneInput<'_>) -> Scene {
+    let mut s = empty_scene(input.camera, input.aspect);
     let robot = input.robot;
     let size = robot_size(robot);
     let base_z = robot
@@ -372,15 +377,7 @@ pub fn table_grid(lo: Vec3, hi: Vec3) -> TableGrid {
 /// frame, one platform frame per pose (flagged ones in the warning colour, unused ones
 /// dimmed) and the nominal robot as a wireframe where the selected pose put it.
 pub fn build_mcs_scene(input: &McsSceneInput<'_>) -> Scene {
-    let [br, bg, bb] = BACKGROUND_SRGB;
-    let mut s = Scene {
-        clip_from_world: input.camera.clip_from_world(input.aspect),
-        eye_position: input.camera.eye(),
-        light_direction: (input.camera.target() - input.camera.eye()).normalize_or_zero()
-            + Vec3::new(0.3, -0.2, -0.8),
-        background: srgb(br, bg, bb, 1.0),
-        ..Default::default()
-    };
+    let mut s = empty_scene(input.camera, input.aspect);
     let Some((lo, hi)) = mcs_bounds(input.features, input.poses) else {
         return s;
     };
@@ -638,5 +635,66 @@ mod tests {
         // The error arrow starts 100 × 0.2 mm = 20 mm before the measured point.
         let start = s.markers[0].translation();
         assert!((start - Vec3::new(1.0 - 20.0, 2.0, 101.0)).length() < 1e-3);
+    }
+
+    #[test]
+    fn the_machine_preview_marks_flagged_and_selected_poses() {
+        use crate::cmm::assemble::{LabelMap, assemble};
+        use crate::sim::features::{ProbeSetup, probe};
+        let r = sspm();
+        let data = crate::io::parse_measurements(
+            super::super::workbench::DEMO_MEASUREMENTS,
+            std::path::Path::new("m.csv"),
+            &r,
+        )
+        .unwrap()
+        .measurements;
+        let features = probe(&data, &ProbeSetup::default(), 1);
+        let map = LabelMap::default();
+        let ids: Vec<PoseId> = data.iter().map(|m| m.id.clone()).collect();
+        let poses = assemble(&features, &map, &ids).unwrap();
+        let roles: Vec<_> = features.iter().map(|f| map.classify(f)).collect();
+        let n = poses.len();
+        let mut flagged = vec![false; n];
+        flagged[2] = true;
+        let mut used = vec![true; n];
+        used[2] = false;
+        let cam = OrbitCamera::default();
+        let input = McsSceneInput {
+            features: &features,
+            roles: &roles,
+            poses: &poses,
+            used: &used,
+            flagged: &flagged,
+            robot: &r,
+            selected: None,
+            hovered: None,
+            camera: &cam,
+            aspect: 1.5,
+        };
+        let s = build_mcs_scene(&input);
+        let [wr, wg, wb] = WARNING_SRGB;
+        let warn = srgb(wr, wg, wb, 1.0);
+        assert_eq!(s.spheres.len(), 1, "one flagged pose");
+        assert_eq!(s.spheres[0].color, warn);
+        let origin = v3(&poses[2].1.platform.origin());
+        assert!((s.spheres[0].translation() - origin).length() < 1e-3);
+        // Every feature is drawn; the table lies below the lowest of them.
+        let lowest = features
+            .iter()
+            .map(|f| f.geometry.location().z as f32)
+            .fold(f32::INFINITY, f32::min);
+        let (lo, hi) = mcs_bounds(&features, &poses).unwrap();
+        assert!(table_grid(lo, hi).z < lowest);
+        assert!(s.markers.len() >= features.len());
+        let selected = build_mcs_scene(&McsSceneInput {
+            selected: Some(5),
+            ..input
+        });
+        assert_eq!(
+            selected.spheres.len(),
+            2,
+            "the flagged and the selected pose"
+        );
     }
 }
