@@ -3,6 +3,7 @@
 //! ([`model`]), the error model and identification ([`calib`]), the simulated robot and CMM
 //! ([`sim`]) and the file formats ([`io`]). The `hexcal` binary puts a command line on top.
 
+pub mod analysis;
 pub mod calib;
 pub mod cmm;
 pub mod io;

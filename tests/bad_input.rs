@@ -11,10 +11,13 @@
 //! A few positive tests (identify, ik/fk round trip, compensate, simulate, `--help`) pin
 //! the good path the bad cases are measured against.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use std::process::Output;
 
 use serde_json::Value;
+
+mod common;
+use common::cli::{Sandbox, assert_success, text};
 
 const ROBOT: &str = "assets/robots/sspm.toml";
 const MEASUREMENTS: &str = "assets/datasets/sspm-demo/measurements.csv";
@@ -35,51 +38,12 @@ fn asset(rel: &str) -> String {
     std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
-/// A fresh temporary directory the binary runs in.
-struct Sandbox {
-    dir: tempfile::TempDir,
-}
-
 impl Sandbox {
-    fn new() -> Self {
-        Self {
-            dir: tempfile::tempdir().expect("temporary directory"),
-        }
-    }
-
-    fn path(&self, name: &str) -> PathBuf {
-        self.dir.path().join(name)
-    }
-
-    fn write(&self, name: &str, contents: impl AsRef<[u8]>) {
-        std::fs::write(self.path(name), contents).expect("write fixture");
-    }
-
-    fn read(&self, name: &str) -> Vec<u8> {
-        std::fs::read(self.path(name)).unwrap_or_else(|e| panic!("{name}: {e}"))
-    }
-
-    fn read_string(&self, name: &str) -> String {
-        String::from_utf8(self.read(name)).expect("UTF-8 output")
-    }
-
-    fn exists(&self, name: &str) -> bool {
-        self.path(name).exists()
-    }
-
     /// Sandbox with the good robot file as `robot.toml`.
     fn with_robot() -> Self {
         let s = Self::new();
         s.write("robot.toml", asset(ROBOT));
         s
-    }
-
-    fn run(&self, args: &[&str]) -> Output {
-        Command::new(env!("CARGO_BIN_EXE_hexcal"))
-            .args(args)
-            .current_dir(self.dir.path())
-            .output()
-            .expect("run hexcal")
     }
 
     /// `hexcal identify` on `robot.toml` and `m.csv`, asking for both outputs.
@@ -102,72 +66,14 @@ impl Sandbox {
         for n in names {
             assert!(!self.exists(n), "{n} was written although the run failed");
         }
-        for entry in std::fs::read_dir(self.dir.path()).expect("list sandbox") {
-            let name = entry.expect("entry").file_name();
-            let name = name.to_string_lossy();
-            assert!(
-                !(name.starts_with(".hexcal-") || name.ends_with(".tmp")),
-                "a temporary output file was left behind: {name}"
-            );
-        }
+        self.assert_no_temporary_files();
     }
 }
 
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
-/// Checks the failure contract and returns the `error:` line. Every needle must occur in
-/// that line.
+/// Checks the failure contract ([`common::cli::assert_one_error`]) with this file's
+/// informational lines and returns the `error:` line. Every needle must occur in that line.
 fn assert_one_error(out: &Output, needles: &[&str]) -> String {
-    let stderr = text(&out.stderr);
-    assert!(
-        !out.status.success(),
-        "expected a failure, got {:?}\nstderr:\n{stderr}",
-        out.status
-    );
-    assert!(!stderr.contains("panicked"), "panic:\n{stderr}");
-    assert!(
-        !stderr.contains("RUST_BACKTRACE"),
-        "looks like a panic:\n{stderr}"
-    );
-    let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
-    let errors: Vec<&&str> = lines.iter().filter(|l| l.starts_with("error:")).collect();
-    assert_eq!(
-        errors.len(),
-        1,
-        "expected exactly one error line:\n{stderr}"
-    );
-    let error = *errors[0];
-    assert_eq!(
-        lines.last(),
-        Some(&error),
-        "the error must be the last line:\n{stderr}"
-    );
-    for l in &lines[..lines.len() - 1] {
-        assert!(
-            INFORMATIONAL.iter().any(|p| l.starts_with(p)),
-            "unexpected line before the error: {l:?}\nstderr:\n{stderr}"
-        );
-    }
-    for n in needles {
-        assert!(
-            error.contains(n),
-            "the error line does not contain {n:?}:\n{error}"
-        );
-    }
-    error.to_string()
-}
-
-fn assert_success(out: &Output) {
-    assert!(
-        out.status.success(),
-        "expected success, got {:?}\nstdout:\n{}\nstderr:\n{}",
-        out.status,
-        text(&out.stdout),
-        text(&out.stderr)
-    );
-    assert!(!text(&out.stderr).contains("panicked"));
+    common::cli::assert_one_error(out, &INFORMATIONAL, needles)
 }
 
 /// A CSV file as lines, with the header found after the `#` comment lines.

@@ -19,10 +19,13 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 use std::sync::OnceLock;
 
 use serde_json::Value;
+
+mod common;
+use common::cli::{Sandbox, assert_success, hexcal, text};
 
 /// Lines that may precede the one `error:` line on stderr.
 const INFORMATIONAL: [&str; 7] = [
@@ -40,18 +43,6 @@ const OUT: &str = "out.csv";
 
 fn robot() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/sspm.toml")
-}
-
-fn hexcal(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hexcal"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run hexcal")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
 }
 
 /// The good inputs, simulated once: file name in a sandbox → bytes.
@@ -98,58 +89,14 @@ fn input(name: &str) -> String {
     String::from_utf8(inputs()[name].clone()).expect("UTF-8 input")
 }
 
-/// A fresh temporary directory with the good inputs, where the binary runs.
-struct Sandbox {
-    dir: tempfile::TempDir,
-}
-
 impl Sandbox {
-    fn new() -> Self {
-        let s = Self {
-            dir: tempfile::tempdir().expect("temporary directory"),
-        };
+    /// A fresh sandbox with the good inputs.
+    fn with_inputs() -> Self {
+        let s = Self::new();
         for (name, bytes) in inputs() {
             s.write(name, bytes);
         }
         s
-    }
-
-    fn path(&self, name: &str) -> PathBuf {
-        self.dir.path().join(name)
-    }
-
-    fn write(&self, name: &str, contents: impl AsRef<[u8]>) {
-        std::fs::write(self.path(name), contents).expect("write fixture");
-    }
-
-    fn read(&self, name: &str) -> Vec<u8> {
-        std::fs::read(self.path(name)).unwrap_or_else(|e| panic!("{name}: {e}"))
-    }
-
-    fn exists(&self, name: &str) -> bool {
-        self.path(name).exists()
-    }
-
-    fn run(&self, args: &[&str]) -> Output {
-        hexcal(self.dir.path(), args)
-    }
-
-    /// No temporary file of the atomic writer is left anywhere in the sandbox.
-    fn assert_no_temporary_files(&self) {
-        let mut dirs = vec![self.dir.path().to_path_buf()];
-        while let Some(dir) = dirs.pop() {
-            for entry in std::fs::read_dir(&dir).expect("list sandbox") {
-                let entry = entry.expect("entry");
-                if entry.file_type().expect("file type").is_dir() {
-                    dirs.push(entry.path());
-                }
-                let name = entry.file_name().to_string_lossy().into_owned();
-                assert!(
-                    !(name.starts_with(".hexcal-") || name.ends_with(".tmp")),
-                    "a temporary output file was left behind: {name}"
-                );
-            }
-        }
     }
 }
 
@@ -211,61 +158,10 @@ fn number(cell: &str) -> f64 {
         .unwrap_or_else(|e| panic!("not a number {cell:?}: {e}"))
 }
 
-/// Checks the failure contract and returns the `error:` line. Every needle must occur in
-/// that line.
+/// Checks the failure contract ([`common::cli::assert_one_error`]) with this file's
+/// informational lines and returns the `error:` line. Every needle must occur in that line.
 fn assert_one_error(out: &Output, needles: &[&str]) -> String {
-    let stderr = text(&out.stderr);
-    assert!(
-        !out.status.success(),
-        "expected a failure, got {:?}\nstderr:\n{stderr}",
-        out.status
-    );
-    assert!(!stderr.contains("panicked"), "panic:\n{stderr}");
-    assert!(
-        !stderr.contains("RUST_BACKTRACE"),
-        "looks like a panic:\n{stderr}"
-    );
-    let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
-    let errors: Vec<&&str> = lines.iter().filter(|l| l.starts_with("error:")).collect();
-    assert_eq!(
-        errors.len(),
-        1,
-        "expected exactly one error line:\n{stderr}"
-    );
-    let error = *errors[0];
-    assert_eq!(
-        lines.last(),
-        Some(&error),
-        "the error must be the last line:\n{stderr}"
-    );
-    for l in &lines[..lines.len() - 1] {
-        assert!(
-            INFORMATIONAL.iter().any(|p| l.starts_with(p)),
-            "unexpected line before the error: {l:?}\nstderr:\n{stderr}"
-        );
-        assert!(
-            !l.starts_with("wrote "),
-            "something was written before the error: {l:?}"
-        );
-    }
-    for n in needles {
-        assert!(
-            error.contains(n),
-            "the error line does not contain {n:?}:\n{error}"
-        );
-    }
-    error.to_string()
-}
-
-fn assert_success(out: &Output) {
-    assert!(
-        out.status.success(),
-        "expected success, got {:?}\nstdout:\n{}\nstderr:\n{}",
-        out.status,
-        text(&out.stdout),
-        text(&out.stderr)
-    );
-    assert!(!text(&out.stderr).contains("panicked"));
+    common::cli::assert_one_error(out, &INFORMATIONAL, needles)
 }
 
 /// `hexcal features FILE` fails with one error holding every needle and prints nothing.
@@ -349,7 +245,7 @@ fn binary_bytes() -> Vec<u8> {
 
 #[test]
 fn a_binary_file_given_as_features_names_the_file_and_the_line_of_the_nul() {
-    let s = Sandbox::new();
+    let s = Sandbox::with_inputs();
     let bytes = binary_bytes();
     let nul = bytes.iter().position(|&b| b == 0).expect("a NUL byte");
     let line = 1 + bytes[..nul].iter().filter(|&&b| b == b'\n').count();
@@ -370,7 +266,7 @@ fn a_binary_file_given_as_features_names_the_file_and_the_line_of_the_nul() {
 
 #[test]
 fn a_missing_an_empty_and_a_header_only_features_file() {
-    let s = Sandbox::new();
+    let s = Sandbox::with_inputs();
     let needles = ["missing.csv", "no such file", "features"];
     features_fails(&s, "missing.csv", &needles);
     csv_frames_fail(&s, "missing.csv", &needles);
@@ -385,7 +281,7 @@ fn a_missing_an_empty_and_a_header_only_features_file() {
 
 #[test]
 fn a_features_csv_without_a_coordinate_column_names_the_header() {
-    let s = Sandbox::new();
+    let s = Sandbox::with_inputs();
     let cut: String = input("features.csv")
         .lines()
         .map(|l| cells(l)[..4].join(",") + "\n")
@@ -401,7 +297,7 @@ fn a_features_csv_without_a_coordinate_column_names_the_header() {
 
 #[test]
 fn a_dmis_file_cut_after_a_continuation_mark_names_the_statement_line() {
-    let s = Sandbox::new();
+    let s = Sandbox::with_inputs();
     let lines = Lines::of(&input("features.dmo"));
     let first = lines
         .0
@@ -436,7 +332,7 @@ fn a_dmis_file_cut_after_a_continuation_mark_names_the_statement_line() {
 
 #[test]
 fn a_dmis_file_cut_inside_a_continuation_line_names_the_statement_and_the_count() {
-    let s = Sandbox::new();
+    let s = Sandbox::with_inputs();
     let lines = Lines::of(&input("features.dmo"));
     let first = lines
         .0
@@ -459,7 +355,7 @@ fn a_dmis_file_cut_inside_a_continuation_line_names_the_statement_and_the_count(
 
 #[test]
 fn an_unknown_unit_names_the_line_and_the_unit() {
-    let s = Sandbox::new();
+    let s = Sandbox::with_inputs();
     let mut lines = Lines::of(&input("features.dmo"));
     let i = lines.find("UNITS/INCH");
     lines.0[i] = lines.0[i].replace("UNITS/INCH", "UNITS/CM");
@@ -475,7 +371,7 @@ fn an_unknown_unit_names_the_line_and_the_unit() {
 
 #[test]
 fn nan_and_inf_in_the_features_csv_name_the_line_and_column() {
-    let s = Sandbox::new();
+    let s = Sandbox::with_inputs();
     let lines = Lines::of(&input("features.csv"));
     let i = lines.find("3,platform_plane,");
     for (col, value, expected) in [
@@ -499,7 +395,7 @@ fn nan_and_inf_in_the_features_csv_name_the_line_and_column() {
 
 #[test]
 fn nan_in_a_dmis_coordinate_names_the_statement_line() {
-    let s = Sandbox::new();
+    let s = Sandbox::with_inputs();
     let lines = Lines::of(&input("features.dmo"));
     // A one-line statement: the first coordinate of a plane point of pose 2.
     let i = lines.find("FA(PL2_EBENE_P1)");
@@ -536,7 +432,7 @@ fn nan_in_a_dmis_coordinate_names_the_statement_line() {
 /// the plane of that pose as "collinear or coincident".
 #[test]
 fn an_inch_value_that_overflows_in_mm_is_refused() {
-    let s = Sandbox::new();
+    let s = Sandbox::with_inputs();
     let mut lines = Lines::of(&input("features.dmo"));
     let i = lines.find("FA(PL2_EBENE_P1)");
     let (head, tail) = lines.0[i].split_once("CART, ").expect("CART");
@@ -553,7 +449,7 @@ fn an_inch_value_that_overflows_in_mm_is_refused() {
 
 #[test]
 fn a_platform_plane_with_two_points_names_the_pose_the_role_and_the_lines() {
-    let s = Sandbox::new();
+    let s = Sandbox::with_inputs();
     let mut csv = Lines::of(&input("features.csv"));
     let points = csv.find_all("3,platform_plane,");
     assert!(points.len() > 2);
@@ -590,7 +486,7 @@ fn a_platform_plane_with_two_points_names_the_pose_the_role_and_the_lines() {
 
 #[test]
 fn collinear_or_coincident_plane_points_are_refused() {
-    let s = Sandbox::new();
+    let s = Sandbox::with_inputs();
     // Platform plane of pose 3 in the CSV: points 3 and 4 on the line through 1 and 2.
     let mut csv = Lines::of(&input("features.csv"));
     let points = csv.find_all("3,platform_plane,");
@@ -642,7 +538,7 @@ fn collinear_or_coincident_plane_points_are_refused() {
 
 #[test]
 fn a_hole_far_off_its_plane_names_the_pose_the_hole_and_the_plane() {
-    let s = Sandbox::new();
+    let s = Sandbox::with_inputs();
     // 5 mm along the plate normal, which the features CSV gives as the circle's i,j,k.
     let mut csv = Lines::of(&input("features.csv"));
     let i = csv.find("4,platform_center,");
@@ -684,7 +580,7 @@ fn a_hole_far_off_its_plane_names_the_pose_the_hole_and_the_plane() {
 
 #[test]
 fn a_plane_that_is_not_flat_fails_the_checks_unless_flagged_poses_are_kept() {
-    let s = Sandbox::new();
+    let s = Sandbox::with_inputs();
     // One plane point of pose 4, 0.2 mm along the plate normal: 0.05 mm flatness.
     let mut csv = Lines::of(&input("features.csv"));
     let normal = cells(&csv.0[csv.find("4,platform_center,")]);
@@ -728,7 +624,7 @@ fn a_plane_that_is_not_flat_fails_the_checks_unless_flagged_poses_are_kept() {
 
 #[test]
 fn a_missing_platform_marker_names_pose_3_and_the_role() {
-    let s = Sandbox::new();
+    let s = Sandbox::with_inputs();
     let mut csv = Lines::of(&input("features.csv"));
     let i = csv.find("3,platform_marker,");
     csv.remove(&[i]);
@@ -759,7 +655,7 @@ fn a_missing_platform_marker_names_pose_3_and_the_role() {
 
 #[test]
 fn a_missing_base_marker_names_the_role() {
-    let s = Sandbox::new();
+    let s = Sandbox::with_inputs();
     let mut csv = Lines::of(&input("features.csv"));
     let i = csv.find(",base_marker,");
     csv.remove(&[i]);
@@ -769,7 +665,7 @@ fn a_missing_base_marker_names_the_role() {
 
 #[test]
 fn a_repeated_hole_is_a_duplicate_label_naming_both_lines() {
-    let s = Sandbox::new();
+    let s = Sandbox::with_inputs();
     let mut csv = Lines::of(&input("features.csv"));
     let i = csv.find("2,platform_center,");
     let row = csv.0[i].clone();
@@ -822,7 +718,7 @@ fn a_repeated_hole_is_a_duplicate_label_naming_both_lines() {
 
 #[test]
 fn a_plan_pose_without_features_and_features_without_a_plan_row_list_the_ids() {
-    let s = Sandbox::new();
+    let s = Sandbox::with_inputs();
     let plan = Lines::of(&input("plan.csv"));
     let last = plan.0.last().unwrap().clone();
     let (_, legs) = last.split_once(',').expect("pose,legs");
@@ -857,7 +753,7 @@ fn a_plan_pose_without_features_and_features_without_a_plan_row_list_the_ids() {
 
 #[test]
 fn bad_plans_name_the_plan_file_and_line() {
-    let s = Sandbox::new();
+    let s = Sandbox::with_inputs();
     let plan = Lines::of(&input("plan.csv"));
     let features = ["features.csv"];
 
@@ -923,7 +819,7 @@ fn bad_plans_name_the_plan_file_and_line() {
 
 #[test]
 fn a_label_map_with_an_unknown_role_names_the_line_and_the_key() {
-    let s = Sandbox::new();
+    let s = Sandbox::with_inputs();
     let mut map = Lines::of(&input("labels.toml"));
     map.0.push("platform_hole = \"PL{pose}_LOCH\"".into());
     let line = map.0.len() - 1;
@@ -945,7 +841,7 @@ fn a_label_map_with_an_unknown_role_names_the_line_and_the_key() {
 
 #[test]
 fn a_label_map_whose_patterns_match_nothing_is_refused() {
-    let s = Sandbox::new();
+    let s = Sandbox::with_inputs();
     // No pattern matches any label: the message says so and names the map.
     let none = input("labels.toml")
         .replace("GRUND", "BODEN")
@@ -975,7 +871,7 @@ fn a_label_map_whose_patterns_match_nothing_is_refused() {
 
 #[test]
 fn label_maps_that_are_not_label_maps() {
-    let s = Sandbox::new();
+    let s = Sandbox::with_inputs();
     let cases: [(&str, &[u8], &[&str]); 4] = [
         (
             "number.toml",
@@ -1007,7 +903,7 @@ fn label_maps_that_are_not_label_maps() {
 /// the file written as if the row were not there.
 #[test]
 fn a_platform_row_without_a_pose_is_refused() {
-    let s = Sandbox::new();
+    let s = Sandbox::with_inputs();
     let mut csv = Lines::of(&input("features.csv"));
     let i = csv.find("3,platform_plane,");
     csv.0[i] = csv.0[i].replacen("3,", ",", 1);
@@ -1021,7 +917,7 @@ fn a_platform_row_without_a_pose_is_refused() {
 
 #[test]
 fn a_good_output_survives_every_later_failure_byte_for_byte() {
-    let s = Sandbox::new();
+    let s = Sandbox::with_inputs();
     assert_success(&s.run(&frames_args(
         &["features.dmo"],
         Some("labels.toml"),
@@ -1055,7 +951,7 @@ fn a_good_output_survives_every_later_failure_byte_for_byte() {
 
 #[test]
 fn an_output_that_cannot_be_written_is_named() {
-    let s = Sandbox::new();
+    let s = Sandbox::with_inputs();
     let out = s.run(&[
         "frames",
         "--features",
@@ -1167,7 +1063,7 @@ fn parameters(v: &Value) -> Vec<f64> {
 
 #[test]
 fn frames_from_inch_dmis_mm_dmis_and_csv_agree_and_identify() {
-    let s = Sandbox::new();
+    let s = Sandbox::with_inputs();
     let runs: [(&str, &[&str], Option<&str>); 3] = [
         ("from_dmis.csv", &["features.dmo"], Some("labels.toml")),
         (

@@ -9,59 +9,17 @@
 //!
 //! [`Workbench`]: hexcal::ui::workbench::Workbench
 
-use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::time::{Duration, Instant};
-
-use eframe::egui::{self, Key, Modifiers, accesskit::Role};
-use egui_kittest::Harness;
-use egui_kittest::kittest::{By, Queryable};
+use eframe::egui::{self, Key, accesskit::Role};
+use egui_kittest::kittest::Queryable;
 use hexcal::calib::{self, Method};
 use hexcal::model::Pose;
-use hexcal::ui::LaunchOptions;
-use hexcal::ui::app::HexcalApp;
 use hexcal::ui::panels::{Tab, um};
 use hexcal::ui::workbench::{
     DEMO_MEASUREMENTS, DEMO_MEASUREMENTS_NAME, DEMO_ROBOT, DEMO_ROBOT_NAME,
 };
 
-type H = Harness<'static, HexcalApp>;
-
-/// Ctrl on Linux, where the harness runs (`Modifiers::COMMAND` plus the physical key).
-const CTRL: Modifiers = Modifiers {
-    alt: false,
-    ctrl: true,
-    shift: false,
-    mac_cmd: false,
-    command: true,
-};
-
-fn demo_app() -> HexcalApp {
-    HexcalApp::from_launch(LaunchOptions::default(), false)
-}
-
-/// The whole window at its default size.
-///
-/// The accessibility check is off here so that the functional tests do not depend on it;
-/// [`every_input_widget_has_an_accessible_name`] runs it on its own.
-fn harness(app: HexcalApp) -> H {
-    Harness::builder()
-        .with_size(egui::vec2(1440.0, 900.0))
-        .with_accessibility_check(false)
-        .build_ui_state(|ui, app: &mut HexcalApp| app.ui_contents(ui), app)
-}
-
-/// Clicks the side panel's tab button `name` (not the menu of the same name).
-fn click_tab(h: &mut H, name: &str) {
-    h.get(
-        By::new()
-            .role(Role::Button)
-            .label(name)
-            .predicate(|n| n.parent().is_none_or(|p| p.role() != Role::Menu)),
-    )
-    .click();
-    h.run();
-}
+mod common;
+use common::ui::{CTRL, H, click_tab, demo_app, drop_file, error_texts, harness, wait_for_result};
 
 /// Clicks the `index`-th button labelled `label` (in tree order, i.e. top to bottom).
 fn click_nth(h: &mut H, label: &str, index: usize) {
@@ -77,58 +35,6 @@ fn click_nth(h: &mut H, label: &str, index: usize) {
 const X: usize = 0;
 const Y: usize = 1;
 const Z: usize = 2;
-
-/// Steps the harness until identification has finished, failing after a timeout.
-fn wait_for_result(h: &mut H) {
-    let deadline = Instant::now() + Duration::from_secs(20);
-    loop {
-        h.step();
-        let wb = &h.state().wb;
-        if wb.job.is_none() && wb.result.is_some() {
-            break;
-        }
-        if wb.job.is_none() && wb.result.is_none() {
-            let notes: Vec<_> = wb.notifications.iter().map(|n| &n.text).collect();
-            panic!("no identification is running and no result arrived; notifications: {notes:?}");
-        }
-        assert!(
-            Instant::now() < deadline,
-            "identification did not finish within 20 s"
-        );
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    h.run();
-}
-
-/// A file dropped on the window: what eframe hands the app for drag and drop.
-#[derive(Debug)]
-struct Dropped(PathBuf);
-
-impl egui::DroppedFile for Dropped {
-    fn path(&self) -> &Path {
-        &self.0
-    }
-    fn bytes(&self) -> Result<Vec<u8>, String> {
-        std::fs::read(&self.0).map_err(|e| e.to_string())
-    }
-}
-
-fn drop_file(h: &mut H, path: &Path) {
-    h.input_mut()
-        .dropped_files
-        .push(Arc::new(Dropped(path.to_path_buf())));
-    h.run();
-}
-
-fn error_texts(h: &H) -> Vec<String> {
-    h.state()
-        .wb
-        .notifications
-        .iter()
-        .filter(|n| n.error)
-        .map(|n| n.text.clone())
-        .collect()
-}
 
 /// The demo measurement CSV with one cell replaced; returns the text and its 1-based line.
 fn demo_csv_with(data_row: usize, column: &str, value: &str) -> (String, usize) {

@@ -5,34 +5,15 @@
 //! become the measurement set that identification runs on. The inputs come from
 //! `hexcal simulate --features`, so the frames are checked against the simulated poses.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
-use std::sync::Arc;
-use std::time::{Duration, Instant};
 
-use eframe::egui::{self, Key, Modifiers, accesskit::Role};
-use egui_kittest::Harness;
+use eframe::egui::{Key, accesskit::Role};
 use egui_kittest::kittest::{By, NodeT as _, Queryable};
 use hexcal::cmm::Role as FeatureRole;
-use hexcal::ui::LaunchOptions;
-use hexcal::ui::app::HexcalApp;
 
-type H = Harness<'static, HexcalApp>;
-
-const CTRL: Modifiers = Modifiers {
-    alt: false,
-    ctrl: true,
-    shift: false,
-    mac_cmd: false,
-    command: true,
-};
-
-fn harness(app: HexcalApp) -> H {
-    Harness::builder()
-        .with_size(egui::vec2(1440.0, 900.0))
-        .with_accessibility_check(false)
-        .build_ui_state(|ui, app: &mut HexcalApp| app.ui_contents(ui), app)
-}
+mod common;
+use common::ui::{CTRL, H, click_tab, demo_app, drop_file, error_texts, harness, wait_for_result};
 
 /// A noise-free simulated experiment with its probed features (DMIS in inches with site
 /// labels, the features CSV, the label map and the plan).
@@ -56,50 +37,14 @@ fn simulated(inch: bool) -> tempfile::TempDir {
     dir
 }
 
-#[derive(Debug)]
-struct Dropped(PathBuf);
-
-impl egui::DroppedFile for Dropped {
-    fn path(&self) -> &Path {
-        &self.0
-    }
-    fn bytes(&self) -> Result<Vec<u8>, String> {
-        std::fs::read(&self.0).map_err(|e| e.to_string())
-    }
-}
-
-fn drop_file(h: &mut H, path: &Path) {
-    h.input_mut()
-        .dropped_files
-        .push(Arc::new(Dropped(path.to_path_buf())));
-    h.run();
-}
-
 fn click(h: &mut H, label: &str) {
     h.get_by_label(label).click();
     h.run();
 }
 
-fn errors(h: &H) -> Vec<String> {
-    h.state()
-        .wb
-        .notifications
-        .iter()
-        .filter(|n| n.error)
-        .map(|n| n.text.clone())
-        .collect()
-}
-
 /// Opens the wizard as a user does: the Data tab's button.
 fn open_wizard(h: &mut H) {
-    h.get(
-        By::new()
-            .role(Role::Button)
-            .label("Data")
-            .predicate(|n| n.parent().is_none_or(|p| p.role() != Role::Menu)),
-    )
-    .click();
-    h.run();
+    click_tab(h, "Data");
     click(h, "Import CMM features…");
     assert!(h.state().import.is_some(), "the wizard is open");
 }
@@ -124,25 +69,10 @@ fn simulated_positions(dir: &Path) -> Vec<(String, [f64; 3])> {
         .collect()
 }
 
-fn wait_for_result(h: &mut H) {
-    let deadline = Instant::now() + Duration::from_secs(20);
-    while h.state().wb.result.is_none() {
-        assert!(
-            h.state().wb.job.is_some() || h.state().wb.result.is_some(),
-            "identification did not start: {:?}",
-            errors(h)
-        );
-        assert!(Instant::now() < deadline, "identification took over 20 s");
-        h.step();
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    h.run();
-}
-
 #[test]
 fn dmis_in_inches_with_site_labels_becomes_the_measurement_set_and_identifies() {
     let sim = simulated(true);
-    let mut h = harness(HexcalApp::from_launch(LaunchOptions::default(), false));
+    let mut h = harness(demo_app());
     open_wizard(&mut h);
     // Step 4 says what is missing before anything is there.
     assert!(
@@ -176,7 +106,7 @@ fn dmis_in_inches_with_site_labels_becomes_the_measurement_set_and_identifies() 
     // 3. The plan.
     drop_file(&mut h, &sim.path().join("plan.csv"));
     let w = wizard(&h);
-    assert!(w.plan.is_some(), "{:?}", errors(&h));
+    assert!(w.plan.is_some(), "{:?}", error_texts(&h));
     assert_eq!(w.plan_error, None);
     let rows = w.used_rows().expect("ready");
     assert_eq!(rows.len(), 13);
@@ -221,7 +151,7 @@ fn dmis_in_inches_with_site_labels_becomes_the_measurement_set_and_identifies() 
 #[test]
 fn roles_are_typed_or_chosen_per_label_family_and_saved_as_a_map() {
     let sim = simulated(false);
-    let mut h = harness(HexcalApp::from_launch(LaunchOptions::default(), false));
+    let mut h = harness(demo_app());
     open_wizard(&mut h);
     drop_file(&mut h, &sim.path().join("features.dmo"));
     drop_file(&mut h, &sim.path().join("plan.csv"));
@@ -308,7 +238,7 @@ fn a_flagged_pose_is_left_out_until_it_is_ticked() {
     let csv = std::fs::read_to_string(sim.path().join("features.csv")).unwrap();
     let bad = sim.path().join("features-bad.csv");
     std::fs::write(&bad, with_moved_point(&csv, "4", 0.2)).unwrap();
-    let mut h = harness(HexcalApp::from_launch(LaunchOptions::default(), false));
+    let mut h = harness(demo_app());
     open_wizard(&mut h);
     drop_file(&mut h, &bad);
     drop_file(&mut h, &sim.path().join("plan.csv"));
@@ -347,7 +277,7 @@ fn a_flagged_pose_is_left_out_until_it_is_ticked() {
 #[test]
 fn a_bad_file_is_reported_and_the_wizard_keeps_what_it_had() {
     let sim = simulated(false);
-    let mut h = harness(HexcalApp::from_launch(LaunchOptions::default(), false));
+    let mut h = harness(demo_app());
     open_wizard(&mut h);
     drop_file(&mut h, &sim.path().join("features.dmo"));
     let bad = sim.path().join("bad.dmo");
@@ -357,7 +287,7 @@ fn a_bad_file_is_reported_and_the_wizard_keeps_what_it_had() {
     )
     .unwrap();
     drop_file(&mut h, &bad);
-    let e = errors(&h);
+    let e = error_texts(&h);
     assert!(
         e.iter()
             .any(|t| t.contains("bad.dmo:1") && t.contains("CM")),
@@ -389,7 +319,7 @@ fn a_bad_file_is_reported_and_the_wizard_keeps_what_it_had() {
 #[test]
 fn every_wizard_widget_has_an_accessible_name() {
     let sim = simulated(false);
-    let mut h = harness(HexcalApp::from_launch(LaunchOptions::default(), false));
+    let mut h = harness(demo_app());
     open_wizard(&mut h);
     drop_file(&mut h, &sim.path().join("features.dmo"));
     drop_file(&mut h, &sim.path().join("plan.csv"));

@@ -661,6 +661,29 @@ fn report(
     }
 }
 
+/// How the pose residual `[Δp; Δω]` at `pose` (commanded legs fixed) moves with the 42
+/// parameters, whitened by the pose's covariance under `noise`: the rows the fk-loop
+/// identification stacks (Eq. 12 with the covariance weighting). `AᵀA` summed over poses is
+/// the information matrix whose inverse is the parameters' covariance. `None` at a
+/// singular pose.
+pub fn whitened_sensitivity(
+    robot: &Robot,
+    pose: &Pose,
+    noise: &NoiseModel,
+) -> Option<crate::calib::error_model::ParameterMatrix> {
+    let g = pose_sensitivity(robot, pose)?;
+    let w = whitening(pose_covariance(robot, pose, noise)?)?;
+    Some(w * euler_to_rotation_rows(pose) * g)
+}
+
+/// Maps `[δp; δθ]` (Euler angle changes) to `[δp; δω]` (base-frame rotation vector).
+pub fn euler_to_rotation_rows(pose: &Pose) -> Matrix6<f64> {
+    let mut d = Matrix6::identity();
+    d.fixed_view_mut::<3, 3>(3, 3)
+        .copy_from(&angular_velocity_from_euler_rates(&pose.angles));
+    d
+}
+
 /// Rotation covariance is kept in the base frame; exposed for tests of the weighting.
 pub fn pose_covariance(robot: &Robot, pose: &Pose, noise: &NoiseModel) -> Option<Matrix6<f64>> {
     let ji = robot.jacobian(pose).try_inverse()?;
