@@ -92,6 +92,12 @@ pub enum Command {
     Features(FeaturesArgs),
     /// Build one platform frame per pose from probed features and write a measurement CSV.
     Frames(FramesArgs),
+    /// ISO 9283 positional repeatability of repeated positions (points CSV).
+    Repeatability(crate::cli_analysis::RepeatabilityArgs),
+    /// How the legs' clearance reaches the platform at a pose.
+    Clearance(crate::cli_analysis::ClearanceArgs),
+    /// Choose calibration poses that determine the 42 parameters best (D-optimal).
+    Plan(crate::cli_analysis::PlanArgs),
 }
 
 #[derive(Args, Debug)]
@@ -250,6 +256,10 @@ pub struct SimulateArgs {
     /// With --features: write the DMIS file in inches.
     #[arg(long, requires = "features")]
     pub inch: bool,
+    /// Also write repeatability.csv: CYCLES repeated moves to home and to the first two
+    /// calibration targets, measured on the CMM (the paper ran 475).
+    #[arg(long, value_name = "CYCLES")]
+    pub repeatability: Option<usize>,
 }
 
 pub fn run(cli: Cli) -> Result<()> {
@@ -261,6 +271,9 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Simulate(a)) => simulate(a),
         Some(Command::Features(a)) => features(a),
         Some(Command::Frames(a)) => frames(a),
+        Some(Command::Repeatability(a)) => crate::cli_analysis::repeatability(a),
+        Some(Command::Clearance(a)) => crate::cli_analysis::clearance(a),
+        Some(Command::Plan(a)) => crate::cli_analysis::plan_poses(a),
         None => {
             let w = cli.window;
             for p in w
@@ -296,7 +309,7 @@ pub fn run(cli: Cli) -> Result<()> {
     }
 }
 
-fn read_robot(path: &Path) -> Result<RobotDocument> {
+pub fn read_robot(path: &Path) -> Result<RobotDocument> {
     let doc = io::read_robot(path)?;
     eprintln!("loaded robot '{}' from {}", doc.robot.name, path.display());
     Ok(doc)
@@ -610,14 +623,14 @@ fn fk(a: FkArgs) -> Result<()> {
     Ok(())
 }
 
-fn parse_range(s: &str) -> Result<(f64, f64)> {
+pub fn parse_range(flag: &str, s: &str) -> Result<(f64, f64)> {
     let parse = |t: &str| -> Result<f64> {
         let v: f64 = t
             .trim()
             .parse()
-            .with_context(|| format!("--clearance: expected MIN:MAX in mm, found '{s}'"))?;
+            .with_context(|| format!("{flag}: expected MIN:MAX in mm, found '{s}'"))?;
         if !(v.is_finite() && v >= 0.0) {
-            bail!("--clearance: expected non-negative numbers of mm, found '{s}'");
+            bail!("{flag}: expected non-negative numbers of mm, found '{s}'");
         }
         Ok(v)
     };
@@ -625,7 +638,7 @@ fn parse_range(s: &str) -> Result<(f64, f64)> {
         Some((a, b)) => {
             let (lo, hi) = (parse(a)?, parse(b)?);
             if lo > hi {
-                bail!("--clearance: MIN must not exceed MAX, found '{s}'");
+                bail!("{flag}: MIN must not exceed MAX, found '{s}'");
             }
             Ok((lo, hi))
         }
@@ -641,7 +654,7 @@ fn simulate(a: SimulateArgs) -> Result<()> {
     let mut options = SimOptions {
         joint_error_mm: a.joint_error,
         offset_error_mm: a.offset_error,
-        clearance_mm: parse_range(&a.clearance)?,
+        clearance_mm: parse_range("--clearance", &a.clearance)?,
         cmm_position_mm: a.cmm_noise,
         cmm_angle_rad: a.cmm_noise / doc.robot.platform_radius().max(1.0),
         ..Default::default()
@@ -685,6 +698,30 @@ fn simulate(a: SimulateArgs) -> Result<()> {
         toml::Value::Array(s.clearance.iter().map(|c| toml::Value::Float(*c)).collect()),
     );
     io::write_robot(&t, &s.truth, &extra, &header)?;
+    if let Some(cycles) = a.repeatability {
+        if cycles < 3 {
+            bail!("--repeatability: ISO 9283 needs at least 3 cycles, found {cycles}");
+        }
+        let mut sim = exp.simulator.clone();
+        let mut targets = vec![doc.robot.home];
+        targets.extend(exp.calibration.iter().take(2).map(|(_, t)| *t));
+        let mut rows = Vec::with_capacity(cycles * targets.len());
+        for (k, target) in targets.iter().enumerate() {
+            let measured = sim
+                .measure(&vec![*target; cycles], 1)
+                .with_context(|| format!("{}: repeatability run failed", a.robot.display()))?;
+            for (c, (m, _)) in measured.iter().enumerate() {
+                rows.push((PoseId::from(k + 1), c + 1, m.measured.position));
+            }
+        }
+        let r = a.out_dir.join("repeatability.csv");
+        io::write_points(&r, &rows)?;
+        eprintln!(
+            "wrote {cycles} cycles at {} poses (home and calibration targets 1 and 2) to {}",
+            targets.len(),
+            r.display()
+        );
+    }
     if a.features {
         use hexcal::sim::features as sf;
         let data = exp.calibration_measurements();
@@ -723,7 +760,7 @@ fn simulate(a: SimulateArgs) -> Result<()> {
 }
 
 /// Prints to stdout; a closed pipe (`hexcal identify … | head`) is not an error.
-fn print_stdout(text: &str) {
+pub fn print_stdout(text: &str) {
     let mut out = std::io::stdout().lock();
     let _ = out.write_all(text.as_bytes()).and_then(|()| out.flush());
 }

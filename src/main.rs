@@ -1,6 +1,7 @@
 //! The `hexcal` binary: the command line over the library (see `cli`).
 
 mod cli;
+mod cli_analysis;
 
 use std::process::ExitCode;
 

@@ -170,7 +170,11 @@ pub fn monte_carlo(at: &ClearanceAtPose, n: usize, seed: u64) -> MonteCarlo {
         .map(|_| {
             let dl: [f64; LEGS] = std::array::from_fn(|i| {
                 let h = delta[i] / 2.0;
-                if h > 0.0 { rng.random_range(-h..h) } else { 0.0 }
+                if h > 0.0 {
+                    rng.random_range(-h..h)
+                } else {
+                    0.0
+                }
             });
             platform_error(&at.jacobian_inverse, &dl)
         })
@@ -359,15 +363,19 @@ mod tests {
         for d in m.leg_clearance() {
             assert!((d - 0.0099).abs() < 1e-15);
         }
-        let e = ClearanceModel::uniform(-0.001, 0.003).validate().unwrap_err();
+        let e = ClearanceModel::uniform(-0.001, 0.003)
+            .validate()
+            .unwrap_err();
         assert!(e.to_string().contains("backlash of leg 1"), "{e}");
     }
 
     #[test]
     fn the_corner_worst_case_equals_a_brute_force_search_and_bounds_every_axis() {
         let r = sspm();
-        let mut m = ClearanceModel::default();
-        m.backlash_mm = [0.001, 0.002, 0.003, 0.004, 0.0025, 0.0035];
+        let m = ClearanceModel {
+            backlash_mm: [0.001, 0.002, 0.003, 0.004, 0.0025, 0.0035],
+            ..ClearanceModel::default()
+        };
         let pose = Pose::new(3.0, -2.0, r.home.position.z + 4.0, 0.05, -0.03, 0.1);
         let at = clearance_at(&r, &pose, &m).unwrap();
         // Brute force on a fine grid of the band box includes the corners; the maximum of a
@@ -377,9 +385,8 @@ mod tests {
         let steps = 3;
         let mut idx = [0usize; LEGS];
         loop {
-            let dl: [f64; LEGS] = std::array::from_fn(|i| {
-                d[i] * (idx[i] as f64 / (steps - 1) as f64 - 0.5)
-            });
+            let dl: [f64; LEGS] =
+                std::array::from_fn(|i| d[i] * (idx[i] as f64 / (steps - 1) as f64 - 0.5));
             let e = platform_error(&at.jacobian_inverse, &dl);
             best = best.max(Vector3::new(e[0], e[1], e[2]).norm());
             let mut k = 0;
@@ -442,10 +449,7 @@ mod tests {
         let dp = fk.pose.position - r.home.position;
         // The second-order term is about |δl|²/leg length: micrometres squared over 100 mm.
         let lin = Vector3::new(lin[0], lin[1], lin[2]);
-        assert!(
-            (dp - lin).norm() < 1e-3 * lin.norm(),
-            "{dp} against {lin}"
-        );
+        assert!((dp - lin).norm() < 1e-3 * lin.norm(), "{dp} against {lin}");
     }
 
     #[test]

@@ -15,9 +15,9 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use super::AnalysisError;
+use crate::calib::PARAMETERS;
 use crate::calib::error_model::{ParameterMatrix, pose_sensitivity};
 use crate::calib::identify::{NoiseModel, euler_to_rotation_rows, whitened_sensitivity};
-use crate::calib::PARAMETERS;
 use crate::model::{LEGS, Pose, Robot};
 
 type Information = SMatrix<f64, PARAMETERS, PARAMETERS>;
@@ -155,9 +155,9 @@ pub fn candidates(
                 }
         }));
         let legs = robot.commanded_legs(&p);
-        let inside = legs
-            .iter()
-            .all(|l| *l >= robot.leg_min + region.margin_mm && *l <= robot.leg_max - region.margin_mm);
+        let inside = legs.iter().all(|l| {
+            *l >= robot.leg_min + region.margin_mm && *l <= robot.leg_max - region.margin_mm
+        });
         if inside && robot.condition_number(&p) <= region.max_condition {
             out.push(p);
         }
@@ -195,11 +195,7 @@ fn gain(l: &SMatrix<f64, PARAMETERS, PARAMETERS>, a: &ParameterMatrix) -> f64 {
 }
 
 /// The quality of the design `rows` (whitened), predicted on `check` poses of `robot`.
-pub fn quality(
-    robot: &Robot,
-    rows: &[&ParameterMatrix],
-    check: &[Pose],
-) -> DesignQuality {
+pub fn quality(robot: &Robot, rows: &[&ParameterMatrix], check: &[Pose]) -> DesignQuality {
     let f = information(rows);
     let mut stacked = DMatrix::zeros(6 * rows.len(), PARAMETERS);
     for (j, a) in rows.iter().enumerate() {
@@ -207,7 +203,10 @@ pub fn quality(
     }
     let mut sv: Vec<f64> = stacked.singular_values().iter().copied().collect();
     sv.sort_by(|a, b| b.total_cmp(a));
-    let (smax, smin) = (sv.first().copied().unwrap_or(0.0), sv.last().copied().unwrap_or(0.0));
+    let (smax, smin) = (
+        sv.first().copied().unwrap_or(0.0),
+        sv.last().copied().unwrap_or(0.0),
+    );
     let cov = f.try_inverse();
     let std_dev = match &cov {
         Some(c) => (0..PARAMETERS).map(|k| c[(k, k)].max(0.0).sqrt()).collect(),
@@ -233,7 +232,11 @@ pub fn quality(
         noise_amplification: if smax > 0.0 { smin * smin / smax } else { 0.0 },
         singular_values: sv,
         worst_position_mm: if cov.is_some() { worst } else { f64::INFINITY },
-        rms_position_mm: if n > 0 { (ss / n as f64).sqrt() } else { f64::INFINITY },
+        rms_position_mm: if n > 0 {
+            (ss / n as f64).sqrt()
+        } else {
+            f64::INFINITY
+        },
     }
 }
 
@@ -309,7 +312,13 @@ pub fn plan(
                 .map(|(i, (_, a))| (i, gain(&l, a)))
                 .reduce(
                     || (usize::MAX, f64::NEG_INFINITY),
-                    |a, b| if b.1 > a.1 || (b.1 == a.1 && b.0 < a.0) { b } else { a },
+                    |a, b| {
+                        if b.1 > a.1 || (b.1 == a.1 && b.0 < a.0) {
+                            b
+                        } else {
+                            a
+                        }
+                    },
                 );
             if best != usize::MAX && best_gain > current + 1e-9 {
                 design[slot] = best;

@@ -131,7 +131,10 @@ mod tests {
     #[test]
     fn fewer_than_three_cycles_name_the_pose() {
         let e = repeatability(Some(PoseId::parse("4")), &[Vector3::zeros(); 2]).unwrap_err();
-        assert_eq!(e.to_string(), "pose 4: 2 cycles, ISO 9283 repeatability needs at least 3");
+        assert_eq!(
+            e.to_string(),
+            "pose 4: 2 cycles, ISO 9283 repeatability needs at least 3"
+        );
         let rows = vec![
             (Some(PoseId::parse("1")), Vector3::zeros()),
             (Some(PoseId::parse("1")), Vector3::x()),

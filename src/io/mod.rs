@@ -5,6 +5,7 @@
 //! and what was expected; nothing here panics on user data. Every writer goes through
 //! [`write_atomic`], so a failed write never leaves a partial file or replaces a good one.
 
+pub mod analysis;
 mod atomic;
 pub mod csv_files;
 pub mod features;
@@ -17,9 +18,9 @@ use std::path::{Path, PathBuf};
 
 pub use atomic::write_atomic;
 pub use csv_files::{
-    Commanded, MeasurementFile, measured_plan_csv, parse_measurements, read_legs,
-    read_measurements, read_plan, read_targets, write_legs, write_measured_plan,
-    write_measurements, write_poses, write_targets,
+    Commanded, MeasurementFile, PointRow, measured_plan_csv, parse_measurements, parse_points,
+    read_legs, read_measurements, read_plan, read_points, read_targets, write_legs,
+    write_measured_plan, write_measurements, write_points, write_poses, write_targets,
 };
 pub use robot_file::{RobotDocument, parse_robot, read_robot, robot_to_toml, write_robot};
 pub use text::read_text;

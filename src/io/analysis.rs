@@ -1,0 +1,152 @@
+//! The JSON documents of the analysis commands (FORMATS.md, "Analysis commands"): the keys
+//! of the contract first, extensions after them that other tools may ignore.
+
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::FileError;
+use super::atomic::write_atomic;
+use crate::analysis::clearance::{ClearanceAtPose, MonteCarlo};
+use crate::analysis::plan::{DesignQuality, Plan};
+use crate::analysis::repeatability::Repeatability;
+
+/// Writes any of these documents atomically, pretty-printed.
+pub fn write_json(path: &Path, value: &impl Serialize) -> Result<(), FileError> {
+    let text = serde_json::to_string_pretty(value)
+        .map_err(|e| FileError::new(path, format!("cannot encode the JSON: {e}")))?;
+    write_atomic(path, (text + "\n").as_bytes())
+}
+
+#[derive(Debug, Serialize)]
+pub struct RepeatabilityPoseJson {
+    pub pose: Option<String>,
+    pub n: usize,
+    pub rp_mm: f64,
+    pub x_mm: f64,
+    pub y_mm: f64,
+    pub z_mm: f64,
+    pub barycentre: [f64; 3],
+    /// Extensions: l̄, S_l and the largest distance from the barycentre.
+    pub mean_distance_mm: f64,
+    pub std_distance_mm: f64,
+    pub max_distance_mm: f64,
+}
+
+#[derive(Debug, Serialize)]
+pub struct RepeatabilityJson {
+    pub poses: Vec<RepeatabilityPoseJson>,
+    pub worst_rp_mm: f64,
+}
+
+impl RepeatabilityJson {
+    pub fn new(results: &[Repeatability]) -> Self {
+        let poses: Vec<RepeatabilityPoseJson> = results
+            .iter()
+            .map(|r| RepeatabilityPoseJson {
+                pose: r.pose.as_ref().map(|p| p.to_string()),
+                n: r.n,
+                rp_mm: r.rp_mm,
+                x_mm: r.axis_mm[0],
+                y_mm: r.axis_mm[1],
+                z_mm: r.axis_mm[2],
+                barycentre: [r.barycentre.x, r.barycentre.y, r.barycentre.z],
+                mean_distance_mm: r.mean_distance_mm,
+                std_distance_mm: r.std_distance_mm,
+                max_distance_mm: r.max_distance_mm,
+            })
+            .collect();
+        let worst_rp_mm = poses.iter().map(|p| p.rp_mm).fold(0.0, f64::max);
+        Self { poses, worst_rp_mm }
+    }
+}
+
+#[derive(Debug, Serialize)]
+pub struct MonteCarloJson {
+    pub samples: usize,
+    pub max_axis_mm: [f64; 3],
+    pub max_position_mm: f64,
+    pub std_axis_mm: [f64; 3],
+}
+
+#[derive(Debug, Serialize)]
+pub struct ClearanceJson {
+    pub pose: [f64; 6],
+    pub leg_clearance_mm: [f64; 6],
+    pub worst_case_axis_mm: [f64; 3],
+    pub worst_case_angle_rad: [f64; 3],
+    pub worst_case_position_mm: f64,
+    pub leg_angles_rad: [f64; 6],
+    pub vertical_mm: [f64; 6],
+    /// Extensions: the corner of the worst position (signs of δl) and a Monte Carlo draw.
+    pub worst_corner: [i8; 6],
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub monte_carlo: Option<MonteCarloJson>,
+}
+
+impl ClearanceJson {
+    pub fn new(at: &ClearanceAtPose, mc: Option<&MonteCarlo>) -> Self {
+        Self {
+            pose: at.pose.to_array(),
+            leg_clearance_mm: at.leg_clearance_mm,
+            worst_case_axis_mm: at.worst_case_axis_mm,
+            worst_case_angle_rad: at.worst_case_angle_rad,
+            worst_case_position_mm: at.worst_case_position_mm,
+            leg_angles_rad: at.leg_angles_rad,
+            vertical_mm: at.vertical_mm,
+            worst_corner: at.worst_corner,
+            monte_carlo: mc.map(|m| MonteCarloJson {
+                samples: m.samples.len(),
+                max_axis_mm: m.max_axis_mm,
+                max_position_mm: m.max_position_mm,
+                std_axis_mm: m.std_axis_mm,
+            }),
+        }
+    }
+}
+
+#[derive(Debug, Serialize)]
+pub struct DesignJson {
+    pub log_det: f64,
+    pub noise_amplification: f64,
+    pub predicted_worst_position_mm: f64,
+    pub predicted_rms_position_mm: f64,
+    pub max_std_dev_mm: f64,
+    pub std_dev_mm: Vec<f64>,
+}
+
+impl From<&DesignQuality> for DesignJson {
+    fn from(q: &DesignQuality) -> Self {
+        Self {
+            log_det: q.log_det,
+            noise_amplification: q.noise_amplification,
+            predicted_worst_position_mm: q.worst_position_mm,
+            predicted_rms_position_mm: q.rms_position_mm,
+            max_std_dev_mm: q.std_dev.iter().copied().fold(0.0, f64::max),
+            std_dev_mm: q.std_dev.clone(),
+        }
+    }
+}
+
+#[derive(Debug, Serialize)]
+pub struct PlanJson {
+    pub poses: usize,
+    pub candidates: usize,
+    pub exchanges: usize,
+    pub planned: DesignJson,
+    pub random: DesignJson,
+    pub targets: Vec<[f64; 6]>,
+}
+
+impl PlanJson {
+    pub fn new(p: &Plan) -> Self {
+        Self {
+            poses: p.targets.len(),
+            candidates: p.candidates,
+            exchanges: p.exchanges,
+            planned: (&p.quality).into(),
+            random: (&p.random_quality).into(),
+            targets: p.targets.iter().map(|t| t.to_array()).collect(),
+        }
+    }
+}
