@@ -9,6 +9,7 @@ use std::time::Instant;
 
 use eframe::egui;
 
+use super::analysis;
 use super::import::{self, ImportWizard, WizardAction};
 use super::panels::{self, Request, Tab};
 use super::viewport;
@@ -75,6 +76,9 @@ enum Purpose {
     SaveLabelMap,
     OpenPlan,
     SaveFramesCsv,
+    ImportPoints,
+    ExportPlanTargets,
+    ExportPlanLegs,
 }
 
 struct Bench {
@@ -268,6 +272,20 @@ impl HexcalApp {
                     .set_title("Choose plan (pose, l1..l6 or cmd_x..cmd_gamma)")
                     .add_filter("Plan CSV", &csv)
                     .pick_file()),
+                Purpose::ImportPoints => one(d
+                    .set_title("Import repeatability points (cycle,x,y,z[,pose])")
+                    .add_filter("Points CSV", &csv)
+                    .pick_file()),
+                Purpose::ExportPlanTargets => one(d
+                    .set_title("Export planned targets")
+                    .set_file_name("plan-targets.csv")
+                    .add_filter("Targets CSV", &csv)
+                    .save_file()),
+                Purpose::ExportPlanLegs => one(d
+                    .set_title("Export planned commanded legs")
+                    .set_file_name("plan-legs.csv")
+                    .add_filter("Legs CSV", &csv)
+                    .save_file()),
                 Purpose::SaveFramesCsv => one(d
                     .set_title("Save measurement CSV")
                     .set_file_name("measurements.csv")
@@ -349,6 +367,19 @@ impl HexcalApp {
                 .map(|()| self.wb.wrote(&path)),
             Purpose::OpenPlan => self.with_wizard(|w| w.load_plan(&path)),
             Purpose::SaveFramesCsv => self.save_frames_csv(&path),
+            Purpose::ImportPoints => self.wb.analysis.load_points(&path).map(|()| {
+                self.tab = Tab::Analysis;
+            }),
+            Purpose::ExportPlanTargets => self
+                .wb
+                .analysis
+                .export_plan_targets(&path)
+                .map(|()| self.wb.wrote(&path)),
+            Purpose::ExportPlanLegs => self
+                .wb
+                .analysis
+                .export_plan_legs(&self.wb.nominal.robot, &path)
+                .map(|()| self.wb.wrote(&path)),
             Purpose::OpenRobot => self.wb.open_robot(&path),
             Purpose::ImportMeasurements => self.wb.import_measurements(&path),
             Purpose::ImportValidation => self.wb.import_validation(&path),
@@ -482,6 +513,9 @@ impl HexcalApp {
             Request::SaveLabelMap => self.open_dialog(Purpose::SaveLabelMap),
             Request::OpenPlan => self.open_dialog(Purpose::OpenPlan),
             Request::SaveFramesCsv => self.open_dialog(Purpose::SaveFramesCsv),
+            Request::ImportPoints => self.open_dialog(Purpose::ImportPoints),
+            Request::ExportPlanTargets => self.open_dialog(Purpose::ExportPlanTargets),
+            Request::ExportPlanLegs => self.open_dialog(Purpose::ExportPlanLegs),
             Request::CancelIdentify => {
                 if let Some(j) = &self.wb.job {
                     j.cancel();
@@ -716,6 +750,14 @@ impl HexcalApp {
         let ctx = ui.ctx().clone();
         self.frames += 1;
         self.wb.poll_identify();
+        for (text, error) in self.wb.analysis.poll() {
+            if error {
+                self.wb.notify_error(text);
+            } else {
+                self.wb.notify(text);
+            }
+        }
+        self.wb.analysis.visible = self.tab == Tab::Analysis && self.import.is_none();
         self.poll_dialog();
         self.dropped_files(&ctx);
         let mut requests = Vec::new();
@@ -748,12 +790,22 @@ impl HexcalApp {
                     ui.selectable_value(&mut self.tab, Tab::Jog, "Jog");
                     ui.selectable_value(&mut self.tab, Tab::Data, "Data");
                     ui.selectable_value(&mut self.tab, Tab::Identify, "Identify");
+                    ui.selectable_value(&mut self.tab, Tab::Analysis, "Analysis");
                 });
                 ui.separator();
                 egui::ScrollArea::vertical().show(ui, |ui| match self.tab {
                     Tab::Jog => panels::jog(ui, &mut self.wb),
                     Tab::Data => panels::data(ui, &mut self.wb, &self.recent.files, &mut requests),
                     Tab::Identify => panels::identify(ui, &mut self.wb, &mut requests),
+                    Tab::Analysis => {
+                        let robot = self.wb.nominal.robot.clone();
+                        let jog = self.wb.jog.pose;
+                        let action =
+                            analysis::panel(ui, &mut self.wb.analysis, &robot, &jog, &mut requests);
+                        if let Some(analysis::AnalysisAction::JogTo(p)) = action {
+                            self.wb.jog_to(p);
+                        }
+                    }
                 });
             });
         // The charts are of the loaded measurements; the wizard's preview needs the room.
@@ -790,7 +842,7 @@ impl HexcalApp {
                 self.open_dialog(Purpose::SaveScreenshot);
             }
         }
-        if self.wb.job.is_some() || self.dialog.is_some() {
+        if self.wb.job.is_some() || self.dialog.is_some() || self.wb.analysis.busy() {
             ctx.request_repaint_after(std::time::Duration::from_millis(50));
         }
     }

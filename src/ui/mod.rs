@@ -2,8 +2,10 @@
 //! in [`viewport`]; the state and the user's actions live in [`workbench`], the panels in
 //! [`panels`], and the conversion from the model to drawable data in [`scene`].
 
+pub mod analysis;
 pub mod app;
 pub mod import;
+pub mod jobs;
 pub mod panels;
 pub mod scene;
 pub mod viewport;

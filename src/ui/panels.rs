@@ -34,6 +34,9 @@ pub enum Request {
     SaveLabelMap,
     OpenPlan,
     SaveFramesCsv,
+    ImportPoints,
+    ExportPlanTargets,
+    ExportPlanLegs,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -42,6 +45,7 @@ pub enum Tab {
     Jog,
     Data,
     Identify,
+    Analysis,
 }
 
 pub fn um(mm: f64) -> String {

@@ -310,6 +310,63 @@ pub fn scene_bounds(robot: &Robot, pose: &Pose, overlay: &[OverlayPose]) -> (Vec
     (center, radius + 10.0)
 }
 
+/// A repeatability cloud: every point at `barycentre + magnification · deviation`, coloured
+/// by its distance from the barycentre (the error scale up to the largest), with the
+/// barycentre marked.
+pub fn add_cloud(
+    s: &mut Scene,
+    rep: &crate::analysis::repeatability::Repeatability,
+    magnification: f32,
+    size: f32,
+) {
+    let c = v3(&rep.barycentre);
+    let largest = rep.max_distance_mm.max(1e-15) as f32;
+    let dot = size * 0.005;
+    for d in &rep.deviations {
+        let dv = v3(d);
+        s.points.push(Instance::sphere(
+            c + dv * magnification,
+            dot,
+            error_color(dv.length() / largest),
+        ));
+    }
+    s.spheres
+        .push(Instance::sphere(c, dot * 2.5, srgb(255, 255, 255, 1.0)));
+    // The RP sphere's outline: three rings of radius RP (magnified).
+    let r = rep.rp_mm as f32 * magnification;
+    let ring_c = srgb(255, 210, 60, 1.0);
+    for (u, v) in [(Vec3::X, Vec3::Y), (Vec3::Y, Vec3::Z), (Vec3::Z, Vec3::X)] {
+        let n = 48;
+        for k in 0..n {
+            let a = k as f32 / n as f32 * std::f32::consts::TAU;
+            let b = (k + 1) as f32 / n as f32 * std::f32::consts::TAU;
+            s.line(
+                c + (u * a.cos() + v * a.sin()) * r,
+                c + (u * b.cos() + v * b.sin()) * r,
+                ring_c,
+            );
+        }
+    }
+}
+
+/// Planned poses as ghost platforms: the platform hexagon and a small triad at each.
+pub fn add_ghost_platforms(s: &mut Scene, robot: &Robot, poses: &[Pose]) {
+    let c = srgb(150, 230, 180, 1.0);
+    let size = robot_size(robot);
+    for p in poses {
+        let w = world_from_pose(p);
+        let corners: Vec<Vec3> = robot
+            .platform_joints
+            .iter()
+            .map(|a| w.transform_point3(v3(a)))
+            .collect();
+        for i in 0..LEGS {
+            s.line(corners[i], corners[(i + 1) % LEGS], c);
+        }
+        s.line_triad(w, size * 0.05);
+    }
+}
+
 /// The import wizard's preview: features and frames in machine coordinates (MCS).
 pub struct McsSceneInput<'a> {
     pub features: &'a [Feature],

@@ -125,9 +125,44 @@ pub fn show(ui: &mut egui::Ui, wb: &mut Workbench, gpu: bool) {
         camera: &wb.camera,
         aspect,
     };
-    let scene = build_scene(&input);
+    let mut scene = build_scene(&input);
+    let a = &wb.analysis;
+    let mut cloud_note = None;
+    if a.visible {
+        let size = super::scene::robot_size(wb.jog_robot());
+        if a.show_cloud
+            && let Some(r) = a
+                .repeatability
+                .as_ref()
+                .and_then(|s| s.results.get(a.selected))
+        {
+            super::scene::add_cloud(&mut scene, r, a.cloud_magnification, size);
+            cloud_note = Some(format!(
+                "repeatability cloud of pose {} ×{}: RP {:.2} µm (yellow rings)",
+                r.pose
+                    .as_ref()
+                    .map_or_else(|| "–".into(), |p| p.to_string()),
+                format_magnification(a.cloud_magnification),
+                r.rp_mm * 1e3
+            ));
+        }
+        if a.show_plan
+            && let Some(p) = &a.plan
+        {
+            super::scene::add_ghost_platforms(&mut scene, wb.jog_robot(), &p.targets);
+        }
+    }
     paint_scene(ui, rect, scene, gpu);
     draw_overlays(ui, rect, wb, !overlay.is_empty(), scale_max_mm);
+    if let Some(note) = cloud_note {
+        ui.painter_at(rect).text(
+            rect.left_top() + egui::vec2(10.0, 40.0),
+            egui::Align2::LEFT_TOP,
+            note,
+            egui::FontId::proportional(13.0),
+            egui::Color32::from_rgb(220, 222, 226),
+        );
+    }
 }
 
 /// Hands the scene to the renderer through the paint callback (or says why it cannot).

@@ -139,6 +139,8 @@ pub struct Workbench {
     next_id: u64,
     /// Set whenever the scene's extent changes, so the view can refit.
     pub fit_requested: bool,
+    /// The Analysis tab: repeatability, clearance, maps, planning.
+    pub analysis: super::analysis::AnalysisState,
 }
 
 impl Workbench {
@@ -165,6 +167,7 @@ impl Workbench {
     pub fn with_robot(doc: RobotDocument, name: String, text: String) -> Self {
         let home = doc.robot.home;
         let legs = doc.robot.commanded_legs(&home);
+        let analysis = super::analysis::AnalysisState::new(&doc.robot);
         Self {
             nominal: doc,
             robot_name: name,
@@ -191,6 +194,7 @@ impl Workbench {
             notifications: Vec::new(),
             next_id: 0,
             fit_requested: true,
+            analysis,
         }
     }
 
@@ -275,7 +279,12 @@ impl Workbench {
         if let Some(j) = &job {
             j.cancel();
         }
+        // Repeatability and the clearance model belong to the machine's data, not the model.
+        let repeatability = self.analysis.repeatability.take();
+        let clearance = self.analysis.model;
         *self = Self::with_robot(doc, name.clone(), text);
+        self.analysis.repeatability = repeatability;
+        self.analysis.model = clearance;
         self.camera = camera;
         self.show = show;
         self.method = method;
