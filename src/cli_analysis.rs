@@ -45,10 +45,20 @@ pub struct ClearanceArgs {
     )]
     pub pose: Option<String>,
     /// Ball-screw backlash ΔB per leg (mm).
-    #[arg(long, default_value_t = 0.003, value_name = "MM")]
+    #[arg(
+        long,
+        default_value_t = 0.003,
+        value_name = "MM",
+        allow_hyphen_values = true
+    )]
     pub backlash: f64,
     /// Clearance ΔU of one joint (mm): MIN:MAX uses the upper end, one number is exact.
-    #[arg(long, default_value = "0.00265:0.00345", value_name = "MIN:MAX")]
+    #[arg(
+        long,
+        default_value = "0.00265:0.00345",
+        value_name = "MIN:MAX",
+        allow_hyphen_values = true
+    )]
     pub joint_clearance: String,
     /// Also draw N Monte Carlo samples (uniform within each leg's band).
     #[arg(long, value_name = "N")]
@@ -87,8 +97,23 @@ pub fn repeatability(a: RepeatabilityArgs) -> Result<()> {
     let rows = io::read_points(&a.points)?;
     let grouped: Vec<(Option<PoseId>, nalgebra::Vector3<f64>)> =
         rows.iter().map(|r| (r.pose.clone(), r.point)).collect();
-    let results =
-        repeatability_by_pose(&grouped).with_context(|| format!("{}", a.points.display()))?;
+    let results = repeatability_by_pose(&grouped).map_err(|e| {
+        // Point at the pose's first row.
+        let line = match &e {
+            hexcal::analysis::AnalysisError::TooFewCycles { pose, .. }
+            | hexcal::analysis::AnalysisError::Overflow { pose } => rows
+                .iter()
+                .find(|r| {
+                    r.pose
+                        .as_ref()
+                        .map_or_else(|| "–".into(), |p| p.to_string())
+                        == *pose
+                })
+                .map(|r| format!(":{}", r.line)),
+            _ => None,
+        };
+        anyhow::anyhow!("{}{}: {e}", a.points.display(), line.unwrap_or_default())
+    })?;
     let clearance = a
         .leg_clearance
         .as_deref()
@@ -170,6 +195,9 @@ fn parse_pose(s: &str) -> Result<Pose> {
     Ok(Pose::from_array(v))
 }
 
+/// The most Monte Carlo samples (each 48 bytes).
+const MAX_SAMPLES: usize = 50_000_000;
+
 pub fn clearance(a: ClearanceArgs) -> Result<()> {
     let doc = read_robot(&a.robot)?;
     let robot = doc.robot;
@@ -186,7 +214,7 @@ pub fn clearance(a: ClearanceArgs) -> Result<()> {
         );
     }
     let model = ClearanceModel::uniform(a.backlash, hi);
-    let legs = robot.commanded_legs(&pose);
+    let legs = robot.inverse_kinematics(&pose);
     let outside = robot.legs_outside_stroke(&legs);
     if !outside.is_empty() {
         bail!(
@@ -202,6 +230,11 @@ pub fn clearance(a: ClearanceArgs) -> Result<()> {
     }
     let at =
         clearance_at(&robot, &pose, &model).with_context(|| format!("{}", a.robot.display()))?;
+    if let Some(n) = a.monte_carlo
+        && !(1..=MAX_SAMPLES).contains(&n)
+    {
+        bail!("--monte-carlo: expected 1 to {MAX_SAMPLES} samples, found {n}");
+    }
     let mc = a.monte_carlo.map(|n| monte_carlo(&at, n, 1));
     let mut out = String::new();
     let _ = writeln!(

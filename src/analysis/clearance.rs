@@ -289,7 +289,8 @@ pub fn clearance_map(
             let (mut singular, mut unreachable) = (0, 0);
             for col in 0..n {
                 let pose = ClearanceMap::pose_at(&home, slice, n, row, col);
-                let legs = robot.commanded_legs(&pose);
+                // The stroke limits the joint-to-joint lengths (FORMATS.md).
+                let legs = robot.inverse_kinematics(&pose);
                 if !robot.legs_outside_stroke(&legs).is_empty() {
                     unreachable += 1;
                     out.push(f64::NAN);

@@ -6,6 +6,7 @@
 pub mod clearance;
 pub mod plan;
 pub mod repeatability;
+pub mod table;
 
 /// Why an analysis could not be made.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -18,6 +19,8 @@ pub enum AnalysisError {
     Singular { pose: String },
     #[error("{0}")]
     Plan(String),
+    #[error("pose {pose}: the coordinates are too large, their deviations overflow")]
+    Overflow { pose: String },
     #[error("cancelled")]
     Cancelled,
 }

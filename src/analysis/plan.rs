@@ -22,6 +22,9 @@ use crate::model::{LEGS, Pose, Robot};
 
 type Information = SMatrix<f64, PARAMETERS, PARAMETERS>;
 
+/// The most candidates a plan draws (each holds a 6 × 42 block: 20 MB per 10,000).
+pub const MAX_CANDIDATES: usize = 1_000_000;
+
 /// The box around home that candidates are drawn from, and the limits they must meet.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CandidateBox {
@@ -140,6 +143,7 @@ pub fn candidates(
             });
         }
     }
+    let n = n.min(MAX_CANDIDATES);
     let mut out = Vec::with_capacity(n);
     let tries = 200 * n.max(1);
     for _ in 0..tries {
@@ -154,7 +158,8 @@ pub fn candidates(
                     0.0
                 }
         }));
-        let legs = robot.commanded_legs(&p);
+        // The stroke limits the joint-to-joint lengths (FORMATS.md).
+        let legs = robot.inverse_kinematics(&p);
         let inside = legs.iter().all(|l| {
             *l >= robot.leg_min + region.margin_mm && *l <= robot.leg_max - region.margin_mm
         });
@@ -249,7 +254,19 @@ pub fn plan(
     progress: &(dyn Fn(usize, f64) + Sync),
 ) -> Result<Plan, AnalysisError> {
     let n = options.poses;
-    if n * 6 < PARAMETERS {
+    if options.candidates > MAX_CANDIDATES {
+        return Err(AnalysisError::Plan(format!(
+            "{} candidates asked for, at most {MAX_CANDIDATES} are drawn",
+            options.candidates
+        )));
+    }
+    if n > options.candidates {
+        return Err(AnalysisError::Plan(format!(
+            "{n} poses were asked for, but only {} candidates are drawn: lower the number of poses or raise the candidates",
+            options.candidates
+        )));
+    }
+    if n.saturating_mul(6) < PARAMETERS {
         return Err(AnalysisError::Plan(format!(
             "{n} poses give {} equations for the {PARAMETERS} parameters: plan at least 7",
             n * 6
@@ -382,7 +399,7 @@ mod tests {
         }
         assert!(p.quality.worst_position_mm < p.random_quality.worst_position_mm);
         for t in &p.targets {
-            assert!(r.legs_outside_stroke(&r.commanded_legs(t)).is_empty());
+            assert!(r.legs_outside_stroke(&r.inverse_kinematics(t)).is_empty());
         }
     }
 

@@ -52,15 +52,24 @@ pub fn repeatability(
     let l = deviations.iter().map(|d| d.norm());
     let mean_distance_mm = l.clone().sum::<f64>() / n as f64;
     let std_distance_mm = sample_std(l.clone(), n);
-    let axis_mm =
+    let axis_mm: [f64; 3] =
         std::array::from_fn(|k| 3.0 * sample_std(deviations.iter().map(move |d| d[k]), n));
+    let rp_mm = mean_distance_mm + 3.0 * std_distance_mm;
+    if !(rp_mm.is_finite()
+        && axis_mm.iter().all(|v| v.is_finite())
+        && barycentre.iter().all(|v| v.is_finite()))
+    {
+        return Err(AnalysisError::Overflow {
+            pose: pose.map_or_else(|| "–".into(), |p| p.to_string()),
+        });
+    }
     Ok(Repeatability {
         pose,
         n,
         barycentre,
         mean_distance_mm,
         std_distance_mm,
-        rp_mm: mean_distance_mm + 3.0 * std_distance_mm,
+        rp_mm,
         axis_mm,
         max_distance_mm: l.fold(0.0, f64::max),
         deviations,
