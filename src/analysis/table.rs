@@ -25,7 +25,7 @@ impl GridAxis {
 
     /// The values along the axis; the last is `max` when the step divides the range.
     pub fn values(&self) -> Vec<f64> {
-        if !(self.step > 0.0) || self.max <= self.min {
+        if self.step.is_nan() || self.step <= 0.0 || self.max <= self.min {
             return vec![self.min];
         }
         let n = ((self.max - self.min) / self.step + 1e-9).floor() as usize;
@@ -138,8 +138,8 @@ mod tests {
         assert_eq!(skipped, 5);
         for r in &rows {
             let n = nominal.commanded_legs(&r.target);
-            for i in 0..LEGS {
-                assert!((r.correction[i] - (r.legs[i] - n[i])).abs() < 1e-12);
+            for (i, ni) in n.iter().enumerate() {
+                assert!((r.correction[i] - (r.legs[i] - ni)).abs() < 1e-12);
             }
             // The offset change of leg 3 is taken off its command.
             assert!(r.correction[2] < 0.0);
