@@ -98,6 +98,10 @@ pub enum Command {
     Clearance(crate::cli_analysis::ClearanceArgs),
     /// Choose calibration poses that determine the 42 parameters best (D-optimal).
     Plan(crate::cli_analysis::PlanArgs),
+    /// Write a self-contained HTML report of a calibration.
+    Report(crate::cli_analysis::ReportArgs),
+    /// A correction table of commanded legs over a grid of poses, for controllers without the model.
+    Table(crate::cli_analysis::TableArgs),
 }
 
 #[derive(Args, Debug)]
@@ -274,6 +278,8 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Repeatability(a)) => crate::cli_analysis::repeatability(a),
         Some(Command::Clearance(a)) => crate::cli_analysis::clearance(a),
         Some(Command::Plan(a)) => crate::cli_analysis::plan_poses(a),
+        Some(Command::Report(a)) => crate::cli_analysis::report(a),
+        Some(Command::Table(a)) => crate::cli_analysis::table(a),
         None => {
             let w = cli.window;
             for p in w
@@ -315,7 +321,7 @@ pub fn read_robot(path: &Path) -> Result<RobotDocument> {
     Ok(doc)
 }
 
-fn read_measurements(path: &Path, robot: &hexcal::model::Robot) -> Result<Vec<Measurement>> {
+pub fn read_measurements(path: &Path, robot: &hexcal::model::Robot) -> Result<Vec<Measurement>> {
     let file = io::read_measurements(path, robot)?;
     for w in &file.warnings {
         eprintln!("warning: {w}");
@@ -328,7 +334,7 @@ fn read_measurements(path: &Path, robot: &hexcal::model::Robot) -> Result<Vec<Me
     Ok(file.measurements)
 }
 
-fn errors(
+pub fn errors(
     robot: &hexcal::model::Robot,
     data: &[Measurement],
     file: &Path,

@@ -11,6 +11,7 @@ use clap::Args;
 
 use hexcal::analysis::clearance::{ClearanceModel, clearance_at, monte_carlo};
 use hexcal::analysis::plan::{PlanOptions, plan};
+use hexcal::analysis::table::GridAxis;
 use hexcal::analysis::repeatability::repeatability_by_pose;
 use hexcal::io::analysis::{ClearanceJson, PlanJson, RepeatabilityJson, write_json};
 use hexcal::io::{self};
@@ -364,5 +365,214 @@ pub fn plan_poses(a: PlanArgs) -> Result<()> {
         write_json(path, &PlanJson::new(&p))?;
         eprintln!("wrote {}", path.display());
     }
+    Ok(())
+}
+
+#[derive(Args, Debug)]
+pub struct ReportArgs {
+    /// Nominal robot file (TOML).
+    #[arg(long)]
+    pub robot: PathBuf,
+    /// Measurement CSV to identify from.
+    #[arg(long)]
+    pub measurements: PathBuf,
+    /// Validation measurement CSV (evaluated, not identified on).
+    #[arg(long)]
+    pub validate: Option<PathBuf>,
+    /// Repeatability points CSV (cycle,x,y,z[,pose]).
+    #[arg(long)]
+    pub points: Option<PathBuf>,
+    /// Also plan the next calibration (13 poses from 10,000 candidates).
+    #[arg(long)]
+    pub plan: bool,
+    /// The HTML file to write.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+#[derive(Args, Debug)]
+pub struct TableArgs {
+    /// Nominal robot file: what the controller would command without the table.
+    #[arg(long)]
+    pub nominal: PathBuf,
+    /// Calibrated robot file (from identify --out-robot).
+    #[arg(long)]
+    pub calibrated: PathBuf,
+    /// Grid along x, MIN:MAX:STEP (mm); default home ±15 mm in 5 mm steps.
+    #[arg(long, allow_hyphen_values = true)]
+    pub x: Option<String>,
+    #[arg(long, allow_hyphen_values = true)]
+    pub y: Option<String>,
+    #[arg(long, allow_hyphen_values = true)]
+    pub z: Option<String>,
+    /// Grid along α, β, γ, MIN:MAX:STEP (rad); default the home orientation.
+    #[arg(long, allow_hyphen_values = true)]
+    pub alpha: Option<String>,
+    #[arg(long, allow_hyphen_values = true)]
+    pub beta: Option<String>,
+    #[arg(long, allow_hyphen_values = true)]
+    pub gamma: Option<String>,
+    /// The table CSV to write.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+pub fn report(a: ReportArgs) -> Result<()> {
+    use hexcal::analysis::clearance::{MapValue, Slice, clearance_map};
+    use hexcal::calib::{self, IdentifyOptions};
+    use hexcal::report::{ReportInput, html};
+    use std::sync::atomic::AtomicUsize;
+
+    let doc = read_robot(&a.robot)?;
+    let robot = &doc.robot;
+    let data = crate::cli::read_measurements(&a.measurements, robot)?;
+    let validation = match &a.validate {
+        Some(p) => Some((p.clone(), crate::cli::read_measurements(p, robot)?)),
+        None => None,
+    };
+    let points = match &a.points {
+        Some(p) => {
+            let rows = io::read_points(p)?;
+            let grouped: Vec<(Option<PoseId>, nalgebra::Vector3<f64>)> =
+                rows.iter().map(|r| (r.pose.clone(), r.point)).collect();
+            Some((
+                p.display().to_string(),
+                repeatability_by_pose(&grouped).with_context(|| format!("{}", p.display()))?,
+            ))
+        }
+        None => None,
+    };
+    let before = crate::cli::errors(robot, &data, &a.measurements, "nominal")?;
+    let id = calib::identify(robot, &data, &IdentifyOptions::default())
+        .with_context(|| format!("{}: identification failed", a.measurements.display()))?;
+    let after = crate::cli::errors(&id.robot, &data, &a.measurements, "calibrated")?;
+    let (vb, va) = match &validation {
+        Some((p, v)) => (
+            Some(crate::cli::errors(robot, v, p, "nominal")?),
+            Some(crate::cli::errors(&id.robot, v, p, "calibrated")?),
+        ),
+        None => (None, None),
+    };
+    let model = ClearanceModel::default();
+    let at = clearance_at(robot, &robot.home, &model)
+        .with_context(|| format!("{}: clearance at home", a.robot.display()))?;
+    let map = clearance_map(
+        robot,
+        &model,
+        Slice::Height {
+            z_mm: robot.home.position.z,
+            half_mm: 40.0,
+        },
+        MapValue::WorstPosition,
+        80,
+        &AtomicUsize::new(0),
+        &AtomicBool::new(false),
+    )
+    .with_context(|| format!("{}: clearance map", a.robot.display()))?;
+    let planned = if a.plan {
+        Some(
+            plan(robot, &PlanOptions::default(), &AtomicBool::new(false), &|_, _| {})
+                .with_context(|| format!("{}: planning", a.robot.display()))?,
+        )
+    } else {
+        None
+    };
+    let input = ReportInput {
+        title: format!("Calibration of '{}'", robot.name),
+        robot,
+        robot_source: a.robot.display().to_string(),
+        measurements_source: a.measurements.display().to_string(),
+        before: &before,
+        identification: Some(&id),
+        after: Some(&after),
+        validation_source: validation.as_ref().map(|(p, _)| p.display().to_string()),
+        validation_before: vb.as_deref(),
+        validation_after: va.as_deref(),
+        repeatability: points.as_ref().map(|(n, r)| (n.clone(), r.as_slice())),
+        clearance: Some(&at),
+        map: Some(&map),
+        plan: planned.as_ref(),
+    };
+    io::write_atomic(&a.out, html(&input).as_bytes())?;
+    eprintln!("wrote {}", a.out.display());
+    Ok(())
+}
+
+fn parse_axis(flag: &str, s: Option<&str>, default: GridAxis) -> Result<GridAxis> {
+    let Some(s) = s else { return Ok(default) };
+    let parts: Vec<&str> = s.split(':').map(str::trim).collect();
+    let num = |t: &str| -> Result<f64> {
+        match t.parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            _ => bail!("--{flag}: '{t}' is not a finite number; expected MIN:MAX:STEP or one value"),
+        }
+    };
+    match parts.as_slice() {
+        [v] => Ok(GridAxis::fixed(num(v)?)),
+        [a, b, c] => {
+            let (min, max, step) = (num(a)?, num(b)?, num(c)?);
+            if max < min {
+                bail!("--{flag}: MIN must not exceed MAX, found '{s}'");
+            }
+            if step <= 0.0 && max > min {
+                bail!("--{flag}: the STEP must be positive, found '{s}'");
+            }
+            if max > min && (max - min) / step > 10_000.0 {
+                bail!("--{flag}: more than 10,000 steps in '{s}'");
+            }
+            Ok(GridAxis { min, max, step })
+        }
+        _ => bail!("--{flag}: expected MIN:MAX:STEP or one value, found '{s}'"),
+    }
+}
+
+pub fn table(a: TableArgs) -> Result<()> {
+    use hexcal::analysis::table::correction_table;
+    let nominal = read_robot(&a.nominal)?.robot;
+    let calibrated = read_robot(&a.calibrated)?.robot;
+    let h = nominal.home.to_array();
+    let around = |c: f64| GridAxis {
+        min: c - 15.0,
+        max: c + 15.0,
+        step: 5.0,
+    };
+    let grid = [
+        parse_axis("x", a.x.as_deref(), around(h[0]))?,
+        parse_axis("y", a.y.as_deref(), around(h[1]))?,
+        parse_axis("z", a.z.as_deref(), around(h[2]))?,
+        parse_axis("alpha", a.alpha.as_deref(), GridAxis::fixed(h[3]))?,
+        parse_axis("beta", a.beta.as_deref(), GridAxis::fixed(h[4]))?,
+        parse_axis("gamma", a.gamma.as_deref(), GridAxis::fixed(h[5]))?,
+    ];
+    let count: usize = grid.iter().map(|g| g.values().len()).product();
+    if count > 5_000_000 {
+        bail!("the grid has {count} poses; at most 5,000,000");
+    }
+    let (rows, skipped) = correction_table(&nominal, &calibrated, &grid);
+    if rows.is_empty() {
+        bail!(
+            "{}: no grid pose is inside the stroke {}–{} mm; choose the grid around home",
+            a.calibrated.display(),
+            calibrated.leg_min,
+            calibrated.leg_max
+        );
+    }
+    let comment = format!(
+        "Correction table by hexcal {}: commanded legs of {} (l1..l6) and their change from {} (dl1..dl6), mm and rad",
+        env!("CARGO_PKG_VERSION"),
+        a.calibrated.display(),
+        a.nominal.display()
+    );
+    io::write_correction_table(&a.out, &rows, &comment)?;
+    eprintln!(
+        "wrote {} grid poses to {}{}",
+        rows.len(),
+        a.out.display(),
+        if skipped > 0 {
+            format!(" ({skipped} outside the stroke left out)")
+        } else {
+            String::new()
+        }
+    );
     Ok(())
 }

@@ -10,5 +10,6 @@ pub mod io;
 pub mod measurement;
 pub mod model;
 pub mod render;
+pub mod report;
 pub mod sim;
 pub mod ui;

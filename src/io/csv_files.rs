@@ -399,6 +399,30 @@ pub fn write_points(
     write_atomic(path, s.as_bytes())
 }
 
+/// Writes a correction table: `pose,x,y,z,alpha,beta,gamma,l1..l6,dl1..dl6`.
+pub fn write_correction_table(
+    path: &Path,
+    rows: &[crate::analysis::table::TableRow],
+    comment: &str,
+) -> Result<(), FileError> {
+    let mut s = String::new();
+    for line in comment.lines() {
+        let _ = writeln!(s, "# {line}");
+    }
+    s.push_str("pose,x,y,z,alpha,beta,gamma,l1,l2,l3,l4,l5,l6,dl1,dl2,dl3,dl4,dl5,dl6\n");
+    for (i, r) in rows.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "{},{},{},{}",
+            i + 1,
+            join(&r.target.to_array()),
+            join(&r.legs),
+            join(&r.correction)
+        );
+    }
+    write_atomic(path, s.as_bytes())
+}
+
 /// Reads a legs CSV (`pose,l1..l6`).
 pub fn read_legs(path: &Path) -> Result<Vec<(PoseId, [f64; LEGS])>, FileError> {
     let t = Table::read(path, "a legs CSV (pose, l1..l6)")?;
