@@ -11,8 +11,8 @@ use clap::Args;
 
 use hexcal::analysis::clearance::{ClearanceModel, clearance_at, monte_carlo};
 use hexcal::analysis::plan::{PlanOptions, plan};
-use hexcal::analysis::table::GridAxis;
 use hexcal::analysis::repeatability::repeatability_by_pose;
+use hexcal::analysis::table::GridAxis;
 use hexcal::io::analysis::{ClearanceJson, PlanJson, RepeatabilityJson, write_json};
 use hexcal::io::{self};
 use hexcal::measurement::PoseId;
@@ -471,8 +471,13 @@ pub fn report(a: ReportArgs) -> Result<()> {
     .with_context(|| format!("{}: clearance map", a.robot.display()))?;
     let planned = if a.plan {
         Some(
-            plan(robot, &PlanOptions::default(), &AtomicBool::new(false), &|_, _| {})
-                .with_context(|| format!("{}: planning", a.robot.display()))?,
+            plan(
+                robot,
+                &PlanOptions::default(),
+                &AtomicBool::new(false),
+                &|_, _| {},
+            )
+            .with_context(|| format!("{}: planning", a.robot.display()))?,
         )
     } else {
         None
@@ -504,7 +509,9 @@ fn parse_axis(flag: &str, s: Option<&str>, default: GridAxis) -> Result<GridAxis
     let num = |t: &str| -> Result<f64> {
         match t.parse::<f64>() {
             Ok(v) if v.is_finite() => Ok(v),
-            _ => bail!("--{flag}: '{t}' is not a finite number; expected MIN:MAX:STEP or one value"),
+            _ => {
+                bail!("--{flag}: '{t}' is not a finite number; expected MIN:MAX:STEP or one value")
+            }
         }
     };
     match parts.as_slice() {

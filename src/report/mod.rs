@@ -81,7 +81,6 @@ fn mrad(rad: f64) -> String {
     format!("{:.4}", rad * 1e3)
 }
 
-
 /// The report page.
 pub fn html(input: &ReportInput<'_>) -> String {
     let mut s = String::new();
@@ -150,7 +149,12 @@ pub fn html(input: &ReportInput<'_>) -> String {
         .collect();
     table(
         &mut s,
-        &["leg", "base joint b (mm)", "platform joint a (mm)", "leg offset δl (mm)"],
+        &[
+            "leg",
+            "base joint b (mm)",
+            "platform joint a (mm)",
+            "leg offset δl (mm)",
+        ],
         &rows,
     );
 
@@ -190,7 +194,13 @@ pub fn html(input: &ReportInput<'_>) -> String {
     }
     table(
         &mut s,
-        &["", "max position (µm)", "rms position (µm)", "max angle (mrad)", "rms angle (mrad)"],
+        &[
+            "",
+            "max position (µm)",
+            "rms position (µm)",
+            "max angle (mrad)",
+            "rms angle (mrad)",
+        ],
         &rows,
     );
     if let Some(id) = input.identification {
@@ -198,7 +208,11 @@ pub fn html(input: &ReportInput<'_>) -> String {
             s,
             "<p class=\"note\">{} method, {} in {} iterations; rank {}/{}, condition number {}, variance factor {:.3}.</p>",
             id.method.name(),
-            if id.converged { "converged" } else { "did not converge" },
+            if id.converged {
+                "converged"
+            } else {
+                "did not converge"
+            },
             id.iterations,
             id.rank,
             PARAMETERS,
@@ -217,10 +231,18 @@ pub fn html(input: &ReportInput<'_>) -> String {
     let mut series = vec![(
         "before",
         BEFORE,
-        input.before.iter().map(|e| e.position_mm * 1e3).collect::<Vec<_>>(),
+        input
+            .before
+            .iter()
+            .map(|e| e.position_mm * 1e3)
+            .collect::<Vec<_>>(),
     )];
     if let Some(a) = input.after {
-        series.push(("after", AFTER, a.iter().map(|e| e.position_mm * 1e3).collect()));
+        series.push((
+            "after",
+            AFTER,
+            a.iter().map(|e| e.position_mm * 1e3).collect(),
+        ));
     }
     s.push_str(&svg::bars(
         "Position error per calibration pose",
@@ -234,8 +256,16 @@ pub fn html(input: &ReportInput<'_>) -> String {
             "Position error per validation pose",
             &labels,
             &[
-                ("before", BEFORE, vb.iter().map(|e| e.position_mm * 1e3).collect()),
-                ("after", AFTER, va.iter().map(|e| e.position_mm * 1e3).collect()),
+                (
+                    "before",
+                    BEFORE,
+                    vb.iter().map(|e| e.position_mm * 1e3).collect(),
+                ),
+                (
+                    "after",
+                    AFTER,
+                    va.iter().map(|e| e.position_mm * 1e3).collect(),
+                ),
             ],
             "µm",
         ));
@@ -259,7 +289,13 @@ pub fn html(input: &ReportInput<'_>) -> String {
             .collect();
         table(
             &mut s,
-            &["parameter", "nominal (mm)", "identified (mm)", "change (µm)", "σ (µm)"],
+            &[
+                "parameter",
+                "nominal (mm)",
+                "identified (mm)",
+                "change (µm)",
+                "σ (µm)",
+            ],
             &rows,
         );
         s.push_str("<h2 id=\"singular-values\">Singular values and cost</h2>");
@@ -282,14 +318,20 @@ pub fn html(input: &ReportInput<'_>) -> String {
             .enumerate()
             .map(|(k, c)| (k as f64, *c))
             .collect();
-        s.push_str(&svg::line("Cost per iteration", &cost, "iteration", "cost", true));
+        s.push_str(&svg::line(
+            "Cost per iteration",
+            &cost,
+            "iteration",
+            "cost",
+            true,
+        ));
     }
 
     // Repeatability.
     if let Some((src, results)) = &input.repeatability {
         let _ = write!(
             s,
-            "<h2 id=\"repeatability\">Repeatability (ISO 9283)</h2><p>{} from {}; RP = l̄ + 3·S_l, per axis 3 × the sample standard deviation.</p>",
+            "<h2 id=\"repeatability\">Repeatability (ISO 9283)</h2><p>{} poses from {}; RP = l̄ + 3·S_l, per axis 3 × the sample standard deviation.</p>",
             results.len(),
             esc(src)
         );
@@ -297,7 +339,9 @@ pub fn html(input: &ReportInput<'_>) -> String {
             .iter()
             .map(|r| {
                 vec![
-                    r.pose.as_ref().map_or_else(|| "–".into(), |p| p.to_string()),
+                    r.pose
+                        .as_ref()
+                        .map_or_else(|| "–".into(), |p| p.to_string()),
                     r.n.to_string(),
                     format!("{:.3}", r.rp_mm * 1e3),
                     format!("{:.3}", r.axis_mm[0] * 1e3),
@@ -312,17 +356,38 @@ pub fn html(input: &ReportInput<'_>) -> String {
             .collect();
         table(
             &mut s,
-            &["pose", "n", "RP (µm)", "3σ x (µm)", "3σ y (µm)", "3σ z (µm)", "barycentre (mm)"],
+            &[
+                "pose",
+                "n",
+                "RP (µm)",
+                "3σ x (µm)",
+                "3σ y (µm)",
+                "3σ z (µm)",
+                "barycentre (mm)",
+            ],
             &rows,
         );
         if let Some(first) = results.first() {
-            let axis = |k: usize| first.deviations.iter().map(|d| d[k] * 1e3).collect::<Vec<_>>();
+            let axis = |k: usize| {
+                first
+                    .deviations
+                    .iter()
+                    .map(|d| d[k] * 1e3)
+                    .collect::<Vec<_>>()
+            };
             s.push_str(&svg::histogram(
                 &format!(
                     "Deviations from the barycentre, pose {}",
-                    first.pose.as_ref().map_or_else(|| "–".into(), |p| p.to_string())
+                    first
+                        .pose
+                        .as_ref()
+                        .map_or_else(|| "–".into(), |p| p.to_string())
                 ),
-                &[("x", "#d9534f", axis(0)), ("y", "#5cb85c", axis(1)), ("z", "#428bca", axis(2))],
+                &[
+                    ("x", "#d9534f", axis(0)),
+                    ("y", "#5cb85c", axis(1)),
+                    ("z", "#428bca", axis(2)),
+                ],
                 31,
                 "µm",
             ));
@@ -355,14 +420,14 @@ pub fn html(input: &ReportInput<'_>) -> String {
         table(&mut s, &["leg", "δ (µm)", "φ (°)", "δ·|sin φ| (µm)"], &rows);
         let _ = write!(
             s,
-            "<p>Worst case per axis: x {} y {} z {} µm; rotation about x {} y {} z {} mrad. Worst position over the 64 corners: <b>{} µm</b>.</p>",
-            format!("{:.3}", c.worst_case_axis_mm[0] * 1e3),
-            format!("{:.3}", c.worst_case_axis_mm[1] * 1e3),
-            format!("{:.3}", c.worst_case_axis_mm[2] * 1e3),
+            "<p>Worst case per axis: x {:.3} y {:.3} z {:.3} µm; rotation about x {} y {} z {} mrad. Worst position over the 64 corners: <b>{:.3} µm</b>.</p>",
+            c.worst_case_axis_mm[0] * 1e3,
+            c.worst_case_axis_mm[1] * 1e3,
+            c.worst_case_axis_mm[2] * 1e3,
             mrad(c.worst_case_angle_rad[0]),
             mrad(c.worst_case_angle_rad[1]),
             mrad(c.worst_case_angle_rad[2]),
-            format!("{:.3}", c.worst_case_position_mm * 1e3)
+            c.worst_case_position_mm * 1e3
         );
         if let Some(m) = input.map {
             let (labels, scale) = match m.slice {
@@ -375,16 +440,16 @@ pub fn html(input: &ReportInput<'_>) -> String {
                 }
                 Slice::Tilt { .. } => "Worst-case platform position error over α, β".into(),
             };
-            s.push_str(&svg::heat_map(
-                &title,
-                m.n,
-                &m.values,
-                (m.range[0].0 * scale, m.range[0].1 * scale),
-                (m.range[1].0 * scale, m.range[1].1 * scale),
-                labels,
-                1e3,
-                "µm",
-            ));
+            s.push_str(&svg::heat_map(&svg::HeatMap {
+                title: &title,
+                n: m.n,
+                values: &m.values,
+                x_range: (m.range[0].0 * scale, m.range[0].1 * scale),
+                y_range: (m.range[1].0 * scale, m.range[1].1 * scale),
+                axis_labels: labels,
+                scale: 1e3,
+                unit: "µm",
+            }));
         }
     }
 
@@ -408,7 +473,13 @@ pub fn html(input: &ReportInput<'_>) -> String {
         };
         table(
             &mut s,
-            &["design", "log det F", "max σ (µm)", "predicted worst (µm)", "predicted rms (µm)"],
+            &[
+                "design",
+                "log det F",
+                "max σ (µm)",
+                "predicted worst (µm)",
+                "predicted rms (µm)",
+            ],
             &[row("planned", &p.quality), row("random", &p.random_quality)],
         );
         let labels: Vec<String> = (0..PARAMETERS).map(params::parameter_name).collect();
@@ -416,8 +487,16 @@ pub fn html(input: &ReportInput<'_>) -> String {
             "Predicted parameter standard deviation",
             &labels,
             &[
-                ("planned", AFTER, p.quality.std_dev.iter().map(|v| v * 1e3).collect()),
-                ("random", BEFORE, p.random_quality.std_dev.iter().map(|v| v * 1e3).collect()),
+                (
+                    "planned",
+                    AFTER,
+                    p.quality.std_dev.iter().map(|v| v * 1e3).collect(),
+                ),
+                (
+                    "random",
+                    BEFORE,
+                    p.random_quality.std_dev.iter().map(|v| v * 1e3).collect(),
+                ),
             ],
             "µm",
         ));
@@ -440,7 +519,9 @@ pub fn html(input: &ReportInput<'_>) -> String {
             .collect();
         table(
             &mut s,
-            &["pose", "x (mm)", "y (mm)", "z (mm)", "α (°)", "β (°)", "γ (°)"],
+            &[
+                "pose", "x (mm)", "y (mm)", "z (mm)", "α (°)", "β (°)", "γ (°)",
+            ],
             &rows,
         );
     }

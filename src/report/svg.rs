@@ -52,14 +52,25 @@ fn fmt_tick(v: f64) -> String {
 }
 
 fn open(s: &mut String, title: &str) {
+    open_sized(s, title, H);
+}
+
+fn open_sized(s: &mut String, title: &str, h: f64) {
     let _ = write!(
         s,
-        r##"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {W} {H}" width="{W}" height="{H}" role="img" aria-label="{t}"><rect width="{W}" height="{H}" fill="#fff"/><text x="{LEFT}" y="18" font-size="13" font-weight="bold">{t}</text>"##,
+        r##"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {W} {h}" width="{W}" height="{h}" role="img" aria-label="{t}"><rect width="{W}" height="{h}" fill="#fff"/><text x="{LEFT}" y="18" font-size="13" font-weight="bold">{t}</text>"##,
         t = esc(title)
     );
 }
 
-fn y_axis(s: &mut String, lo: f64, hi: f64, label: &str, map: impl Fn(f64) -> f64, tick_label: impl Fn(f64) -> String) {
+fn y_axis(
+    s: &mut String,
+    lo: f64,
+    hi: f64,
+    label: &str,
+    map: impl Fn(f64) -> f64,
+    tick_label: impl Fn(f64) -> String,
+) {
     for t in ticks(lo, hi, 5) {
         let y = map(t);
         let _ = write!(
@@ -80,7 +91,12 @@ fn y_axis(s: &mut String, lo: f64, hi: f64, label: &str, map: impl Fn(f64) -> f6
 }
 
 /// Grouped bars: one group per label, one bar per series `(name, colour, values)`.
-pub fn bars(title: &str, labels: &[String], series: &[(&str, &str, Vec<f64>)], y_label: &str) -> String {
+pub fn bars(
+    title: &str,
+    labels: &[String],
+    series: &[(&str, &str, Vec<f64>)],
+    y_label: &str,
+) -> String {
     let mut s = String::new();
     open(&mut s, title);
     let hi = series
@@ -111,7 +127,8 @@ pub fn bars(title: &str, labels: &[String], series: &[(&str, &str, Vec<f64>)], y
             );
         }
     }
-    let every = (n / 25).max(1);
+    // Labels no closer than about 40 px.
+    let every = ((n as f64 * 40.0 / (W - LEFT - RIGHT)).ceil() as usize).max(1);
     for (i, l) in labels.iter().enumerate().step_by(every) {
         let _ = write!(
             s,
@@ -141,7 +158,13 @@ fn legend<'a>(s: &mut String, items: impl Iterator<Item = (&'a str, &'a str)>) {
 }
 
 /// A line through `points` (x, y); `log_y` plots log₁₀ of y.
-pub fn line(title: &str, points: &[(f64, f64)], x_label: &str, y_label: &str, log_y: bool) -> String {
+pub fn line(
+    title: &str,
+    points: &[(f64, f64)],
+    x_label: &str,
+    y_label: &str,
+    log_y: bool,
+) -> String {
     let mut s = String::new();
     open(&mut s, title);
     let ys: Vec<f64> = points
@@ -150,20 +173,34 @@ pub fn line(title: &str, points: &[(f64, f64)], x_label: &str, y_label: &str, lo
         .collect();
     let (xlo, xhi) = points
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), (x, _)| (l.min(*x), h.max(*x)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), (x, _)| {
+            (l.min(*x), h.max(*x))
+        });
     let (ylo, yhi) = ys
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), y| (l.min(*y), h.max(*y)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), y| {
+            (l.min(*y), h.max(*y))
+        });
     if !(xlo.is_finite() && ylo.is_finite()) {
         s.push_str("</svg>");
         return s;
     }
-    let (ylo, yhi) = if yhi - ylo < 1e-12 { (ylo - 1.0, yhi + 1.0) } else { (ylo, yhi) };
+    let (ylo, yhi) = if yhi - ylo < 1e-12 {
+        (ylo - 1.0, yhi + 1.0)
+    } else {
+        (ylo, yhi)
+    };
     let xspan = (xhi - xlo).max(1e-12);
     let plot_h = H - TOP - BOTTOM;
     let px = |x: f64| LEFT + (W - LEFT - RIGHT) * (x - xlo) / xspan;
     let py = |y: f64| TOP + plot_h * (1.0 - (y - ylo) / (yhi - ylo));
-    let label = |t: f64| if log_y { format!("1e{t:.0}") } else { fmt_tick(t) };
+    let label = |t: f64| {
+        if log_y {
+            format!("1e{t:.0}")
+        } else {
+            fmt_tick(t)
+        }
+    };
     y_axis(&mut s, ylo, yhi, y_label, py, label);
     for t in ticks(xlo, xhi, 8) {
         let _ = write!(
@@ -191,11 +228,18 @@ pub fn line(title: &str, points: &[(f64, f64)], x_label: &str, y_label: &str, lo
 }
 
 /// Histograms of several series over common bins.
-pub fn histogram(title: &str, series: &[(&str, &str, Vec<f64>)], bins: usize, x_label: &str) -> String {
+pub fn histogram(
+    title: &str,
+    series: &[(&str, &str, Vec<f64>)],
+    bins: usize,
+    x_label: &str,
+) -> String {
     let (lo, hi) = series
         .iter()
         .flat_map(|(_, _, v)| v.iter().copied())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(v), h.max(v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+            (l.min(v), h.max(v))
+        });
     let mut s = String::new();
     open(&mut s, title);
     if !(lo.is_finite() && hi.is_finite()) || bins == 0 {
@@ -272,29 +316,46 @@ pub fn scale_color(t: f64) -> String {
 
 /// A heat map of `values[row * n + col]` (row 0 at the bottom), NaN cells grey, with a
 /// colour bar in `unit` (values multiplied by `scale` for the labels).
-pub fn heat_map(
-    title: &str,
-    n: usize,
-    values: &[f64],
-    x_range: (f64, f64),
-    y_range: (f64, f64),
-    axis_labels: (&str, &str),
-    scale: f64,
-    unit: &str,
-) -> String {
+pub struct HeatMap<'a> {
+    pub title: &'a str,
+    pub n: usize,
+    pub values: &'a [f64],
+    pub x_range: (f64, f64),
+    pub y_range: (f64, f64),
+    pub axis_labels: (&'a str, &'a str),
+    /// Factor from the values to the colour bar's labels, and their unit.
+    pub scale: f64,
+    pub unit: &'a str,
+}
+
+pub fn heat_map(m: &HeatMap<'_>) -> String {
+    let HeatMap {
+        title,
+        n,
+        values,
+        x_range,
+        y_range,
+        axis_labels,
+        scale,
+        unit,
+    } = *m;
     let size = 220.0;
     let (x0, y0) = (LEFT, TOP + 4.0);
     let finite = values.iter().copied().filter(|v| v.is_finite());
     let (lo, hi) = finite
         .clone()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(v), h.max(v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+            (l.min(v), h.max(v))
+        });
     let mut s = String::new();
-    open(&mut s, title);
+    open_sized(&mut s, title, size + 80.0);
     if n == 0 {
         s.push_str("</svg>");
         return s;
     }
+    s.push_str(r#"<g shape-rendering="crispEdges">"#);
     let cell = size / n as f64;
+    let close_cells = |s: &mut String| s.push_str("</g>");
     for row in 0..n {
         for col in 0..n {
             let v = values.get(row * n + col).copied().unwrap_or(f64::NAN);
@@ -314,6 +375,7 @@ pub fn heat_map(
             );
         }
     }
+    close_cells(&mut s);
     let _ = write!(
         s,
         r#"<text x="{cx}" y="{by}" font-size="11" text-anchor="middle">{xl}: {a:.1} … {b:.1}</text><text x="12" y="{cy}" font-size="11" transform="rotate(-90 12 {cy})" text-anchor="middle">{yl}: {c:.1} … {d:.1}</text>"#,

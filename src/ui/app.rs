@@ -79,6 +79,8 @@ enum Purpose {
     ImportPoints,
     ExportPlanTargets,
     ExportPlanLegs,
+    WriteReport,
+    ExportTable,
 }
 
 struct Bench {
@@ -286,6 +288,16 @@ impl HexcalApp {
                     .set_file_name("plan-legs.csv")
                     .add_filter("Legs CSV", &csv)
                     .save_file()),
+                Purpose::WriteReport => one(d
+                    .set_title("Write report")
+                    .set_file_name("hexcal-report.html")
+                    .add_filter("HTML", &["html"])
+                    .save_file()),
+                Purpose::ExportTable => one(d
+                    .set_title("Export correction table")
+                    .set_file_name("correction-table.csv")
+                    .add_filter("CSV", &csv)
+                    .save_file()),
                 Purpose::SaveFramesCsv => one(d
                     .set_title("Save measurement CSV")
                     .set_file_name("measurements.csv")
@@ -367,6 +379,8 @@ impl HexcalApp {
                 .map(|()| self.wb.wrote(&path)),
             Purpose::OpenPlan => self.with_wizard(|w| w.load_plan(&path)),
             Purpose::SaveFramesCsv => self.save_frames_csv(&path),
+            Purpose::WriteReport => self.wb.write_report(&path),
+            Purpose::ExportTable => self.wb.export_table(&path),
             Purpose::ImportPoints => self.wb.analysis.load_points(&path).map(|()| {
                 self.tab = Tab::Analysis;
             }),
@@ -514,6 +528,8 @@ impl HexcalApp {
             Request::OpenPlan => self.open_dialog(Purpose::OpenPlan),
             Request::SaveFramesCsv => self.open_dialog(Purpose::SaveFramesCsv),
             Request::ImportPoints => self.open_dialog(Purpose::ImportPoints),
+            Request::WriteReport => self.open_dialog(Purpose::WriteReport),
+            Request::ExportTable => self.open_dialog(Purpose::ExportTable),
             Request::ExportPlanTargets => self.open_dialog(Purpose::ExportPlanTargets),
             Request::ExportPlanLegs => self.open_dialog(Purpose::ExportPlanLegs),
             Request::CancelIdentify => {
@@ -596,10 +612,16 @@ impl HexcalApp {
                     if item(ui, "Save calibrated robot…", None) {
                         requests.push(Request::SaveCalibrated);
                     }
+                    if item(ui, "Export correction table…", None) {
+                        requests.push(Request::ExportTable);
+                    }
                     if item(ui, "Export results JSON…", None) {
                         requests.push(Request::ExportJson);
                     }
                 });
+                if item(ui, "Write report…", None) {
+                    requests.push(Request::WriteReport);
+                }
                 if item(ui, "Export legs for targets…", None) {
                     requests.push(Request::ExportLegs);
                 }

@@ -37,6 +37,8 @@ pub enum Request {
     ImportPoints,
     ExportPlanTargets,
     ExportPlanLegs,
+    WriteReport,
+    ExportTable,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -315,6 +317,14 @@ pub fn data(
             requests.push(Request::SaveCalibrated);
         }
         if ui
+            .button("Export correction table…")
+            .on_hover_text("Commanded legs of the calibrated model over home ±15 mm (5 mm grid), for controllers without the model")
+            .on_disabled_hover_text("Run identification first")
+            .clicked()
+        {
+            requests.push(Request::ExportTable);
+        }
+        if ui
             .button("Export results JSON…")
             .on_disabled_hover_text("Run identification first")
             .clicked()
@@ -322,6 +332,15 @@ pub fn data(
             requests.push(Request::ExportJson);
         }
     });
+    if ui
+        .button("Write report…")
+        .on_hover_text(
+            "A self-contained HTML report: errors, parameters, and the Analysis tab's results",
+        )
+        .clicked()
+    {
+        requests.push(Request::WriteReport);
+    }
     if ui
         .button("Export legs for targets…")
         .on_hover_text("Pick a targets CSV, then where to write the commanded legs (calibrated model if identified)")

@@ -669,6 +669,70 @@ impl Workbench {
         Ok(())
     }
 
+    /// Writes the HTML report of the calibration with whatever analysis has been made:
+    /// repeatability, clearance at the jog pose (and its map), the plan.
+    pub fn write_report(&mut self, path: &Path) -> Result<(), String> {
+        let Some(m) = &self.measurements else {
+            return Err("import measurements first".into());
+        };
+        let a = &self.analysis;
+        let clearance = a.clearance_at(&self.nominal.robot, &self.jog.pose).ok();
+        let r = self.result.as_ref();
+        let input = crate::report::ReportInput {
+            title: format!("Calibration of '{}'", self.nominal.robot.name),
+            robot: &self.nominal.robot,
+            robot_source: self.robot_name.clone(),
+            measurements_source: m.name.clone(),
+            before: &m.before,
+            identification: r.map(|r| &r.identification),
+            after: r.map(|r| r.after.as_slice()),
+            validation_source: self.validation.as_ref().map(|v| v.name.clone()),
+            validation_before: self.validation.as_ref().map(|v| v.before.as_slice()),
+            validation_after: r.and_then(|r| r.validation_after.as_deref()),
+            repeatability: a
+                .repeatability
+                .as_ref()
+                .map(|s| (s.name.clone(), s.results.as_slice())),
+            clearance: clearance.as_ref(),
+            map: a.map.as_ref(),
+            plan: a.plan.as_ref(),
+        };
+        let page = crate::report::html(&input);
+        io::write_atomic(path, page.as_bytes()).map_err(|e| e.to_string())?;
+        self.wrote(path);
+        Ok(())
+    }
+
+    /// Writes the correction table of the calibrated model over home ±15 mm in x, y, z
+    /// (5 mm steps), as `hexcal table` does by default.
+    pub fn export_table(&mut self, path: &Path) -> Result<(), String> {
+        use crate::analysis::table::{GridAxis, correction_table};
+        let Some(r) = &self.result else {
+            return Err("run identification first".into());
+        };
+        let h = self.nominal.robot.home.to_array();
+        let grid = std::array::from_fn(|k| {
+            if k < 3 {
+                GridAxis {
+                    min: h[k] - 15.0,
+                    max: h[k] + 15.0,
+                    step: 5.0,
+                }
+            } else {
+                GridAxis::fixed(h[k])
+            }
+        });
+        let (rows, skipped) = correction_table(&self.nominal.robot, &r.identification.robot, &grid);
+        let comment = format!(
+            "Correction table by hexcal {}: commanded legs of the calibrated model (l1..l6) and their change from the nominal {} (dl1..dl6), mm and rad; {skipped} grid poses outside the stroke left out",
+            env!("CARGO_PKG_VERSION"),
+            self.robot_name
+        );
+        io::write_correction_table(path, &rows, &comment).map_err(|e| e.to_string())?;
+        self.wrote(path);
+        Ok(())
+    }
+
     /// Writes the legs that put the calibrated robot (or the nominal one, before
     /// identification) on each target of `targets`.
     pub fn export_legs(&mut self, targets: &Path, out: &Path) -> Result<(), String> {
