@@ -86,6 +86,18 @@ pub struct ClearanceAtPose {
     pub vertical_mm: [f64; LEGS],
 }
 
+/// Beyond this gain (mm of platform per mm of leg, or rad per mm) a pose counts as singular:
+/// the clearance analysis there would report a number, but not one to build on.
+pub const SINGULAR_GAIN: f64 = 1e6;
+
+/// `J⁻¹` at `pose`, or `None` at or near a singularity.
+pub fn jacobian_inverse(robot: &Robot, pose: &Pose) -> Option<Matrix6<f64>> {
+    robot
+        .jacobian(pose)
+        .try_inverse()
+        .filter(|m| m.iter().all(|v| v.is_finite()) && m.amax() <= SINGULAR_GAIN)
+}
+
 /// The platform error `J⁻¹ δl` of one leg-length error.
 pub fn platform_error(jinv: &Matrix6<f64>, dl: &[f64; LEGS]) -> Vector6<f64> {
     jinv * Vector6::from_column_slice(dl)
@@ -125,10 +137,7 @@ pub fn clearance_at(
             pose.angles.z.to_degrees()
         ),
     };
-    let jinv = robot.jacobian(pose).try_inverse().ok_or_else(singular)?;
-    if !jinv.iter().all(|v| v.is_finite()) {
-        return Err(singular());
-    }
+    let jinv = jacobian_inverse(robot, pose).ok_or_else(singular)?;
     let bound = |k: usize| (0..LEGS).map(|j| jinv[(k, j)].abs() * delta[j] / 2.0).sum();
     let (worst_case_position_mm, worst_corner) = worst_corner(&jinv, &delta);
     let normal = pose.rotation() * Vector3::z();
@@ -296,11 +305,7 @@ pub fn clearance_map(
                     out.push(f64::NAN);
                     continue;
                 }
-                let Some(jinv) = robot
-                    .jacobian(&pose)
-                    .try_inverse()
-                    .filter(|m| m.iter().all(|v| v.is_finite()))
-                else {
+                let Some(jinv) = jacobian_inverse(robot, &pose) else {
                     singular += 1;
                     out.push(f64::NAN);
                     continue;
@@ -502,5 +507,37 @@ mod tests {
             &AtomicBool::new(true),
         );
         assert_eq!(cancelled.unwrap_err(), AnalysisError::Cancelled);
+    }
+
+    #[test]
+    fn singular_cells_are_marked_not_computed() {
+        // With the stroke opened up, the platform can be put into the base plane, where the
+        // legs lie flat and cannot hold it along z: the Jacobian is singular there.
+        let mut r = sspm();
+        r.leg_min = 1.0;
+        r.leg_max = 10_000.0;
+        let z0 = r.base_joints[0].z;
+        let map = clearance_map(
+            &r,
+            &ClearanceModel::default(),
+            Slice::Height {
+                z_mm: z0,
+                half_mm: 10.0,
+            },
+            MapValue::WorstPosition,
+            5,
+            &AtomicUsize::new(0),
+            &AtomicBool::new(false),
+        )
+        .unwrap();
+        assert!(map.singular > 0, "{map:?}");
+        assert_eq!(
+            map.values.iter().filter(|v| v.is_nan()).count(),
+            map.singular + map.unreachable
+        );
+        let mut home = r.home;
+        home.position.z = z0;
+        let e = clearance_at(&r, &home, &ClearanceModel::default()).unwrap_err();
+        assert!(e.to_string().contains("singular"), "{e}");
     }
 }
