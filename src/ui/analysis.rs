@@ -120,14 +120,14 @@ impl AnalysisState {
             rows.len(),
             results.len()
         );
-        // The largest cloud about an eighth of a typical 200 mm robot on screen.
+        // The largest deviation drawn about 40 mm out, a fifth of a typical robot.
         let largest = results
             .iter()
             .map(|r| r.max_distance_mm)
             .fold(0.0, f64::max);
         if largest > 0.0 {
             self.cloud_magnification =
-                (nice_ceiling(25.0 / largest / 2.0) as f32).clamp(1.0, 100_000.0);
+                (nice_ceiling(40.0 / largest / 2.0) as f32).clamp(1.0, 100_000.0);
         }
         self.repeatability = Some(RepeatabilitySet { name, results });
         self.selected = 0;
@@ -217,10 +217,16 @@ impl AnalysisState {
     /// Collects finished jobs; returns a message for each (errors flagged).
     pub fn poll(&mut self) -> Vec<(String, bool)> {
         let mut notes = Vec::new();
-        let mut finish = |what: String, r: Result<(), String>| match r {
+        let mut finish = |what: String, label: &str, r: Result<(), String>| match r {
             Ok(()) => {
                 eprintln!("{what}");
                 notes.push((what, false));
+            }
+            // Cancelling is the user's choice, not a failure.
+            Err(e) if e == crate::analysis::AnalysisError::Cancelled.to_string() => {
+                let text = format!("{label} cancelled");
+                eprintln!("{text}");
+                notes.push((text, false));
             }
             Err(e) => notes.push((e, true)),
         };
@@ -229,6 +235,7 @@ impl AnalysisState {
             let secs = j.map_or(0.0, |j| j.started.elapsed().as_secs_f64());
             finish(
                 format!("Monte Carlo finished in {secs:.2} s"),
+                "Monte Carlo",
                 r.map(|mc| self.monte_carlo = Some(mc)),
             );
         }
@@ -237,6 +244,7 @@ impl AnalysisState {
             let secs = j.map_or(0.0, |j| j.started.elapsed().as_secs_f64());
             finish(
                 format!("worst-case map finished in {secs:.2} s"),
+                "The worst-case map",
                 r.map(|m| {
                     self.map = Some(m);
                     self.map_texture = None;
@@ -248,6 +256,7 @@ impl AnalysisState {
             let secs = j.map_or(0.0, |j| j.started.elapsed().as_secs_f64());
             finish(
                 format!("planning finished in {secs:.2} s"),
+                "Planning",
                 r.map(|p| self.plan = Some(p)),
             );
         }
@@ -283,7 +292,12 @@ impl AnalysisState {
     }
 }
 
-fn progress_row(ui: &mut egui::Ui, fraction: Option<f32>, text: String) -> bool {
+fn progress_row(
+    ui: &mut egui::Ui,
+    fraction: Option<f32>,
+    text: String,
+    cancel_label: &str,
+) -> bool {
     let mut cancel = false;
     ui.horizontal(|ui| {
         match fraction {
@@ -295,7 +309,7 @@ fn progress_row(ui: &mut egui::Ui, fraction: Option<f32>, text: String) -> bool 
                 ui.label(text);
             }
         }
-        cancel = ui.button("Cancel").clicked();
+        cancel = ui.button(cancel_label).clicked();
     });
     cancel
 }
@@ -476,7 +490,7 @@ fn clearance_section(
     jog: &Pose,
     wake: impl Fn() + Send + 'static,
 ) {
-    ui.small("δ = ΔB + 2ΔU per leg; the platform error is δX = J⁻¹ δl with δl in ±δ/2.");
+    ui.small("δ = ΔB + 2ΔU per leg; the platform error is δX = inv(J) δl with δl in ±δ/2.");
     let at = a.clearance_at(robot, jog);
     egui::Grid::new("clearance-legs")
         .striped(true)
@@ -569,18 +583,19 @@ fn clearance_section(
             .collect::<String>()
     ));
     ui.horizontal(|ui| {
-        ui.label("Monte Carlo samples");
+        let samples = ui.label("Monte Carlo samples");
         ui.add(
             egui::DragValue::new(&mut a.mc_samples)
                 .range(1000..=5_000_000)
                 .speed(1000),
-        );
+        )
+        .labelled_by(samples.id);
         if a.mc_job.is_none() && ui.button("Run").clicked() {
             a.start_monte_carlo(robot, *jog, wake);
         }
     });
     if let Some(j) = &a.mc_job
-        && progress_row(ui, None, j.what.clone())
+        && progress_row(ui, None, j.what.clone(), "Cancel Monte Carlo")
     {
         j.cancel();
     }
@@ -633,14 +648,16 @@ fn map_section(
     });
     ui.horizontal(|ui| match a.slice_kind {
         SliceKind::Height => {
-            ui.label("z (mm)");
-            ui.add(egui::DragValue::new(&mut a.map_z_mm).speed(0.5));
-            ui.label("± (mm)");
+            let zl = ui.label("z (mm)");
+            ui.add(egui::DragValue::new(&mut a.map_z_mm).speed(0.5))
+                .labelled_by(zl.id);
+            let hl = ui.label("± (mm)");
             ui.add(
                 egui::DragValue::new(&mut a.map_half_mm)
                     .range(0.1..=1000.0)
                     .speed(0.5),
-            );
+            )
+            .labelled_by(hl.id);
             if ui
                 .small_button("jog z")
                 .on_hover_text("Use the jog pose's height")
@@ -650,16 +667,17 @@ fn map_section(
             }
         }
         SliceKind::Tilt => {
-            ui.label("± (°)");
+            let dl = ui.label("± (°)");
             ui.add(
                 egui::DragValue::new(&mut a.map_half_deg)
                     .range(0.1..=80.0)
                     .speed(0.2),
-            );
+            )
+            .labelled_by(dl.id);
         }
     });
     ui.horizontal(|ui| {
-        ui.label("value");
+        let value_label = ui.label("value");
         egui::ComboBox::from_id_salt("map-value")
             .selected_text(value_name(a.map_value))
             .show_ui(ui, |ui| {
@@ -671,16 +689,24 @@ fn map_section(
                 ] {
                     ui.selectable_value(&mut a.map_value, v, value_name(v));
                 }
-            });
-        ui.label("cells");
-        ui.add(egui::DragValue::new(&mut a.map_n).range(10..=1000));
+            })
+            .response
+            .labelled_by(value_label.id);
+        let cells = ui.label("cells");
+        ui.add(egui::DragValue::new(&mut a.map_n).range(10..=1000))
+            .labelled_by(cells.id);
     });
     if a.map_job.is_none() && ui.button("Compute map").clicked() {
         a.start_map(robot, wake);
     }
     if let Some(j) = &a.map_job {
         let done = j.progress.load(Ordering::Relaxed);
-        if progress_row(ui, Some(j.fraction()), format!("{done}/{} rows", j.total)) {
+        if progress_row(
+            ui,
+            Some(j.fraction()),
+            format!("{done}/{} rows", j.total),
+            "Cancel map",
+        ) {
             j.cancel();
         }
     }
@@ -786,7 +812,7 @@ fn map_section(
         Slice::Tilt { .. } => "α right, β up (°) at the home position".to_string(),
     };
     ui.small(format!(
-        "{names}: {:.1} … {:.1} × {:.1} … {:.1} {unit}; {} cells out of the stroke, {} singular (dark); ◯ the jog pose",
+        "{names}: {:.1} … {:.1} × {:.1} … {:.1} {unit}; {} cells out of the stroke, {} singular (dark); the white circle is the jog pose",
         map.range[0].0 * scale,
         map.range[0].1 * scale,
         map.range[1].0 * scale,
@@ -836,23 +862,31 @@ fn plan_section(
 ) {
     ui.small("D-optimal choice of poses inside the stroke, by exchange from random candidates.");
     ui.horizontal(|ui| {
-        ui.label("poses");
-        ui.add(egui::DragValue::new(&mut a.plan_options.poses).range(7..=500));
-        ui.label("candidates");
+        let poses = ui.label("poses");
+        ui.add(egui::DragValue::new(&mut a.plan_options.poses).range(7..=500))
+            .labelled_by(poses.id);
+        let cands = ui.label("candidates");
         ui.add(
             egui::DragValue::new(&mut a.plan_options.candidates)
                 .range(100..=200_000)
                 .speed(100),
-        );
-        ui.label("seed");
-        ui.add(egui::DragValue::new(&mut a.plan_options.seed));
+        )
+        .labelled_by(cands.id);
+        let seed = ui.label("seed");
+        ui.add(egui::DragValue::new(&mut a.plan_options.seed))
+            .labelled_by(seed.id);
     });
     if a.plan_job.is_none() && ui.button("Plan poses").clicked() {
         a.start_plan(robot, wake);
     }
     if let Some(j) = &a.plan_job {
         let sweeps = j.progress.load(Ordering::Relaxed);
-        if progress_row(ui, None, format!("{}: sweep {sweeps}", j.what)) {
+        if progress_row(
+            ui,
+            None,
+            format!("{}: sweep {sweeps}", j.what),
+            "Cancel planning",
+        ) {
             j.cancel();
         }
     }
