@@ -71,6 +71,8 @@ pub struct AnalysisState {
     pub plan_job: Option<Job<Plan>>,
     pub plan: Option<Plan>,
     pub show_plan: bool,
+    /// Draw an x–y map as tiles at its height in the 3D view.
+    pub show_map_3d: bool,
     /// Whether the tab is on screen this frame (then its 3D overlays are drawn).
     pub visible: bool,
 }
@@ -99,6 +101,7 @@ impl AnalysisState {
             plan_job: None,
             plan: None,
             show_plan: true,
+            show_map_3d: false,
             visible: false,
         }
     }
@@ -709,6 +712,12 @@ fn map_section(
         ) {
             j.cancel();
         }
+    }
+    if a.map
+        .as_ref()
+        .is_some_and(|m| matches!(m.slice, Slice::Height { .. }))
+    {
+        ui.checkbox(&mut a.show_map_3d, "Map at its height in 3D");
     }
     let map = a.map.as_ref()?;
     let texture = a.map_texture.get_or_insert_with(|| {

@@ -349,6 +349,45 @@ pub fn add_cloud(
     }
 }
 
+/// A worst-case map on an x–y slice drawn where it lies: flat tiles at the slice height,
+/// coloured like the panel's heat map (at most 64 × 64 tiles; a finer map is sampled).
+pub fn add_map_tiles(s: &mut Scene, map: &crate::analysis::clearance::ClearanceMap) {
+    let crate::analysis::clearance::Slice::Height { z_mm, .. } = map.slice else {
+        return;
+    };
+    let Some((lo, hi)) = map.value_range() else {
+        return;
+    };
+    let n = map.n.max(1);
+    let stride = n.div_ceil(64).max(1);
+    let (x0, x1) = map.range[0];
+    let (y0, y1) = map.range[1];
+    let step = |a: f64, b: f64| if n > 1 { (b - a) / (n - 1) as f64 } else { 0.0 };
+    let (dx, dy) = (step(x0, x1), step(y0, y1));
+    let radius = (dx.max(dy) * stride as f64 * 0.72) as f32;
+    let z = z_mm as f32;
+    for row in (0..n).step_by(stride) {
+        for col in (0..n).step_by(stride) {
+            let v = map.values[row * n + col];
+            if !v.is_finite() {
+                continue;
+            }
+            let c = Vec3::new(
+                (x0 + dx * col as f64) as f32,
+                (y0 + dy * row as f64) as f32,
+                z,
+            );
+            let t = ((v - lo) / (hi - lo).max(1e-15)) as f32;
+            s.cylinders.extend(Instance::along(
+                c - Vec3::Z * 0.15,
+                c + Vec3::Z * 0.15,
+                radius,
+                error_color(t),
+            ));
+        }
+    }
+}
+
 /// Planned poses as ghost platforms: the platform hexagon and a small triad at each.
 pub fn add_ghost_platforms(s: &mut Scene, robot: &Robot, poses: &[Pose]) {
     let c = srgb(150, 230, 180, 1.0);
@@ -753,5 +792,37 @@ mod tests {
             2,
             "the flagged and the selected pose"
         );
+    }
+
+    #[test]
+    fn an_xy_map_becomes_tiles_at_its_height_and_a_tilt_map_none() {
+        use crate::analysis::clearance::{ClearanceMap, MapValue, Slice};
+        let values: Vec<f64> = (0..9)
+            .map(|k| if k == 4 { f64::NAN } else { k as f64 * 1e-3 })
+            .collect();
+        let mut map = ClearanceMap {
+            slice: Slice::Height {
+                z_mm: 100.0,
+                half_mm: 10.0,
+            },
+            value: MapValue::WorstPosition,
+            n: 3,
+            range: [(-10.0, 10.0), (-10.0, 10.0)],
+            values,
+            singular: 1,
+            unreachable: 0,
+        };
+        let mut s = Scene::default();
+        add_map_tiles(&mut s, &map);
+        assert_eq!(s.cylinders.len(), 8, "the NaN cell is left out");
+        for t in &s.cylinders {
+            assert!((t.translation().z - 99.85).abs() < 1e-4);
+        }
+        assert_eq!(s.cylinders[0].color, error_color(0.0));
+        assert_eq!(s.cylinders[7].color, error_color(1.0));
+        map.slice = Slice::Tilt { half_rad: 0.1 };
+        let mut s = Scene::default();
+        add_map_tiles(&mut s, &map);
+        assert!(s.cylinders.is_empty());
     }
 }

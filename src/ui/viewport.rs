@@ -146,6 +146,11 @@ pub fn show(ui: &mut egui::Ui, wb: &mut Workbench, gpu: bool) {
                 r.rp_mm * 1e3
             ));
         }
+        if a.show_map_3d
+            && let Some(m) = &a.map
+        {
+            super::scene::add_map_tiles(&mut scene, m);
+        }
         if a.show_plan
             && let Some(p) = &a.plan
         {
