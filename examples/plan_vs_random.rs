@@ -9,23 +9,12 @@
 use std::sync::atomic::AtomicBool;
 
 use hexcal::analysis::plan::{PlanOptions, candidates, plan};
-use hexcal::calib::{IdentifyOptions, identify};
+use hexcal::calib::{IdentifyOptions, compensation_errors, identify};
 use hexcal::model::{Pose, Robot};
 use hexcal::sim::{SimOptions, Simulator};
 
 fn compensated(truth: &Robot, model: &Robot, check: &[Pose]) -> (f64, f64) {
-    let errs: Vec<f64> = check
-        .iter()
-        .map(|t| {
-            let cmd = model.commanded_legs(t);
-            let fk = truth.forward_kinematics_from(
-                &truth.geometric_from_commanded(&cmd),
-                t,
-                &Default::default(),
-            );
-            (fk.pose.position - t.position).norm()
-        })
-        .collect();
+    let errs = compensation_errors(truth, model, check);
     let worst = errs.iter().copied().fold(0.0, f64::max);
     let rms = (errs.iter().map(|e| e * e).sum::<f64>() / errs.len() as f64).sqrt();
     (worst, rms)

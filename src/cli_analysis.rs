@@ -238,17 +238,7 @@ pub fn clearance(a: ClearanceArgs) -> Result<()> {
     }
     let mc = a.monte_carlo.map(|n| monte_carlo(&at, n, 1));
     let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "clearance of '{}' at x {:.3} y {:.3} z {:.3} mm, α {:.3}° β {:.3}° γ {:.3}°",
-        robot.name,
-        pose.position.x,
-        pose.position.y,
-        pose.position.z,
-        pose.angles.x.to_degrees(),
-        pose.angles.y.to_degrees(),
-        pose.angles.z.to_degrees()
-    );
+    let _ = writeln!(out, "clearance of '{}' at {}", robot.name, pose.describe(3));
     let _ = writeln!(
         out,
         "{:<6}{:>16}{:>14}{:>16}",

@@ -13,3 +13,15 @@ pub mod render;
 pub mod report;
 pub mod sim;
 pub mod ui;
+
+/// The built-in SSPM robot, for the unit tests of every module.
+#[cfg(test)]
+pub(crate) fn sspm_robot() -> model::Robot {
+    match io::parse_robot(
+        include_str!("../assets/robots/sspm.toml"),
+        std::path::Path::new("assets/robots/sspm.toml"),
+    ) {
+        Ok(doc) => doc.robot,
+        Err(e) => panic!("the built-in robot file is broken: {e}"),
+    }
+}

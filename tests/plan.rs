@@ -6,7 +6,7 @@
 use std::sync::atomic::AtomicBool;
 
 use hexcal::analysis::plan::{PlanOptions, candidates, plan};
-use hexcal::calib::{IdentifyOptions, identify};
+use hexcal::calib::{IdentifyOptions, compensation_errors, identify};
 use hexcal::model::{Pose, Robot};
 use hexcal::sim::{SimOptions, Simulator};
 
@@ -19,22 +19,11 @@ fn sspm() -> Robot {
     .robot
 }
 
-/// The worst position error left at `check` poses when `model` compensates the true robot
-/// (commanded legs IK_model(target) − offsets; the truth without clearance moves there).
+/// The worst position error left at `check` poses when `model` compensates the true robot.
 fn compensated_worst_mm(truth: &Robot, model: &Robot, check: &[Pose]) -> f64 {
-    check
-        .iter()
-        .map(|t| {
-            let cmd = model.commanded_legs(t);
-            let fk = truth.forward_kinematics_from(
-                &truth.geometric_from_commanded(&cmd),
-                t,
-                &Default::default(),
-            );
-            assert!(fk.converged);
-            (fk.pose.position - t.position).norm()
-        })
-        .fold(0.0, f64::max)
+    let e = compensation_errors(truth, model, check);
+    assert!(e.iter().all(|v| v.is_finite()), "forward kinematics failed");
+    e.into_iter().fold(0.0, f64::max)
 }
 
 /// Measures `targets` on the simulated robot of `seed`, identifies, and returns the worst

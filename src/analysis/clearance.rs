@@ -127,15 +127,7 @@ pub fn clearance_at(
     model.validate()?;
     let delta = model.leg_clearance();
     let singular = || AnalysisError::Singular {
-        pose: format!(
-            "x {:.3} y {:.3} z {:.3} mm, α {:.3}° β {:.3}° γ {:.3}°",
-            pose.position.x,
-            pose.position.y,
-            pose.position.z,
-            pose.angles.x.to_degrees(),
-            pose.angles.y.to_degrees(),
-            pose.angles.z.to_degrees()
-        ),
+        pose: pose.describe(3),
     };
     let jinv = jacobian_inverse(robot, pose).ok_or_else(singular)?;
     let bound = |k: usize| (0..LEGS).map(|j| jinv[(k, j)].abs() * delta[j] / 2.0).sum();
@@ -355,12 +347,7 @@ mod tests {
     use super::*;
 
     fn sspm() -> Robot {
-        crate::io::parse_robot(
-            include_str!("../../assets/robots/sspm.toml"),
-            std::path::Path::new("sspm.toml"),
-        )
-        .unwrap()
-        .robot
+        crate::sspm_robot()
     }
 
     #[test]

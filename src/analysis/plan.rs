@@ -374,12 +374,7 @@ mod tests {
     use super::*;
 
     fn sspm() -> Robot {
-        crate::io::parse_robot(
-            include_str!("../../assets/robots/sspm.toml"),
-            std::path::Path::new("sspm.toml"),
-        )
-        .unwrap()
-        .robot
+        crate::sspm_robot()
     }
 
     #[test]

@@ -27,6 +27,28 @@ pub struct PoseError {
     pub iterations: usize,
 }
 
+/// The position error (mm) left at each target when `model` compensates `truth`: the
+/// commanded legs `IK_model(target) − δl_model` (as `hexcal compensate`) moved by the true
+/// robot, without clearance. NaN where the true robot's forward kinematics fails.
+pub fn compensation_errors(truth: &Robot, model: &Robot, targets: &[Pose]) -> Vec<f64> {
+    targets
+        .iter()
+        .map(|t| {
+            let commanded = model.commanded_legs(t);
+            let fk = truth.forward_kinematics_from(
+                &truth.geometric_from_commanded(&commanded),
+                t,
+                &Default::default(),
+            );
+            if fk.converged {
+                (fk.pose.position - t.position).norm()
+            } else {
+                f64::NAN
+            }
+        })
+        .collect()
+}
+
 /// Max and rms of the per-pose errors.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct ErrorSummary {

@@ -11,5 +11,5 @@ pub use identify::{
     CalibError, Combination, Identification, IdentifyOptions, MIN_POSES, Method, NoiseModel,
     Weighting, identify, identify_with_progress,
 };
-pub use metrics::{ErrorSummary, PoseError, pose_errors, summarize};
+pub use metrics::{ErrorSummary, PoseError, compensation_errors, pose_errors, summarize};
 pub use params::{PARAMETERS, ParameterSet};

@@ -57,6 +57,22 @@ impl Pose {
     }
 
     /// Whether every component is finite.
+    /// `x … y … z … mm, α …° β …° γ …°` with `decimals` places: how messages and panels
+    /// show a pose to people (degrees, not the radians of the files).
+    pub fn describe(&self, decimals: usize) -> String {
+        let (p, a) = (self.position, self.angles);
+        format!(
+            "x {:.d$} y {:.d$} z {:.d$} mm, α {:.d$}° β {:.d$}° γ {:.d$}°",
+            p.x,
+            p.y,
+            p.z,
+            a.x.to_degrees(),
+            a.y.to_degrees(),
+            a.z.to_degrees(),
+            d = decimals
+        )
+    }
+
     pub fn is_finite(&self) -> bool {
         self.to_array().iter().all(|v| v.is_finite())
     }

@@ -399,13 +399,8 @@ pub fn html(input: &ReportInput<'_>) -> String {
         let p = c.pose;
         let _ = write!(
             s,
-            "<h2 id=\"clearance\">Clearance</h2><p>At x {:.3} y {:.3} z {:.3} mm, α {:.3}° β {:.3}° γ {:.3}°: leg clearance δ = ΔB + 2ΔU, the leg length anywhere in ±δ/2, platform error δX = J⁻¹ δl.</p>",
-            p.position.x,
-            p.position.y,
-            p.position.z,
-            p.angles.x.to_degrees(),
-            p.angles.y.to_degrees(),
-            p.angles.z.to_degrees()
+            "<h2 id=\"clearance\">Clearance</h2><p>At {}: leg clearance δ = ΔB + 2ΔU, the leg length anywhere in ±δ/2, platform error δX = J⁻¹ δl.</p>",
+            p.describe(3)
         );
         let rows: Vec<Vec<String>> = (0..LEGS)
             .map(|i| {

@@ -848,16 +848,7 @@ fn checks_table(ui: &mut egui::Ui, w: &mut ImportWizard) {
         && let Some(c) = p.checks.get(j)
     {
         let pose = p.poses[j].1.pose;
-        ui.label(format!(
-            "pose {}: x {:.4} y {:.4} z {:.4} mm, α {:.4}° β {:.4}° γ {:.4}°",
-            c.pose,
-            pose.position.x,
-            pose.position.y,
-            pose.position.z,
-            pose.angles.x.to_degrees(),
-            pose.angles.y.to_degrees(),
-            pose.angles.z.to_degrees()
-        ));
+        ui.label(format!("pose {}: {}", c.pose, pose.describe(4)));
         for f in &c.flags {
             ui.colored_label(WARN, f);
         }

@@ -432,15 +432,7 @@ fn selected_pose(ui: &mut egui::Ui, wb: &Workbench) {
         .collect();
     ui.label(format!("commanded legs (mm): {}", legs.join(", ")));
     let p = meas.measured;
-    ui.label(format!(
-        "measured: x {:.4} y {:.4} z {:.4} mm, α {:.4}° β {:.4}° γ {:.4}°",
-        p.position.x,
-        p.position.y,
-        p.position.z,
-        p.angles.x.to_degrees(),
-        p.angles.y.to_degrees(),
-        p.angles.z.to_degrees()
-    ));
+    ui.label(format!("measured: {}", p.describe(4)));
     if let Some(e) = m.before.get(j) {
         ui.label(format!(
             "before: {} µm, {} mrad",

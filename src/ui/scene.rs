@@ -659,12 +659,7 @@ mod tests {
     use super::*;
 
     fn sspm() -> Robot {
-        crate::io::parse_robot(
-            super::super::workbench::DEMO_ROBOT,
-            std::path::Path::new("sspm.toml"),
-        )
-        .unwrap()
-        .robot
+        crate::sspm_robot()
     }
 
     #[test]
