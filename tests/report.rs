@@ -132,3 +132,46 @@ fn the_correction_table_is_the_difference_of_the_two_models() {
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--x: MIN must not exceed MAX"));
 }
+
+/// The window's Write report… on the demo, after identification and with the Analysis tab's
+/// demo repeatability run, a map and a plan: every section, with the tab's numbers.
+#[test]
+fn the_window_report_carries_the_analysis_tab() {
+    use hexcal::ui::analysis::{DEMO_POINTS, DEMO_POINTS_NAME};
+    use hexcal::ui::workbench::Workbench;
+    let mut wb = Workbench::demo();
+    wb.identify_blocking().unwrap();
+    wb.analysis
+        .load_points_text(DEMO_POINTS, DEMO_POINTS_NAME.into())
+        .unwrap();
+    wb.analysis.map_n = 20;
+    let robot = wb.nominal.robot.clone();
+    wb.analysis.start_map(&robot, || {});
+    wb.analysis.plan_options.candidates = 400;
+    wb.analysis.start_plan(&robot, || {});
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while wb.analysis.busy() {
+        for (text, error) in wb.analysis.poll() {
+            assert!(!error, "{text}");
+        }
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the jobs took over 60 s"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    assert!(wb.analysis.map.is_some() && wb.analysis.plan.is_some());
+    let dir = tempfile::tempdir().unwrap();
+    let page = dir.path().join("window.html");
+    wb.write_report(&page).unwrap();
+    let html = std::fs::read_to_string(&page).unwrap();
+    for id in hexcal::report::SECTIONS {
+        assert!(
+            html.contains(&format!("id=\"{id}\"")),
+            "section {id} is missing"
+        );
+    }
+    let rp = wb.analysis.repeatability.as_ref().unwrap().results[0].rp_mm;
+    assert!(html.contains(&format!("{:.3}", rp * 1e3)), "RP of pose 1");
+    assert!(html.contains("Worst-case platform position error"));
+}

@@ -461,6 +461,7 @@ pub fn html(input: &ReportInput<'_>) -> String {
             vec![
                 name.to_string(),
                 format!("{:.2}", q.log_det),
+                format!("{:.3}", q.noise_amplification),
                 format!("{:.2}", q.std_dev.iter().copied().fold(0.0, f64::max) * 1e3),
                 format!("{:.2}", q.worst_position_mm * 1e3),
                 format!("{:.2}", q.rms_position_mm * 1e3),
@@ -471,6 +472,7 @@ pub fn html(input: &ReportInput<'_>) -> String {
             &[
                 "design",
                 "log det F",
+                "noise amplification σ_min²/σ_max",
                 "max σ (µm)",
                 "predicted worst (µm)",
                 "predicted rms (µm)",

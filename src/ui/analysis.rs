@@ -902,21 +902,23 @@ fn plan_section(
     let Some(p) = &a.plan else { return };
     egui::Grid::new("plan-table")
         .striped(true)
-        .num_columns(5)
+        .num_columns(6)
         .show(ui, |ui| {
-            for h in [
-                "design",
-                "log det",
-                "max σ (µm)",
-                "pred. worst (µm)",
-                "pred. rms (µm)",
+            for (h, tip) in [
+                ("design", "The planned poses, or a random choice of as many"),
+                ("log det", "log det of the information matrix (D-optimality; larger is better)"),
+                ("NAI", "Noise amplification index σ_min²/σ_max of the weighted Jacobian (larger is better)"),
+                ("max σ (µm)", "Largest predicted standard deviation of the 42 parameters"),
+                ("pred. worst (µm)", "Predicted 1σ position error of the identified model, worst over the check poses"),
+                ("pred. rms (µm)", "The same, rms over the check poses"),
             ] {
-                ui.label(egui::RichText::new(h).strong());
+                ui.label(egui::RichText::new(h).strong()).on_hover_text(tip);
             }
             ui.end_row();
             for (name, q) in [("planned", &p.quality), ("random", &p.random_quality)] {
                 ui.label(name);
                 ui.monospace(format!("{:.1}", q.log_det));
+                ui.monospace(format!("{:.3}", q.noise_amplification));
                 ui.monospace(format!(
                     "{:.2}",
                     q.std_dev.iter().copied().fold(0.0, f64::max) * 1e3
