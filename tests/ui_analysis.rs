@@ -662,3 +662,44 @@ fn analysis_tab_draws_every_character() {
     click_tab(&mut h, "Analysis");
     fill_every_section(&mut h);
 }
+
+/// A session keeps the Analysis tab's repeatability run and clearance model; a session
+/// whose clearance is negative is refused and changes nothing.
+#[test]
+fn a_session_keeps_the_repeatability_run_and_the_clearance_model() {
+    use hexcal::ui::workbench::Workbench;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("analysis.hexcal.json");
+    let mut wb = Workbench::demo();
+    wb.analysis
+        .load_points_text(DEMO_POINTS, DEMO_POINTS_NAME.into())
+        .unwrap();
+    wb.analysis.model.backlash_mm[2] = 0.0071;
+    wb.save_session(&path).unwrap();
+
+    let mut other = Workbench::demo();
+    assert!(other.analysis.repeatability.is_none());
+    other.load_session(&path).unwrap();
+    let r = other
+        .analysis
+        .repeatability
+        .as_ref()
+        .expect("the run is back");
+    assert_eq!(r.name, DEMO_POINTS_NAME);
+    assert_eq!(r.results.len(), 3);
+    assert_eq!(
+        r.results[0].rp_mm,
+        wb.analysis.repeatability.as_ref().unwrap().results[0].rp_mm
+    );
+    assert_eq!(other.analysis.model, wb.analysis.model);
+
+    let text = std::fs::read_to_string(&path).unwrap();
+    let bad = text.replacen("0.0071", "-0.0071", 1);
+    assert_ne!(bad, text);
+    let bad_path = dir.path().join("bad.hexcal.json");
+    std::fs::write(&bad_path, bad).unwrap();
+    let mut third = Workbench::demo();
+    let e = third.load_session(&bad_path).unwrap_err();
+    assert!(e.contains("backlash of leg 3"), "{e}");
+    assert!(third.analysis.repeatability.is_none(), "nothing changed");
+}

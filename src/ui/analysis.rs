@@ -38,7 +38,29 @@ pub const DEMO_POINTS_NAME: &str = "assets/datasets/sspm-demo/repeatability.csv 
 #[derive(Debug, Clone)]
 pub struct RepeatabilitySet {
     pub name: String,
+    /// The points CSV as read, kept for sessions.
+    pub text: String,
     pub results: Vec<Repeatability>,
+}
+
+impl RepeatabilitySet {
+    /// Reads a points CSV's text and computes its repeatability per pose.
+    pub fn parse(text: &str, name: String) -> Result<Self, String> {
+        let rows = io::parse_points(text, Path::new(&name)).map_err(|e| e.to_string())?;
+        let grouped: Vec<(Option<PoseId>, nalgebra::Vector3<f64>)> =
+            rows.iter().map(|r| (r.pose.clone(), r.point)).collect();
+        let results = repeatability_by_pose(&grouped).map_err(|e| format!("{name}: {e}"))?;
+        eprintln!(
+            "read {} points of {} poses from {name}",
+            rows.len(),
+            results.len()
+        );
+        Ok(Self {
+            name,
+            text: text.to_string(),
+            results,
+        })
+    }
 }
 
 /// Which slice a map covers.
@@ -114,15 +136,13 @@ impl AnalysisState {
     }
 
     pub fn load_points_text(&mut self, text: &str, name: String) -> Result<(), String> {
-        let rows = io::parse_points(text, Path::new(&name)).map_err(|e| e.to_string())?;
-        let grouped: Vec<(Option<PoseId>, nalgebra::Vector3<f64>)> =
-            rows.iter().map(|r| (r.pose.clone(), r.point)).collect();
-        let results = repeatability_by_pose(&grouped).map_err(|e| format!("{name}: {e}"))?;
-        eprintln!(
-            "read {} points of {} poses from {name}",
-            rows.len(),
-            results.len()
-        );
+        let set = RepeatabilitySet::parse(text, name)?;
+        self.set_repeatability(set);
+        Ok(())
+    }
+
+    pub fn set_repeatability(&mut self, set: RepeatabilitySet) {
+        let results = &set.results;
         // The largest deviation drawn about 40 mm out, a fifth of a typical robot.
         let largest = results
             .iter()
@@ -132,9 +152,8 @@ impl AnalysisState {
             self.cloud_magnification =
                 (nice_ceiling(40.0 / largest / 2.0) as f32).clamp(1.0, 100_000.0);
         }
-        self.repeatability = Some(RepeatabilitySet { name, results });
+        self.repeatability = Some(set);
         self.selected = 0;
-        Ok(())
     }
 
     pub fn clearance_at(&self, robot: &Robot, pose: &Pose) -> Result<ClearanceAtPose, String> {

@@ -768,6 +768,10 @@ impl Workbench {
             identified: self.result.is_some(),
             camera: self.camera,
             magnification: self.magnification,
+            points_name: self.analysis.repeatability.as_ref().map(|r| r.name.clone()),
+            points_csv: self.analysis.repeatability.as_ref().map(|r| r.text.clone()),
+            backlash_mm: Some(self.analysis.model.backlash_mm),
+            joint_clearance_mm: Some(self.analysis.model.joint_clearance_mm),
         }
     }
 
@@ -824,12 +828,37 @@ impl Workbench {
             ),
             None => None,
         };
+        let points = match &s.points_csv {
+            Some(csv) => Some(
+                super::analysis::RepeatabilitySet::parse(
+                    csv,
+                    s.points_name.clone().unwrap_or_else(|| "points".into()),
+                )
+                .map_err(|e| format!("{e} (in session {})", path.display()))?,
+            ),
+            None => None,
+        };
+        let mut clearance = crate::analysis::clearance::ClearanceModel::default();
+        if let (Some(b), Some(u)) = (s.backlash_mm, s.joint_clearance_mm) {
+            clearance.backlash_mm = b;
+            clearance.joint_clearance_mm = u;
+            clearance.validate().map_err(|e| {
+                format!(
+                    "{}: keys 'backlash_mm', 'joint_clearance_mm': {e}",
+                    path.display()
+                )
+            })?;
+        }
         let notes = std::mem::take(&mut self.notifications);
         let next_id = self.next_id;
         if let Some(j) = self.job.take() {
             j.cancel();
         }
         *self = Self::with_robot(doc, s.robot_name, s.robot_toml);
+        if let Some(p) = points {
+            self.analysis.set_repeatability(p);
+        }
+        self.analysis.model = clearance;
         self.notifications = notes;
         self.next_id = next_id;
         self.method = method;
@@ -873,6 +902,16 @@ pub struct Session {
     pub identified: bool,
     pub camera: OrbitCamera,
     pub magnification: f32,
+    /// The Analysis tab's repeatability run and clearance model (sessions from before they
+    /// were kept have neither).
+    #[serde(default)]
+    pub points_name: Option<String>,
+    #[serde(default)]
+    pub points_csv: Option<String>,
+    #[serde(default)]
+    pub backlash_mm: Option<[f64; LEGS]>,
+    #[serde(default)]
+    pub joint_clearance_mm: Option<[f64; LEGS]>,
 }
 
 /// Paths of recently used files, newest first.
