@@ -206,8 +206,8 @@ pub fn clearance(a: ClearanceArgs) -> Result<()> {
         Some(s) => parse_pose(s)?,
         None => robot.home,
     };
-    let (lo, hi) = parse_range("--joint-clearance", &a.joint_clearance)?;
-    let _ = lo;
+    // The band's upper end: the worst joint (FORMATS.md).
+    let (_, hi) = parse_range("--joint-clearance", &a.joint_clearance)?;
     if !(a.backlash.is_finite() && a.backlash >= 0.0) {
         bail!(
             "--backlash: expected a non-negative number of mm, found {}",
@@ -254,25 +254,8 @@ pub fn clearance(a: ClearanceArgs) -> Result<()> {
             at.vertical_mm[i] * 1e3
         );
     }
-    let _ = writeln!(
-        out,
-        "worst case per axis: x {:.3} y {:.3} z {:.3} µm; rotation about x {:.4} y {:.4} z {:.4} mrad",
-        at.worst_case_axis_mm[0] * 1e3,
-        at.worst_case_axis_mm[1] * 1e3,
-        at.worst_case_axis_mm[2] * 1e3,
-        at.worst_case_angle_rad[0] * 1e3,
-        at.worst_case_angle_rad[1] * 1e3,
-        at.worst_case_angle_rad[2] * 1e3
-    );
-    let _ = writeln!(
-        out,
-        "worst position over the 64 corners: {:.3} µm (leg signs {})",
-        at.worst_case_position_mm * 1e3,
-        at.worst_corner
-            .iter()
-            .map(|s| if *s > 0 { "+" } else { "−" })
-            .collect::<String>()
-    );
+    let _ = writeln!(out, "{}", at.axes_text());
+    let _ = writeln!(out, "{}", at.corners_text());
     if let Some(mc) = &mc {
         let _ = writeln!(
             out,

@@ -201,12 +201,7 @@ fn worst_case_text(c: &ClearanceAtPose) -> String {
 }
 
 fn axes_text(c: &ClearanceAtPose) -> String {
-    format!(
-        "worst case: x {:.3}  y {:.3}  z {:.3} µm",
-        c.worst_case_axis_mm[0] * 1e3,
-        c.worst_case_axis_mm[1] * 1e3,
-        c.worst_case_axis_mm[2] * 1e3
-    )
+    c.axes_text()
 }
 
 fn has_label(h: &H, text: &str) -> bool {

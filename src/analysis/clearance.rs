@@ -98,6 +98,35 @@ pub fn jacobian_inverse(robot: &Robot, pose: &Pose) -> Option<Matrix6<f64>> {
         .filter(|m| m.iter().all(|v| v.is_finite()) && m.amax() <= SINGULAR_GAIN)
 }
 
+impl ClearanceAtPose {
+    /// The per-axis bounds as people read them (µm, mrad): the CLI, the tab and the report
+    /// say the same.
+    pub fn axes_text(&self) -> String {
+        let (p, a) = (self.worst_case_axis_mm, self.worst_case_angle_rad);
+        format!(
+            "worst case per axis: x {:.3} y {:.3} z {:.3} µm; about x {:.4} y {:.4} z {:.4} mrad",
+            p[0] * 1e3,
+            p[1] * 1e3,
+            p[2] * 1e3,
+            a[0] * 1e3,
+            a[1] * 1e3,
+            a[2] * 1e3
+        )
+    }
+
+    /// The 64-corner worst case and the signs of its leg errors.
+    pub fn corners_text(&self) -> String {
+        format!(
+            "worst |δp| over the 64 corners: {:.3} µm (leg signs {})",
+            self.worst_case_position_mm * 1e3,
+            self.worst_corner
+                .iter()
+                .map(|s| if *s > 0 { '+' } else { '−' })
+                .collect::<String>()
+        )
+    }
+}
+
 /// The platform error `J⁻¹ δl` of one leg-length error.
 pub fn platform_error(jinv: &Matrix6<f64>, dl: &[f64; LEGS]) -> Vector6<f64> {
     jinv * Vector6::from_column_slice(dl)

@@ -415,14 +415,9 @@ pub fn html(input: &ReportInput<'_>) -> String {
         table(&mut s, &["leg", "δ (µm)", "φ (°)", "δ·|sin φ| (µm)"], &rows);
         let _ = write!(
             s,
-            "<p>Worst case per axis: x {:.3} y {:.3} z {:.3} µm; rotation about x {} y {} z {} mrad. Worst position over the 64 corners: <b>{:.3} µm</b>.</p>",
-            c.worst_case_axis_mm[0] * 1e3,
-            c.worst_case_axis_mm[1] * 1e3,
-            c.worst_case_axis_mm[2] * 1e3,
-            mrad(c.worst_case_angle_rad[0]),
-            mrad(c.worst_case_angle_rad[1]),
-            mrad(c.worst_case_angle_rad[2]),
-            c.worst_case_position_mm * 1e3
+            "<p>{}.<br><b>{}</b>.</p>",
+            esc(&c.axes_text()),
+            esc(&c.corners_text())
         );
         if let Some(m) = input.map {
             let (labels, scale) = match m.slice {

@@ -587,23 +587,8 @@ fn clearance_section(
             return;
         }
     };
-    ui.label(format!(
-        "worst case: x {:.3}  y {:.3}  z {:.3} µm; about x {:.4}  y {:.4}  z {:.4} mrad",
-        c.worst_case_axis_mm[0] * 1e3,
-        c.worst_case_axis_mm[1] * 1e3,
-        c.worst_case_axis_mm[2] * 1e3,
-        c.worst_case_angle_rad[0] * 1e3,
-        c.worst_case_angle_rad[1] * 1e3,
-        c.worst_case_angle_rad[2] * 1e3
-    ));
-    ui.label(format!(
-        "worst |δp| over the 64 corners: {:.3} µm (legs {})",
-        c.worst_case_position_mm * 1e3,
-        c.worst_corner
-            .iter()
-            .map(|s| if *s > 0 { '+' } else { '−' })
-            .collect::<String>()
-    ));
+    ui.label(c.axes_text());
+    ui.label(c.corners_text());
     ui.horizontal(|ui| {
         let samples = ui.label("Monte Carlo samples");
         ui.add(
