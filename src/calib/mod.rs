@@ -6,6 +6,7 @@ pub mod error_model;
 pub mod identify;
 pub mod metrics;
 pub mod params;
+pub mod run;
 
 pub use identify::{
     CalibError, Combination, Identification, IdentifyOptions, MIN_POSES, Method, NoiseModel,
@@ -13,3 +14,4 @@ pub use identify::{
 };
 pub use metrics::{ErrorSummary, PoseError, compensation_errors, pose_errors, summarize};
 pub use params::{PARAMETERS, ParameterSet};
+pub use run::{CalibrationRun, NamedData, RunError, SetErrors};

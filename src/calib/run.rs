@@ -1,0 +1,230 @@
+//! One calibration run, the identify → before / after / validation flow shared by every
+//! front end: `hexcal identify`, `hexcal report` and the window. A run keeps the names of
+//! what it was computed from (robot, calibration set, validation set), so whoever shows its
+//! figures can say which data they belong to, and it can tell when a validation set gets
+//! worse after calibration, the usual sign that it was measured on another machine or
+//! session.
+
+use std::time::Instant;
+
+use super::identify::{CalibError, Identification, IdentifyOptions, identify_with_progress};
+use super::metrics::{ErrorSummary, PoseError, pose_errors, summarize};
+use crate::measurement::Measurement;
+use crate::model::Robot;
+
+/// A named set of measured poses: where they came from, and the poses.
+#[derive(Debug, Clone, Copy)]
+pub struct NamedData<'a> {
+    /// The file (or other origin) the poses were read from, as shown to people.
+    pub source: &'a str,
+    pub measurements: &'a [Measurement],
+}
+
+/// Errors of one data set under the nominal and the calibrated model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SetErrors {
+    pub source: String,
+    pub before: Vec<PoseError>,
+    pub after: Vec<PoseError>,
+}
+
+impl SetErrors {
+    pub fn summary_before(&self) -> ErrorSummary {
+        summarize(&self.before)
+    }
+
+    pub fn summary_after(&self) -> ErrorSummary {
+        summarize(&self.after)
+    }
+}
+
+/// Why a run stopped without a result.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum RunError {
+    #[error("{source}: evaluating the {which} model: {error}")]
+    Evaluate {
+        source: String,
+        which: &'static str,
+        error: CalibError,
+    },
+    #[error("{source}: identification failed: {error}")]
+    Identify { source: String, error: CalibError },
+    #[error("identification was cancelled")]
+    Cancelled,
+}
+
+/// A finished calibration: the identification and the errors it leaves on each set.
+#[derive(Debug, Clone)]
+pub struct CalibrationRun {
+    /// The nominal robot the run started from, and where it was read.
+    pub robot_source: String,
+    pub identification: Identification,
+    /// The calibration set (identified on).
+    pub calibration: SetErrors,
+    /// The validation set (evaluated only), when one was given.
+    pub validation: Option<SetErrors>,
+    pub elapsed_ms: f64,
+}
+
+impl CalibrationRun {
+    /// Identifies `nominal` from `calibration` and evaluates both models on both sets;
+    /// `progress(iteration, cost)` returns false to cancel.
+    pub fn run(
+        nominal: &Robot,
+        robot_source: &str,
+        calibration: NamedData<'_>,
+        validation: Option<NamedData<'_>>,
+        options: &IdentifyOptions,
+        progress: &mut dyn FnMut(usize, f64) -> bool,
+    ) -> Result<Self, RunError> {
+        let started = Instant::now();
+        let evaluate = |robot: &Robot, set: NamedData<'_>, which: &'static str| {
+            pose_errors(robot, set.measurements).map_err(|error| RunError::Evaluate {
+                source: set.source.to_string(),
+                which,
+                error,
+            })
+        };
+        let before = evaluate(nominal, calibration, "nominal")?;
+        let validation_before = validation
+            .map(|v| evaluate(nominal, v, "nominal"))
+            .transpose()?;
+        let identification =
+            identify_with_progress(nominal, calibration.measurements, options, progress).map_err(
+                |error| match error {
+                    CalibError::Cancelled => RunError::Cancelled,
+                    error => RunError::Identify {
+                        source: calibration.source.to_string(),
+                        error,
+                    },
+                },
+            )?;
+        let after = evaluate(&identification.robot, calibration, "calibrated")?;
+        let validation = match (validation, validation_before) {
+            (Some(v), Some(before)) => Some(SetErrors {
+                source: v.source.to_string(),
+                before,
+                after: evaluate(&identification.robot, v, "calibrated")?,
+            }),
+            _ => None,
+        };
+        Ok(Self {
+            robot_source: robot_source.to_string(),
+            identification,
+            calibration: SetErrors {
+                source: calibration.source.to_string(),
+                before,
+                after,
+            },
+            validation,
+            elapsed_ms: started.elapsed().as_secs_f64() * 1e3,
+        })
+    }
+
+    /// The calibrated model.
+    pub fn robot(&self) -> &Robot {
+        &self.identification.robot
+    }
+
+    /// True when calibration made the validation set's rms position error worse: a model
+    /// fitted on one machine does not help on data from another (or from a moved set-up).
+    pub fn validation_worsened(&self) -> bool {
+        self.validation.as_ref().is_some_and(|v| {
+            summarize(&v.after).rms_position_mm > summarize(&v.before).rms_position_mm
+        })
+    }
+
+    /// The sentence to show beside a worse validation set, naming it.
+    pub fn validation_warning(&self) -> Option<String> {
+        let v = self.validation.as_ref().filter(|_| self.validation_worsened())?;
+        Some(format!(
+            "the validation set {} is worse after calibration (rms {:.1} → {:.1} µm): it may not belong to this robot or measurement session",
+            v.source,
+            summarize(&v.before).rms_position_mm * 1e3,
+            summarize(&v.after).rms_position_mm * 1e3
+        ))
+    }
+
+    /// The comment written at the top of the calibrated robot file.
+    pub fn robot_file_comment(&self) -> String {
+        let id = &self.identification;
+        format!(
+            "Identified by hexcal {} ({}, {} weighting) from {} poses of {}",
+            env!("CARGO_PKG_VERSION"),
+            id.method.name(),
+            id.weighting.name(),
+            id.poses,
+            self.calibration.source
+        )
+    }
+
+    /// Summary rows (label, errors) in the order every front end shows them.
+    pub fn summary_rows(&self) -> Vec<(&'static str, ErrorSummary)> {
+        let mut rows = vec![
+            ("before", self.calibration.summary_before()),
+            ("after", self.calibration.summary_after()),
+        ];
+        if let Some(v) = &self.validation {
+            rows.push(("validation before", v.summary_before()));
+            rows.push(("validation after", v.summary_after()));
+        }
+        rows
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::{SimOptions, simulate_experiment};
+
+    #[test]
+    fn a_validation_set_from_another_machine_is_flagged() {
+        let nominal = crate::sspm_robot();
+        let ours = simulate_experiment(&nominal, SimOptions::default(), 1, 13, 20).unwrap();
+        let theirs = simulate_experiment(&nominal, SimOptions::default(), 2, 13, 20).unwrap();
+        let options = IdentifyOptions::default();
+        let run = |v: &[Measurement]| {
+            CalibrationRun::run(
+                &nominal,
+                "sspm.toml",
+                NamedData {
+                    source: "cal.csv",
+                    measurements: &ours.calibration_measurements(),
+                },
+                Some(NamedData {
+                    source: "val.csv",
+                    measurements: v,
+                }),
+                &options,
+                &mut |_, _| true,
+            )
+        };
+        let good = run(&ours.validation_measurements()).unwrap();
+        assert!(!good.validation_worsened());
+        assert!(good.validation_warning().is_none());
+        assert_eq!(good.validation.as_ref().unwrap().source, "val.csv");
+        assert_eq!(good.calibration.source, "cal.csv");
+        assert_eq!(good.summary_rows().len(), 4);
+        let bad = run(&theirs.validation_measurements()).unwrap();
+        assert!(bad.validation_worsened(), "{:?}", bad.summary_rows());
+        assert!(bad.validation_warning().unwrap().contains("val.csv"));
+    }
+
+    #[test]
+    fn cancelling_is_its_own_error() {
+        let nominal = crate::sspm_robot();
+        let data = simulate_experiment(&nominal, SimOptions::default(), 1, 13, 0).unwrap();
+        let r = CalibrationRun::run(
+            &nominal,
+            "r",
+            NamedData {
+                source: "d",
+                measurements: &data.calibration_measurements(),
+            },
+            None,
+            &IdentifyOptions::default(),
+            &mut |_, _| false,
+        );
+        assert!(matches!(r, Err(RunError::Cancelled)));
+    }
+}
