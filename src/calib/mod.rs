@@ -3,6 +3,7 @@
 //! compare a model with measurements. Pure nalgebra f64; no I/O.
 
 pub mod error_model;
+pub mod fit;
 pub mod identify;
 pub mod metrics;
 pub mod params;
@@ -13,5 +14,6 @@ pub use identify::{
     Weighting, identify, identify_with_progress,
 };
 pub use metrics::{ErrorSummary, PoseError, compensation_errors, pose_errors, summarize};
+pub use fit::{NotFit, check_fit};
 pub use params::{PARAMETERS, ParameterSet};
 pub use run::{CalibrationRun, NamedData, RunError, SetErrors};

@@ -41,14 +41,15 @@ impl SetErrors {
 /// Why a run stopped without a result.
 #[derive(Debug, Clone, thiserror::Error)]
 pub enum RunError {
-    #[error("{source}: evaluating the {which} model: {error}")]
+    #[error("{data}: evaluating the {which} model: {error}")]
     Evaluate {
-        source: String,
+        /// The data set's source.
+        data: String,
         which: &'static str,
         error: CalibError,
     },
-    #[error("{source}: identification failed: {error}")]
-    Identify { source: String, error: CalibError },
+    #[error("{data}: identification failed: {error}")]
+    Identify { data: String, error: CalibError },
     #[error("identification was cancelled")]
     Cancelled,
 }
@@ -80,7 +81,7 @@ impl CalibrationRun {
         let started = Instant::now();
         let evaluate = |robot: &Robot, set: NamedData<'_>, which: &'static str| {
             pose_errors(robot, set.measurements).map_err(|error| RunError::Evaluate {
-                source: set.source.to_string(),
+                data: set.source.to_string(),
                 which,
                 error,
             })
@@ -94,7 +95,7 @@ impl CalibrationRun {
                 |error| match error {
                     CalibError::Cancelled => RunError::Cancelled,
                     error => RunError::Identify {
-                        source: calibration.source.to_string(),
+                        data: calibration.source.to_string(),
                         error,
                     },
                 },

@@ -1,6 +1,7 @@
 //! The eframe application: window layout, menus and shortcuts, file dialogs on helper
-//! threads, notifications, drag and drop, persistence, and the `--screenshot` and
-//! `--bench-frames` modes.
+//! threads, the status bar of notifications (under the 3D view, never over it), drag and
+//! drop, persistence, the recovery file, and the `--screenshot` and `--bench-frames` modes.
+//! It carries out every [`Request`] a view makes.
 
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{Receiver, channel};
@@ -8,32 +9,17 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use eframe::egui;
+use image::ImageEncoder as _;
 
-use super::analysis;
-use super::import::{self, ImportWizard, WizardAction};
-use super::panels::{self, Request, Tab};
+use super::colors::WARN;
+use super::request::{Dialog, DialogKind, NewDocument, Request, SetRole};
+use super::shortcuts as sc;
+use super::state::import::ImportWizard;
+use super::state::session::{Recovery, RecentFiles, Session};
+use super::state::view::FitTarget;
+use super::state::{Workbench, WorkbenchError};
+use super::views::{self, Tab};
 use super::viewport;
-use super::workbench::{RecentFiles, Workbench};
-
-pub mod shortcuts {
-    use eframe::egui::{Key, KeyboardShortcut, Modifiers};
-    pub const OPEN_ROBOT: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Key::O);
-    pub const IMPORT: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Key::I);
-    pub const IDENTIFY: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Key::R);
-    pub const SAVE_SESSION: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Key::S);
-    pub const SCREENSHOT: KeyboardShortcut = KeyboardShortcut::new(
-        Modifiers {
-            alt: false,
-            ctrl: false,
-            shift: true,
-            mac_cmd: false,
-            command: true,
-        },
-        Key::S,
-    );
-    pub const FIT: KeyboardShortcut = KeyboardShortcut::new(Modifiers::NONE, Key::F);
-    pub const HOME: KeyboardShortcut = KeyboardShortcut::new(Modifiers::NONE, Key::Home);
-}
 
 /// What the window was started for, from the command line.
 #[derive(Debug, Clone, Default)]
@@ -52,35 +38,18 @@ pub struct LaunchOptions {
     pub import_plan: Option<PathBuf>,
 }
 
-/// A file dialog running on a helper thread.
-struct Dialog {
-    purpose: Purpose,
-    /// The chosen paths (one, or several for a multi-select); `None` when cancelled.
-    rx: Receiver<Option<Vec<PathBuf>>>,
+impl LaunchOptions {
+    /// Screenshots and benchmarks: repeatable runs that leave the user's state alone.
+    pub fn scripted(&self) -> bool {
+        self.screenshot.is_some() || self.bench_frames.is_some()
+    }
 }
 
-#[derive(Debug, Clone, PartialEq)]
-enum Purpose {
-    OpenRobot,
-    ImportMeasurements,
-    ImportValidation,
-    SaveCalibrated,
-    ExportJson,
-    ExportLegsTargets,
-    ExportLegsOut(PathBuf),
-    SaveScreenshot,
-    SaveSession,
-    OpenSession,
-    AddFeatureFiles,
-    OpenLabelMap,
-    SaveLabelMap,
-    OpenPlan,
-    SaveFramesCsv,
-    ImportPoints,
-    ExportPlanTargets,
-    ExportPlanLegs,
-    WriteReport,
-    ExportTable,
+/// A file dialog running on a helper thread.
+struct PendingDialog {
+    dialog: Dialog,
+    /// The chosen paths (one, or several for a multi-select); `None` when cancelled.
+    rx: Receiver<Option<Vec<PathBuf>>>,
 }
 
 struct Bench {
@@ -108,22 +77,26 @@ pub struct HexcalApp {
     gpu: bool,
     tab: Tab,
     recent: RecentFiles,
-    dialog: Option<Dialog>,
+    dialog: Option<PendingDialog>,
     /// A screenshot being taken: the image arrives here, then a path is chosen.
     screenshot_image: Arc<Mutex<Option<Arc<egui::ColorImage>>>>,
     pending_screenshot_save: Option<Arc<egui::ColorImage>>,
     /// `--screenshot OUT.png`: write and exit once the scene is complete.
     auto_screenshot: Option<PathBuf>,
     auto_screenshot_requested: bool,
+    /// `--identify`: identify once at start, and let scripted runs wait for it.
     wait_for_identify: bool,
     frames: u64,
     bench: Option<Bench>,
     /// 4× multisampling of the 3D view.
     pub msaa: bool,
     msaa_changed: bool,
-    /// Where the 3D view was last laid out, for placing notifications over it.
-    view_rect: Option<egui::Rect>,
+    /// The recovery file (none for scripted runs and UI tests unless enabled).
+    recovery: Option<Recovery>,
+    /// The session a crashed run left, until the user restores or discards it.
+    pub recovery_offer: Option<Session>,
     note_times: Vec<(u64, f64)>,
+    show_messages: bool,
 }
 
 impl HexcalApp {
@@ -137,13 +110,16 @@ impl HexcalApp {
             .storage
             .and_then(|s| eframe::get_value(s, PERSIST_KEY))
             .unwrap_or_default();
-        let scripted = launch.screenshot.is_some() || launch.bench_frames.is_some();
+        let scripted = launch.scripted();
         let launch_msaa = launch.msaa;
         let mut app = Self::from_launch(launch, gpu);
         app.recent = persisted.recent;
         // Scripted runs (screenshots, benchmarks) start from the defaults so they repeat.
         if !app.wait_for_identify && !scripted {
             app.tab = persisted.tab;
+        }
+        if !scripted && let Some(dir) = Recovery::default_dir() {
+            app.enable_recovery(&dir);
         }
         app.msaa = match (launch_msaa, scripted, persisted.msaa) {
             (Some(m), _, _) => m,
@@ -164,16 +140,22 @@ impl HexcalApp {
 
     /// The app without a window (UI tests): the demo, or the files of `launch`.
     pub fn from_launch(launch: LaunchOptions, gpu: bool) -> Self {
-        let mut wb = Workbench::demo();
-        if let Some(robot) = &launch.robot
-            && let Err(e) = wb.open_robot(robot)
-        {
-            wb.notify_error(e);
-        }
+        // The user's own files start from an empty document, not from the demo's data.
+        let mut wb = if launch.robot.is_some() || launch.measurements.is_some() {
+            let mut wb = Workbench::with_document(super::state::Document::demo_robot());
+            if let Some(robot) = &launch.robot
+                && let Err(e) = wb.open_robot(robot)
+            {
+                wb.notes.report(&e);
+            }
+            wb
+        } else {
+            Workbench::demo()
+        };
         if let Some(m) = &launch.measurements
             && let Err(e) = wb.import_measurements(m)
         {
-            wb.notify_error(e);
+            wb.notes.report(&e);
         }
         let bench = launch.bench_frames.map(|frames| Bench {
             frames,
@@ -198,8 +180,10 @@ impl HexcalApp {
             bench,
             msaa: true,
             msaa_changed: false,
-            view_rect: None,
+            recovery: None,
+            recovery_offer: None,
             note_times: Vec::new(),
+            show_messages: false,
         };
         if launch.identify {
             app.tab = Tab::Identify;
@@ -220,11 +204,44 @@ impl HexcalApp {
                     }
                 });
                 if let Err(e) = r {
-                    app.wb.notify_error(e);
+                    app.wb.notes.report(&e);
                 }
             }
         }
         app
+    }
+
+    /// Keeps a recovery file in `dir`; one left by a run that did not exit cleanly is
+    /// offered back first (and nothing is written until the user decides).
+    pub fn enable_recovery(&mut self, dir: &Path) {
+        let recovery = Recovery::in_dir(dir);
+        match recovery.pending() {
+            Some(Ok(s)) => {
+                eprintln!(
+                    "found the recovery file {} of a run that did not exit cleanly ({}): offered in the window",
+                    recovery.path.display(),
+                    s.describe()
+                );
+                self.recovery_offer = Some(s);
+            }
+            Some(Err(e)) => eprintln!("warning: ignoring a damaged recovery file: {e}"),
+            None => {}
+        }
+        self.recovery = Some(recovery);
+    }
+
+    /// Writes the recovery file when the document changed (after any offer is settled).
+    fn save_recovery(&mut self) {
+        if self.recovery_offer.is_some() {
+            return;
+        }
+        let generation = self.wb.generation();
+        let Some(r) = &mut self.recovery else { return };
+        if let Err(e) = r.save(generation, &self.wb.session()) {
+            eprintln!("warning: cannot write the recovery file: {e}");
+            // Once is enough: stop trying rather than warn every frame.
+            self.recovery = None;
+        }
     }
 
     pub fn tab(&self) -> Tab {
@@ -238,192 +255,109 @@ impl HexcalApp {
     fn start_identify(&mut self, ctx: &egui::Context) {
         let ctx = ctx.clone();
         if let Err(e) = self.wb.start_identify(move || ctx.request_repaint()) {
-            self.wb.notify_error(e);
+            self.wb.notes.report(&e);
         }
     }
 
-    fn open_dialog(&mut self, purpose: Purpose) {
+    fn open_dialog(&mut self, dialog: Dialog) {
         if self.dialog.is_some() {
             return;
         }
         let (tx, rx) = channel();
-        let p = purpose.clone();
+        let spec = dialog.spec();
         std::thread::spawn(move || {
-            let csv = ["csv"];
-            let toml = ["toml"];
-            let json = ["json"];
-            let png = ["png"];
-            let d = rfd::FileDialog::new();
-            let one = |p: Option<PathBuf>| p.map(|p| vec![p]);
-            let picked = match &p {
-                Purpose::AddFeatureFiles => d
-                    .set_title("Add CMM feature files")
-                    .add_filter("CMM exports", &["csv", "dmo", "dms", "dmi", "txt"])
-                    .add_filter("All files", &["*"])
-                    .pick_files(),
-                Purpose::OpenLabelMap => one(d
-                    .set_title("Open label map")
-                    .add_filter("Label map", &toml)
-                    .pick_file()),
-                Purpose::SaveLabelMap => one(d
-                    .set_title("Save label map")
-                    .set_file_name("labels.toml")
-                    .add_filter("Label map", &toml)
-                    .save_file()),
-                Purpose::OpenPlan => one(d
-                    .set_title("Choose plan (pose, l1..l6 or cmd_x..cmd_gamma)")
-                    .add_filter("Plan CSV", &csv)
-                    .pick_file()),
-                Purpose::ImportPoints => one(d
-                    .set_title("Import repeatability points (cycle,x,y,z[,pose])")
-                    .add_filter("Points CSV", &csv)
-                    .pick_file()),
-                Purpose::ExportPlanTargets => one(d
-                    .set_title("Export planned targets")
-                    .set_file_name("plan-targets.csv")
-                    .add_filter("Targets CSV", &csv)
-                    .save_file()),
-                Purpose::ExportPlanLegs => one(d
-                    .set_title("Export planned commanded legs")
-                    .set_file_name("plan-legs.csv")
-                    .add_filter("Legs CSV", &csv)
-                    .save_file()),
-                Purpose::WriteReport => one(d
-                    .set_title("Write report")
-                    .set_file_name("hexcal-report.html")
-                    .add_filter("HTML", &["html"])
-                    .save_file()),
-                Purpose::ExportTable => one(d
-                    .set_title("Export correction table")
-                    .set_file_name("correction-table.csv")
-                    .add_filter("CSV", &csv)
-                    .save_file()),
-                Purpose::SaveFramesCsv => one(d
-                    .set_title("Save measurement CSV")
-                    .set_file_name("measurements.csv")
-                    .add_filter("Measurement CSV", &csv)
-                    .save_file()),
-                _ => one(match &p {
-                    Purpose::OpenRobot => d
-                        .set_title("Open robot")
-                        .add_filter("Robot file", &toml)
-                        .pick_file(),
-                    Purpose::ImportMeasurements => d
-                        .set_title("Import measurements")
-                        .add_filter("Measurement CSV", &csv)
-                        .pick_file(),
-                    Purpose::ImportValidation => d
-                        .set_title("Import validation set")
-                        .add_filter("Measurement CSV", &csv)
-                        .pick_file(),
-                    Purpose::SaveCalibrated => d
-                        .set_title("Save calibrated robot")
-                        .set_file_name("calibrated.toml")
-                        .add_filter("Robot file", &toml)
-                        .save_file(),
-                    Purpose::ExportJson => d
-                        .set_title("Export results JSON")
-                        .set_file_name("results.json")
-                        .add_filter("JSON", &json)
-                        .save_file(),
-                    Purpose::ExportLegsTargets => d
-                        .set_title("Targets CSV (pose,x,y,z,alpha,beta,gamma)")
-                        .add_filter("Targets CSV", &csv)
-                        .pick_file(),
-                    Purpose::ExportLegsOut(_) => d
-                        .set_title("Write commanded legs")
-                        .set_file_name("legs.csv")
-                        .add_filter("Legs CSV", &csv)
-                        .save_file(),
-                    Purpose::SaveScreenshot => d
-                        .set_title("Save screenshot")
-                        .set_file_name("hexcal.png")
-                        .add_filter("PNG", &png)
-                        .save_file(),
-                    Purpose::SaveSession => d
-                        .set_title("Save session")
-                        .set_file_name("session.hexcal.json")
-                        .add_filter("hexcal session", &json)
-                        .save_file(),
-                    Purpose::OpenSession => d
-                        .set_title("Open session")
-                        .add_filter("hexcal session", &json)
-                        .pick_file(),
-                    _ => None,
-                }),
+            let d = rfd::FileDialog::new()
+                .set_title(spec.title)
+                .add_filter(spec.filter, spec.extensions);
+            let picked = match spec.kind {
+                DialogKind::Open => d.pick_file().map(|p| vec![p]),
+                DialogKind::OpenMany => d.add_filter("All files", &["*"]).pick_files(),
+                DialogKind::Save(name) => d.set_file_name(name).save_file().map(|p| vec![p]),
             };
             let _ = tx.send(picked);
         });
-        self.dialog = Some(Dialog { purpose, rx });
+        self.dialog = Some(PendingDialog { dialog, rx });
     }
 
     fn poll_dialog(&mut self) {
         let Some(d) = &self.dialog else { return };
         let Ok(picked) = d.rx.try_recv() else { return };
-        let purpose = d.purpose.clone();
+        let dialog = d.dialog.clone();
         self.dialog = None;
         let Some(paths) = picked.filter(|p| !p.is_empty()) else {
             self.pending_screenshot_save = None;
             return;
         };
-        if purpose == Purpose::AddFeatureFiles {
-            self.add_feature_files(&paths);
+        self.dialog_chosen(dialog, &paths);
+    }
+
+    /// Acts on the files chosen in a dialog (tests call this in place of the dialog).
+    pub fn dialog_chosen(&mut self, dialog: Dialog, paths: &[PathBuf]) {
+        if dialog == Dialog::AddFeatureFiles {
+            self.add_feature_files(paths);
             return;
         }
-        let path = paths[0].clone();
-        let result = match purpose {
-            Purpose::AddFeatureFiles => Ok(()),
-            Purpose::OpenLabelMap => self.with_wizard(|w| w.load_map(&path)),
-            Purpose::SaveLabelMap => self
+        let Some(path) = paths.first().cloned() else {
+            return;
+        };
+        let result = match dialog {
+            Dialog::AddFeatureFiles => Ok(()),
+            Dialog::OpenLabelMap => self.with_wizard(|w| w.load_map(&path)),
+            Dialog::SaveLabelMap => self
                 .with_wizard(|w| w.save_map(&path))
                 .map(|()| self.wb.wrote(&path)),
-            Purpose::OpenPlan => self.with_wizard(|w| w.load_plan(&path)),
-            Purpose::SaveFramesCsv => self.save_frames_csv(&path),
-            Purpose::WriteReport => self.wb.write_report(&path),
-            Purpose::ExportTable => self.wb.export_table(&path),
-            Purpose::ImportPoints => self.wb.analysis.load_points(&path).map(|()| {
+            Dialog::OpenPlan => self.with_wizard(|w| w.load_plan(&path)),
+            Dialog::SaveFramesCsv => self.save_frames_csv(&path),
+            Dialog::WriteReport => self.wb.write_report(&path),
+            Dialog::ExportTable => self.wb.export_table(&path),
+            Dialog::ImportPoints => self.wb.analysis.load_points(&path).map(|()| {
                 self.tab = Tab::Analysis;
             }),
-            Purpose::ExportPlanTargets => self
+            Dialog::ExportPlanTargets => self
                 .wb
                 .analysis
                 .export_plan_targets(&path)
                 .map(|()| self.wb.wrote(&path)),
-            Purpose::ExportPlanLegs => self
-                .wb
-                .analysis
-                .export_plan_legs(&self.wb.nominal.robot, &path)
-                .map(|()| self.wb.wrote(&path)),
-            Purpose::OpenRobot => self.wb.open_robot(&path),
-            Purpose::ImportMeasurements => self.wb.import_measurements(&path),
-            Purpose::ImportValidation => self.wb.import_validation(&path),
-            Purpose::SaveCalibrated => self.wb.save_calibrated(&path),
-            Purpose::ExportJson => self.wb.export_json(&path),
-            Purpose::ExportLegsTargets => {
-                self.open_dialog(Purpose::ExportLegsOut(path.clone()));
+            Dialog::ExportPlanLegs => match self.wb.robot().cloned() {
+                Some(robot) => self
+                    .wb
+                    .analysis
+                    .export_plan_legs(&robot, &path)
+                    .map(|()| self.wb.wrote(&path)),
+                None => Err(WorkbenchError::needs("open a robot first")),
+            },
+            Dialog::OpenRobot => self.wb.open_robot(&path),
+            Dialog::ImportMeasurements => self.wb.import_measurements(&path).map(|()| {
+                self.tab = Tab::Identify;
+            }),
+            Dialog::ImportValidation => self.wb.import_validation(&path),
+            Dialog::SaveCalibrated => self.wb.save_calibrated(&path),
+            Dialog::ExportJson => self.wb.export_json(&path),
+            Dialog::ExportLegsTargets => {
+                self.open_dialog(Dialog::ExportLegsOut(path.clone()));
                 Ok(())
             }
-            Purpose::ExportLegsOut(targets) => self.wb.export_legs(&targets, &path),
-            Purpose::SaveScreenshot => match self.pending_screenshot_save.take() {
+            Dialog::ExportLegsOut(targets) => self.wb.export_legs(&targets, &path),
+            Dialog::SaveScreenshot => match self.pending_screenshot_save.take() {
                 Some(img) => write_png(&path, &img).map(|()| self.wb.wrote(&path)),
-                None => Err("no screenshot was taken".into()),
+                None => Err(WorkbenchError::needs("no screenshot was taken")),
             },
-            Purpose::SaveSession => self.wb.save_session(&path),
-            Purpose::OpenSession => self.wb.load_session(&path),
+            Dialog::SaveSession => self.wb.save_session(&path),
+            Dialog::OpenSession => self.wb.load_session(&path),
         };
         match result {
             Ok(()) => self.recent.add(&path),
-            Err(e) => self.wb.notify_error(e),
+            Err(e) => self.wb.notes.report(&e),
         }
     }
 
     fn with_wizard(
         &mut self,
-        f: impl FnOnce(&mut ImportWizard) -> Result<(), String>,
-    ) -> Result<(), String> {
+        f: impl FnOnce(&mut ImportWizard) -> Result<(), WorkbenchError>,
+    ) -> Result<(), WorkbenchError> {
         match &mut self.import {
             Some(w) => f(w),
-            None => Err("the import wizard was closed".into()),
+            None => Err(WorkbenchError::needs("the import wizard was closed")),
         }
     }
 
@@ -433,26 +367,28 @@ impl HexcalApp {
         let errors = w.add_files(paths);
         let added = paths.len() - errors.len();
         for e in errors {
-            self.wb.notify_error(e);
+            self.wb.notes.report(&e);
         }
         if added > 0 {
             let w = self.import.as_ref().map_or(0, |w| w.features.len());
             self.wb
-                .notify(format!("{added} feature files read, {w} features in all"));
+                .notes
+                .info(format!("{added} feature files read, {w} features in all"));
             for p in paths {
                 self.recent.add(p);
             }
         }
     }
 
-    fn save_frames_csv(&mut self, path: &Path) -> Result<(), String> {
+    fn save_frames_csv(&mut self, path: &Path) -> Result<(), WorkbenchError> {
         let Some(w) = &self.import else {
-            return Err("the import wizard was closed".into());
+            return Err(WorkbenchError::needs("the import wizard was closed"));
         };
         let (text, n) = w.measurement_csv()?;
-        crate::io::write_atomic(path, text.as_bytes()).map_err(|e| e.to_string())?;
+        crate::io::write_atomic(path, text.as_bytes())?;
         self.wb
-            .notify(format!("Wrote {n} poses to {}", path.display()));
+            .notes
+            .info(format!("Wrote {n} poses to {}", path.display()));
         Ok(())
     }
 
@@ -468,7 +404,7 @@ impl HexcalApp {
                 self.import = None;
                 self.tab = Tab::Identify;
             }
-            Err(e) => self.wb.notify_error(e),
+            Err(e) => self.wb.notes.report(&e),
         }
     }
 
@@ -487,12 +423,12 @@ impl HexcalApp {
                 return;
             };
             if let Err(e) = result {
-                self.wb.notify_error(e);
+                self.wb.notes.report(&e);
             }
             return;
         }
         let name = path.to_string_lossy().to_ascii_lowercase();
-        let result = if name.ends_with(".hexcal.json") || name.ends_with(".json") {
+        let result = if name.ends_with(".json") {
             self.wb.load_session(path)
         } else if name.ends_with(".toml") {
             self.wb.open_robot(path)
@@ -501,41 +437,70 @@ impl HexcalApp {
         };
         match result {
             Ok(()) => self.recent.add(path),
-            Err(e) => self.wb.notify_error(e),
+            Err(e) => self.wb.notes.report(&e),
         }
     }
 
-    fn handle_request(&mut self, ctx: &egui::Context, r: Request) {
+    /// Carries out one request (views, menus, shortcuts and tests all come through here).
+    pub fn handle_request(&mut self, ctx: &egui::Context, r: Request) {
         match r {
-            Request::OpenRobot => self.open_dialog(Purpose::OpenRobot),
-            Request::ImportMeasurements => self.open_dialog(Purpose::ImportMeasurements),
-            Request::ImportValidation => self.open_dialog(Purpose::ImportValidation),
-            Request::SaveCalibrated => self.open_dialog(Purpose::SaveCalibrated),
-            Request::ExportJson => self.open_dialog(Purpose::ExportJson),
-            Request::ExportLegs => self.open_dialog(Purpose::ExportLegsTargets),
-            Request::SaveSession => self.open_dialog(Purpose::SaveSession),
-            Request::OpenSession => self.open_dialog(Purpose::OpenSession),
-            Request::OpenRecent(p) => self.open_path(&p),
+            Request::Dialog(d) => self.open_dialog(d),
+            Request::OpenPath(p) => self.open_path(&p),
+            Request::New(kind) => {
+                self.import = None;
+                self.wb.new_document(kind);
+                if kind == NewDocument::Empty {
+                    self.tab = Tab::Data;
+                }
+            }
+            Request::OpenDemo => {
+                self.import = None;
+                self.wb.open_demo();
+            }
+            Request::Close(role) => self.wb.close(role),
             Request::Identify => self.start_identify(ctx),
+            Request::CancelIdentify => {
+                if let Some(j) = &self.wb.job {
+                    j.cancel();
+                }
+            }
             Request::ImportFeatures => {
                 if self.import.is_none() {
                     self.import = Some(ImportWizard::new());
                 }
             }
-            Request::AddFeatureFiles => self.open_dialog(Purpose::AddFeatureFiles),
-            Request::OpenLabelMap => self.open_dialog(Purpose::OpenLabelMap),
-            Request::SaveLabelMap => self.open_dialog(Purpose::SaveLabelMap),
-            Request::OpenPlan => self.open_dialog(Purpose::OpenPlan),
-            Request::SaveFramesCsv => self.open_dialog(Purpose::SaveFramesCsv),
-            Request::ImportPoints => self.open_dialog(Purpose::ImportPoints),
-            Request::WriteReport => self.open_dialog(Purpose::WriteReport),
-            Request::ExportTable => self.open_dialog(Purpose::ExportTable),
-            Request::ExportPlanTargets => self.open_dialog(Purpose::ExportPlanTargets),
-            Request::ExportPlanLegs => self.open_dialog(Purpose::ExportPlanLegs),
-            Request::CancelIdentify => {
-                if let Some(j) = &self.wb.job {
-                    j.cancel();
+            Request::UseImported => self.use_imported_frames(),
+            Request::CloseImport => self.import = None,
+            Request::RestoreRecovery => {
+                if let Some(s) = self.recovery_offer.take() {
+                    let origin = self
+                        .recovery
+                        .as_ref()
+                        .map_or_else(|| PathBuf::from("recovery file"), |r| r.path.clone());
+                    match self.wb.apply_session(s, &origin) {
+                        Ok(()) => {
+                            eprintln!("restored the recovery file {}", origin.display());
+                            self.wb.notes.info("Restored the work of the last session");
+                        }
+                        Err(e) => self.wb.notes.report(&e),
+                    }
                 }
+            }
+            Request::DiscardRecovery => {
+                self.recovery_offer = None;
+                if let Some(r) = &mut self.recovery {
+                    r.clear();
+                }
+                eprintln!("discarded the recovery file");
+            }
+            Request::Fit => match &mut self.import {
+                Some(w) => w.fit_requested = true,
+                None => self.wb.view.fit = Some(FitTarget::Scene),
+            },
+            Request::FitMeasured => self.wb.view.fit = Some(FitTarget::Measured),
+            Request::ResetJog => self.wb.reset_jog(),
+            Request::JogTo(p) => {
+                self.wb.jog_to(p);
             }
             Request::SaveScreenshot => {
                 let slot = self.screenshot_image.clone();
@@ -551,86 +516,117 @@ impl HexcalApp {
     }
 
     fn shortcuts(&mut self, ctx: &egui::Context, requests: &mut Vec<Request>) {
-        use shortcuts as sc;
         let typing = ctx.egui_wants_keyboard_input();
         ctx.input_mut(|i| {
-            if i.consume_shortcut(&sc::SCREENSHOT) {
-                requests.push(Request::SaveScreenshot);
-            }
-            if i.consume_shortcut(&sc::SAVE_SESSION) {
-                requests.push(Request::SaveSession);
-            }
-            if i.consume_shortcut(&sc::OPEN_ROBOT) {
-                requests.push(Request::OpenRobot);
-            }
-            if i.consume_shortcut(&sc::IMPORT) {
-                requests.push(Request::ImportMeasurements);
-            }
-            if i.consume_shortcut(&sc::IDENTIFY) {
-                requests.push(Request::Identify);
+            // The longer combinations first: Ctrl+Shift+S must not also be Ctrl+S.
+            for (s, r) in [
+                (sc::SCREENSHOT, Request::SaveScreenshot),
+                (sc::SAVE_CALIBRATED, Request::Dialog(Dialog::SaveCalibrated)),
+                (sc::WRITE_REPORT, Request::Dialog(Dialog::WriteReport)),
+                (sc::SAVE_SESSION, Request::Dialog(Dialog::SaveSession)),
+                (sc::NEW, Request::New(NewDocument::DemoRobot)),
+                (sc::OPEN_ROBOT, Request::Dialog(Dialog::OpenRobot)),
+                (sc::IMPORT, Request::Dialog(Dialog::ImportMeasurements)),
+                (sc::IDENTIFY, Request::Identify),
+            ] {
+                if i.consume_shortcut(&s) {
+                    requests.push(r);
+                }
             }
             if !typing {
-                if i.consume_shortcut(&sc::FIT) {
-                    match &mut self.import {
-                        Some(w) => w.fit_requested = true,
-                        None => self.wb.fit_requested = true,
+                for (s, r) in [
+                    (sc::FIT, Request::Fit),
+                    (sc::FIT_MEASURED, Request::FitMeasured),
+                    (sc::HOME, Request::ResetJog),
+                ] {
+                    if i.consume_shortcut(&s) {
+                        requests.push(r);
                     }
-                }
-                if i.consume_shortcut(&sc::HOME) {
-                    self.wb.reset_jog();
                 }
             }
         });
     }
 
     fn menu(&mut self, ui: &mut egui::Ui, requests: &mut Vec<Request>) {
-        use shortcuts as sc;
+        let item = |ui: &mut egui::Ui, label: &str, s: Option<&egui::KeyboardShortcut>| {
+            let mut b = egui::Button::new(label);
+            if let Some(s) = s {
+                b = b.shortcut_text(ui.ctx().format_shortcut(s));
+            }
+            ui.add(b).clicked()
+        };
         egui::MenuBar::new().ui(ui, |ui| {
             ui.menu_button("File", |ui| {
-                let item = |ui: &mut egui::Ui, label: &str, s: Option<&egui::KeyboardShortcut>| {
-                    let mut b = egui::Button::new(label);
-                    if let Some(s) = s {
-                        b = b.shortcut_text(ui.ctx().format_shortcut(s));
+                for (label, shortcut, request) in [
+                    (
+                        "New (demo robot, no data)",
+                        Some(&sc::NEW),
+                        Request::New(NewDocument::DemoRobot),
+                    ),
+                    ("New (no robot)", None, Request::New(NewDocument::Empty)),
+                    ("Open demo", None, Request::OpenDemo),
+                ] {
+                    if item(ui, label, shortcut) {
+                        requests.push(request);
                     }
-                    ui.add(b).clicked()
-                };
-                if item(ui, "Open robot…", Some(&sc::OPEN_ROBOT)) {
-                    requests.push(Request::OpenRobot);
                 }
-                if item(ui, "Import measurements…", Some(&sc::IMPORT)) {
-                    requests.push(Request::ImportMeasurements);
-                }
-                if item(ui, "Import validation set…", None) {
-                    requests.push(Request::ImportValidation);
+                ui.separator();
+                for (label, shortcut, dialog) in [
+                    ("Open robot…", Some(&sc::OPEN_ROBOT), Dialog::OpenRobot),
+                    (
+                        "Import measurements…",
+                        Some(&sc::IMPORT),
+                        Dialog::ImportMeasurements,
+                    ),
+                    ("Import validation set…", None, Dialog::ImportValidation),
+                ] {
+                    if item(ui, label, shortcut) {
+                        requests.push(Request::Dialog(dialog));
+                    }
                 }
                 if item(ui, "Import CMM features…", None) {
                     requests.push(Request::ImportFeatures);
                 }
+                for role in [SetRole::Calibration, SetRole::Validation] {
+                    let open = self.wb.doc.set(role).is_some();
+                    if ui
+                        .add_enabled(open, egui::Button::new(format!("Close {}", role.name())))
+                        .clicked()
+                    {
+                        requests.push(Request::Close(role));
+                    }
+                }
                 ui.separator();
-                let has = self.wb.result.is_some();
+                let has = self.wb.doc.result.is_some();
                 ui.add_enabled_ui(has, |ui| {
-                    if item(ui, "Save calibrated robot…", None) {
-                        requests.push(Request::SaveCalibrated);
-                    }
-                    if item(ui, "Export correction table…", None) {
-                        requests.push(Request::ExportTable);
-                    }
-                    if item(ui, "Export results JSON…", None) {
-                        requests.push(Request::ExportJson);
+                    for (label, shortcut, dialog) in [
+                        (
+                            "Save calibrated robot…",
+                            Some(&sc::SAVE_CALIBRATED),
+                            Dialog::SaveCalibrated,
+                        ),
+                        ("Export correction table…", None, Dialog::ExportTable),
+                        ("Export results JSON…", None, Dialog::ExportJson),
+                    ] {
+                        if item(ui, label, shortcut) {
+                            requests.push(Request::Dialog(dialog));
+                        }
                     }
                 });
-                if item(ui, "Write report…", None) {
-                    requests.push(Request::WriteReport);
-                }
-                if item(ui, "Export legs for targets…", None) {
-                    requests.push(Request::ExportLegs);
+                for (label, shortcut, dialog) in [
+                    ("Write report…", Some(&sc::WRITE_REPORT), Dialog::WriteReport),
+                    ("Export legs for targets…", None, Dialog::ExportLegsTargets),
+                ] {
+                    if item(ui, label, shortcut) {
+                        requests.push(Request::Dialog(dialog));
+                    }
                 }
                 ui.separator();
                 if item(ui, "Open session…", None) {
-                    requests.push(Request::OpenSession);
+                    requests.push(Request::Dialog(Dialog::OpenSession));
                 }
                 if item(ui, "Save session…", Some(&sc::SAVE_SESSION)) {
-                    requests.push(Request::SaveSession);
+                    requests.push(Request::Dialog(Dialog::SaveSession));
                 }
                 if item(ui, "Save screenshot…", Some(&sc::SCREENSHOT)) {
                     requests.push(Request::SaveScreenshot);
@@ -638,9 +634,9 @@ impl HexcalApp {
                 if !self.recent.files.is_empty() {
                     ui.separator();
                     ui.menu_button("Recent files", |ui| {
-                        for p in self.recent.files.clone() {
+                        for p in &self.recent.files {
                             if ui.button(p.display().to_string()).clicked() {
-                                requests.push(Request::OpenRecent(p));
+                                requests.push(Request::OpenPath(p.clone()));
                             }
                         }
                     });
@@ -651,14 +647,11 @@ impl HexcalApp {
                 }
             });
             ui.menu_button("View", |ui| {
-                if ui
-                    .add(
-                        egui::Button::new("Fit to scene")
-                            .shortcut_text(ui.ctx().format_shortcut(&sc::FIT)),
-                    )
-                    .clicked()
-                {
-                    self.wb.fit_requested = true;
+                if item(ui, "Fit to scene", Some(&sc::FIT)) {
+                    requests.push(Request::Fit);
+                }
+                if item(ui, "Fit to measured frames", Some(&sc::FIT_MEASURED)) {
+                    requests.push(Request::FitMeasured);
                 }
                 for (label, preset) in [
                     ("Iso", crate::render::camera::ViewPreset::Iso),
@@ -667,17 +660,20 @@ impl HexcalApp {
                     ("Side", crate::render::camera::ViewPreset::Side),
                 ] {
                     if ui.button(label).clicked() {
-                        self.wb.camera.preset(preset);
+                        self.wb.view.camera.preset(preset);
                     }
                 }
+                if item(ui, "Reset jog to home", Some(&sc::HOME)) {
+                    requests.push(Request::ResetJog);
+                }
+                let mut msaa = self.msaa;
                 if ui
-                    .add(
-                        egui::Button::new("Reset jog to home")
-                            .shortcut_text(ui.ctx().format_shortcut(&sc::HOME)),
-                    )
-                    .clicked()
+                    .checkbox(&mut msaa, "Anti-aliasing (MSAA 4×)")
+                    .on_hover_text("Smoother edges; costly on a software renderer")
+                    .changed()
                 {
-                    self.wb.reset_jog();
+                    self.msaa = msaa;
+                    self.msaa_changed = true;
                 }
             });
             ui.menu_button("Identify", |ui| {
@@ -701,56 +697,110 @@ impl HexcalApp {
         });
     }
 
-    fn notifications(&mut self, ctx: &egui::Context) {
-        let now = ctx.input(|i| i.time);
-        for n in &self.wb.notifications {
+    /// The status bar under the 3D view: the newest message, and all of them on demand.
+    fn status_bar(&mut self, ui: &mut egui::Ui) {
+        let now = ui.input(|i| i.time);
+        let notes = &mut self.wb.notes.items;
+        for n in notes.iter() {
             if !self.note_times.iter().any(|(id, _)| *id == n.id) {
                 self.note_times.push((n.id, now));
             }
         }
-        let lifetime = |error: bool| if error { 12.0 } else { 5.0 };
+        // Notes fade after a while; errors stay until closed.
         let times = self.note_times.clone();
-        self.wb.notifications.retain(|n| {
-            times
-                .iter()
-                .find(|(id, _)| *id == n.id)
-                .is_none_or(|(_, t)| now - t < lifetime(n.error))
+        notes.retain(|n| {
+            n.error
+                || times
+                    .iter()
+                    .find(|(id, _)| *id == n.id)
+                    .is_none_or(|(_, t)| now - t < 10.0)
         });
         self.note_times
-            .retain(|(id, _)| self.wb.notifications.iter().any(|n| n.id == *id));
-        if self.wb.notifications.is_empty() {
-            return;
+            .retain(|(id, _)| notes.iter().any(|n| n.id == *id));
+        if notes.iter().any(|n| !n.error) {
+            ui.ctx()
+                .request_repaint_after(std::time::Duration::from_millis(500));
         }
-        ctx.request_repaint_after(std::time::Duration::from_millis(250));
         let mut close = None;
-        egui::Area::new(egui::Id::unique("hexcal-notifications"))
-            // Bottom left of the 3D view: over background, clear of the robot and the legend.
-            .pivot(egui::Align2::LEFT_BOTTOM)
-            .fixed_pos(self.view_rect.map_or(egui::pos2(12.0, 400.0), |r| {
-                r.left_bottom() + egui::vec2(10.0, -34.0)
-            }))
-            .order(egui::Order::Foreground)
-            .show(ctx, |ui| {
-                ui.set_max_width(460.0);
-                for n in &self.wb.notifications {
-                    let fill = if n.error {
-                        egui::Color32::from_rgb(90, 35, 35)
+        ui.horizontal(|ui| {
+            match notes.last() {
+                Some(n) => {
+                    let color = if n.error {
+                        WARN
                     } else {
-                        egui::Color32::from_rgb(35, 55, 80)
+                        egui::Color32::from_gray(220)
                     };
-                    egui::Frame::popup(ui.style()).fill(fill).show(ui, |ui| {
+                    if ui.small_button("×").on_hover_text("Dismiss").clicked() {
+                        close = Some(n.id);
+                    }
+                    ui.add(
+                        egui::Label::new(egui::RichText::new(&n.text).color(color)).wrap(),
+                    );
+                }
+                None => {
+                    ui.weak("Ready");
+                }
+            }
+            if notes.len() > 1 {
+                ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
+                    ui.toggle_value(
+                        &mut self.show_messages,
+                        format!("{} messages", notes.len()),
+                    );
+                });
+            }
+        });
+        if self.show_messages && notes.len() > 1 {
+            egui::Window::new("Messages")
+                .open(&mut self.show_messages)
+                .default_width(520.0)
+                .show(ui.ctx(), |ui| {
+                    for n in notes.iter().rev() {
                         ui.horizontal(|ui| {
-                            ui.label(egui::RichText::new(&n.text).color(egui::Color32::WHITE));
                             if ui.small_button("×").clicked() {
                                 close = Some(n.id);
                             }
+                            let color = if n.error {
+                                WARN
+                            } else {
+                                egui::Color32::from_gray(220)
+                            };
+                            ui.add(
+                                egui::Label::new(egui::RichText::new(&n.text).color(color))
+                                    .wrap(),
+                            );
                         });
-                    });
+                    }
+                });
+        }
+        if let Some(id) = close {
+            self.wb.notes.items.retain(|n| n.id != id);
+        }
+    }
+
+    /// The offer to restore the work of a run that did not exit cleanly.
+    fn recovery_dialog(&mut self, ctx: &egui::Context, requests: &mut Vec<Request>) {
+        let Some(s) = &self.recovery_offer else {
+            return;
+        };
+        egui::Modal::new(egui::Id::unique("recovery-offer")).show(ctx, |ui| {
+            ui.set_max_width(460.0);
+            ui.heading("Restore the last session?");
+            ui.label("hexcal did not close cleanly last time. Its work was kept:");
+            ui.label(s.describe());
+            ui.horizontal(|ui| {
+                if ui.button("Restore").clicked() {
+                    requests.push(Request::RestoreRecovery);
+                }
+                if ui
+                    .button("Discard")
+                    .on_hover_text("Start with the demo and delete the recovery file")
+                    .clicked()
+                {
+                    requests.push(Request::DiscardRecovery);
                 }
             });
-        if let Some(id) = close {
-            self.wb.notifications.retain(|n| n.id != id);
-        }
+        });
     }
 
     fn dropped_files(&mut self, ctx: &egui::Context) {
@@ -774,9 +824,9 @@ impl HexcalApp {
         self.wb.poll_identify();
         for (text, error) in self.wb.analysis.poll() {
             if error {
-                self.wb.notify_error(text);
+                self.wb.notes.error(text);
             } else {
-                self.wb.notify(text);
+                self.wb.notes.info(text);
             }
         }
         self.wb.analysis.visible = self.tab == Tab::Analysis && self.import.is_none();
@@ -784,6 +834,7 @@ impl HexcalApp {
         self.dropped_files(&ctx);
         let mut requests = Vec::new();
         self.shortcuts(&ctx, &mut requests);
+        self.recovery_dialog(&ctx, &mut requests);
 
         egui::Panel::top("menu").show(ui, |ui| self.menu(ui, &mut requests));
         // The wizard has wider tables than the tabs: its own panel, with its own width.
@@ -798,14 +849,8 @@ impl HexcalApp {
             .min_size(300.0)
             .show(ui, |ui| {
                 if let Some(w) = &mut self.import {
-                    let action = egui::ScrollArea::vertical()
-                        .show(ui, |ui| import::panel(ui, w, &mut requests))
-                        .inner;
-                    match action {
-                        Some(WizardAction::Close) => self.import = None,
-                        Some(WizardAction::Use) => self.use_imported_frames(),
-                        None => {}
-                    }
+                    egui::ScrollArea::vertical()
+                        .show(ui, |ui| views::import::panel(ui, w, &mut requests));
                     return;
                 }
                 ui.horizontal(|ui| {
@@ -816,42 +861,48 @@ impl HexcalApp {
                 });
                 ui.separator();
                 egui::ScrollArea::vertical().show(ui, |ui| match self.tab {
-                    Tab::Jog => panels::jog(ui, &mut self.wb),
-                    Tab::Data => panels::data(ui, &mut self.wb, &self.recent.files, &mut requests),
-                    Tab::Identify => panels::identify(ui, &mut self.wb, &mut requests),
-                    Tab::Analysis => {
-                        let robot = self.wb.nominal.robot.clone();
-                        let jog = self.wb.jog.pose;
-                        let action =
-                            analysis::panel(ui, &mut self.wb.analysis, &robot, &jog, &mut requests);
-                        if let Some(analysis::AnalysisAction::JogTo(p)) = action {
-                            self.wb.jog_to(p);
-                        }
+                    Tab::Jog => views::jog::jog(ui, &mut self.wb),
+                    Tab::Data => {
+                        views::data::data(ui, &mut self.wb, &self.recent.files, &mut requests)
                     }
+                    Tab::Identify => views::identify::identify(ui, &mut self.wb, &mut requests),
+                    Tab::Analysis => match self.wb.robot().cloned() {
+                        Some(robot) => {
+                            let jog = self.wb.jog.pose;
+                            views::analysis::panel(
+                                ui,
+                                &mut self.wb.analysis,
+                                &robot,
+                                &jog,
+                                &mut requests,
+                            );
+                        }
+                        None => {
+                            ui.label("Open a robot to analyse it (File → Open robot…).");
+                        }
+                    },
                 });
             });
+        egui::Panel::bottom("status")
+            .resizable(false)
+            .show(ui, |ui| self.status_bar(ui));
         // The charts are of the loaded measurements; the wizard's preview needs the room.
         if self.import.is_none() {
             egui::Panel::bottom("charts")
                 .resizable(true)
                 .default_size(210.0)
                 .min_size(120.0)
-                .show(ui, |ui| panels::charts(ui, &mut self.wb));
+                .show(ui, |ui| views::charts::charts(ui, &mut self.wb));
         }
-        let view = egui::CentralPanel::no_frame().show(ui, |ui| {
-            let rect = ui.available_rect_before_wrap();
-            match &mut self.import {
-                Some(w) => viewport::show_preview(ui, w, &self.wb.nominal.robot, self.gpu),
-                None => viewport::show(ui, &mut self.wb, self.gpu),
-            }
-            rect
+        egui::CentralPanel::no_frame().show(ui, |ui| match &mut self.import {
+            Some(w) => viewport::show_preview(ui, w, self.wb.robot(), self.gpu),
+            None => viewport::show(ui, &mut self.wb, self.gpu, &mut requests),
         });
-        self.view_rect = Some(view.inner);
-        self.notifications(&ctx);
 
         for r in requests {
             self.handle_request(&ctx, r);
         }
+        self.save_recovery();
         if let Some(img) = self.screenshot_image.lock().ok().and_then(|mut s| s.take()) {
             if let Some(path) = self.auto_screenshot.clone() {
                 match write_png(&path, &img) {
@@ -861,7 +912,7 @@ impl HexcalApp {
                 ctx.send_viewport_cmd(egui::ViewportCommand::Close);
             } else {
                 self.pending_screenshot_save = Some(img);
-                self.open_dialog(Purpose::SaveScreenshot);
+                self.open_dialog(Dialog::SaveScreenshot);
             }
         }
         if self.wb.job.is_some() || self.dialog.is_some() || self.wb.analysis.busy() {
@@ -869,19 +920,33 @@ impl HexcalApp {
         }
     }
 
+    /// Scripted runs with `--identify` start identification once and wait for it, so the
+    /// screenshot or the benchmark shows the calibrated scene. True while waiting.
+    fn waiting_for_identify(&mut self, ctx: &egui::Context) -> bool {
+        if !self.wait_for_identify {
+            return false;
+        }
+        if self.wb.doc.result.is_some() {
+            self.wait_for_identify = false;
+            return false;
+        }
+        if self.wb.job.is_none() {
+            self.start_identify(ctx);
+            // A failed start leaves no job: go on, with the message on screen.
+            if self.wb.job.is_none() {
+                self.wait_for_identify = false;
+                return false;
+            }
+        }
+        ctx.request_repaint();
+        true
+    }
+
     fn auto_screenshot(&mut self, ctx: &egui::Context) {
         if self.auto_screenshot.is_none() || self.auto_screenshot_requested {
             return;
         }
-        if self.wait_for_identify && self.wb.result.is_none() {
-            if self.wb.job.is_none() {
-                self.start_identify(ctx);
-                // A failed start leaves no job: take the picture anyway, with the message.
-                if self.wb.job.is_none() {
-                    self.wait_for_identify = false;
-                }
-            }
-            ctx.request_repaint();
+        if self.waiting_for_identify(ctx) {
             return;
         }
         // A few frames for layout, fonts and the first GPU upload to settle.
@@ -893,7 +958,14 @@ impl HexcalApp {
         self.handle_request(ctx, Request::SaveScreenshot);
     }
 
+    /// One frame of `--bench-frames`; true when it is the empty-window baseline.
     fn bench_frame(&mut self, ctx: &egui::Context) -> bool {
+        if self.bench.is_none() {
+            return false;
+        }
+        if self.waiting_for_identify(ctx) {
+            return self.bench.as_ref().is_some_and(|b| b.baseline);
+        }
         let Some(b) = &mut self.bench else {
             return false;
         };
@@ -902,7 +974,7 @@ impl HexcalApp {
             b.times_ms.push((now - last).as_secs_f64() * 1e3);
         }
         b.last = Some(now);
-        self.wb.camera.orbit(glam::Vec2::new(0.01, 0.0));
+        self.wb.view.camera.orbit(glam::Vec2::new(0.01, 0.0));
         // The first frames include start-up work; time the rest.
         let warmup = 5;
         if !b.done && b.times_ms.len() >= b.frames + warmup {
@@ -919,7 +991,7 @@ impl HexcalApp {
     }
 }
 
-fn write_png(path: &Path, img: &egui::ColorImage) -> Result<(), String> {
+fn write_png(path: &Path, img: &egui::ColorImage) -> Result<(), WorkbenchError> {
     let [w, h] = img.size;
     let mut rgba = Vec::with_capacity(w * h * 4);
     for p in &img.pixels {
@@ -928,11 +1000,9 @@ fn write_png(path: &Path, img: &egui::ColorImage) -> Result<(), String> {
     let mut bytes = Vec::new();
     image::codecs::png::PngEncoder::new(&mut bytes)
         .write_image(&rgba, w as u32, h as u32, image::ExtendedColorType::Rgba8)
-        .map_err(|e| format!("{}: cannot encode PNG: {e}", path.display()))?;
-    crate::io::write_atomic(path, &bytes).map_err(|e| e.to_string())
+        .map_err(|e| crate::io::FileError::new(path, format!("cannot encode PNG: {e}")))?;
+    Ok(crate::io::write_atomic(path, &bytes)?)
 }
-
-use image::ImageEncoder as _;
 
 impl eframe::App for HexcalApp {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
@@ -962,5 +1032,12 @@ impl eframe::App for HexcalApp {
             msaa: Some(self.msaa),
         };
         eframe::set_value(storage, PERSIST_KEY, &p);
+    }
+
+    fn on_exit(&mut self) {
+        // A clean exit: nothing to recover next time.
+        if let Some(r) = &mut self.recovery {
+            r.clear();
+        }
     }
 }

@@ -1,15 +1,19 @@
-//! The workbench window (eframe, egui). It reaches the renderer only through the callback
-//! in [`viewport`]; the state and the user's actions live in [`workbench`], the panels in
-//! [`panels`], and the conversion from the model to drawable data in [`scene`].
+//! The workbench window (eframe, egui). Its state, with no egui in it, is [`state`] (the
+//! document, jog, view, jobs, sessions); the panels in [`views`] are small views over it
+//! that ask for anything long or file-bound through one [`request::Request`] type, carried
+//! out by [`app`]. [`scene`] turns the state into the renderer's plain data, and
+//! [`viewport`] is the one bridge to the renderer. [`format`], [`colors`], [`shortcuts`]
+//! and [`request`] are leaves that any of them may use.
 
-pub mod analysis;
 pub mod app;
-pub mod import;
-pub mod jobs;
-pub mod panels;
+pub mod colors;
+pub mod format;
+pub mod request;
 pub mod scene;
+pub mod shortcuts;
+pub mod state;
 pub mod viewport;
-pub mod workbench;
+pub mod views;
 
 pub use app::{HexcalApp, LaunchOptions};
 

@@ -8,22 +8,8 @@ use crate::measurement::PoseId;
 use crate::model::{LEGS, Pose, Robot};
 use crate::render::{Instance, OrbitCamera, Scene};
 
-/// Linear RGBA from sRGB bytes.
-pub fn srgb(r: u8, g: u8, b: u8, a: f32) -> [f32; 4] {
-    let lin = |c: u8| {
-        let c = f32::from(c) / 255.0;
-        if c <= 0.04045 {
-            c / 12.92
-        } else {
-            ((c + 0.055) / 1.055).powf(2.4)
-        }
-    };
-    [lin(r), lin(g), lin(b), a]
-}
-
-/// Colour of a leg at or beyond its stroke limit.
-pub const WARNING_SRGB: [u8; 3] = [230, 40, 40];
-pub const BACKGROUND_SRGB: [u8; 3] = [30, 33, 38];
+use super::colors::{BACKGROUND_SRGB, WARNING_SRGB, error_color, leg_color, srgb, stroke_fraction};
+use super::state::view::{ErrorShow, OverlayPose, robot_size};
 
 /// `world_from_platform` of a pose as a glam matrix (world = the base frame).
 pub fn world_from_pose(pose: &Pose) -> Mat4 {
@@ -40,62 +26,6 @@ pub fn world_from_pose(pose: &Pose) -> Mat4 {
 
 pub fn v3(v: &nalgebra::Vector3<f64>) -> Vec3 {
     Vec3::new(v.x as f32, v.y as f32, v.z as f32)
-}
-
-/// Where each leg's length sits in its stroke: 0 at `leg_min`, 1 at `leg_max`.
-pub fn stroke_fraction(robot: &Robot, length: f64) -> f64 {
-    (length - robot.leg_min) / (robot.leg_max - robot.leg_min)
-}
-
-/// Leg colour by stroke use: steel blue in the middle, amber near a limit, the warning red
-/// at or beyond one.
-pub fn leg_color(fraction: f64) -> [f32; 4] {
-    // At a limit counts as beyond it: the leg cannot move further that way.
-    if !(fraction > 0.0 && fraction < 1.0) {
-        let [r, g, b] = WARNING_SRGB;
-        return srgb(r, g, b, 1.0);
-    }
-    let edge = (((fraction - 0.5).abs() * 2.0 - 0.7) / 0.3).clamp(0.0, 1.0) as f32;
-    let calm = srgb(90, 140, 190, 1.0);
-    let near = srgb(235, 170, 40, 1.0);
-    std::array::from_fn(|i| calm[i] + (near[i] - calm[i]) * edge)
-}
-
-/// Error colour scale (a short viridis): 0 → dark blue, 1 → yellow.
-pub fn error_color(t: f32) -> [f32; 4] {
-    const STOPS: [[u8; 3]; 5] = [
-        [68, 1, 84],
-        [59, 82, 139],
-        [33, 145, 140],
-        [94, 201, 98],
-        [253, 231, 37],
-    ];
-    let t = t.clamp(0.0, 1.0) * (STOPS.len() - 1) as f32;
-    let i = (t.floor() as usize).min(STOPS.len() - 2);
-    let f = t - i as f32;
-    let a = STOPS[i];
-    let b = STOPS[i + 1];
-    let mix = |k: usize| (f32::from(a[k]) + (f32::from(b[k]) - f32::from(a[k])) * f) as u8;
-    srgb(mix(0), mix(1), mix(2), 1.0)
-}
-
-/// Which error vectors to draw.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-pub enum ErrorShow {
-    Before,
-    #[default]
-    After,
-    Both,
-}
-
-/// One measured pose as drawn: the measured frame and the models' predictions.
-#[derive(Debug, Clone, Copy)]
-pub struct OverlayPose {
-    pub measured: Pose,
-    /// Nominal model's pose for the commanded legs.
-    pub before: Option<Pose>,
-    /// Calibrated model's pose for the commanded legs.
-    pub after: Option<Pose>,
 }
 
 /// Everything the 3D view shows this frame.
@@ -118,30 +48,6 @@ pub struct SceneInput<'a> {
 
 /// Spacing of the ground grid (mm).
 pub const GRID_MM: f32 = 10.0;
-
-/// A rough size of the robot (mm): the base diameter.
-pub fn robot_size(robot: &Robot) -> f32 {
-    (robot.base_radius() * 2.0).max(1.0) as f32
-}
-
-/// Magnification that makes the largest error about a sixth of the robot, rounded to the
-/// nearest 1, 2 or 5 times a power of ten.
-pub fn default_magnification(robot: &Robot, largest_error_mm: f64) -> f32 {
-    if largest_error_mm <= 0.0 || !largest_error_mm.is_finite() {
-        return 100.0;
-    }
-    let raw = f64::from(robot_size(robot)) / 6.0 / largest_error_mm;
-    // The 1-2-5 value nearest on a log scale.
-    let p = 10f64.powf(raw.log10().floor());
-    let nice = [1.0, 2.0, 5.0, 10.0]
-        .into_iter()
-        .min_by(|a, b| {
-            let d = |m: f64| ((m * p) / raw).ln().abs();
-            d(*a).total_cmp(&d(*b))
-        })
-        .unwrap_or(1.0);
-    (nice * p).clamp(1.0, 10_000.0) as f32
-}
 
 /// A scene with the camera, the light (over the viewer's shoulder) and the background.
 pub fn empty_scene(camera: &OrbitCamera, aspect: f32) -> Scene {
@@ -310,6 +216,42 @@ pub fn scene_bounds(robot: &Robot, pose: &Pose, overlay: &[OverlayPose]) -> (Vec
     (center, radius + 10.0)
 }
 
+/// Centre and radius of a sphere around the measured positions and the tails of the
+/// magnified arrows on show: the "Fit measured" view. `None` without measurements.
+pub fn measured_bounds(
+    overlay: &[OverlayPose],
+    show: ErrorShow,
+    magnification: f32,
+) -> Option<(Vec3, f32)> {
+    let mut pts = Vec::with_capacity(overlay.len() * 3);
+    for o in overlay {
+        let pm = v3(&o.measured.position);
+        pts.push(pm);
+        for (model, on) in [
+            (&o.before, show != ErrorShow::After),
+            (&o.after, show != ErrorShow::Before),
+        ] {
+            if let (Some(m), true) = (model, on) {
+                pts.push(pm - (pm - v3(&m.position)) * magnification);
+            }
+        }
+    }
+    let (lo, hi) = pts.iter().fold(
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    );
+    if !(lo.is_finite() && hi.is_finite()) {
+        return None;
+    }
+    let center = (lo + hi) * 0.5;
+    let radius = pts
+        .iter()
+        .map(|p| (*p - center).length())
+        .fold(0.0, f32::max);
+    // A few millimetres of margin so the triads at the edge are whole.
+    Some((center, radius * 1.1 + 3.0))
+}
+
 /// A repeatability cloud: every point at `barycentre + magnification · deviation`, coloured
 /// by its distance from the barycentre (the error scale up to the largest), with the
 /// barycentre marked.
@@ -416,7 +358,8 @@ pub struct McsSceneInput<'a> {
     pub used: &'a [bool],
     pub flagged: &'a [bool],
     /// The nominal robot, drawn as a wireframe at the selected (or first) pose.
-    pub robot: &'a Robot,
+    /// The nominal robot drawn as a wireframe at the shown pose, when one is loaded.
+    pub robot: Option<&'a Robot>,
     pub selected: Option<usize>,
     pub hovered: Option<usize>,
     pub camera: &'a OrbitCamera,
@@ -456,7 +399,7 @@ pub fn mcs_bounds(features: &[Feature], poses: &[(PoseId, MeasuredPose)]) -> Opt
 /// The table below everything, with a grid of a round spacing about a tenth of the extent.
 pub fn table_grid(lo: Vec3, hi: Vec3) -> TableGrid {
     let extent = (hi - lo).max_element().max(1.0);
-    let spacing = super::viewport::nice_ceiling(f64::from(extent) / 8.0) as f32;
+    let spacing = super::format::nice_ceiling(f64::from(extent) / 8.0) as f32;
     let margin = spacing;
     let snap_lo = |v: f32| (v / spacing).floor() * spacing - margin;
     let snap_hi = |v: f32| (v / spacing).ceil() * spacing + margin;
@@ -616,10 +559,9 @@ pub fn build_mcs_scene(input: &McsSceneInput<'_>) -> Scene {
     } else {
         Some(0)
     });
-    if let Some((_, m)) = shown.and_then(|j| input.poses.get(j)) {
+    if let (Some((_, m)), Some(r)) = (shown.and_then(|j| input.poses.get(j)), input.robot) {
         let base = mcs_matrix(&m.base.mcs_from_plate);
         let plat = mcs_matrix(&m.platform.mcs_from_plate);
-        let r = input.robot;
         let bj: Vec<Vec3> = r
             .base_joints
             .iter()
@@ -757,7 +699,7 @@ mod tests {
             poses: &poses,
             used: &used,
             flagged: &flagged,
-            robot: &r,
+            robot: Some(&r),
             selected: None,
             hovered: None,
             camera: &cam,

@@ -13,12 +13,16 @@ use crate::render::OrbitCamera;
 use crate::render::camera::ViewPreset;
 use crate::render::{Renderer, Scene};
 
-use super::import::ImportWizard;
+use super::colors::{error_color, linear_to_color32};
+use super::format::{error_pair, magnification as format_magnification, nice_ceiling};
+use super::request::Request;
 use super::scene::{
-    ErrorShow, GRID_MM, McsSceneInput, SceneInput, build_mcs_scene, build_scene, error_color,
-    mcs_bounds, scene_bounds, table_grid, v3,
+    GRID_MM, McsSceneInput, SceneInput, build_mcs_scene, build_scene, empty_scene,
+    measured_bounds, mcs_bounds, scene_bounds, table_grid, v3,
 };
-use super::workbench::Workbench;
+use super::state::Workbench;
+use super::state::import::ImportWizard;
+use super::state::view::{ErrorShow, FitTarget, OverlayPose, robot_size};
 
 /// Whether 4× multisampling is the sensible default on this adapter: yes on a GPU; no on
 /// a software rasteriser (lavapipe, llvmpipe), where it triples the 3D view's cost.
@@ -72,64 +76,76 @@ impl egui_wgpu::CallbackTrait for ViewCallback {
 
 /// Shows the 3D view in the remaining space of `ui`. `gpu` says whether a wgpu renderer
 /// is installed (it is not in UI tests).
-pub fn show(ui: &mut egui::Ui, wb: &mut Workbench, gpu: bool) {
+pub fn show(ui: &mut egui::Ui, wb: &mut Workbench, gpu: bool, requests: &mut Vec<Request>) {
     let rect = ui.available_rect_before_wrap();
     let response = ui.allocate_rect(rect, egui::Sense::click_and_drag());
     let aspect = rect.width() / rect.height().max(1.0);
     let overlay = wb.overlay();
+    let Some(robot) = wb.jog_robot().cloned() else {
+        let scene = empty_scene(&wb.view.camera, aspect);
+        paint_scene(ui, rect, scene, gpu);
+        ui.painter_at(rect).text(
+            rect.center(),
+            egui::Align2::CENTER_CENTER,
+            "No robot loaded: File → Open robot… (Ctrl+O) or File → Open demo",
+            egui::FontId::proportional(16.0),
+            egui::Color32::from_gray(200),
+        );
+        return;
+    };
 
-    if wb.fit_requested {
-        let (c, r) = scene_bounds(wb.jog_robot(), &wb.jog.pose, &overlay);
-        wb.camera.fit(c, r, aspect);
-        wb.fit_requested = false;
+    let largest = largest_shown_error(&overlay, wb.view.show);
+    let scale_max_mm = nice_ceiling(largest.max(1e-6)) as f32;
+    match wb.view.fit.take() {
+        Some(FitTarget::Scene) => {
+            let (c, r) = scene_bounds(&robot, &wb.jog.pose, &overlay);
+            wb.view.camera.fit(c, r, aspect);
+        }
+        Some(FitTarget::Measured) => {
+            match measured_bounds(&overlay, wb.view.show, wb.view.magnification) {
+                Some((c, r)) => wb.view.camera.fit(c, r, aspect),
+                None => {
+                    let (c, r) = scene_bounds(&robot, &wb.jog.pose, &overlay);
+                    wb.view.camera.fit(c, r, aspect);
+                }
+            }
+        }
+        None => {}
     }
     let targets: Vec<Vec3> = overlay.iter().map(|o| v3(&o.measured.position)).collect();
-    let picked = handle_camera_input(ui, &response, rect, &mut wb.camera, aspect, &targets, 0.0);
-    wb.hovered = picked.hovered;
+    let picked = handle_camera_input(
+        ui,
+        &response,
+        rect,
+        &mut wb.view.camera,
+        aspect,
+        &targets,
+        0.0,
+    );
+    wb.view.hovered = picked.hovered;
     if picked.clicked.is_some() {
         wb.select_pose(picked.clicked);
     }
 
-    let largest = overlay
-        .iter()
-        .flat_map(|o| {
-            let m = o.measured.position;
-            let d = |p: &Option<crate::model::Pose>| p.map(|p| (m - p.position).norm());
-            let before = if wb.show != ErrorShow::After {
-                d(&o.before)
-            } else {
-                None
-            };
-            let after = if wb.show != ErrorShow::Before {
-                d(&o.after)
-            } else {
-                None
-            };
-            [before, after]
-        })
-        .flatten()
-        .fold(0.0f64, f64::max);
-    let scale_max_mm = nice_ceiling(largest.max(1e-6)) as f32;
-
     let ghost = wb.ghost();
     let input = SceneInput {
-        robot: wb.jog_robot(),
+        robot: &robot,
         pose: wb.jog.pose,
         ghost,
         overlay: &overlay,
-        show: wb.show,
-        magnification: wb.magnification,
+        show: wb.view.show,
+        magnification: wb.view.magnification,
         scale_max_mm,
-        selected: wb.selected,
-        hovered: wb.hovered,
-        camera: &wb.camera,
+        selected: wb.view.selected,
+        hovered: wb.view.hovered,
+        camera: &wb.view.camera,
         aspect,
     };
     let mut scene = build_scene(&input);
     let a = &wb.analysis;
     let mut cloud_note = None;
     if a.visible {
-        let size = super::scene::robot_size(wb.jog_robot());
+        let size = robot_size(&robot);
         if a.show_cloud
             && let Some(r) = a
                 .repeatability
@@ -154,11 +170,11 @@ pub fn show(ui: &mut egui::Ui, wb: &mut Workbench, gpu: bool) {
         if a.show_plan
             && let Some(p) = &a.plan
         {
-            super::scene::add_ghost_platforms(&mut scene, wb.jog_robot(), &p.targets);
+            super::scene::add_ghost_platforms(&mut scene, &robot, &p.targets);
         }
     }
     paint_scene(ui, rect, scene, gpu);
-    draw_overlays(ui, rect, wb, !overlay.is_empty(), scale_max_mm);
+    draw_overlays(ui, rect, wb, &targets, scale_max_mm, requests);
     if let Some(note) = cloud_note {
         ui.painter_at(rect).text(
             rect.left_top() + egui::vec2(10.0, 40.0),
@@ -168,6 +184,21 @@ pub fn show(ui: &mut egui::Ui, wb: &mut Workbench, gpu: bool) {
             egui::Color32::from_rgb(220, 222, 226),
         );
     }
+}
+
+/// The largest error among the vectors on show (mm).
+fn largest_shown_error(overlay: &[OverlayPose], show: ErrorShow) -> f64 {
+    overlay
+        .iter()
+        .flat_map(|o| {
+            let m = o.measured.position;
+            let d = |p: &Option<crate::model::Pose>| p.map(|p| (m - p.position).norm());
+            let before = (show != ErrorShow::After).then(|| d(&o.before)).flatten();
+            let after = (show != ErrorShow::Before).then(|| d(&o.after)).flatten();
+            [before, after]
+        })
+        .flatten()
+        .fold(0.0f64, f64::max)
 }
 
 /// Hands the scene to the renderer through the paint callback (or says why it cannot).
@@ -193,17 +224,6 @@ fn paint_scene(ui: &mut egui::Ui, rect: egui::Rect, scene: Scene, gpu: bool) {
             egui::Color32::GRAY,
         );
     }
-}
-
-/// 1, 2 or 5 times a power of ten, at least `x`.
-pub fn nice_ceiling(x: f64) -> f64 {
-    let p = 10f64.powf(x.log10().floor());
-    for m in [1.0, 2.0, 5.0, 10.0] {
-        if m * p >= x * 0.999_999 {
-            return m * p;
-        }
-    }
-    10.0 * p
 }
 
 fn to_ndc(rect: egui::Rect, pos: egui::Pos2) -> Vec2 {
@@ -314,13 +334,13 @@ fn handle_camera_input(
     Picked { hovered, clicked }
 }
 
-/// The view preset and fit buttons, top left of the view.
+/// The view preset and fit buttons, top left of the view. `measured` adds "Fit measured".
 fn view_buttons(
     ui: &mut egui::Ui,
     rect: egui::Rect,
     camera: &mut OrbitCamera,
-    fit_requested: &mut bool,
-) {
+    measured: bool,
+) -> Option<FitTarget> {
     let mut child = ui.new_child(
         egui::UiBuilder::new()
             .max_rect(rect.shrink(8.0))
@@ -336,17 +356,27 @@ fn view_buttons(
             camera.preset(preset);
         }
     }
+    let mut fit = None;
     if child
         .button("Fit")
         .on_hover_text("Fit the view to the scene (F)")
         .clicked()
     {
-        *fit_requested = true;
+        fit = Some(FitTarget::Scene);
     }
+    if measured
+        && child
+            .button("Fit measured")
+            .on_hover_text("Fit the view to the measured frames and their arrows (M)")
+            .clicked()
+    {
+        fit = Some(FitTarget::Measured);
+    }
+    fit
 }
 
 /// The import wizard's preview in machine coordinates, in place of the workbench's view.
-pub fn show_preview(ui: &mut egui::Ui, w: &mut ImportWizard, robot: &Robot, gpu: bool) {
+pub fn show_preview(ui: &mut egui::Ui, w: &mut ImportWizard, robot: Option<&Robot>, gpu: bool) {
     let rect = ui.available_rect_before_wrap();
     let response = ui.allocate_rect(rect, egui::Sense::click_and_drag());
     let aspect = rect.width() / rect.height().max(1.0);
@@ -396,9 +426,9 @@ pub fn show_preview(ui: &mut egui::Ui, w: &mut ImportWizard, robot: &Robot, gpu:
     let painter = ui.painter_at(rect);
     let text = egui::Color32::from_rgb(220, 222, 226);
     let font = egui::FontId::proportional(13.0);
-    let mut fit = w.fit_requested;
-    view_buttons(ui, rect, &mut w.camera, &mut fit);
-    w.fit_requested = fit;
+    if view_buttons(ui, rect, &mut w.camera, false).is_some() {
+        w.fit_requested = true;
+    }
     let legend = if w.features.is_empty() {
         "Machine coordinates (MCS): add feature files to see them here".to_string()
     } else {
@@ -474,14 +504,21 @@ fn draw_overlays(
     ui: &mut egui::Ui,
     rect: egui::Rect,
     wb: &mut Workbench,
-    has_overlay: bool,
+    targets: &[Vec3],
     scale_max_mm: f32,
+    requests: &mut Vec<Request>,
 ) {
     let painter = ui.painter_at(rect);
     let text = egui::Color32::from_rgb(220, 222, 226);
     let font = egui::FontId::proportional(13.0);
+    let has_overlay = !targets.is_empty();
 
-    view_buttons(ui, rect, &mut wb.camera, &mut wb.fit_requested);
+    if let Some(fit) = view_buttons(ui, rect, &mut wb.view.camera, has_overlay) {
+        requests.push(match fit {
+            FitTarget::Scene => Request::Fit,
+            FitTarget::Measured => Request::FitMeasured,
+        });
+    }
 
     // Grid scale, bottom left.
     painter.text(
@@ -495,37 +532,52 @@ fn draw_overlays(
         egui::Color32::from_gray(160),
     );
 
-    // The hovered or selected pose's numbers, bottom right.
-    if let (Some(j), Some(m)) = (wb.hovered.or(wb.selected), &wb.measurements)
-        && let Some(before) = m.before.get(j)
+    // The hovered or selected pose's numbers, in a box beside it.
+    if let (Some(j), Some(f)) = (
+        wb.view.hovered.or(wb.view.selected),
+        wb.doc.calibration_fitted(),
+    ) && let (Some(before), Some(meas), Some(at)) = (f.before.get(j), f.data.get(j), targets.get(j))
     {
         let mut lines = vec![
             format!("pose {}", before.id),
             format!(
-                "before: {:.2} µm, {:.4} mrad",
-                before.position_mm * 1e3,
-                before.angle_rad * 1e3
+                "before: {}",
+                error_pair(before.position_mm, Some(before.angle_rad))
             ),
         ];
-        if let Some(a) = wb.result.as_ref().and_then(|r| r.after.get(j)) {
-            lines.push(format!(
-                "after: {:.2} µm, {:.4} mrad",
-                a.position_mm * 1e3,
-                a.angle_rad * 1e3
-            ));
+        if let Some(a) = wb.doc.result.as_ref().and_then(|r| r.calibration.after.get(j)) {
+            lines.push(format!("after: {}", error_pair(a.position_mm, Some(a.angle_rad))));
         }
-        let p = m.data[j].measured.position;
+        let p = meas.measured.position;
         lines.push(format!(
             "measured at x {:.3}, y {:.3}, z {:.3} mm",
             p.x, p.y, p.z
         ));
-        painter.text(
-            rect.right_bottom() + egui::vec2(-12.0, -12.0),
-            egui::Align2::RIGHT_BOTTOM,
-            lines.join("\n"),
-            font.clone(),
-            text,
+        let aspect = rect.width() / rect.height().max(1.0);
+        let ndc = wb.view.camera.clip_from_world(aspect).project_point3(*at);
+        let anchor = if ndc.z > 0.0 && ndc.z < 1.0 {
+            to_screen(rect, ndc) + egui::vec2(16.0, -16.0)
+        } else {
+            rect.right_bottom() + egui::vec2(-300.0, -100.0)
+        };
+        let galley = painter.layout_no_wrap(lines.join("\n"), font.clone(), text);
+        let size = galley.size() + egui::vec2(12.0, 8.0);
+        // Keep the box inside the view, flipping to the left or below when needed.
+        let mut min = anchor - egui::vec2(0.0, size.y);
+        if min.x + size.x > rect.right() - 4.0 {
+            min.x = anchor.x - 32.0 - size.x;
+        }
+        min.y = min.y.clamp(rect.top() + 40.0, (rect.bottom() - size.y - 24.0).max(rect.top()));
+        min.x = min.x.max(rect.left() + 4.0);
+        let frame = egui::Rect::from_min_size(min, size);
+        painter.rect_filled(frame, 4.0, egui::Color32::from_rgba_unmultiplied(20, 22, 26, 225));
+        painter.rect_stroke(
+            frame,
+            4.0,
+            egui::Stroke::new(1.0, egui::Color32::from_gray(90)),
+            egui::StrokeKind::Inside,
         );
+        painter.galley(min + egui::vec2(6.0, 4.0), galley, text);
     }
 
     if !has_overlay {
@@ -542,7 +594,7 @@ fn draw_overlays(
         egui::Align2::LEFT_BOTTOM,
         format!(
             "position error (µm), arrows ×{}",
-            format_magnification(wb.magnification)
+            format_magnification(wb.view.magnification)
         ),
         font.clone(),
         text,
@@ -570,26 +622,4 @@ fn draw_overlays(
             text,
         );
     }
-}
-
-pub fn format_magnification(m: f32) -> String {
-    if m >= 10.0 {
-        format!("{m:.0}")
-    } else {
-        format!("{m:.1}")
-    }
-}
-
-/// egui colour from the scene's linear RGBA.
-pub fn linear_to_color32(c: [f32; 4]) -> egui::Color32 {
-    let enc = |x: f32| {
-        let x = x.clamp(0.0, 1.0);
-        let s = if x <= 0.003_130_8 {
-            x * 12.92
-        } else {
-            1.055 * x.powf(1.0 / 2.4) - 0.055
-        };
-        (s * 255.0).round() as u8
-    };
-    egui::Color32::from_rgb(enc(c[0]), enc(c[1]), enc(c[2]))
 }

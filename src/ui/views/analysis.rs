@@ -1,318 +1,22 @@
 //! The Analysis tab: the paper's Sec. 4 for the loaded robot. Repeatability (ISO 9283) of an
-//! imported points file, drawn as a magnified cloud around its barycentre; the legs'
+//! imported points file (drawn in 3D as a magnified cloud around its barycentre); the legs'
 //! clearance at the jog pose (per-leg backlash and joint clearance, worst cases, the 64
 //! corners, leg angles, a Monte Carlo draw); worst-case maps over a slice of the workspace
-//! as a heat map with the jog pose marked; and calibration pose planning with its planned
-//! poses as ghost platforms. Maps, Monte Carlo and planning run as [`Job`]s off the UI
-//! thread with progress and cancel; the numbers are those of `hexcal repeatability`,
-//! `hexcal clearance` and `hexcal plan`.
-
-use std::path::Path;
-use std::sync::atomic::Ordering;
+//! as a heat map with the jog pose marked (click to jog there); and calibration pose
+//! planning (the planned poses drawn as ghost platforms). A view over
+//! [`AnalysisState`]; its long work runs as jobs.
 
 use eframe::egui;
 use egui_plot::{Bar, BarChart, Legend, Plot};
 
-use crate::analysis::clearance::{
-    ClearanceAtPose, ClearanceMap, ClearanceModel, MapValue, MonteCarlo, Slice, clearance_at,
-    clearance_map, monte_carlo,
-};
-use crate::analysis::plan::{Plan, PlanOptions, plan};
-use crate::analysis::repeatability::{Repeatability, repeatability_by_pose, shrink_ratio};
+use crate::analysis::clearance::{ClearanceMap, ClearanceModel, MapValue, Slice};
+use crate::analysis::repeatability::shrink_ratio;
 use crate::calib::{PARAMETERS, params};
-use crate::io;
-use crate::measurement::PoseId;
 use crate::model::{LEGS, Pose, Robot};
 
-use super::jobs::Job;
-use super::panels::Request;
-use super::scene::error_color;
-use super::viewport::{linear_to_color32, nice_ceiling};
-
-/// The demo's repeatability run: 475 cycles at three poses (`hexcal simulate
-/// --repeatability 475`, seed 1).
-pub const DEMO_POINTS: &str = include_str!("../../assets/datasets/sspm-demo/repeatability.csv");
-pub const DEMO_POINTS_NAME: &str = "assets/datasets/sspm-demo/repeatability.csv (built in)";
-
-/// A repeatability run and its results per pose.
-#[derive(Debug, Clone)]
-pub struct RepeatabilitySet {
-    pub name: String,
-    /// The points CSV as read, kept for sessions.
-    pub text: String,
-    pub results: Vec<Repeatability>,
-}
-
-impl RepeatabilitySet {
-    /// Reads a points CSV's text and computes its repeatability per pose.
-    pub fn parse(text: &str, name: String) -> Result<Self, String> {
-        let rows = io::parse_points(text, Path::new(&name)).map_err(|e| e.to_string())?;
-        let grouped: Vec<(Option<PoseId>, nalgebra::Vector3<f64>)> =
-            rows.iter().map(|r| (r.pose.clone(), r.point)).collect();
-        let results = repeatability_by_pose(&grouped).map_err(|e| format!("{name}: {e}"))?;
-        eprintln!(
-            "read {} points of {} poses from {name}",
-            rows.len(),
-            results.len()
-        );
-        Ok(Self {
-            name,
-            text: text.to_string(),
-            results,
-        })
-    }
-}
-
-/// Which slice a map covers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SliceKind {
-    Height,
-    Tilt,
-}
-
-/// The Analysis tab's state.
-pub struct AnalysisState {
-    pub repeatability: Option<RepeatabilitySet>,
-    pub selected: usize,
-    pub show_cloud: bool,
-    pub cloud_magnification: f32,
-    pub model: ClearanceModel,
-    pub mc_samples: usize,
-    pub mc_job: Option<Job<(Pose, MonteCarlo)>>,
-    pub monte_carlo: Option<(Pose, MonteCarlo)>,
-    pub slice_kind: SliceKind,
-    pub map_z_mm: f64,
-    pub map_half_mm: f64,
-    pub map_half_deg: f64,
-    pub map_n: usize,
-    pub map_value: MapValue,
-    pub map_job: Option<Job<ClearanceMap>>,
-    pub map: Option<ClearanceMap>,
-    map_texture: Option<egui::TextureHandle>,
-    pub plan_options: PlanOptions,
-    pub plan_job: Option<Job<Plan>>,
-    pub plan: Option<Plan>,
-    pub show_plan: bool,
-    /// Draw an x–y map as tiles at its height in the 3D view.
-    pub show_map_3d: bool,
-    /// Whether the tab is on screen this frame (then its 3D overlays are drawn).
-    pub visible: bool,
-}
-
-impl AnalysisState {
-    pub fn new(robot: &Robot) -> Self {
-        Self {
-            repeatability: None,
-            selected: 0,
-            show_cloud: true,
-            cloud_magnification: 2000.0,
-            model: ClearanceModel::default(),
-            mc_samples: 100_000,
-            mc_job: None,
-            monte_carlo: None,
-            slice_kind: SliceKind::Height,
-            map_z_mm: robot.home.position.z,
-            map_half_mm: 40.0,
-            map_half_deg: 20.0,
-            map_n: 200,
-            map_value: MapValue::WorstPosition,
-            map_job: None,
-            map: None,
-            map_texture: None,
-            plan_options: PlanOptions::default(),
-            plan_job: None,
-            plan: None,
-            show_plan: true,
-            show_map_3d: false,
-            visible: false,
-        }
-    }
-
-    /// Reads a points CSV; on failure the current run stays.
-    pub fn load_points(&mut self, path: &Path) -> Result<(), String> {
-        let text = io::read_text(path, "a points CSV (cycle, x, y, z[, pose])")
-            .map_err(|e| e.to_string())?;
-        self.load_points_text(&text, path.display().to_string())
-    }
-
-    pub fn load_points_text(&mut self, text: &str, name: String) -> Result<(), String> {
-        let set = RepeatabilitySet::parse(text, name)?;
-        self.set_repeatability(set);
-        Ok(())
-    }
-
-    pub fn set_repeatability(&mut self, set: RepeatabilitySet) {
-        let results = &set.results;
-        // The largest deviation drawn about 40 mm out, a fifth of a typical robot.
-        let largest = results
-            .iter()
-            .map(|r| r.max_distance_mm)
-            .fold(0.0, f64::max);
-        if largest > 0.0 {
-            self.cloud_magnification =
-                (nice_ceiling(40.0 / largest / 2.0) as f32).clamp(1.0, 100_000.0);
-        }
-        self.repeatability = Some(set);
-        self.selected = 0;
-    }
-
-    pub fn clearance_at(&self, robot: &Robot, pose: &Pose) -> Result<ClearanceAtPose, String> {
-        clearance_at(robot, pose, &self.model).map_err(|e| e.to_string())
-    }
-
-    pub fn start_monte_carlo(
-        &mut self,
-        robot: &Robot,
-        pose: Pose,
-        wake: impl Fn() + Send + 'static,
-    ) {
-        if self.mc_job.is_some() {
-            return;
-        }
-        let (robot, model, n) = (robot.clone(), self.model, self.mc_samples);
-        self.mc_job = Some(Job::spawn(
-            format!("Monte Carlo of {n} samples"),
-            0,
-            wake,
-            move |_, _| {
-                let at = clearance_at(&robot, &pose, &model).map_err(|e| e.to_string())?;
-                Ok((pose, monte_carlo(&at, n, 1)))
-            },
-        ));
-    }
-
-    pub fn map_slice(&self) -> Slice {
-        match self.slice_kind {
-            SliceKind::Height => Slice::Height {
-                z_mm: self.map_z_mm,
-                half_mm: self.map_half_mm,
-            },
-            SliceKind::Tilt => Slice::Tilt {
-                half_rad: self.map_half_deg.to_radians(),
-            },
-        }
-    }
-
-    pub fn start_map(&mut self, robot: &Robot, wake: impl Fn() + Send + 'static) {
-        if self.map_job.is_some() {
-            return;
-        }
-        let (robot, model, slice, value, n) = (
-            robot.clone(),
-            self.model,
-            self.map_slice(),
-            self.map_value,
-            self.map_n.clamp(2, 1000),
-        );
-        self.map_job = Some(Job::spawn(
-            format!("worst-case map {n}×{n}"),
-            n,
-            wake,
-            move |progress, cancel| {
-                clearance_map(&robot, &model, slice, value, n, progress, cancel)
-                    .map_err(|e| e.to_string())
-            },
-        ));
-    }
-
-    pub fn start_plan(&mut self, robot: &Robot, wake: impl Fn() + Send + Sync + 'static) {
-        if self.plan_job.is_some() {
-            return;
-        }
-        let (robot, options) = (robot.clone(), self.plan_options);
-        self.plan_job = Some(Job::spawn(
-            format!(
-                "planning {} poses from {} candidates",
-                options.poses, options.candidates
-            ),
-            options.max_sweeps,
-            wake,
-            move |progress, cancel| {
-                plan(&robot, &options, cancel, &|sweep, _| {
-                    progress.store(sweep, Ordering::Relaxed);
-                })
-                .map_err(|e| e.to_string())
-            },
-        ));
-    }
-
-    /// Collects finished jobs; returns a message for each (errors flagged).
-    pub fn poll(&mut self) -> Vec<(String, bool)> {
-        let mut notes = Vec::new();
-        let mut finish = |what: String, label: &str, r: Result<(), String>| match r {
-            Ok(()) => {
-                eprintln!("{what}");
-                notes.push((what, false));
-            }
-            // Cancelling is the user's choice, not a failure.
-            Err(e) if e == crate::analysis::AnalysisError::Cancelled.to_string() => {
-                let text = format!("{label} cancelled");
-                eprintln!("{text}");
-                notes.push((text, false));
-            }
-            Err(e) => notes.push((e, true)),
-        };
-        if let Some(r) = self.mc_job.as_ref().and_then(Job::poll) {
-            let j = self.mc_job.take();
-            let secs = j.map_or(0.0, |j| j.started.elapsed().as_secs_f64());
-            finish(
-                format!("Monte Carlo finished in {secs:.2} s"),
-                "Monte Carlo",
-                r.map(|mc| self.monte_carlo = Some(mc)),
-            );
-        }
-        if let Some(r) = self.map_job.as_ref().and_then(Job::poll) {
-            let j = self.map_job.take();
-            let secs = j.map_or(0.0, |j| j.started.elapsed().as_secs_f64());
-            finish(
-                format!("worst-case map finished in {secs:.2} s"),
-                "The worst-case map",
-                r.map(|m| {
-                    self.map = Some(m);
-                    self.map_texture = None;
-                }),
-            );
-        }
-        if let Some(r) = self.plan_job.as_ref().and_then(Job::poll) {
-            let j = self.plan_job.take();
-            let secs = j.map_or(0.0, |j| j.started.elapsed().as_secs_f64());
-            finish(
-                format!("planning finished in {secs:.2} s"),
-                "Planning",
-                r.map(|p| self.plan = Some(p)),
-            );
-        }
-        notes
-    }
-
-    pub fn busy(&self) -> bool {
-        self.mc_job.is_some() || self.map_job.is_some() || self.plan_job.is_some()
-    }
-
-    /// Writes the planned targets (targets CSV).
-    pub fn export_plan_targets(&self, path: &Path) -> Result<(), String> {
-        let p = self.plan.as_ref().ok_or("plan the poses first")?;
-        let rows: Vec<(PoseId, Pose)> = p
-            .targets
-            .iter()
-            .enumerate()
-            .map(|(i, t)| (PoseId::from(i + 1), *t))
-            .collect();
-        io::write_targets(path, &rows).map_err(|e| e.to_string())
-    }
-
-    /// Writes the planned targets' commanded legs on `robot` (legs CSV).
-    pub fn export_plan_legs(&self, robot: &Robot, path: &Path) -> Result<(), String> {
-        let p = self.plan.as_ref().ok_or("plan the poses first")?;
-        let rows: Vec<(PoseId, [f64; LEGS])> = p
-            .targets
-            .iter()
-            .enumerate()
-            .map(|(i, t)| (PoseId::from(i + 1), robot.commanded_legs(t)))
-            .collect();
-        io::write_legs(path, &rows).map_err(|e| e.to_string())
-    }
-}
+use super::super::colors::{error_color, linear_to_color32};
+use super::super::request::{Dialog, Request};
+use super::super::state::analysis::{AnalysisState, DEMO_POINTS, DEMO_POINTS_NAME, SliceKind};
 
 fn progress_row(
     ui: &mut egui::Ui,
@@ -336,13 +40,6 @@ fn progress_row(
     cancel
 }
 
-/// What the tab asks the app or the jog to do.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum AnalysisAction {
-    /// Drive the jog to this pose (a click on the map).
-    JogTo(Pose),
-}
-
 /// The Analysis tab.
 pub fn panel(
     ui: &mut egui::Ui,
@@ -350,10 +47,9 @@ pub fn panel(
     robot: &Robot,
     jog: &Pose,
     requests: &mut Vec<Request>,
-) -> Option<AnalysisAction> {
+) {
     let ctx = ui.ctx().clone();
     let wake = move || ctx.request_repaint();
-    let mut action = None;
     egui::CollapsingHeader::new("Repeatability (ISO 9283)")
         .default_open(true)
         .show(ui, |ui| repeatability_section(ui, a, requests));
@@ -363,12 +59,13 @@ pub fn panel(
     egui::CollapsingHeader::new("Worst-case map")
         .default_open(true)
         .show(ui, |ui| {
-            action = map_section(ui, a, robot, jog, wake.clone());
+            if let Some(p) = map_section(ui, a, robot, jog, wake.clone()) {
+                requests.push(Request::JogTo(p));
+            }
         });
     egui::CollapsingHeader::new("Calibration plan")
         .default_open(true)
         .show(ui, |ui| plan_section(ui, a, robot, requests, wake));
-    action
 }
 
 fn repeatability_section(ui: &mut egui::Ui, a: &mut AnalysisState, requests: &mut Vec<Request>) {
@@ -378,7 +75,7 @@ fn repeatability_section(ui: &mut egui::Ui, a: &mut AnalysisState, requests: &mu
             .on_hover_text("Points CSV: cycle,x,y,z (mm), optional pose")
             .clicked()
         {
-            requests.push(Request::ImportPoints);
+            requests.push(Request::Dialog(Dialog::ImportPoints));
         }
         if ui
             .button("Demo run")
@@ -510,7 +207,7 @@ fn clearance_section(
     a: &mut AnalysisState,
     robot: &Robot,
     jog: &Pose,
-    wake: impl Fn() + Send + 'static,
+    wake: impl Fn() + Send + Sync + 'static,
 ) {
     ui.small("δ = ΔB + 2ΔU per leg; the platform error is δX = inv(J) δl with δl in ±δ/2.");
     let at = a.clearance_at(robot, jog);
@@ -583,7 +280,7 @@ fn clearance_section(
     let c = match at {
         Ok(c) => c,
         Err(e) => {
-            ui.colored_label(egui::Color32::from_rgb(240, 120, 100), e);
+            ui.colored_label(egui::Color32::from_rgb(240, 120, 100), e.to_string());
             return;
         }
     };
@@ -647,8 +344,8 @@ fn map_section(
     a: &mut AnalysisState,
     robot: &Robot,
     jog: &Pose,
-    wake: impl Fn() + Send + 'static,
-) -> Option<AnalysisAction> {
+    wake: impl Fn() + Send + Sync + 'static,
+) -> Option<Pose> {
     ui.horizontal(|ui| {
         ui.selectable_value(&mut a.slice_kind, SliceKind::Height, "x–y at a height");
         ui.selectable_value(&mut a.slice_kind, SliceKind::Tilt, "α–β tilt");
@@ -707,10 +404,10 @@ fn map_section(
         a.start_map(robot, wake);
     }
     if let Some(j) = &a.map_job {
-        let done = j.progress.load(Ordering::Relaxed);
+        let done = j.done();
         if progress_row(
             ui,
-            Some(j.fraction()),
+            j.fraction(),
             format!("{done}/{} rows", j.total),
             "Cancel map",
         ) {
@@ -724,13 +421,25 @@ fn map_section(
         ui.checkbox(&mut a.show_map_3d, "Map at its height in 3D");
     }
     let map = a.map.as_ref()?;
-    let texture = a.map_texture.get_or_insert_with(|| {
-        ui.ctx().load_texture(
-            "clearance-map",
-            map_image(map),
-            egui::TextureOptions::NEAREST,
-        )
-    });
+    // The image is made once per map and kept in egui's memory with the map's number.
+    let key = egui::Id::unique("clearance-map-texture");
+    let cached = ui
+        .ctx()
+        .data(|d| d.get_temp::<(u64, egui::TextureHandle)>(key))
+        .filter(|(g, _)| *g == a.map_generation);
+    let texture = match cached {
+        Some((_, t)) => t,
+        None => {
+            let t = ui.ctx().load_texture(
+                "clearance-map",
+                map_image(map),
+                egui::TextureOptions::NEAREST,
+            );
+            let g = a.map_generation;
+            ui.ctx().data_mut(|d| d.insert_temp(key, (g, t.clone())));
+            t
+        }
+    };
     let side = ui.available_width().min(360.0);
     let response = ui
         .add(egui::Image::new((texture.id(), egui::vec2(side, side))).sense(egui::Sense::click()));
@@ -792,7 +501,7 @@ fn map_section(
             y * scale
         ));
         if response.clicked() && v.is_finite() {
-            action = Some(AnalysisAction::JogTo(pose));
+            action = Some(pose);
         }
     }
     // Colour bar and axes.
@@ -893,7 +602,7 @@ fn plan_section(
         a.start_plan(robot, wake);
     }
     if let Some(j) = &a.plan_job {
-        let sweeps = j.progress.load(Ordering::Relaxed);
+        let sweeps = j.done();
         if progress_row(
             ui,
             None,
@@ -967,10 +676,10 @@ fn plan_section(
     ui.horizontal(|ui| {
         ui.checkbox(&mut a.show_plan, "Planned poses in 3D");
         if ui.button("Export targets…").clicked() {
-            requests.push(Request::ExportPlanTargets);
+            requests.push(Request::Dialog(Dialog::ExportPlanTargets));
         }
         if ui.button("Export legs…").clicked() {
-            requests.push(Request::ExportPlanLegs);
+            requests.push(Request::Dialog(Dialog::ExportPlanLegs));
         }
     });
 }

@@ -1,0 +1,247 @@
+//! Everything a panel asks of the app, as one type: panels never block, open dialogs or
+//! start threads themselves. File dialogs are one table, [`Dialog::spec`], of what each is
+//! for (title, filter, open or save). A leaf module.
+
+use std::path::PathBuf;
+
+use crate::model::Pose;
+
+/// Which measurement set of the document.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub enum SetRole {
+    /// The poses identification runs on.
+    Calibration,
+    /// Poses evaluated before and after calibration, never identified on.
+    Validation,
+}
+
+impl SetRole {
+    pub fn name(self) -> &'static str {
+        match self {
+            SetRole::Calibration => "calibration set",
+            SetRole::Validation => "validation set",
+        }
+    }
+}
+
+/// What File → New starts from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NewDocument {
+    /// The demo robot, no data.
+    DemoRobot,
+    /// Nothing at all: open a robot next.
+    Empty,
+}
+
+/// Something a panel, menu or shortcut asks the app to do.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Request {
+    /// Ask for a file (or several) with a dialog, then act on it.
+    Dialog(Dialog),
+    /// Open a file by its kind (recent files, drag and drop).
+    OpenPath(PathBuf),
+    New(NewDocument),
+    OpenDemo,
+    Close(SetRole),
+    Identify,
+    CancelIdentify,
+    /// Open the CMM features import wizard.
+    ImportFeatures,
+    /// Make the wizard's frames the calibration set and close it.
+    UseImported,
+    /// Close the wizard, leaving the loaded data alone.
+    CloseImport,
+    SaveScreenshot,
+    /// Load the recovery file offered at start-up, or throw it away.
+    RestoreRecovery,
+    DiscardRecovery,
+    /// Fit the camera to the whole scene, or to the measured frames and their arrows.
+    Fit,
+    FitMeasured,
+    ResetJog,
+    JogTo(Pose),
+}
+
+/// The file dialogs, one per purpose.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Dialog {
+    OpenRobot,
+    ImportMeasurements,
+    ImportValidation,
+    SaveCalibrated,
+    ExportJson,
+    /// Choose the targets, then where the legs go ([`Dialog::ExportLegsOut`]).
+    ExportLegsTargets,
+    ExportLegsOut(PathBuf),
+    SaveScreenshot,
+    SaveSession,
+    OpenSession,
+    AddFeatureFiles,
+    OpenLabelMap,
+    SaveLabelMap,
+    OpenPlan,
+    SaveFramesCsv,
+    ImportPoints,
+    ExportPlanTargets,
+    ExportPlanLegs,
+    WriteReport,
+    ExportTable,
+}
+
+/// Whether a dialog picks one file, several, or a file to write (with its default name).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DialogKind {
+    Open,
+    OpenMany,
+    Save(&'static str),
+}
+
+/// How a dialog looks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DialogSpec {
+    pub title: &'static str,
+    pub filter: &'static str,
+    pub extensions: &'static [&'static str],
+    pub kind: DialogKind,
+}
+
+impl Dialog {
+    pub fn spec(&self) -> DialogSpec {
+        use DialogKind::{Open, OpenMany, Save};
+        let (title, filter, extensions, kind): (_, _, &'static [&'static str], _) = match self {
+            Dialog::OpenRobot => ("Open robot", "Robot file", &["toml"], Open),
+            Dialog::ImportMeasurements => {
+                ("Import measurements", "Measurement CSV", &["csv"], Open)
+            }
+            Dialog::ImportValidation => {
+                ("Import validation set", "Measurement CSV", &["csv"], Open)
+            }
+            Dialog::SaveCalibrated => (
+                "Save calibrated robot",
+                "Robot file",
+                &["toml"],
+                Save("calibrated.toml"),
+            ),
+            Dialog::ExportJson => (
+                "Export results JSON",
+                "JSON",
+                &["json"],
+                Save("results.json"),
+            ),
+            Dialog::ExportLegsTargets => (
+                "Targets CSV (pose,x,y,z,alpha,beta,gamma)",
+                "Targets CSV",
+                &["csv"],
+                Open,
+            ),
+            Dialog::ExportLegsOut(_) => (
+                "Write commanded legs",
+                "Legs CSV",
+                &["csv"],
+                Save("legs.csv"),
+            ),
+            Dialog::SaveScreenshot => ("Save screenshot", "PNG", &["png"], Save("hexcal.png")),
+            Dialog::SaveSession => (
+                "Save session",
+                "hexcal session",
+                &["json"],
+                Save("session.hexcal.json"),
+            ),
+            Dialog::OpenSession => ("Open session", "hexcal session", &["json"], Open),
+            Dialog::AddFeatureFiles => (
+                "Add CMM feature files",
+                "CMM exports",
+                &["csv", "dmo", "dms", "dmi", "txt"],
+                OpenMany,
+            ),
+            Dialog::OpenLabelMap => ("Open label map", "Label map", &["toml"], Open),
+            Dialog::SaveLabelMap => (
+                "Save label map",
+                "Label map",
+                &["toml"],
+                Save("labels.toml"),
+            ),
+            Dialog::OpenPlan => (
+                "Choose plan (pose, l1..l6 or cmd_x..cmd_gamma)",
+                "Plan CSV",
+                &["csv"],
+                Open,
+            ),
+            Dialog::SaveFramesCsv => (
+                "Save measurement CSV",
+                "Measurement CSV",
+                &["csv"],
+                Save("measurements.csv"),
+            ),
+            Dialog::ImportPoints => (
+                "Import repeatability points (cycle,x,y,z[,pose])",
+                "Points CSV",
+                &["csv"],
+                Open,
+            ),
+            Dialog::ExportPlanTargets => (
+                "Export planned targets",
+                "Targets CSV",
+                &["csv"],
+                Save("plan-targets.csv"),
+            ),
+            Dialog::ExportPlanLegs => (
+                "Export planned commanded legs",
+                "Legs CSV",
+                &["csv"],
+                Save("plan-legs.csv"),
+            ),
+            Dialog::WriteReport => (
+                "Write report",
+                "HTML",
+                &["html"],
+                Save("hexcal-report.html"),
+            ),
+            Dialog::ExportTable => (
+                "Export correction table",
+                "CSV",
+                &["csv"],
+                Save("correction-table.csv"),
+            ),
+        };
+        DialogSpec {
+            title,
+            filter,
+            extensions,
+            kind,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_save_dialog_proposes_a_name_with_its_extension() {
+        let all = [
+            Dialog::SaveCalibrated,
+            Dialog::ExportJson,
+            Dialog::ExportLegsOut(PathBuf::new()),
+            Dialog::SaveScreenshot,
+            Dialog::SaveSession,
+            Dialog::SaveLabelMap,
+            Dialog::SaveFramesCsv,
+            Dialog::ExportPlanTargets,
+            Dialog::ExportPlanLegs,
+            Dialog::WriteReport,
+            Dialog::ExportTable,
+        ];
+        for d in all {
+            let s = d.spec();
+            let DialogKind::Save(name) = s.kind else {
+                panic!("{d:?} is not a save dialog");
+            };
+            assert!(
+                s.extensions.iter().any(|e| name.ends_with(&format!(".{e}"))),
+                "{d:?}: {name} against {:?}",
+                s.extensions
+            );
+        }
+    }
+}

@@ -1,0 +1,340 @@
+//! The Analysis tab's state: the paper's Sec. 4 for the loaded robot. A repeatability run
+//! (ISO 9283) of an imported points file; the clearance model (per-leg backlash and joint
+//! clearance) and a Monte Carlo draw at the jog pose; worst-case maps over a slice of the
+//! workspace; calibration pose planning. Maps, Monte Carlo and planning run as [`Job`]s off
+//! the UI thread with progress and cancel; the numbers are those of `hexcal repeatability`,
+//! `hexcal clearance` and `hexcal plan`. No egui here: `views::analysis` draws it.
+
+use std::path::Path;
+use std::sync::atomic::Ordering;
+
+use crate::analysis::clearance::{
+    ClearanceAtPose, ClearanceMap, ClearanceModel, MapValue, MonteCarlo, Slice, clearance_at,
+    clearance_map, monte_carlo,
+};
+use crate::analysis::plan::{Plan, PlanOptions, plan};
+use crate::analysis::repeatability::{Repeatability, repeatability_by_pose};
+use crate::io;
+use crate::measurement::PoseId;
+use crate::model::{LEGS, Pose, Robot};
+
+use super::super::format::nice_ceiling;
+use super::error::WorkbenchError;
+use super::jobs::Job;
+
+/// The demo's repeatability run: 475 cycles at three poses (`hexcal simulate
+/// --repeatability 475`, seed 1).
+pub const DEMO_POINTS: &str = include_str!("../../../assets/datasets/sspm-demo/repeatability.csv");
+pub const DEMO_POINTS_NAME: &str = "assets/datasets/sspm-demo/repeatability.csv (built in)";
+
+/// A repeatability run and its results per pose.
+#[derive(Debug, Clone)]
+pub struct RepeatabilitySet {
+    pub name: String,
+    /// The points CSV as read, kept for sessions.
+    pub text: String,
+    pub results: Vec<Repeatability>,
+}
+
+impl RepeatabilitySet {
+    /// Reads a points CSV's text and computes its repeatability per pose.
+    pub fn parse(text: &str, name: String) -> Result<Self, WorkbenchError> {
+        let rows = io::parse_points(text, Path::new(&name))?;
+        let grouped: Vec<(Option<PoseId>, nalgebra::Vector3<f64>)> =
+            rows.iter().map(|r| (r.pose.clone(), r.point)).collect();
+        let results = repeatability_by_pose(&grouped)
+            .map_err(|e| WorkbenchError::analysis_in(format!("{name}: "), e))?;
+        eprintln!(
+            "read {} points of {} poses from {name}",
+            rows.len(),
+            results.len()
+        );
+        Ok(Self {
+            name,
+            text: text.to_string(),
+            results,
+        })
+    }
+}
+
+/// Which slice a map covers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SliceKind {
+    Height,
+    Tilt,
+}
+
+/// The Analysis tab's state.
+pub struct AnalysisState {
+    pub repeatability: Option<RepeatabilitySet>,
+    pub selected: usize,
+    pub show_cloud: bool,
+    pub cloud_magnification: f32,
+    pub model: ClearanceModel,
+    pub mc_samples: usize,
+    pub mc_job: Option<Job<(Pose, MonteCarlo)>>,
+    pub monte_carlo: Option<(Pose, MonteCarlo)>,
+    pub slice_kind: SliceKind,
+    pub map_z_mm: f64,
+    pub map_half_mm: f64,
+    pub map_half_deg: f64,
+    pub map_n: usize,
+    pub map_value: MapValue,
+    pub map_job: Option<Job<ClearanceMap>>,
+    pub map: Option<ClearanceMap>,
+    /// Bumped when the repeatability run changes (the recovery file follows it).
+    pub inputs_generation: u64,
+    /// Bumped when a new map arrives, so a view can keep its image until then.
+    pub map_generation: u64,
+    pub plan_options: PlanOptions,
+    pub plan_job: Option<Job<Plan>>,
+    pub plan: Option<Plan>,
+    pub show_plan: bool,
+    /// Draw an x–y map as tiles at its height in the 3D view.
+    pub show_map_3d: bool,
+    /// Whether the tab is on screen this frame (then its 3D overlays are drawn).
+    pub visible: bool,
+}
+
+impl AnalysisState {
+    /// The tab's defaults, with the map's height at `robot`'s home (0 without a robot).
+    pub fn new(robot: Option<&Robot>) -> Self {
+        Self {
+            repeatability: None,
+            selected: 0,
+            show_cloud: true,
+            cloud_magnification: 2000.0,
+            model: ClearanceModel::default(),
+            mc_samples: 100_000,
+            mc_job: None,
+            monte_carlo: None,
+            slice_kind: SliceKind::Height,
+            map_z_mm: robot.map_or(0.0, |r| r.home.position.z),
+            map_half_mm: 40.0,
+            map_half_deg: 20.0,
+            map_n: 200,
+            map_value: MapValue::WorstPosition,
+            map_job: None,
+            map: None,
+            map_generation: 0,
+            inputs_generation: 0,
+            plan_options: PlanOptions::default(),
+            plan_job: None,
+            plan: None,
+            show_plan: true,
+            show_map_3d: false,
+            visible: false,
+        }
+    }
+
+    /// Reads a points CSV; on failure the current run stays.
+    pub fn load_points(&mut self, path: &Path) -> Result<(), WorkbenchError> {
+        let text = io::read_text(path, "a points CSV (cycle, x, y, z[, pose])")?;
+        self.load_points_text(&text, path.display().to_string())
+    }
+
+    pub fn load_points_text(&mut self, text: &str, name: String) -> Result<(), WorkbenchError> {
+        let set = RepeatabilitySet::parse(text, name)?;
+        self.set_repeatability(set);
+        Ok(())
+    }
+
+    pub fn set_repeatability(&mut self, set: RepeatabilitySet) {
+        let results = &set.results;
+        // The largest deviation drawn about 40 mm out, a fifth of a typical robot.
+        let largest = results
+            .iter()
+            .map(|r| r.max_distance_mm)
+            .fold(0.0, f64::max);
+        if largest > 0.0 {
+            self.cloud_magnification =
+                (nice_ceiling(40.0 / largest / 2.0) as f32).clamp(1.0, 100_000.0);
+        }
+        self.repeatability = Some(set);
+        self.selected = 0;
+        self.inputs_generation += 1;
+    }
+
+    pub fn clearance_at(
+        &self,
+        robot: &Robot,
+        pose: &Pose,
+    ) -> Result<ClearanceAtPose, WorkbenchError> {
+        clearance_at(robot, pose, &self.model).map_err(WorkbenchError::analysis)
+    }
+
+    pub fn start_monte_carlo(
+        &mut self,
+        robot: &Robot,
+        pose: Pose,
+        wake: impl Fn() + Send + Sync + 'static,
+    ) {
+        if self.mc_job.is_some() {
+            return;
+        }
+        let (robot, model, n) = (robot.clone(), self.model, self.mc_samples);
+        self.mc_job = Some(Job::spawn(
+            format!("Monte Carlo of {n} samples"),
+            0,
+            wake,
+            move |_| {
+                let at = clearance_at(&robot, &pose, &model).map_err(WorkbenchError::analysis)?;
+                Ok((pose, monte_carlo(&at, n, 1)))
+            },
+        ));
+    }
+
+    pub fn map_slice(&self) -> Slice {
+        match self.slice_kind {
+            SliceKind::Height => Slice::Height {
+                z_mm: self.map_z_mm,
+                half_mm: self.map_half_mm,
+            },
+            SliceKind::Tilt => Slice::Tilt {
+                half_rad: self.map_half_deg.to_radians(),
+            },
+        }
+    }
+
+    pub fn start_map(&mut self, robot: &Robot, wake: impl Fn() + Send + Sync + 'static) {
+        if self.map_job.is_some() {
+            return;
+        }
+        let (robot, model, slice, value, n) = (
+            robot.clone(),
+            self.model,
+            self.map_slice(),
+            self.map_value,
+            self.map_n.clamp(2, 1000),
+        );
+        self.map_job = Some(Job::spawn(
+            format!("worst-case map {n}×{n}"),
+            n,
+            wake,
+            move |p| {
+                clearance_map(&robot, &model, slice, value, n, p.counter(), p.cancel_flag())
+                    .map_err(WorkbenchError::analysis)
+            },
+        ));
+    }
+
+    pub fn start_plan(&mut self, robot: &Robot, wake: impl Fn() + Send + Sync + 'static) {
+        if self.plan_job.is_some() {
+            return;
+        }
+        let (robot, options) = (robot.clone(), self.plan_options);
+        self.plan_job = Some(Job::spawn(
+            format!(
+                "planning {} poses from {} candidates",
+                options.poses, options.candidates
+            ),
+            options.max_sweeps,
+            wake,
+            move |p| {
+                plan(&robot, &options, p.cancel_flag(), &|sweep, _| {
+                    p.counter().store(sweep, Ordering::Relaxed);
+                })
+                .map_err(WorkbenchError::analysis)
+            },
+        ));
+    }
+
+    /// Collects finished jobs; returns a message for each (errors flagged).
+    pub fn poll(&mut self) -> Vec<(String, bool)> {
+        let mut notes = Vec::new();
+        let mut finish = |what: String, label: &str, r: Result<(), WorkbenchError>| match r {
+            Ok(()) => {
+                eprintln!("{what}");
+                notes.push((what, false));
+            }
+            // Cancelling is the user's choice, not a failure.
+            Err(e) if e.is_cancelled() => {
+                let text = format!("{label} cancelled");
+                eprintln!("{text}");
+                notes.push((text, false));
+            }
+            Err(e) => notes.push((e.to_string(), true)),
+        };
+        if let Some(r) = self.mc_job.as_ref().and_then(Job::poll) {
+            let j = self.mc_job.take();
+            let secs = j.map_or(0.0, |j| j.started.elapsed().as_secs_f64());
+            finish(
+                format!("Monte Carlo finished in {secs:.2} s"),
+                "Monte Carlo",
+                r.map(|mc| self.monte_carlo = Some(mc)),
+            );
+        }
+        if let Some(r) = self.map_job.as_ref().and_then(Job::poll) {
+            let j = self.map_job.take();
+            let secs = j.map_or(0.0, |j| j.started.elapsed().as_secs_f64());
+            finish(
+                format!("worst-case map finished in {secs:.2} s"),
+                "The worst-case map",
+                r.map(|m| {
+                    self.map = Some(m);
+                    self.map_generation += 1;
+                }),
+            );
+        }
+        if let Some(r) = self.plan_job.as_ref().and_then(Job::poll) {
+            let j = self.plan_job.take();
+            let secs = j.map_or(0.0, |j| j.started.elapsed().as_secs_f64());
+            finish(
+                format!("planning finished in {secs:.2} s"),
+                "Planning",
+                r.map(|p| self.plan = Some(p)),
+            );
+        }
+        notes
+    }
+
+    pub fn busy(&self) -> bool {
+        self.mc_job.is_some() || self.map_job.is_some() || self.plan_job.is_some()
+    }
+
+    /// Writes the planned targets (targets CSV).
+    pub fn export_plan_targets(&self, path: &Path) -> Result<(), WorkbenchError> {
+        let p = self.plan.as_ref().ok_or_else(|| WorkbenchError::needs("plan the poses first"))?;
+        let rows: Vec<(PoseId, Pose)> = p
+            .targets
+            .iter()
+            .enumerate()
+            .map(|(i, t)| (PoseId::from(i + 1), *t))
+            .collect();
+        Ok(io::write_targets(path, &rows)?)
+    }
+
+    /// Writes the planned targets' commanded legs on `robot` (legs CSV).
+    pub fn export_plan_legs(&self, robot: &Robot, path: &Path) -> Result<(), WorkbenchError> {
+        let p = self.plan.as_ref().ok_or_else(|| WorkbenchError::needs("plan the poses first"))?;
+        let rows: Vec<(PoseId, [f64; LEGS])> = p
+            .targets
+            .iter()
+            .enumerate()
+            .map(|(i, t)| (PoseId::from(i + 1), robot.commanded_legs(t)))
+            .collect();
+        Ok(io::write_legs(path, &rows)?)
+    }
+
+    /// Forgets what was computed for a robot (map, plan, Monte Carlo), cancelling work in
+    /// progress: they belong to the robot, unlike the repeatability run and the clearance
+    /// model, which belong to the machine's data.
+    pub fn robot_changed(&mut self, robot: Option<&Robot>) {
+        if let Some(j) = self.mc_job.take() {
+            j.cancel();
+        }
+        if let Some(j) = self.map_job.take() {
+            j.cancel();
+        }
+        if let Some(j) = self.plan_job.take() {
+            j.cancel();
+        }
+        self.monte_carlo = None;
+        self.map = None;
+        self.plan = None;
+        self.map_generation += 1;
+        if let Some(r) = robot {
+            self.map_z_mm = r.home.position.z;
+        }
+    }
+}

@@ -1,0 +1,791 @@
+//! The workbench: the document, the jog, the view, the background identification, the
+//! Analysis tab's state and the notifications, with the actions a user takes on them (new,
+//! open, import, close, identify, jog, save). No egui and no drawing: views call these and
+//! tests drive them directly. Every action on a file logs one line to stderr; a failure is
+//! a [`WorkbenchError`] naming the file and line, and leaves what was loaded untouched.
+
+use std::path::Path;
+
+use crate::calib::{self, CalibrationRun, IdentifyOptions, Method};
+use crate::io;
+use crate::measurement::Measurement;
+use crate::model::{FkOptions, LEGS, Pose, Robot};
+
+use super::super::request::{NewDocument, SetRole};
+use super::analysis::{AnalysisState, RepeatabilitySet};
+use super::document::{Document, RobotEntry};
+use super::error::WorkbenchError;
+use super::jobs::Job;
+use super::jog::{JogModel, JogState};
+use super::session::{SESSION_FORMAT, Session};
+use super::view::{FitTarget, OverlayPose, ViewState, default_magnification};
+
+/// A message shown to the user without blocking.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Notification {
+    pub text: String,
+    pub error: bool,
+    pub id: u64,
+}
+
+/// The last few messages, newest last.
+#[derive(Debug, Clone, Default)]
+pub struct Notifications {
+    pub items: Vec<Notification>,
+    next_id: u64,
+}
+
+impl Notifications {
+    pub fn info(&mut self, text: impl Into<String>) {
+        self.push(text.into(), false);
+    }
+
+    pub fn error(&mut self, text: impl Into<String>) {
+        let text = text.into();
+        eprintln!("error: {text}");
+        self.push(text, true);
+    }
+
+    /// An error, or a plain note when it is a cancel (the user's choice, not a failure).
+    pub fn report(&mut self, e: &WorkbenchError) {
+        if e.is_cancelled() {
+            eprintln!("{e}");
+            self.info(capitalised(&e.to_string()));
+        } else {
+            self.error(e.to_string());
+        }
+    }
+
+    fn push(&mut self, text: String, error: bool) {
+        self.next_id += 1;
+        self.items.push(Notification {
+            text,
+            error,
+            id: self.next_id,
+        });
+        if self.items.len() > 6 {
+            self.items.remove(0);
+        }
+    }
+}
+
+fn capitalised(s: &str) -> String {
+    let mut c = s.chars();
+    c.next()
+        .map(|f| f.to_uppercase().chain(c).collect())
+        .unwrap_or_default()
+}
+
+/// The whole state of the window.
+pub struct Workbench {
+    pub doc: Document,
+    pub jog: JogState,
+    pub view: ViewState,
+    pub method: Method,
+    /// Identification running in the background.
+    pub job: Option<Job<CalibrationRun>>,
+    pub notes: Notifications,
+    /// The Analysis tab: repeatability, clearance, maps, planning.
+    pub analysis: AnalysisState,
+}
+
+impl Workbench {
+    /// The workbench with the built-in demo robot and measurements loaded.
+    pub fn demo() -> Self {
+        Self::with_document(Document::demo())
+    }
+
+    pub fn with_document(doc: Document) -> Self {
+        let robot = doc.robot();
+        let mut wb = Self {
+            jog: robot.map(JogState::at_home).unwrap_or_default(),
+            analysis: AnalysisState::new(robot),
+            doc,
+            view: ViewState::default(),
+            method: Method::FkLoop,
+            job: None,
+            notes: Notifications::default(),
+        };
+        wb.measurements_changed();
+        wb
+    }
+
+    pub fn robot(&self) -> Option<&Robot> {
+        self.doc.robot()
+    }
+
+    /// The calibrated robot, once identification has run.
+    pub fn calibrated(&self) -> Option<&Robot> {
+        self.doc.calibrated()
+    }
+
+    /// The model the jog panel drives.
+    pub fn jog_robot(&self) -> Option<&Robot> {
+        match (self.jog.model, self.calibrated()) {
+            (JogModel::Calibrated, Some(r)) => Some(r),
+            _ => self.robot(),
+        }
+    }
+
+    /// The other model, shown as a ghost at the same commanded legs.
+    pub fn ghost(&self) -> Option<(&Robot, Pose)> {
+        let other = match self.jog.model {
+            JogModel::Nominal => self.calibrated()?,
+            JogModel::Calibrated => self.robot()?,
+        };
+        let commanded = self.jog_robot()?.commanded_legs(&self.jog.pose);
+        let fk = other.forward_kinematics_from(
+            &other.geometric_from_commanded(&commanded),
+            &self.jog.pose,
+            &FkOptions::default(),
+        );
+        fk.converged.then_some((other, fk.pose))
+    }
+
+    /// Stops identification in progress (its inputs are changing).
+    fn stop_identify(&mut self) {
+        if let Some(j) = self.job.take() {
+            j.cancel();
+            eprintln!("identification stopped: its inputs changed");
+        }
+    }
+
+    // ---- the document ---------------------------------------------------------------
+
+    /// Starts a new document; the Analysis tab's inputs (repeatability run, clearance
+    /// model) go too.
+    pub fn new_document(&mut self, kind: NewDocument) {
+        self.stop_identify();
+        let doc = match kind {
+            NewDocument::DemoRobot => Document::demo_robot(),
+            NewDocument::Empty => Document::empty(),
+        };
+        let generation = self.doc.generation + 1;
+        let notes = std::mem::take(&mut self.notes);
+        let camera = self.view.camera;
+        *self = Self::with_document(doc);
+        self.doc.generation = generation;
+        self.notes = notes;
+        self.view.camera = camera;
+        self.notes.info(match kind {
+            NewDocument::DemoRobot => "New document with the demo robot: import measurements next",
+            NewDocument::Empty => "New empty document: open a robot next (File → Open robot…)",
+        });
+        eprintln!("new document");
+    }
+
+    /// Replaces the document with the demo's robot and data.
+    pub fn open_demo(&mut self) {
+        self.stop_identify();
+        let generation = self.doc.generation + 1;
+        let notes = std::mem::take(&mut self.notes);
+        *self = Self::demo();
+        self.doc.generation = generation;
+        self.notes = notes;
+        self.notes
+            .info("Opened the demo: the SSPM robot with 13 calibration and 20 validation poses");
+        eprintln!("opened the demo");
+    }
+
+    /// Replaces the robot from a file; on a file error nothing changes. Loaded sets that do
+    /// not fit the new robot are kept and marked.
+    pub fn open_robot(&mut self, path: &Path) -> Result<(), WorkbenchError> {
+        let text = io::read_text(path, "a robot file (TOML)")?;
+        self.load_robot_text(text, path.display().to_string())
+    }
+
+    pub fn load_robot_text(&mut self, text: String, name: String) -> Result<(), WorkbenchError> {
+        let entry = RobotEntry::parse(text, name)?;
+        eprintln!("loaded robot '{}' from {}", entry.robot().name, entry.source);
+        self.stop_identify();
+        let note = format!("Loaded robot '{}' from {}", entry.robot().name, entry.source);
+        let misfits = self.doc.set_robot(Some(entry));
+        self.robot_changed();
+        self.notes.info(note);
+        for m in misfits {
+            self.notes.error(m);
+        }
+        Ok(())
+    }
+
+    fn robot_changed(&mut self) {
+        let robot = self.doc.robot().cloned();
+        self.jog = robot.as_ref().map(JogState::at_home).unwrap_or_default();
+        self.analysis.robot_changed(robot.as_ref());
+        self.measurements_changed();
+    }
+
+    fn measurements_changed(&mut self) {
+        let largest = self
+            .doc
+            .calibration_fitted()
+            .map(|f| f.before.iter().map(|e| e.position_mm).fold(0.0, f64::max));
+        if let (Some(robot), Some(largest)) = (self.doc.robot(), largest) {
+            self.view.magnification = default_magnification(robot, largest);
+        }
+        self.view.selected = None;
+        self.view.hovered = None;
+        self.jog.model = JogModel::Nominal;
+        self.view.fit = Some(FitTarget::Scene);
+    }
+
+    /// Imports a measurement CSV as the calibration set; on failure nothing changes.
+    pub fn import_measurements(&mut self, path: &Path) -> Result<(), WorkbenchError> {
+        let text = io::read_text(path, "a measurement CSV")?;
+        self.import_text(SetRole::Calibration, text, path.display().to_string())
+    }
+
+    /// Imports a validation set (same format); on failure nothing changes.
+    pub fn import_validation(&mut self, path: &Path) -> Result<(), WorkbenchError> {
+        let text = io::read_text(path, "a measurement CSV")?;
+        self.import_text(SetRole::Validation, text, path.display().to_string())
+    }
+
+    pub fn import_measurements_text(
+        &mut self,
+        text: String,
+        name: String,
+    ) -> Result<(), WorkbenchError> {
+        self.import_text(SetRole::Calibration, text, name)
+    }
+
+    pub fn import_text(
+        &mut self,
+        role: SetRole,
+        text: String,
+        name: String,
+    ) -> Result<(), WorkbenchError> {
+        if role == SetRole::Calibration {
+            self.stop_identify();
+        }
+        let warnings = self.doc.import(role, text, name.clone())?;
+        let n = self.doc.set(role).map_or(0, |s| s.len());
+        let what = match role {
+            SetRole::Calibration => "poses",
+            SetRole::Validation => "validation poses",
+        };
+        eprintln!("imported {n} {what} from {name}");
+        for w in &warnings {
+            eprintln!("warning: {w}");
+        }
+        if role == SetRole::Calibration {
+            self.measurements_changed();
+        }
+        self.notes.info(format!("Imported {n} {what} from {name}"));
+        for w in warnings {
+            self.notes.error(w);
+        }
+        Ok(())
+    }
+
+    /// Closes a measurement set.
+    pub fn close(&mut self, role: SetRole) {
+        if role == SetRole::Calibration {
+            self.stop_identify();
+        }
+        if let Some(set) = self.doc.close(role) {
+            eprintln!("closed the {} {}", role.name(), set.source);
+            self.notes
+                .info(format!("Closed the {} {}", role.name(), set.source));
+            if role == SetRole::Calibration {
+                self.measurements_changed();
+            }
+        }
+    }
+
+    /// The measured poses with the models' predictions, for drawing.
+    pub fn overlay(&self) -> Vec<OverlayPose> {
+        let Some(f) = self.doc.calibration_fitted() else {
+            return Vec::new();
+        };
+        let after = self.doc.result.as_ref().map(|r| &r.calibration.after);
+        f.data
+            .iter()
+            .enumerate()
+            .map(|(j, meas)| OverlayPose {
+                measured: meas.measured,
+                before: f.before.get(j).map(|e| e.model),
+                after: after.and_then(|a| a.get(j)).map(|e| e.model),
+            })
+            .collect()
+    }
+
+    // ---- identification ---------------------------------------------------------------
+
+    /// Starts identification on a background thread; `wake` is called on every report so
+    /// the window can repaint.
+    pub fn start_identify(
+        &mut self,
+        wake: impl Fn() + Send + Sync + 'static,
+    ) -> Result<(), WorkbenchError> {
+        if self.job.is_some() {
+            return Err(WorkbenchError::needs("identification is already running"));
+        }
+        let (robot, calibration, validation) = self.doc.identification_inputs()?;
+        if let Some(v) = self.doc.validation.as_ref().and_then(|v| v.misfit().map(|_| v)) {
+            self.notes.error(format!(
+                "The validation set {} does not fit this robot: identifying without it",
+                v.source
+            ));
+        }
+        let nominal = robot.robot().clone();
+        let robot_source = robot.source.clone();
+        let cal = (
+            calibration.source.to_string(),
+            calibration.measurements.to_vec(),
+        );
+        let val = validation.map(|v| (v.source.to_string(), v.measurements.to_vec()));
+        let options = IdentifyOptions {
+            method: self.method,
+            ..Default::default()
+        };
+        let what = format!(
+            "identification of {} poses from {}, method {}",
+            cal.1.len(),
+            cal.0,
+            self.method.name()
+        );
+        self.job = Some(Job::spawn(what, 0, wake, move |p| {
+            fn named((s, m): &(String, Vec<Measurement>)) -> calib::NamedData<'_> {
+                calib::NamedData {
+                    source: s,
+                    measurements: m,
+                }
+            }
+            Ok(CalibrationRun::run(
+                &nominal,
+                &robot_source,
+                named(&cal),
+                val.as_ref().map(named),
+                &options,
+                &mut |i, c| {
+                    p.set(i);
+                    p.status(format!("iteration {i}, cost {c:.4e}"));
+                    !p.cancelled()
+                },
+            )?)
+        }));
+        Ok(())
+    }
+
+    /// Takes the background identification's result; true when it just finished.
+    pub fn poll_identify(&mut self) -> bool {
+        let Some(outcome) = self.job.as_ref().and_then(Job::poll) else {
+            return false;
+        };
+        self.job = None;
+        self.finish_identify(outcome);
+        true
+    }
+
+    fn finish_identify(&mut self, outcome: Result<CalibrationRun, WorkbenchError>) {
+        match outcome {
+            Ok(run) => {
+                let id = &run.identification;
+                eprintln!(
+                    "identification finished in {} iterations ({:.1} ms)",
+                    id.iterations, run.elapsed_ms
+                );
+                let before = run.calibration.summary_before();
+                let after = run.calibration.summary_after();
+                let mut notes = vec![(
+                    format!(
+                        "Identification of {} finished in {} iterations: worst position error {:.1} µm before, {:.1} µm after",
+                        run.calibration.source,
+                        id.iterations,
+                        before.max_position_mm * 1e3,
+                        after.max_position_mm * 1e3
+                    ),
+                    false,
+                )];
+                for c in &id.undetermined {
+                    notes.push((
+                        format!(
+                            "The data cannot determine {}; it was left at its nominal value",
+                            c.describe()
+                        ),
+                        true,
+                    ));
+                }
+                if let Some(w) = run.validation_warning() {
+                    eprintln!("warning: {w}");
+                    notes.push((capitalised(&w), true));
+                }
+                if self.doc.set_result(run) {
+                    for (text, error) in notes {
+                        if error {
+                            self.notes.error(text);
+                        } else {
+                            self.notes.info(text);
+                        }
+                    }
+                } else {
+                    self.notes
+                        .info("Identification finished on data that is no longer loaded: result dropped");
+                }
+            }
+            Err(e) => {
+                eprintln!("identification stopped: {e}");
+                if e.is_cancelled() {
+                    self.notes.report(&e);
+                } else {
+                    self.notes.error(format!("Identification failed: {e}"));
+                }
+            }
+        }
+    }
+
+    /// Runs identification to completion, waiting on the worker (the `--identify` start-up
+    /// path, sessions and tests).
+    pub fn identify_blocking(&mut self) -> Result<(), WorkbenchError> {
+        self.start_identify(|| {})?;
+        if let Some(job) = self.job.take() {
+            let outcome = job.wait();
+            let failed = outcome.as_ref().err().cloned();
+            self.finish_identify(outcome);
+            if let Some(e) = failed {
+                return Err(e);
+            }
+        }
+        Ok(())
+    }
+
+    // ---- jogging ------------------------------------------------------------------------
+
+    /// Moves the jogged robot to `pose` if every leg stays inside the stroke.
+    pub fn jog_to(&mut self, pose: Pose) -> bool {
+        let Some(robot) = self.jog_robot().cloned() else {
+            return false;
+        };
+        self.jog.jog_to(&robot, pose)
+    }
+
+    /// Commands leg lengths: forward kinematics warm-started from the current pose.
+    pub fn jog_legs(&mut self, commanded: [f64; LEGS]) -> bool {
+        let Some(robot) = self.jog_robot().cloned() else {
+            return false;
+        };
+        self.jog.jog_legs(&robot, commanded)
+    }
+
+    pub fn reset_jog(&mut self) {
+        if let Some(robot) = self.jog_robot().cloned() {
+            self.jog.reset(&robot);
+        }
+    }
+
+    /// Selects measured pose `j` and drives the jogged model to it (forward kinematics of
+    /// its commanded legs).
+    pub fn select_pose(&mut self, j: Option<usize>) {
+        self.view.selected = j;
+        let Some(j) = j else { return };
+        let Some(cmd) = self
+            .doc
+            .calibration_fitted()
+            .and_then(|f| f.data.get(j))
+            .map(|m| m.commanded_legs)
+        else {
+            return;
+        };
+        self.jog_legs(cmd);
+    }
+
+    // ---- writing ------------------------------------------------------------------------
+
+    fn run(&self) -> Result<&CalibrationRun, WorkbenchError> {
+        self.doc
+            .result
+            .as_ref()
+            .ok_or_else(|| WorkbenchError::needs("run identification first (Identify, Ctrl+R)"))
+    }
+
+    fn robot_entry(&self) -> Result<&RobotEntry, WorkbenchError> {
+        self.doc
+            .robot
+            .as_ref()
+            .ok_or_else(|| WorkbenchError::needs("open a robot first (File → Open robot…)"))
+    }
+
+    pub fn save_calibrated(&mut self, path: &Path) -> Result<(), WorkbenchError> {
+        let run = self.run()?;
+        let extra = &self.robot_entry()?.doc.extra;
+        io::write_robot(path, run.robot(), extra, &run.robot_file_comment())?;
+        self.wrote(path);
+        Ok(())
+    }
+
+    pub fn export_json(&mut self, path: &Path) -> Result<(), WorkbenchError> {
+        let run = self.run()?;
+        io::report::IdentifyJson::new(
+            &run.identification,
+            io::report::ErrorsBeforeAfter {
+                before: &run.calibration.before,
+                after: &run.calibration.after,
+            },
+            run.validation
+                .as_ref()
+                .map(|v| io::report::ErrorsBeforeAfter {
+                    before: &v.before,
+                    after: &v.after,
+                }),
+        )
+        .write(path)?;
+        self.wrote(path);
+        Ok(())
+    }
+
+    /// Writes the HTML report of the calibration with whatever analysis has been made:
+    /// repeatability, clearance at the jog pose (and its map), the plan.
+    pub fn write_report(&mut self, path: &Path) -> Result<(), WorkbenchError> {
+        let robot = self.robot_entry()?;
+        let set = self
+            .doc
+            .calibration
+            .as_ref()
+            .ok_or_else(|| WorkbenchError::needs("import measurements first"))?;
+        let fitted = set.fitted().ok_or_else(|| {
+            WorkbenchError::needs(format!(
+                "the calibration set {} does not fit robot '{}'",
+                set.source,
+                robot.robot().name
+            ))
+        })?;
+        let a = &self.analysis;
+        let clearance = a.clearance_at(robot.robot(), &self.jog.pose).ok();
+        let r = self.doc.result.as_ref();
+        let input = crate::report::ReportInput {
+            title: format!("Calibration of '{}'", robot.robot().name),
+            robot: robot.robot(),
+            robot_source: robot.source.clone(),
+            measurements_source: set.source.clone(),
+            before: &fitted.before,
+            identification: r.map(|r| &r.identification),
+            after: r.map(|r| r.calibration.after.as_slice()),
+            validation_source: r.and_then(|r| r.validation.as_ref().map(|v| v.source.clone())),
+            validation_before: r.and_then(|r| r.validation.as_ref().map(|v| v.before.as_slice())),
+            validation_after: r.and_then(|r| r.validation.as_ref().map(|v| v.after.as_slice())),
+            repeatability: a
+                .repeatability
+                .as_ref()
+                .map(|s| (s.name.clone(), s.results.as_slice())),
+            clearance: clearance.as_ref(),
+            map: a.map.as_ref(),
+            plan: a.plan.as_ref(),
+        };
+        let page = crate::report::html(&input);
+        io::write_atomic(path, page.as_bytes())?;
+        self.wrote(path);
+        Ok(())
+    }
+
+    /// Writes the correction table of the calibrated model over home ±15 mm in x, y, z
+    /// (5 mm steps), as `hexcal table` does by default.
+    pub fn export_table(&mut self, path: &Path) -> Result<(), WorkbenchError> {
+        use crate::analysis::table::{GridAxis, correction_table};
+        let run = self.run()?;
+        let entry = self.robot_entry()?;
+        let nominal = entry.robot();
+        let h = nominal.home.to_array();
+        let grid = std::array::from_fn(|k| {
+            if k < 3 {
+                GridAxis {
+                    min: h[k] - 15.0,
+                    max: h[k] + 15.0,
+                    step: 5.0,
+                }
+            } else {
+                GridAxis::fixed(h[k])
+            }
+        });
+        let (rows, skipped) = correction_table(nominal, run.robot(), &grid);
+        let comment = format!(
+            "Correction table by hexcal {}: commanded legs of the calibrated model (l1..l6) and their change from the nominal {} (dl1..dl6), mm and rad; {skipped} grid poses outside the stroke left out",
+            env!("CARGO_PKG_VERSION"),
+            entry.source
+        );
+        io::write_correction_table(path, &rows, &comment)?;
+        self.wrote(path);
+        Ok(())
+    }
+
+    /// Writes the legs that put the calibrated robot (or the nominal one, before
+    /// identification) on each target of `targets`.
+    pub fn export_legs(&mut self, targets: &Path, out: &Path) -> Result<(), WorkbenchError> {
+        let robot = match self.calibrated() {
+            Some(r) => r,
+            None => self.robot_entry()?.robot(),
+        };
+        let targets = io::read_targets(targets)?;
+        let legs: Vec<_> = targets
+            .iter()
+            .map(|(id, t)| (id.clone(), robot.commanded_legs(t)))
+            .collect();
+        io::write_legs(out, &legs)?;
+        self.wrote(out);
+        Ok(())
+    }
+
+    pub fn wrote(&mut self, path: &Path) {
+        eprintln!("wrote {}", path.display());
+        self.notes.info(format!("Wrote {}", path.display()));
+    }
+
+    // ---- sessions -----------------------------------------------------------------------
+
+    /// What the recovery file follows: the document and the Analysis tab's inputs.
+    pub fn generation(&self) -> u64 {
+        self.doc.generation + self.analysis.inputs_generation
+    }
+
+    pub fn session(&self) -> Session {
+        let robot = self.doc.robot.as_ref();
+        let set = |role| self.doc.set(role);
+        Session {
+            format: SESSION_FORMAT.into(),
+            version: 1,
+            robot_name: robot.map(|r| r.source.clone()),
+            robot_toml: robot.map(|r| r.text.clone()),
+            measurements_name: set(SetRole::Calibration).map(|m| m.source.clone()),
+            measurements_csv: set(SetRole::Calibration).map(|m| m.text.clone()),
+            validation_name: set(SetRole::Validation).map(|m| m.source.clone()),
+            validation_csv: set(SetRole::Validation).map(|m| m.text.clone()),
+            method: self.method.name().into(),
+            identified: self.doc.result.is_some(),
+            camera: self.view.camera,
+            magnification: self.view.magnification,
+            points_name: self.analysis.repeatability.as_ref().map(|r| r.name.clone()),
+            points_csv: self.analysis.repeatability.as_ref().map(|r| r.text.clone()),
+            backlash_mm: Some(self.analysis.model.backlash_mm),
+            joint_clearance_mm: Some(self.analysis.model.joint_clearance_mm),
+        }
+    }
+
+    pub fn save_session(&mut self, path: &Path) -> Result<(), WorkbenchError> {
+        let text = serde_json::to_string_pretty(&self.session())
+            .map_err(|e| io::FileError::new(path, format!("cannot encode the session: {e}")))?;
+        io::write_atomic(path, text.as_bytes())?;
+        self.wrote(path);
+        Ok(())
+    }
+
+    /// Loads a session file; on failure nothing changes.
+    pub fn load_session(&mut self, path: &Path) -> Result<(), WorkbenchError> {
+        let text = io::read_text(path, "a hexcal session (JSON)")?;
+        let s = Session::parse(&text, path)?;
+        self.apply_session(s, path)?;
+        eprintln!("loaded session {}", path.display());
+        self.notes
+            .info(format!("Loaded session {}", path.display()));
+        Ok(())
+    }
+
+    /// Replaces everything with a session's contents; on failure nothing changes. Sets
+    /// that do not fit the session's robot are kept and marked, as on a robot change.
+    pub fn apply_session(&mut self, s: Session, origin: &Path) -> Result<(), WorkbenchError> {
+        let in_session = |e: WorkbenchError| match e {
+            WorkbenchError::File(mut f) => {
+                f.message = format!("{} (in session {})", f.message, origin.display());
+                WorkbenchError::File(f)
+            }
+            e => e,
+        };
+        let method = Method::parse(&s.method).ok_or_else(|| {
+            io::FileError::new(
+                origin,
+                format!(
+                    "key 'method': expected fk-loop or ik-residual, found \"{}\"",
+                    s.method
+                ),
+            )
+        })?;
+        // Parse everything before changing anything.
+        let robot = match (&s.robot_toml, &s.robot_name) {
+            (Some(toml), name) => Some(
+                RobotEntry::parse(
+                    toml.clone(),
+                    name.clone().unwrap_or_else(|| "robot".into()),
+                )
+                .map_err(in_session)?,
+            ),
+            (None, _) => None,
+        };
+        let points = match &s.points_csv {
+            Some(csv) => Some(
+                RepeatabilitySet::parse(
+                    csv,
+                    s.points_name.clone().unwrap_or_else(|| "points".into()),
+                )
+                .map_err(in_session)?,
+            ),
+            None => None,
+        };
+        let mut clearance = crate::analysis::clearance::ClearanceModel::default();
+        if let (Some(b), Some(u)) = (s.backlash_mm, s.joint_clearance_mm) {
+            clearance.backlash_mm = b;
+            clearance.joint_clearance_mm = u;
+            clearance.validate().map_err(|e| {
+                io::FileError::new(origin, format!("{e}"))
+                    .field("keys 'backlash_mm', 'joint_clearance_mm'")
+            })?;
+        }
+        let mut doc = Document {
+            robot,
+            ..Document::empty()
+        };
+        let mut misfits = Vec::new();
+        for (role, csv, name) in [
+            (
+                SetRole::Calibration,
+                &s.measurements_csv,
+                &s.measurements_name,
+            ),
+            (SetRole::Validation, &s.validation_csv, &s.validation_name),
+        ] {
+            let Some(csv) = csv else { continue };
+            let name = name.clone().unwrap_or_else(|| role.name().into());
+            match doc.import(role, csv.clone(), name) {
+                Ok(_) => {}
+                // A set that does not fit (or no robot) is kept aside, not refused.
+                Err(WorkbenchError::DoesNotFit { .. }) | Err(WorkbenchError::NeedsFirst(_)) => {
+                    misfits.push((role, csv.clone()));
+                }
+                Err(e) => return Err(in_session(e)),
+            }
+        }
+        if !misfits.is_empty() {
+            // Keep them with their reason: set_robot marks what does not fit.
+            let robot = doc.robot.take();
+            for (role, csv) in misfits {
+                let name = match role {
+                    SetRole::Calibration => s.measurements_name.clone(),
+                    SetRole::Validation => s.validation_name.clone(),
+                }
+                .unwrap_or_else(|| role.name().into());
+                doc.keep_unchecked(role, csv, name);
+            }
+            for m in doc.set_robot(robot) {
+                self.notes.error(m);
+            }
+        }
+        self.stop_identify();
+        let generation = self.doc.generation + 1;
+        let notes = std::mem::take(&mut self.notes);
+        *self = Self::with_document(doc);
+        self.doc.generation = generation;
+        self.notes = notes;
+        if let Some(p) = points {
+            self.analysis.set_repeatability(p);
+        }
+        self.analysis.model = clearance;
+        self.method = method;
+        self.view.camera = s.camera;
+        self.view.magnification = s.magnification.clamp(1.0, 10_000.0);
+        self.view.fit = None;
+        if s.identified && self.doc.identification_inputs().is_ok() {
+            // Identification is deterministic and takes milliseconds: run it again rather
+            // than trusting stored numbers.
+            self.identify_blocking()?;
+        }
+        Ok(())
+    }
+}

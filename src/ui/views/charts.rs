@@ -1,0 +1,156 @@
+//! The bottom panel's charts: position error per pose before and after, the singular
+//! values and the cost per iteration. When the poses outnumber the pixels, each bar is the
+//! worst of a run of consecutive poses, so 100,000 poses draw as a few hundred bars.
+
+use eframe::egui;
+use egui_plot::{Bar, BarChart, Legend, Line, Plot, PlotPoints};
+
+use crate::calib::PoseError;
+
+use super::super::colors::{AFTER, BEFORE};
+use super::super::state::Workbench;
+
+/// The per-pose values grouped into at most `max_bars` bars, each the largest of its
+/// group: (first index, last index, value).
+pub fn aggregate(values: &[f64], max_bars: usize) -> Vec<(usize, usize, f64)> {
+    let n = values.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let per = n.div_ceil(max_bars.max(1));
+    values
+        .chunks(per)
+        .enumerate()
+        .map(|(k, c)| {
+            let first = k * per;
+            (first, first + c.len() - 1, c.iter().copied().fold(0.0, f64::max))
+        })
+        .collect()
+}
+
+fn bars(errors: &[PoseError], max_bars: usize, offset: f64) -> (Vec<Bar>, usize) {
+    let values: Vec<f64> = errors.iter().map(|e| e.position_mm * 1e3).collect();
+    let groups = aggregate(&values, max_bars);
+    let per = groups.first().map_or(1, |g| g.1 - g.0 + 1);
+    let bars = groups
+        .iter()
+        .enumerate()
+        .map(|(k, &(first, last, v))| {
+            let name = if first == last {
+                errors[first].id.to_string()
+            } else {
+                format!("{} … {}", errors[first].id, errors[last].id)
+            };
+            Bar::new(k as f64 + offset, v).width(0.34).name(name)
+        })
+        .collect();
+    (bars, per)
+}
+
+pub fn charts(ui: &mut egui::Ui, wb: &mut Workbench) {
+    let Some(f) = wb.doc.calibration_fitted() else {
+        ui.label("Import measurements to see per-pose errors.");
+        return;
+    };
+    let result = wb.doc.result.as_ref();
+    let width = ui.available_width();
+    let h = ui.available_height().max(120.0);
+    ui.horizontal(|ui| {
+        let w = if result.is_some() { width * 0.5 } else { width };
+        ui.vertical(|ui| {
+            ui.set_width(w - 8.0);
+            // Two bars a group need at least 6 px to read.
+            let max_bars = ((w / 6.0) as usize).max(10);
+            let (before_bars, per) = bars(&f.before, max_bars, -0.18);
+            let after_bars = result
+                .map(|r| bars(&r.calibration.after, max_bars, 0.18).0)
+                .unwrap_or_default();
+            if per > 1 {
+                ui.label(format!(
+                    "Position error per pose (µm): each bar the worst of {per} consecutive poses of {}",
+                    f.before.len()
+                ));
+            } else {
+                ui.label("Position error per pose (µm)");
+            }
+            let ids: Vec<String> = f
+                .before
+                .iter()
+                .step_by(per)
+                .map(|e| e.id.to_string())
+                .collect();
+            Plot::new("per-pose")
+                .height(h - 24.0)
+                .legend(Legend::default())
+                .allow_scroll(false)
+                .y_axis_label("µm")
+                .x_axis_formatter(move |mark, _| {
+                    let i = mark.value.round();
+                    if (mark.value - i).abs() < 1e-6 && i >= 0.0 {
+                        ids.get(i as usize).cloned().unwrap_or_default()
+                    } else {
+                        String::new()
+                    }
+                })
+                .show(ui, |plot| {
+                    plot.bar_chart(BarChart::new("before", before_bars).color(BEFORE));
+                    if !after_bars.is_empty() {
+                        plot.bar_chart(BarChart::new("after", after_bars).color(AFTER));
+                    }
+                });
+        });
+        let Some(r) = result else { return };
+        let id = &r.identification;
+        ui.vertical(|ui| {
+            ui.set_width(width * 0.25 - 8.0);
+            ui.label("Singular values (log₁₀)");
+            let pts: PlotPoints = id
+                .singular_values
+                .iter()
+                .enumerate()
+                .map(|(k, s)| [k as f64 + 1.0, s.max(1e-300).log10()])
+                .collect();
+            Plot::new("singular")
+                .height(h - 24.0)
+                .allow_scroll(false)
+                .x_axis_label("index")
+                .show(ui, |plot| {
+                    plot.line(Line::new("σ", pts).color(egui::Color32::from_rgb(150, 200, 120)));
+                });
+        });
+        ui.vertical(|ui| {
+            ui.set_width(width * 0.25 - 8.0);
+            ui.label("Cost per iteration (log₁₀)");
+            let pts: PlotPoints = id
+                .cost_history
+                .iter()
+                .enumerate()
+                .map(|(k, c)| [k as f64, c.max(1e-300).log10()])
+                .collect();
+            Plot::new("cost")
+                .height(h - 24.0)
+                .allow_scroll(false)
+                .x_axis_label("iteration")
+                .show(ui, |plot| {
+                    plot.line(Line::new("cost", pts).color(egui::Color32::from_rgb(220, 120, 200)));
+                });
+        });
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::aggregate;
+
+    #[test]
+    fn aggregation_keeps_the_worst_of_each_group() {
+        let v: Vec<f64> = (0..1000).map(|i| (i % 97) as f64).collect();
+        let g = aggregate(&v, 100);
+        assert_eq!(g.len(), 100);
+        assert_eq!(g[0], (0, 9, 9.0));
+        let worst = v.iter().copied().fold(0.0, f64::max);
+        assert_eq!(g.iter().map(|x| x.2).fold(0.0, f64::max), worst);
+        assert_eq!(aggregate(&v[..5], 100).len(), 5);
+        assert!(aggregate(&[], 10).is_empty());
+    }
+}

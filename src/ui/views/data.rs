@@ -1,0 +1,258 @@
+//! The Data tab: the document's robot and measurement sets with where each came from and
+//! whether it fits the robot, the exports, recent files and the pose table (virtualised:
+//! only the rows on screen are laid out, so 100,000 poses cost what 20 do).
+
+use eframe::egui;
+
+use super::super::colors::{CAUTION, WARN};
+use super::super::format::{error_pair, um};
+use super::super::request::{Dialog, NewDocument, Request, SetRole};
+use super::super::shortcuts as sc;
+use super::super::state::{DataSet, Workbench};
+use super::shortcut_button;
+
+pub fn data(
+    ui: &mut egui::Ui,
+    wb: &mut Workbench,
+    recent: &[std::path::PathBuf],
+    requests: &mut Vec<Request>,
+) {
+    ui.label(egui::RichText::new("Robot").strong());
+    match &wb.doc.robot {
+        Some(r) => ui.label(format!("'{}' from {}", r.robot().name, r.source)),
+        None => ui.colored_label(CAUTION, "none: open the robot your poses were measured on"),
+    };
+    ui.horizontal(|ui| {
+        if shortcut_button(ui, "Open robot…", Some(&sc::OPEN_ROBOT)).clicked() {
+            requests.push(Request::Dialog(Dialog::OpenRobot));
+        }
+        if shortcut_button(ui, "New", Some(&sc::NEW))
+            .on_hover_text("A new document with the demo robot and no data")
+            .clicked()
+        {
+            requests.push(Request::New(NewDocument::DemoRobot));
+        }
+        if ui
+            .button("Open demo")
+            .on_hover_text("The demo robot with its 13 calibration and 20 validation poses")
+            .clicked()
+        {
+            requests.push(Request::OpenDemo);
+        }
+    });
+    ui.separator();
+    ui.label(egui::RichText::new("Measurements").strong());
+    set_row(ui, wb.doc.calibration.as_ref(), SetRole::Calibration, requests);
+    ui.horizontal(|ui| {
+        if shortcut_button(ui, "Import measurements…", Some(&sc::IMPORT)).clicked() {
+            requests.push(Request::Dialog(Dialog::ImportMeasurements));
+        }
+        if ui
+            .button("Import CMM features…")
+            .on_hover_text(
+                "Build the frames from probed features (DMIS, CALYPSO, features CSV) and a plan",
+            )
+            .clicked()
+        {
+            requests.push(Request::ImportFeatures);
+        }
+    });
+    set_row(ui, wb.doc.validation.as_ref(), SetRole::Validation, requests);
+    if ui
+        .button("Import validation set…")
+        .on_hover_text("Poses evaluated before and after calibration but not used to identify")
+        .clicked()
+    {
+        requests.push(Request::Dialog(Dialog::ImportValidation));
+    }
+    ui.small("or drop a .toml robot or .csv measurement file on the window");
+    ui.separator();
+    ui.label(egui::RichText::new("Export").strong());
+    let has = wb.doc.result.is_some();
+    ui.add_enabled_ui(has, |ui| {
+        if shortcut_button(ui, "Save calibrated robot…", Some(&sc::SAVE_CALIBRATED))
+            .on_disabled_hover_text("Run identification first")
+            .clicked()
+        {
+            requests.push(Request::Dialog(Dialog::SaveCalibrated));
+        }
+        if ui
+            .button("Export correction table…")
+            .on_hover_text("Commanded legs of the calibrated model over home ±15 mm (5 mm grid), for controllers without the model")
+            .on_disabled_hover_text("Run identification first")
+            .clicked()
+        {
+            requests.push(Request::Dialog(Dialog::ExportTable));
+        }
+        if ui
+            .button("Export results JSON…")
+            .on_disabled_hover_text("Run identification first")
+            .clicked()
+        {
+            requests.push(Request::Dialog(Dialog::ExportJson));
+        }
+    });
+    if shortcut_button(ui, "Write report…", Some(&sc::WRITE_REPORT))
+        .on_hover_text(
+            "A self-contained HTML report: errors, parameters, and the Analysis tab's results",
+        )
+        .clicked()
+    {
+        requests.push(Request::Dialog(Dialog::WriteReport));
+    }
+    if ui
+        .button("Export legs for targets…")
+        .on_hover_text("Pick a targets CSV, then where to write the commanded legs (calibrated model if identified)")
+        .clicked()
+    {
+        requests.push(Request::Dialog(Dialog::ExportLegsTargets));
+    }
+    if shortcut_button(ui, "Save screenshot…", Some(&sc::SCREENSHOT)).clicked() {
+        requests.push(Request::SaveScreenshot);
+    }
+    ui.horizontal(|ui| {
+        if shortcut_button(ui, "Save session…", Some(&sc::SAVE_SESSION)).clicked() {
+            requests.push(Request::Dialog(Dialog::SaveSession));
+        }
+        if ui.button("Open session…").clicked() {
+            requests.push(Request::Dialog(Dialog::OpenSession));
+        }
+    });
+    if !recent.is_empty() {
+        ui.separator();
+        ui.label(egui::RichText::new("Recent files").strong());
+        for p in recent {
+            let name = p.file_name().map_or_else(
+                || p.display().to_string(),
+                |n| n.to_string_lossy().into_owned(),
+            );
+            if ui
+                .link(name)
+                .on_hover_text(p.display().to_string())
+                .clicked()
+            {
+                requests.push(Request::OpenPath(p.clone()));
+            }
+        }
+    }
+    ui.separator();
+    pose_table(ui, wb);
+}
+
+/// One measurement set: its size and source, its warnings, why it does not fit, Close.
+fn set_row(ui: &mut egui::Ui, set: Option<&DataSet>, role: SetRole, requests: &mut Vec<Request>) {
+    let label = match role {
+        SetRole::Calibration => "calibration",
+        SetRole::Validation => "validation",
+    };
+    let Some(set) = set else {
+        ui.label(format!("{label}: none"));
+        return;
+    };
+    ui.horizontal_wrapped(|ui| {
+        match set.fitted() {
+            Some(f) => ui.label(format!("{label}: {} poses from {}", f.data.len(), set.source)),
+            None => ui.colored_label(WARN, format!("{label}: {} (does not fit this robot)", set.source)),
+        };
+        if ui
+            .small_button("Close")
+            .on_hover_text(format!("Close the {}", role.name()))
+            .clicked()
+        {
+            requests.push(Request::Close(role));
+        }
+    });
+    if let Some(why) = set.misfit() {
+        ui.colored_label(WARN, why);
+        ui.small("Kept aside: it is checked again when the robot changes.");
+    }
+    if let Some(f) = set.fitted() {
+        for w in f.warnings.iter().take(3) {
+            ui.colored_label(CAUTION, w);
+        }
+        if f.warnings.len() > 3 {
+            ui.colored_label(CAUTION, format!("… and {} more warnings", f.warnings.len() - 3));
+        }
+    }
+}
+
+/// The measured poses with their errors; clicking a row selects the pose.
+fn pose_table(ui: &mut egui::Ui, wb: &mut Workbench) {
+    let Some(f) = wb.doc.calibration_fitted() else {
+        return;
+    };
+    ui.label(egui::RichText::new(format!("Poses ({})", f.data.len())).strong());
+    let after = wb.doc.result.as_ref().map(|r| &r.calibration.after);
+    let mut clicked = None;
+    let row_h = ui.text_style_height(&egui::TextStyle::Body) + ui.spacing().item_spacing.y;
+    let widths = [90.0, 100.0, 100.0];
+    ui.horizontal(|ui| {
+        for (h, w) in ["pose", "before (µm)", "after (µm)"].iter().zip(widths) {
+            ui.add_sized([w, row_h], egui::Label::new(egui::RichText::new(*h).strong()));
+        }
+    });
+    egui::ScrollArea::vertical()
+        .id_salt("poses")
+        .max_height(220.0)
+        .auto_shrink([false, true])
+        .show_rows(ui, row_h, f.before.len(), |ui, rows| {
+            for j in rows {
+                let e = &f.before[j];
+                ui.horizontal(|ui| {
+                    let selected = wb.view.selected == Some(j);
+                    if ui
+                        .add_sized(
+                            [widths[0], row_h],
+                            egui::Button::selectable(selected, e.id.to_string()),
+                        )
+                        .clicked()
+                    {
+                        clicked = Some(j);
+                    }
+                    ui.add_sized(
+                        [widths[1], row_h],
+                        egui::Label::new(egui::RichText::new(um(e.position_mm)).monospace()),
+                    );
+                    let a = after
+                        .and_then(|a| a.get(j))
+                        .map_or_else(|| "–".to_string(), |a| um(a.position_mm));
+                    ui.add_sized(
+                        [widths[2], row_h],
+                        egui::Label::new(egui::RichText::new(a).monospace()),
+                    );
+                });
+            }
+        });
+    if let Some(j) = clicked {
+        wb.select_pose(Some(j));
+    }
+    selected_pose(ui, wb);
+}
+
+fn selected_pose(ui: &mut egui::Ui, wb: &Workbench) {
+    let (Some(j), Some(f)) = (wb.view.selected, wb.doc.calibration_fitted()) else {
+        return;
+    };
+    let Some(meas) = f.data.get(j) else { return };
+    ui.separator();
+    ui.label(egui::RichText::new(format!("Pose {}", meas.id)).strong());
+    let legs: Vec<String> = meas
+        .commanded_legs
+        .iter()
+        .map(|l| format!("{l:.4}"))
+        .collect();
+    ui.label(format!("commanded legs (mm): {}", legs.join(", ")));
+    ui.label(format!("measured: {}", meas.measured.describe(4)));
+    if let Some(e) = f.before.get(j) {
+        ui.label(format!(
+            "before: {}",
+            error_pair(e.position_mm, Some(e.angle_rad))
+        ));
+    }
+    if let Some(e) = wb.doc.result.as_ref().and_then(|r| r.calibration.after.get(j)) {
+        ui.label(format!(
+            "after: {}",
+            error_pair(e.position_mm, Some(e.angle_rad))
+        ));
+    }
+}

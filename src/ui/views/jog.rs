@@ -1,0 +1,188 @@
+//! The Jog tab: drive the nominal or calibrated model by pose or by leg lengths, with the
+//! legs against the stroke, the Jacobian's condition number and the forward kinematics'
+//! iterations. A view over the workbench's `jog` state and its jog actions.
+
+use eframe::egui;
+
+use crate::model::{LEGS, Pose};
+
+use super::super::colors::{leg_color, linear_to_color32, stroke_fraction};
+use super::super::state::Workbench;
+use super::super::state::jog::{JOG_STEPS, JogMode, JogModel};
+
+pub fn jog(ui: &mut egui::Ui, wb: &mut Workbench) {
+    if wb.robot().is_none() {
+        ui.label("No robot is loaded.");
+        ui.label("File → Open robot… (Ctrl+O), or File → Open demo.");
+        return;
+    }
+    ui.horizontal(|ui| {
+        ui.label("Model:");
+        let has_cal = wb.calibrated().is_some();
+        let before = wb.jog.model;
+        ui.selectable_value(&mut wb.jog.model, JogModel::Nominal, "Nominal");
+        ui.add_enabled_ui(has_cal, |ui| {
+            ui.selectable_value(&mut wb.jog.model, JogModel::Calibrated, "Calibrated")
+                .on_disabled_hover_text("Run identification first");
+        });
+        if wb.jog.model != before {
+            // Keep the commanded legs; the new model puts the platform elsewhere.
+            let legs = wb.jog.legs;
+            wb.jog_legs(legs);
+        }
+    });
+    if wb.calibrated().is_some() {
+        ui.small("The other model is drawn as a wireframe at the same commanded legs.");
+    }
+    ui.horizontal(|ui| {
+        ui.label("Command:");
+        ui.selectable_value(&mut wb.jog.mode, JogMode::Pose, "Pose");
+        ui.selectable_value(&mut wb.jog.mode, JogMode::Legs, "Leg lengths");
+    });
+    ui.horizontal(|ui| {
+        let label = ui.label("Step:");
+        egui::ComboBox::from_id_salt("jog-step")
+            .selected_text(JOG_STEPS[wb.jog.step].0)
+            .show_ui(ui, |ui| {
+                for (i, (label, _, _)) in JOG_STEPS.iter().enumerate() {
+                    ui.selectable_value(&mut wb.jog.step, i, *label);
+                }
+            })
+            .response
+            .labelled_by(label.id);
+    });
+    ui.separator();
+    let (_, step_mm, step_deg) = JOG_STEPS[wb.jog.step];
+    match wb.jog.mode {
+        JogMode::Pose => {
+            let mut values = wb.jog.pose.to_array();
+            let mut changed = false;
+            egui::Grid::new("jog-pose")
+                .num_columns(4)
+                .striped(true)
+                .show(ui, |ui| {
+                    for (k, name) in ["x", "y", "z", "α", "β", "γ"].iter().enumerate() {
+                        let angle = k >= 3;
+                        let (unit, step) = if angle {
+                            ("°", step_deg)
+                        } else {
+                            ("mm", step_mm)
+                        };
+                        let label = ui.label(format!("{name} ({unit})"));
+                        let mut shown = if angle {
+                            values[k].to_degrees()
+                        } else {
+                            values[k]
+                        };
+                        if ui
+                            .small_button("−")
+                            .on_hover_text(format!("−{step} {unit}"))
+                            .clicked()
+                        {
+                            shown -= step;
+                            changed = true;
+                        }
+                        let r = ui
+                            .add(
+                                egui::DragValue::new(&mut shown)
+                                    .speed(step.max(0.001))
+                                    .max_decimals(4)
+                                    .min_decimals(3),
+                            )
+                            .labelled_by(label.id);
+                        changed |= r.changed();
+                        if ui
+                            .small_button("+")
+                            .on_hover_text(format!("+{step} {unit}"))
+                            .clicked()
+                        {
+                            shown += step;
+                            changed = true;
+                        }
+                        values[k] = if angle { shown.to_radians() } else { shown };
+                        ui.end_row();
+                    }
+                });
+            if changed {
+                wb.jog_to(Pose::from_array(values));
+            }
+        }
+        JogMode::Legs => {
+            let mut legs = wb.jog.legs;
+            let mut changed = false;
+            egui::Grid::new("jog-legs")
+                .num_columns(4)
+                .striped(true)
+                .show(ui, |ui| {
+                    for (i, l) in legs.iter_mut().enumerate() {
+                        let label = ui.label(format!("l{} (mm)", i + 1));
+                        if ui.small_button("−").clicked() {
+                            *l -= step_mm;
+                            changed = true;
+                        }
+                        changed |= ui
+                            .add(
+                                egui::DragValue::new(l)
+                                    .speed(step_mm.max(0.001))
+                                    .min_decimals(3),
+                            )
+                            .labelled_by(label.id)
+                            .changed();
+                        if ui.small_button("+").clicked() {
+                            *l += step_mm;
+                            changed = true;
+                        }
+                        ui.end_row();
+                    }
+                });
+            if changed {
+                wb.jog_legs(legs);
+            }
+            ui.small("Forward kinematics is warm-started from the current pose.");
+        }
+    }
+    ui.horizontal(|ui| {
+        if ui
+            .button("Reset to home")
+            .on_hover_text("Home: the robot file's start pose")
+            .clicked()
+        {
+            wb.reset_jog();
+        }
+    });
+    if let Some(msg) = &wb.jog.message {
+        ui.colored_label(egui::Color32::from_rgb(240, 120, 90), msg);
+    }
+    ui.separator();
+    ui.label(egui::RichText::new("Legs against the stroke").strong());
+    let Some(robot) = wb.jog_robot() else {
+        return;
+    };
+    let lengths = robot.inverse_kinematics(&wb.jog.pose);
+    for (i, &len) in lengths.iter().enumerate().take(LEGS) {
+        let f = stroke_fraction(robot, len);
+        ui.horizontal(|ui| {
+            ui.label(format!("l{}", i + 1));
+            let (rect, _) = ui.allocate_exact_size(egui::vec2(150.0, 12.0), egui::Sense::hover());
+            let p = ui.painter();
+            p.rect_filled(rect, 2.0, egui::Color32::from_gray(55));
+            let fill = egui::Rect::from_min_size(
+                rect.min,
+                egui::vec2(rect.width() * f.clamp(0.0, 1.0) as f32, rect.height()),
+            );
+            p.rect_filled(fill, 2.0, linear_to_color32(leg_color(f)));
+            ui.monospace(format!("{len:8.3} mm  {:5.1} %", f * 100.0));
+        });
+    }
+    ui.small(format!(
+        "stroke {}–{} mm joint to joint",
+        robot.leg_min, robot.leg_max
+    ));
+    let c = robot.condition_number(&wb.jog.pose);
+    ui.label(format!("Jacobian condition number: {c:.2}"));
+    match wb.jog.fk_iterations {
+        Some(n) => ui.label(format!("Forward kinematics: {n} iterations")),
+        None => ui.label("Forward kinematics: not needed (pose commanded)"),
+    };
+}
+
