@@ -18,12 +18,11 @@ use hexcal::model::{Pose, Robot};
 use hexcal::render::camera::ViewPreset;
 use hexcal::render::headless::{Headless, RgbaImage};
 use hexcal::render::{COLOR_FORMAT, Instance, OrbitCamera, Renderer, SHADERS, Scene};
-use hexcal::ui::scene::{
-    BACKGROUND_SRGB, ErrorShow, OverlayPose, SceneInput, WARNING_SRGB, build_scene, scene_bounds,
-    srgb, v3,
-};
-use hexcal::ui::viewport::nice_ceiling;
-use hexcal::ui::workbench::Workbench;
+use hexcal::ui::colors::{BACKGROUND_SRGB, WARNING_SRGB, srgb};
+use hexcal::ui::scene::{SceneInput, build_scene, scene_bounds, v3};
+use hexcal::ui::state::view::{ErrorShow, OverlayPose};
+use hexcal::ui::format::nice_ceiling;
+use hexcal::ui::state::Workbench;
 
 // ---- shaders (no GPU) -----------------------------------------------------------------
 
@@ -582,7 +581,7 @@ const TILE_TOLERANCE: f64 = 15.0;
 /// frames and nominal-model errors, the camera fitted to both.
 fn demo_scene(aspect: f32) -> Scene {
     let wb = Workbench::demo();
-    let robot = &wb.nominal.robot;
+    let robot = wb.robot().unwrap();
     let pose = robot.home;
     let overlay = wb.overlay();
     assert!(!overlay.is_empty(), "the demo has measurements");
@@ -598,8 +597,8 @@ fn demo_scene(aspect: f32) -> Scene {
         pose,
         ghost: None,
         overlay: &overlay,
-        show: wb.show,
-        magnification: wb.magnification,
+        show: wb.view.show,
+        magnification: wb.view.magnification,
         scale_max_mm: nice_ceiling(largest.max(1e-6)) as f32,
         selected: None,
         hovered: None,

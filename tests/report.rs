@@ -137,15 +137,15 @@ fn the_correction_table_is_the_difference_of_the_two_models() {
 /// demo repeatability run, a map and a plan: every section, with the tab's numbers.
 #[test]
 fn the_window_report_carries_the_analysis_tab() {
-    use hexcal::ui::analysis::{DEMO_POINTS, DEMO_POINTS_NAME};
-    use hexcal::ui::workbench::Workbench;
+    use hexcal::ui::state::analysis::{DEMO_POINTS, DEMO_POINTS_NAME};
+    use hexcal::ui::state::Workbench;
     let mut wb = Workbench::demo();
     wb.identify_blocking().unwrap();
     wb.analysis
         .load_points_text(DEMO_POINTS, DEMO_POINTS_NAME.into())
         .unwrap();
     wb.analysis.map_n = 20;
-    let robot = wb.nominal.robot.clone();
+    let robot = wb.robot().unwrap().clone();
     wb.analysis.start_map(&robot, || {});
     wb.analysis.plan_options.candidates = 400;
     wb.analysis.start_plan(&robot, || {});

@@ -7,14 +7,15 @@
 //! these tests do not need. Identification runs on the app's background thread, so tests that
 //! start it step the harness until the result arrives (with a timeout).
 //!
-//! [`Workbench`]: hexcal::ui::workbench::Workbench
+//! [`Workbench`]: hexcal::ui::state::Workbench
 
 use eframe::egui::{self, Key, accesskit::Role};
 use egui_kittest::kittest::Queryable;
 use hexcal::calib::{self, Method};
 use hexcal::model::Pose;
-use hexcal::ui::panels::{Tab, um};
-use hexcal::ui::workbench::{
+use hexcal::ui::format::um;
+use hexcal::ui::views::Tab;
+use hexcal::ui::state::document::{
     DEMO_MEASUREMENTS, DEMO_MEASUREMENTS_NAME, DEMO_ROBOT, DEMO_ROBOT_NAME,
 };
 
@@ -68,11 +69,12 @@ fn assert_demo_measurements(h: &H) {
     let m = h
         .state()
         .wb
-        .measurements
+        .doc
+        .calibration
         .as_ref()
         .expect("measurements are still loaded");
-    assert_eq!(m.name, DEMO_MEASUREMENTS_NAME);
-    assert_eq!(m.data.len(), 13);
+    assert_eq!(m.source, DEMO_MEASUREMENTS_NAME);
+    assert_eq!(m.fitted().expect("they fit").data.len(), 13);
 }
 
 // ---- 1. jogging --------------------------------------------------------------------------
@@ -99,7 +101,7 @@ fn jog_buttons_and_drag_value_move_the_pose() {
     // The DragValue shows the new value and the legs follow the pose.
     let x_field = h.get_all_by_role(Role::SpinButton).next().unwrap().value();
     assert_eq!(x_field.as_deref(), Some("1.000"));
-    let robot = &h.state().wb.nominal.robot;
+    let robot = h.state().wb.robot().unwrap();
     assert_eq!(h.state().wb.jog.legs, robot.commanded_legs(&p));
 
     click_nth(&mut h, "−", Y);
@@ -165,7 +167,7 @@ fn jog_refuses_a_move_out_of_the_stroke() {
     );
 
     // The last z, in 5 mm steps from home, with every leg inside the stroke.
-    let robot = h.state().wb.nominal.robot.clone();
+    let robot = h.state().wb.robot().unwrap().clone();
     let mut last_valid: Pose = robot.home;
     let mut valid_steps = 0;
     loop {
@@ -220,7 +222,12 @@ fn a_bad_measurement_file_is_reported_and_the_old_data_kept() {
     assert!(error_texts(&h).is_empty(), "{:?}", error_texts(&h));
 
     // The direct action returns the error and changes nothing.
-    let err = h.state_mut().wb.import_measurements(&path).unwrap_err();
+    let err = h
+        .state_mut()
+        .wb
+        .import_measurements(&path)
+        .unwrap_err()
+        .to_string();
     let expected_prefix = format!("{}:{line}: column 'x'", path.display());
     assert!(
         err.starts_with(&expected_prefix),
@@ -236,15 +243,16 @@ fn a_bad_measurement_file_is_reported_and_the_old_data_kept() {
     let shown = h.get_by_label(&err);
     assert_eq!(shown.value().as_deref(), Some(err.as_str()));
     assert_demo_measurements(&h);
-    assert_eq!(h.state().wb.measurements.as_ref().unwrap().before.len(), 13);
+    assert_eq!(h.state().wb.doc.calibration_fitted().unwrap().before.len(), 13);
 
     // The Data tab still lists the demo poses.
     click_tab(&mut h, "Data");
     assert!(
-        h.query_by_label(&format!("13 poses from {DEMO_MEASUREMENTS_NAME}"))
+        h.query_by_label(&format!("calibration: 13 poses from {DEMO_MEASUREMENTS_NAME}"))
             .is_some()
     );
-    assert!(h.query_by_label("13").is_some());
+    assert!(h.query_by_label("Poses (13)").is_some());
+    assert!(h.query_by_label("1").is_some(), "the first row is on screen");
 }
 
 #[test]
@@ -266,7 +274,7 @@ fn a_bad_robot_file_is_reported_and_the_old_robot_kept() {
     std::fs::write(&path, text.join("\n") + "\n").unwrap();
 
     let mut h = harness(demo_app());
-    let before = h.state().wb.nominal.robot.clone();
+    let before = h.state().wb.robot().unwrap().clone();
     drop_file(&mut h, &path);
 
     let errors = error_texts(&h);
@@ -279,9 +287,9 @@ fn a_bad_robot_file_is_reported_and_the_old_robot_kept() {
     assert!(h.query_by_label(err).is_some(), "the error is shown");
 
     let wb = &h.state().wb;
-    assert_eq!(wb.robot_name, DEMO_ROBOT_NAME);
-    assert_eq!(wb.nominal.robot.base_joints, before.base_joints);
-    assert_eq!(wb.nominal.robot.platform_joints, before.platform_joints);
+    assert_eq!(wb.doc.robot.as_ref().unwrap().source, DEMO_ROBOT_NAME);
+    assert_eq!(wb.robot().unwrap().base_joints, before.base_joints);
+    assert_eq!(wb.robot().unwrap().platform_joints, before.platform_joints);
     assert_demo_measurements(&h);
 
     click_tab(&mut h, "Data");
@@ -305,14 +313,14 @@ fn identify_button_produces_the_results_table() {
     h.get_by_label("Identify Ctrl+R").click();
     h.step();
     assert!(
-        h.state().wb.job.is_some() || h.state().wb.result.is_some(),
+        h.state().wb.job.is_some() || h.state().wb.doc.result.is_some(),
         "clicking Identify starts identification"
     );
     wait_for_result(&mut h);
 
-    let r = h.state().wb.result.as_ref().unwrap();
-    let before = calib::summarize(&r.before);
-    let after = calib::summarize(&r.after);
+    let r = h.state().wb.doc.result.as_ref().unwrap();
+    let before = calib::summarize(&r.calibration.before);
+    let after = calib::summarize(&r.calibration.after);
     assert!(
         after.max_position_mm < 0.0121,
         "after max {} mm",
@@ -341,13 +349,14 @@ fn identify_button_produces_the_results_table() {
     let notes: Vec<_> = h
         .state()
         .wb
-        .notifications
+        .notes
+        .items
         .iter()
         .map(|n| n.text.clone())
         .collect();
     let done = notes
         .iter()
-        .find(|t| t.starts_with("Identification finished"))
+        .find(|t| t.starts_with("Identification of ") && t.contains(" finished in "))
         .unwrap_or_else(|| panic!("no 'Identification finished' notification in {notes:?}"));
     assert!(
         done.contains(&format!("{:.1} µm after", after.max_position_mm * 1e3)),
@@ -366,7 +375,7 @@ fn selecting_a_pose_drives_the_robot_to_it() {
     let mut h = harness(demo_app());
     click_tab(&mut h, "Data");
     let home = h.state().wb.jog.pose;
-    assert_eq!(h.state().wb.selected, None);
+    assert_eq!(h.state().wb.view.selected, None);
 
     for (id, j) in [("3", 2usize), ("12", 11)] {
         let row = h.get_by_role_and_label(Role::Button, id);
@@ -376,8 +385,8 @@ fn selecting_a_pose_drives_the_robot_to_it() {
         h.run();
 
         let wb = &h.state().wb;
-        assert_eq!(wb.selected, Some(j), "row {id}");
-        let meas = &wb.measurements.as_ref().unwrap().data[j];
+        assert_eq!(wb.view.selected, Some(j), "row {id}");
+        let meas = &wb.doc.calibration_fitted().unwrap().data[j];
         assert_eq!(meas.id.to_string(), id);
         let pose = wb.jog.pose;
         assert_ne!(pose, home);
@@ -402,22 +411,22 @@ fn selecting_a_pose_drives_the_robot_to_it() {
 fn ctrl_r_starts_identification() {
     let mut h = harness(demo_app());
     assert_eq!(h.state().tab(), Tab::Jog);
-    assert!(h.state().wb.job.is_none() && h.state().wb.result.is_none());
+    assert!(h.state().wb.job.is_none() && h.state().wb.doc.result.is_none());
     h.key_press_modifiers(CTRL, Key::R);
     h.step();
     assert!(
-        h.state().wb.job.is_some() || h.state().wb.result.is_some(),
+        h.state().wb.job.is_some() || h.state().wb.doc.result.is_some(),
         "Ctrl+R starts identification from any tab"
     );
     wait_for_result(&mut h);
-    let r = h.state().wb.result.as_ref().unwrap();
-    assert!(calib::summarize(&r.after).max_position_mm < 0.0121);
+    let r = h.state().wb.doc.result.as_ref().unwrap();
+    assert!(calib::summarize(&r.calibration.after).max_position_mm < 0.0121);
 }
 
 #[test]
 fn home_key_resets_the_jog() {
     let mut h = harness(demo_app());
-    let home = h.state().wb.nominal.robot.home;
+    let home = h.state().wb.robot().unwrap().home;
     let home_legs = h.state().wb.jog.legs;
     click_nth(&mut h, "+", X);
     click_nth(&mut h, "+", Z);
@@ -455,9 +464,10 @@ fn session_round_trip_restores_data_and_results() {
     first.wb.import_measurements(&csv).unwrap();
     first.wb.method = Method::IkResidual;
     first.wb.identify_blocking().unwrap();
-    let saved_after = calib::summarize(&first.wb.result.as_ref().unwrap().after);
+    let saved_after = calib::summarize(&first.wb.doc.result.as_ref().unwrap().calibration.after);
     let saved_params = first
         .wb
+        .doc
         .result
         .as_ref()
         .unwrap()
@@ -466,6 +476,7 @@ fn session_round_trip_restores_data_and_results() {
         .clone();
     let saved_undetermined = first
         .wb
+        .doc
         .result
         .as_ref()
         .unwrap()
@@ -490,12 +501,12 @@ fn session_round_trip_restores_data_and_results() {
         "{errors:?}"
     );
     let wb = &h.state().wb;
-    let m = wb.measurements.as_ref().expect("measurements restored");
-    assert_eq!(m.name, csv.display().to_string());
-    assert_eq!(m.data.len(), 10);
+    let m = wb.doc.calibration.as_ref().expect("measurements restored");
+    assert_eq!(m.source, csv.display().to_string());
+    assert_eq!(m.len(), 10);
     assert_eq!(wb.method, Method::IkResidual);
-    let r = wb.result.as_ref().expect("identification re-run on load");
-    let after = calib::summarize(&r.after);
+    let r = wb.doc.result.as_ref().expect("identification re-run on load");
+    let after = calib::summarize(&r.calibration.after);
     assert!(
         (after.max_position_mm - saved_after.max_position_mm).abs() < 1e-12,
         "after max {} vs saved {}",
@@ -519,7 +530,7 @@ fn session_round_trip_restores_data_and_results() {
     // Loading through the Workbench API directly gives the same.
     let mut again = demo_app();
     again.wb.load_session(&session).unwrap();
-    let a2 = calib::summarize(&again.wb.result.as_ref().unwrap().after);
+    let a2 = calib::summarize(&again.wb.doc.result.as_ref().unwrap().calibration.after);
     assert!((a2.max_position_mm - saved_after.max_position_mm).abs() < 1e-12);
 }
 

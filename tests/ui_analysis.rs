@@ -7,7 +7,7 @@
 //! spinner that repaints every frame, so while one runs the harness is stepped (with short
 //! sleeps and a timeout) instead of `run`.
 //!
-//! [`AnalysisState`]: hexcal::ui::analysis::AnalysisState
+//! [`AnalysisState`]: hexcal::ui::state::analysis::AnalysisState
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -19,7 +19,7 @@ use hexcal::analysis::clearance::{
 };
 use hexcal::analysis::repeatability::repeatability_by_pose;
 use hexcal::model::Robot;
-use hexcal::ui::analysis::{AnalysisState, DEMO_POINTS, DEMO_POINTS_NAME, SliceKind};
+use hexcal::ui::state::analysis::{AnalysisState, DEMO_POINTS, DEMO_POINTS_NAME, SliceKind};
 
 mod common;
 use common::ui::{H, click_tab, demo_app, harness};
@@ -32,7 +32,7 @@ fn analysis(h: &H) -> &AnalysisState {
 }
 
 fn robot(h: &H) -> Robot {
-    h.state().wb.nominal.robot.clone()
+    h.state().wb.robot().unwrap().clone()
 }
 
 /// Runs frames until the UI settles, or at most the harness's step budget while a job's
@@ -157,7 +157,7 @@ fn wait_for(
     let deadline = Instant::now() + TIMEOUT;
     let mut seen: Vec<String> = Vec::new();
     loop {
-        for n in &h.state().wb.notifications {
+        for n in &h.state().wb.notes.items {
             if !seen.contains(&n.text) {
                 seen.push(n.text.clone());
             }
@@ -179,7 +179,7 @@ fn wait_for(
     }
     // One frame more for the finished job's notification and its results on screen.
     h.step();
-    for n in &h.state().wb.notifications {
+    for n in &h.state().wb.notes.items {
         if !seen.contains(&n.text) {
             seen.push(n.text.clone());
         }
@@ -190,7 +190,7 @@ fn wait_for(
 /// The clearance the tab shows: the library's, at the jog pose.
 fn clearance_shown(h: &H, model: &ClearanceModel) -> ClearanceAtPose {
     let wb = &h.state().wb;
-    clearance_at(&wb.nominal.robot, &wb.jog.pose, model).expect("the jog pose is regular")
+    clearance_at(wb.robot().unwrap(), &wb.jog.pose, model).expect("the jog pose is regular")
 }
 
 fn worst_case_text(c: &ClearanceAtPose) -> String {
@@ -293,8 +293,10 @@ fn clearance_at_the_jog_pose_follows_the_edited_backlash() {
     assert!(has_label_containing(&h, &worst_case_text(&c)), "{c:?}");
     assert!(has_label_containing(&h, &axes_text(&c)));
     assert_eq!(
-        analysis(&h).clearance_at(&robot(&h), &h.state().wb.jog.pose),
-        Ok(c.clone())
+        analysis(&h)
+            .clearance_at(&robot(&h), &h.state().wb.jog.pose)
+            .ok(),
+        Some(c.clone())
     );
     // δ = ΔB + 2ΔU = 3 + 2·3.45 = 9.9 µm on every leg.
     assert_eq!(h.query_all_by_label("9.900").count(), 6);
@@ -662,7 +664,7 @@ fn analysis_tab_draws_every_character() {
 /// whose clearance is negative is refused and changes nothing.
 #[test]
 fn a_session_keeps_the_repeatability_run_and_the_clearance_model() {
-    use hexcal::ui::workbench::Workbench;
+    use hexcal::ui::state::Workbench;
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("analysis.hexcal.json");
     let mut wb = Workbench::demo();
@@ -694,7 +696,7 @@ fn a_session_keeps_the_repeatability_run_and_the_clearance_model() {
     let bad_path = dir.path().join("bad.hexcal.json");
     std::fs::write(&bad_path, bad).unwrap();
     let mut third = Workbench::demo();
-    let e = third.load_session(&bad_path).unwrap_err();
+    let e = third.load_session(&bad_path).unwrap_err().to_string();
     assert!(e.contains("backlash of leg 3"), "{e}");
     assert!(third.analysis.repeatability.is_none(), "nothing changed");
 }

@@ -49,7 +49,7 @@ fn open_wizard(h: &mut H) {
     assert!(h.state().import.is_some(), "the wizard is open");
 }
 
-fn wizard(h: &H) -> &hexcal::ui::import::ImportWizard {
+fn wizard(h: &H) -> &hexcal::ui::state::import::ImportWizard {
     h.state().import.as_ref().expect("the wizard is open")
 }
 
@@ -127,24 +127,25 @@ fn dmis_in_inches_with_site_labels_becomes_the_measurement_set_and_identifies() 
     // 4. Use them: the wizard closes, the data is the frames, identification runs on them.
     click(&mut h, "Use as measurements");
     assert!(h.state().import.is_none());
-    let m = h.state().wb.measurements.as_ref().unwrap();
+    let m = h.state().wb.doc.calibration_fitted().unwrap();
     assert_eq!(m.data.len(), 13);
-    assert!(m.name.contains("features.dmo"), "{}", m.name);
+    let source = &h.state().wb.doc.calibration.as_ref().unwrap().source;
+    assert!(source.contains("features.dmo"), "{source}");
     h.key_press_modifiers(CTRL, Key::R);
     h.step();
     wait_for_result(&mut h);
-    let r = h.state().wb.result.as_ref().unwrap();
+    let r = h.state().wb.doc.result.as_ref().unwrap();
     let worst =
         |e: &[hexcal::calib::PoseError]| e.iter().map(|e| e.position_mm).fold(0.0f64, f64::max);
     assert!(
-        worst(&r.before) > 0.1,
+        worst(&r.calibration.before) > 0.1,
         "the nominal model is off by {} mm",
-        worst(&r.before)
+        worst(&r.calibration.before)
     );
     assert!(
-        worst(&r.after) < 1e-6,
+        worst(&r.calibration.after) < 1e-6,
         "noise-free frames identify exactly, left {} mm",
-        worst(&r.after)
+        worst(&r.calibration.after)
     );
 }
 
@@ -310,10 +311,10 @@ fn a_bad_file_is_reported_and_the_wizard_keeps_what_it_had() {
     assert!(w.used_rows().is_err());
 
     // Cancel leaves the loaded measurements as they were.
-    let before = h.state().wb.measurements.as_ref().unwrap().name.clone();
+    let before = h.state().wb.doc.calibration.as_ref().unwrap().source.clone();
     click(&mut h, "Cancel");
     assert!(h.state().import.is_none());
-    assert_eq!(h.state().wb.measurements.as_ref().unwrap().name, before);
+    assert_eq!(h.state().wb.doc.calibration.as_ref().unwrap().source, before);
 }
 
 #[test]

@@ -182,7 +182,12 @@ mod tests {
     fn a_validation_set_from_another_machine_is_flagged() {
         let nominal = crate::sspm_robot();
         let ours = simulate_experiment(&nominal, SimOptions::default(), 1, 13, 20).unwrap();
-        let theirs = simulate_experiment(&nominal, SimOptions::default(), 2, 13, 20).unwrap();
+        // A machine built exactly to the nominal drawing: calibrating on ours moves the
+        // model away from it.
+        let mut theirs = ours.validation_measurements();
+        for m in &mut theirs {
+            m.measured = nominal.forward_kinematics_commanded(&m.commanded_legs).pose;
+        }
         let options = IdentifyOptions::default();
         let run = |v: &[Measurement]| {
             CalibrationRun::run(
@@ -206,7 +211,7 @@ mod tests {
         assert_eq!(good.validation.as_ref().unwrap().source, "val.csv");
         assert_eq!(good.calibration.source, "cal.csv");
         assert_eq!(good.summary_rows().len(), 4);
-        let bad = run(&theirs.validation_measurements()).unwrap();
+        let bad = run(&theirs).unwrap();
         assert!(bad.validation_worsened(), "{:?}", bad.summary_rows());
         assert!(bad.validation_warning().unwrap().contains("val.csv"));
     }

@@ -598,6 +598,7 @@ fn ring(s: &mut Scene, center: Vec3, normal: Vec3, radius: f32, color: [f32; 4])
 
 #[cfg(test)]
 mod tests {
+    use super::super::state::view::default_magnification;
     use super::*;
 
     fn sspm() -> Robot {
@@ -676,7 +677,7 @@ mod tests {
         use crate::sim::features::{ProbeSetup, probe};
         let r = sspm();
         let data = crate::io::parse_measurements(
-            super::super::workbench::DEMO_MEASUREMENTS,
+            super::super::state::document::DEMO_MEASUREMENTS,
             std::path::Path::new("m.csv"),
             &r,
         )

@@ -76,7 +76,8 @@ pub fn drop_file(h: &mut H, path: &Path) {
 pub fn error_texts(h: &H) -> Vec<String> {
     h.state()
         .wb
-        .notifications
+        .notes
+        .items
         .iter()
         .filter(|n| n.error)
         .map(|n| n.text.clone())
@@ -89,11 +90,11 @@ pub fn wait_for_result(h: &mut H) {
     let deadline = Instant::now() + Duration::from_secs(20);
     loop {
         let wb = &h.state().wb;
-        if wb.job.is_none() && wb.result.is_some() {
+        if wb.job.is_none() && wb.doc.result.is_some() {
             break;
         }
-        if wb.job.is_none() && wb.result.is_none() {
-            let notes: Vec<_> = wb.notifications.iter().map(|n| &n.text).collect();
+        if wb.job.is_none() && wb.doc.result.is_none() {
+            let notes: Vec<_> = wb.notes.items.iter().map(|n| &n.text).collect();
             panic!("no identification is running and no result arrived; notifications: {notes:?}");
         }
         assert!(

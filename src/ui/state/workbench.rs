@@ -92,7 +92,11 @@ pub struct Workbench {
 impl Workbench {
     /// The workbench with the built-in demo robot and measurements loaded.
     pub fn demo() -> Self {
-        Self::with_document(Document::demo())
+        let wb = Self::with_document(Document::demo());
+        for set in [&wb.doc.calibration, &wb.doc.validation].into_iter().flatten() {
+            eprintln!("imported {} poses from {}", set.len(), set.source);
+        }
+        wb
     }
 
     pub fn with_document(doc: Document) -> Self {
