@@ -19,10 +19,10 @@ use hexcal::render::camera::ViewPreset;
 use hexcal::render::headless::{Headless, RgbaImage};
 use hexcal::render::{COLOR_FORMAT, Instance, OrbitCamera, Renderer, SHADERS, Scene};
 use hexcal::ui::colors::{BACKGROUND_SRGB, WARNING_SRGB, srgb};
-use hexcal::ui::scene::{SceneInput, build_scene, scene_bounds, v3};
-use hexcal::ui::state::view::{ErrorShow, OverlayPose};
 use hexcal::ui::format::nice_ceiling;
+use hexcal::ui::scene::{SceneInput, build_scene, scene_bounds, v3};
 use hexcal::ui::state::Workbench;
+use hexcal::ui::state::view::{ErrorShow, OverlayPose};
 
 // ---- shaders (no GPU) -----------------------------------------------------------------
 

@@ -137,8 +137,8 @@ fn the_correction_table_is_the_difference_of_the_two_models() {
 /// demo repeatability run, a map and a plan: every section, with the tab's numbers.
 #[test]
 fn the_window_report_carries_the_analysis_tab() {
-    use hexcal::ui::state::analysis::{DEMO_POINTS, DEMO_POINTS_NAME};
     use hexcal::ui::state::Workbench;
+    use hexcal::ui::state::analysis::{DEMO_POINTS, DEMO_POINTS_NAME};
     let mut wb = Workbench::demo();
     wb.identify_blocking().unwrap();
     wb.analysis

@@ -14,10 +14,10 @@ use egui_kittest::kittest::Queryable;
 use hexcal::calib::{self, Method};
 use hexcal::model::Pose;
 use hexcal::ui::format::um;
-use hexcal::ui::views::Tab;
 use hexcal::ui::state::document::{
     DEMO_MEASUREMENTS, DEMO_MEASUREMENTS_NAME, DEMO_ROBOT, DEMO_ROBOT_NAME,
 };
+use hexcal::ui::views::Tab;
 
 mod common;
 use common::ui::{CTRL, H, click_tab, demo_app, drop_file, error_texts, harness, wait_for_result};
@@ -243,16 +243,24 @@ fn a_bad_measurement_file_is_reported_and_the_old_data_kept() {
     let shown = h.get_by_label(&err);
     assert_eq!(shown.value().as_deref(), Some(err.as_str()));
     assert_demo_measurements(&h);
-    assert_eq!(h.state().wb.doc.calibration_fitted().unwrap().before.len(), 13);
+    assert_eq!(
+        h.state().wb.doc.calibration_fitted().unwrap().before.len(),
+        13
+    );
 
     // The Data tab still lists the demo poses.
     click_tab(&mut h, "Data");
     assert!(
-        h.query_by_label(&format!("calibration: 13 poses from {DEMO_MEASUREMENTS_NAME}"))
-            .is_some()
+        h.query_by_label(&format!(
+            "calibration: 13 poses from {DEMO_MEASUREMENTS_NAME}"
+        ))
+        .is_some()
     );
     assert!(h.query_by_label("Poses (13)").is_some());
-    assert!(h.query_by_label("1").is_some(), "the first row is on screen");
+    assert!(
+        h.query_by_label("1").is_some(),
+        "the first row is on screen"
+    );
 }
 
 #[test]
@@ -505,7 +513,11 @@ fn session_round_trip_restores_data_and_results() {
     assert_eq!(m.source, csv.display().to_string());
     assert_eq!(m.len(), 10);
     assert_eq!(wb.method, Method::IkResidual);
-    let r = wb.doc.result.as_ref().expect("identification re-run on load");
+    let r = wb
+        .doc
+        .result
+        .as_ref()
+        .expect("identification re-run on load");
     let after = calib::summarize(&r.calibration.after);
     assert!(
         (after.max_position_mm - saved_after.max_position_mm).abs() < 1e-12,

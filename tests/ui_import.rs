@@ -311,10 +311,21 @@ fn a_bad_file_is_reported_and_the_wizard_keeps_what_it_had() {
     assert!(w.used_rows().is_err());
 
     // Cancel leaves the loaded measurements as they were.
-    let before = h.state().wb.doc.calibration.as_ref().unwrap().source.clone();
+    let before = h
+        .state()
+        .wb
+        .doc
+        .calibration
+        .as_ref()
+        .unwrap()
+        .source
+        .clone();
     click(&mut h, "Cancel");
     assert!(h.state().import.is_none());
-    assert_eq!(h.state().wb.doc.calibration.as_ref().unwrap().source, before);
+    assert_eq!(
+        h.state().wb.doc.calibration.as_ref().unwrap().source,
+        before
+    );
 }
 
 #[test]

@@ -136,7 +136,10 @@ mod tests {
         let e = check_fit(&big, &data).unwrap_err();
         let text = e.to_string();
         assert!(text.contains("robot 'big'"), "{text}");
-        assert!(text.contains("Is this the robot they were measured on?"), "{text}");
+        assert!(
+            text.contains("Is this the robot they were measured on?"),
+            "{text}"
+        );
         assert_eq!(e.poses, 13);
     }
 

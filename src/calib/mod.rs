@@ -9,11 +9,11 @@ pub mod metrics;
 pub mod params;
 pub mod run;
 
+pub use fit::{NotFit, check_fit};
 pub use identify::{
     CalibError, Combination, Identification, IdentifyOptions, MIN_POSES, Method, NoiseModel,
     Weighting, identify, identify_with_progress,
 };
 pub use metrics::{ErrorSummary, PoseError, compensation_errors, pose_errors, summarize};
-pub use fit::{NotFit, check_fit};
 pub use params::{PARAMETERS, ParameterSet};
 pub use run::{CalibrationRun, NamedData, RunError, SetErrors};

@@ -15,11 +15,11 @@ use super::colors::WARN;
 use super::request::{Dialog, DialogKind, NewDocument, Request, SetRole};
 use super::shortcuts as sc;
 use super::state::import::ImportWizard;
-use super::state::session::{Recovery, RecentFiles, Session};
+use super::state::session::{RecentFiles, Recovery, Session};
 use super::state::view::FitTarget;
 use super::state::{Workbench, WorkbenchError};
-use super::views::{self, Tab};
 use super::viewport;
+use super::views::{self, Tab};
 
 /// What the window was started for, from the command line.
 #[derive(Debug, Clone, Default)]
@@ -614,7 +614,11 @@ impl HexcalApp {
                     }
                 });
                 for (label, shortcut, dialog) in [
-                    ("Write report…", Some(&sc::WRITE_REPORT), Dialog::WriteReport),
+                    (
+                        "Write report…",
+                        Some(&sc::WRITE_REPORT),
+                        Dialog::WriteReport,
+                    ),
                     ("Export legs for targets…", None, Dialog::ExportLegsTargets),
                 ] {
                     if item(ui, label, shortcut) {
@@ -733,9 +737,7 @@ impl HexcalApp {
                     if ui.small_button("×").on_hover_text("Dismiss").clicked() {
                         close = Some(n.id);
                     }
-                    ui.add(
-                        egui::Label::new(egui::RichText::new(&n.text).color(color)).wrap(),
-                    );
+                    ui.add(egui::Label::new(egui::RichText::new(&n.text).color(color)).wrap());
                 }
                 None => {
                     ui.weak("Ready");
@@ -743,10 +745,7 @@ impl HexcalApp {
             }
             if notes.len() > 1 {
                 ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
-                    ui.toggle_value(
-                        &mut self.show_messages,
-                        format!("{} messages", notes.len()),
-                    );
+                    ui.toggle_value(&mut self.show_messages, format!("{} messages", notes.len()));
                 });
             }
         });
@@ -766,8 +765,7 @@ impl HexcalApp {
                                 egui::Color32::from_gray(220)
                             };
                             ui.add(
-                                egui::Label::new(egui::RichText::new(&n.text).color(color))
-                                    .wrap(),
+                                egui::Label::new(egui::RichText::new(&n.text).color(color)).wrap(),
                             );
                         });
                     }
@@ -861,7 +859,10 @@ impl HexcalApp {
                 });
                 ui.separator();
                 egui::ScrollArea::vertical().show(ui, |ui| match self.tab {
-                    Tab::Jog => views::jog::jog(ui, &mut self.wb),
+                    Tab::Jog => {
+                        let wb = &mut self.wb;
+                        views::jog::jog(ui, &mut wb.jog, wb.doc.robot(), wb.doc.calibrated());
+                    }
                     Tab::Data => {
                         views::data::data(ui, &mut self.wb, &self.recent.files, &mut requests)
                     }
@@ -892,7 +893,7 @@ impl HexcalApp {
                 .resizable(true)
                 .default_size(210.0)
                 .min_size(120.0)
-                .show(ui, |ui| views::charts::charts(ui, &mut self.wb));
+                .show(ui, |ui| views::charts::charts(ui, &self.wb.doc));
         }
         egui::CentralPanel::no_frame().show(ui, |ui| match &mut self.import {
             Some(w) => viewport::show_preview(ui, w, self.wb.robot(), self.gpu),

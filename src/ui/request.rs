@@ -238,7 +238,9 @@ mod tests {
                 panic!("{d:?} is not a save dialog");
             };
             assert!(
-                s.extensions.iter().any(|e| name.ends_with(&format!(".{e}"))),
+                s.extensions
+                    .iter()
+                    .any(|e| name.ends_with(&format!(".{e}"))),
                 "{d:?}: {name} against {:?}",
                 s.extensions
             );

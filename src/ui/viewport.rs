@@ -17,8 +17,8 @@ use super::colors::{error_color, linear_to_color32};
 use super::format::{error_pair, magnification as format_magnification, nice_ceiling};
 use super::request::Request;
 use super::scene::{
-    GRID_MM, McsSceneInput, SceneInput, build_mcs_scene, build_scene, empty_scene,
-    measured_bounds, mcs_bounds, scene_bounds, table_grid, v3,
+    GRID_MM, McsSceneInput, SceneInput, build_mcs_scene, build_scene, empty_scene, mcs_bounds,
+    measured_bounds, scene_bounds, table_grid, v3,
 };
 use super::state::Workbench;
 use super::state::import::ImportWizard;
@@ -536,7 +536,8 @@ fn draw_overlays(
     if let (Some(j), Some(f)) = (
         wb.view.hovered.or(wb.view.selected),
         wb.doc.calibration_fitted(),
-    ) && let (Some(before), Some(meas), Some(at)) = (f.before.get(j), f.data.get(j), targets.get(j))
+    ) && let (Some(before), Some(meas), Some(at)) =
+        (f.before.get(j), f.data.get(j), targets.get(j))
     {
         let mut lines = vec![
             format!("pose {}", before.id),
@@ -545,8 +546,16 @@ fn draw_overlays(
                 error_pair(before.position_mm, Some(before.angle_rad))
             ),
         ];
-        if let Some(a) = wb.doc.result.as_ref().and_then(|r| r.calibration.after.get(j)) {
-            lines.push(format!("after: {}", error_pair(a.position_mm, Some(a.angle_rad))));
+        if let Some(a) = wb
+            .doc
+            .result
+            .as_ref()
+            .and_then(|r| r.calibration.after.get(j))
+        {
+            lines.push(format!(
+                "after: {}",
+                error_pair(a.position_mm, Some(a.angle_rad))
+            ));
         }
         let p = meas.measured.position;
         lines.push(format!(
@@ -567,10 +576,17 @@ fn draw_overlays(
         if min.x + size.x > rect.right() - 4.0 {
             min.x = anchor.x - 32.0 - size.x;
         }
-        min.y = min.y.clamp(rect.top() + 40.0, (rect.bottom() - size.y - 24.0).max(rect.top()));
+        min.y = min.y.clamp(
+            rect.top() + 40.0,
+            (rect.bottom() - size.y - 24.0).max(rect.top()),
+        );
         min.x = min.x.max(rect.left() + 4.0);
         let frame = egui::Rect::from_min_size(min, size);
-        painter.rect_filled(frame, 4.0, egui::Color32::from_rgba_unmultiplied(20, 22, 26, 225));
+        painter.rect_filled(
+            frame,
+            4.0,
+            egui::Color32::from_rgba_unmultiplied(20, 22, 26, 225),
+        );
         painter.rect_stroke(
             frame,
             4.0,

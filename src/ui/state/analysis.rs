@@ -212,8 +212,16 @@ impl AnalysisState {
             n,
             wake,
             move |p| {
-                clearance_map(&robot, &model, slice, value, n, p.counter(), p.cancel_flag())
-                    .map_err(WorkbenchError::analysis)
+                clearance_map(
+                    &robot,
+                    &model,
+                    slice,
+                    value,
+                    n,
+                    p.counter(),
+                    p.cancel_flag(),
+                )
+                .map_err(WorkbenchError::analysis)
             },
         ));
     }
@@ -294,7 +302,10 @@ impl AnalysisState {
 
     /// Writes the planned targets (targets CSV).
     pub fn export_plan_targets(&self, path: &Path) -> Result<(), WorkbenchError> {
-        let p = self.plan.as_ref().ok_or_else(|| WorkbenchError::needs("plan the poses first"))?;
+        let p = self
+            .plan
+            .as_ref()
+            .ok_or_else(|| WorkbenchError::needs("plan the poses first"))?;
         let rows: Vec<(PoseId, Pose)> = p
             .targets
             .iter()
@@ -306,7 +317,10 @@ impl AnalysisState {
 
     /// Writes the planned targets' commanded legs on `robot` (legs CSV).
     pub fn export_plan_legs(&self, robot: &Robot, path: &Path) -> Result<(), WorkbenchError> {
-        let p = self.plan.as_ref().ok_or_else(|| WorkbenchError::needs("plan the poses first"))?;
+        let p = self
+            .plan
+            .as_ref()
+            .ok_or_else(|| WorkbenchError::needs("plan the poses first"))?;
         let rows: Vec<(PoseId, [f64; LEGS])> = p
             .targets
             .iter()

@@ -20,8 +20,7 @@ use super::error::WorkbenchError;
 pub const DEMO_ROBOT: &str = include_str!("../../../assets/robots/sspm.toml");
 pub const DEMO_MEASUREMENTS: &str =
     include_str!("../../../assets/datasets/sspm-demo/measurements.csv");
-pub const DEMO_VALIDATION: &str =
-    include_str!("../../../assets/datasets/sspm-demo/validation.csv");
+pub const DEMO_VALIDATION: &str = include_str!("../../../assets/datasets/sspm-demo/validation.csv");
 pub const DEMO_VALIDATION_NAME: &str = "assets/datasets/sspm-demo/validation.csv (built in)";
 pub const DEMO_ROBOT_NAME: &str = "assets/robots/sspm.toml (built in)";
 pub const DEMO_MEASUREMENTS_NAME: &str = "assets/datasets/sspm-demo/measurements.csv (built in)";
@@ -225,7 +224,10 @@ impl Document {
         self.touch();
         let mut notes = Vec::new();
         for role in [SetRole::Calibration, SetRole::Validation] {
-            let robot = self.robot.as_ref().map(|r| (r.robot().clone(), r.source.clone()));
+            let robot = self
+                .robot
+                .as_ref()
+                .map(|r| (r.robot().clone(), r.source.clone()));
             let Some(set) = self.slot(role).take() else {
                 continue;
             };
@@ -287,13 +289,14 @@ impl Document {
             SetRole::Calibration => self.result = None,
             SetRole::Validation => {
                 if let (Some(run), Some(f)) = (&mut self.result, set.fitted()) {
-                    run.validation = calib::pose_errors(run.robot(), &f.data).ok().map(|after| {
-                        SetErrors {
-                            source: set.source.clone(),
-                            before: f.before.clone(),
-                            after,
-                        }
-                    });
+                    run.validation =
+                        calib::pose_errors(run.robot(), &f.data)
+                            .ok()
+                            .map(|after| SetErrors {
+                                source: set.source.clone(),
+                                before: f.before.clone(),
+                                after,
+                            });
                 }
             }
         }
@@ -349,7 +352,9 @@ impl Document {
                 robot.robot().name
             )));
         }
-        let named = set.named().ok_or_else(|| WorkbenchError::needs("no poses"))?;
+        let named = set
+            .named()
+            .ok_or_else(|| WorkbenchError::needs("no poses"))?;
         if named.measurements.len() < calib::MIN_POSES {
             return Err(WorkbenchError::needs(format!(
                 "{}: identification needs at least {} poses, the set has {}",

@@ -396,4 +396,3 @@ impl ImportWizard {
         format!("CMM features: {}", self.file_list())
     }
 }
-

@@ -139,27 +139,39 @@ mod tests {
 
     #[test]
     fn a_job_reports_progress_and_its_result() {
-        let job = Job::spawn("count", 10, || {}, |p| {
-            for i in 1..=10 {
-                p.set(i);
-            }
-            p.status("counted".into());
-            Ok(42)
-        });
+        let job = Job::spawn(
+            "count",
+            10,
+            || {},
+            |p| {
+                for i in 1..=10 {
+                    p.set(i);
+                }
+                p.status("counted".into());
+                Ok(42)
+            },
+        );
         assert_eq!(job.wait().unwrap(), 42);
     }
 
     #[test]
     fn a_cancelled_job_says_so() {
         let (go_tx, go_rx) = channel::<()>();
-        let job: Job<()> = Job::spawn("wait", 0, || {}, move |p| {
-            let _ = go_rx.recv();
-            if p.cancelled() {
-                Err(WorkbenchError::Cancelled { what: "wait".into() })
-            } else {
-                Ok(())
-            }
-        });
+        let job: Job<()> = Job::spawn(
+            "wait",
+            0,
+            || {},
+            move |p| {
+                let _ = go_rx.recv();
+                if p.cancelled() {
+                    Err(WorkbenchError::Cancelled {
+                        what: "wait".into(),
+                    })
+                } else {
+                    Ok(())
+                }
+            },
+        );
         job.cancel();
         let _ = go_tx.send(());
         assert!(job.wait().unwrap_err().is_cancelled());

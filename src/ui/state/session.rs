@@ -104,7 +104,11 @@ impl Recovery {
     /// The folder for it: `$HEXCAL_RECOVERY_DIR`, else `$XDG_STATE_HOME/hexcal`, else
     /// `~/.local/state/hexcal`.
     pub fn default_dir() -> Option<PathBuf> {
-        let var = |k: &str| std::env::var_os(k).filter(|v| !v.is_empty()).map(PathBuf::from);
+        let var = |k: &str| {
+            std::env::var_os(k)
+                .filter(|v| !v.is_empty())
+                .map(PathBuf::from)
+        };
         var("HEXCAL_RECOVERY_DIR")
             .or_else(|| var("XDG_STATE_HOME").map(|d| d.join("hexcal")))
             .or_else(|| var("HOME").map(|h| h.join(".local/state/hexcal")))

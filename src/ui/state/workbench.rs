@@ -93,7 +93,10 @@ impl Workbench {
     /// The workbench with the built-in demo robot and measurements loaded.
     pub fn demo() -> Self {
         let wb = Self::with_document(Document::demo());
-        for set in [&wb.doc.calibration, &wb.doc.validation].into_iter().flatten() {
+        for set in [&wb.doc.calibration, &wb.doc.validation]
+            .into_iter()
+            .flatten()
+        {
             eprintln!("imported {} poses from {}", set.len(), set.source);
         }
         wb
@@ -200,9 +203,17 @@ impl Workbench {
 
     pub fn load_robot_text(&mut self, text: String, name: String) -> Result<(), WorkbenchError> {
         let entry = RobotEntry::parse(text, name)?;
-        eprintln!("loaded robot '{}' from {}", entry.robot().name, entry.source);
+        eprintln!(
+            "loaded robot '{}' from {}",
+            entry.robot().name,
+            entry.source
+        );
         self.stop_identify();
-        let note = format!("Loaded robot '{}' from {}", entry.robot().name, entry.source);
+        let note = format!(
+            "Loaded robot '{}' from {}",
+            entry.robot().name,
+            entry.source
+        );
         let misfits = self.doc.set_robot(Some(entry));
         self.robot_changed();
         self.notes.info(note);
@@ -326,7 +337,12 @@ impl Workbench {
             return Err(WorkbenchError::needs("identification is already running"));
         }
         let (robot, calibration, validation) = self.doc.identification_inputs()?;
-        if let Some(v) = self.doc.validation.as_ref().and_then(|v| v.misfit().map(|_| v)) {
+        if let Some(v) = self
+            .doc
+            .validation
+            .as_ref()
+            .and_then(|v| v.misfit().map(|_| v))
+        {
             self.notes.error(format!(
                 "The validation set {} does not fit this robot: identifying without it",
                 v.source
@@ -424,8 +440,9 @@ impl Workbench {
                         }
                     }
                 } else {
-                    self.notes
-                        .info("Identification finished on data that is no longer loaded: result dropped");
+                    self.notes.info(
+                        "Identification finished on data that is no longer loaded: result dropped",
+                    );
                 }
             }
             Err(e) => {
@@ -705,11 +722,8 @@ impl Workbench {
         // Parse everything before changing anything.
         let robot = match (&s.robot_toml, &s.robot_name) {
             (Some(toml), name) => Some(
-                RobotEntry::parse(
-                    toml.clone(),
-                    name.clone().unwrap_or_else(|| "robot".into()),
-                )
-                .map_err(in_session)?,
+                RobotEntry::parse(toml.clone(), name.clone().unwrap_or_else(|| "robot".into()))
+                    .map_err(in_session)?,
             ),
             (None, _) => None,
         };

@@ -8,7 +8,7 @@ use egui_plot::{Bar, BarChart, Legend, Line, Plot, PlotPoints};
 use crate::calib::PoseError;
 
 use super::super::colors::{AFTER, BEFORE};
-use super::super::state::Workbench;
+use super::super::state::Document;
 
 /// The per-pose values grouped into at most `max_bars` bars, each the largest of its
 /// group: (first index, last index, value).
@@ -23,7 +23,11 @@ pub fn aggregate(values: &[f64], max_bars: usize) -> Vec<(usize, usize, f64)> {
         .enumerate()
         .map(|(k, c)| {
             let first = k * per;
-            (first, first + c.len() - 1, c.iter().copied().fold(0.0, f64::max))
+            (
+                first,
+                first + c.len() - 1,
+                c.iter().copied().fold(0.0, f64::max),
+            )
         })
         .collect()
 }
@@ -47,12 +51,12 @@ fn bars(errors: &[PoseError], max_bars: usize, offset: f64) -> (Vec<Bar>, usize)
     (bars, per)
 }
 
-pub fn charts(ui: &mut egui::Ui, wb: &mut Workbench) {
-    let Some(f) = wb.doc.calibration_fitted() else {
+pub fn charts(ui: &mut egui::Ui, doc: &Document) {
+    let Some(f) = doc.calibration_fitted() else {
         ui.label("Import measurements to see per-pose errors.");
         return;
     };
-    let result = wb.doc.result.as_ref();
+    let result = doc.result.as_ref();
     let width = ui.available_width();
     let h = ui.available_height().max(120.0);
     ui.horizontal(|ui| {

@@ -42,7 +42,12 @@ pub fn data(
     });
     ui.separator();
     ui.label(egui::RichText::new("Measurements").strong());
-    set_row(ui, wb.doc.calibration.as_ref(), SetRole::Calibration, requests);
+    set_row(
+        ui,
+        wb.doc.calibration.as_ref(),
+        SetRole::Calibration,
+        requests,
+    );
     ui.horizontal(|ui| {
         if shortcut_button(ui, "Import measurements…", Some(&sc::IMPORT)).clicked() {
             requests.push(Request::Dialog(Dialog::ImportMeasurements));
@@ -57,7 +62,12 @@ pub fn data(
             requests.push(Request::ImportFeatures);
         }
     });
-    set_row(ui, wb.doc.validation.as_ref(), SetRole::Validation, requests);
+    set_row(
+        ui,
+        wb.doc.validation.as_ref(),
+        SetRole::Validation,
+        requests,
+    );
     if ui
         .button("Import validation set…")
         .on_hover_text("Poses evaluated before and after calibration but not used to identify")
@@ -151,8 +161,15 @@ fn set_row(ui: &mut egui::Ui, set: Option<&DataSet>, role: SetRole, requests: &m
     };
     ui.horizontal_wrapped(|ui| {
         match set.fitted() {
-            Some(f) => ui.label(format!("{label}: {} poses from {}", f.data.len(), set.source)),
-            None => ui.colored_label(WARN, format!("{label}: {} (does not fit this robot)", set.source)),
+            Some(f) => ui.label(format!(
+                "{label}: {} poses from {}",
+                f.data.len(),
+                set.source
+            )),
+            None => ui.colored_label(
+                WARN,
+                format!("{label}: {} (does not fit this robot)", set.source),
+            ),
         };
         if ui
             .small_button("Close")
@@ -171,7 +188,10 @@ fn set_row(ui: &mut egui::Ui, set: Option<&DataSet>, role: SetRole, requests: &m
             ui.colored_label(CAUTION, w);
         }
         if f.warnings.len() > 3 {
-            ui.colored_label(CAUTION, format!("… and {} more warnings", f.warnings.len() - 3));
+            ui.colored_label(
+                CAUTION,
+                format!("… and {} more warnings", f.warnings.len() - 3),
+            );
         }
     }
 }
@@ -188,7 +208,10 @@ fn pose_table(ui: &mut egui::Ui, wb: &mut Workbench) {
     let widths = [90.0, 100.0, 100.0];
     ui.horizontal(|ui| {
         for (h, w) in ["pose", "before (µm)", "after (µm)"].iter().zip(widths) {
-            ui.add_sized([w, row_h], egui::Label::new(egui::RichText::new(*h).strong()));
+            ui.add_sized(
+                [w, row_h],
+                egui::Label::new(egui::RichText::new(*h).strong()),
+            );
         }
     });
     egui::ScrollArea::vertical()
@@ -249,7 +272,12 @@ fn selected_pose(ui: &mut egui::Ui, wb: &Workbench) {
             error_pair(e.position_mm, Some(e.angle_rad))
         ));
     }
-    if let Some(e) = wb.doc.result.as_ref().and_then(|r| r.calibration.after.get(j)) {
+    if let Some(e) = wb
+        .doc
+        .result
+        .as_ref()
+        .and_then(|r| r.calibration.after.get(j))
+    {
         ui.label(format!(
             "after: {}",
             error_pair(e.position_mm, Some(e.angle_rad))

@@ -118,8 +118,16 @@ fn error_display(ui: &mut egui::Ui, wb: &mut Workbench) {
 /// Before / after on the calibration set and the validation set, each with its source.
 pub fn results_table(ui: &mut egui::Ui, r: &CalibrationRun) {
     let mut rows = vec![
-        ("before", calib::summarize(&r.calibration.before), &r.calibration.source),
-        ("after", calib::summarize(&r.calibration.after), &r.calibration.source),
+        (
+            "before",
+            calib::summarize(&r.calibration.before),
+            &r.calibration.source,
+        ),
+        (
+            "after",
+            calib::summarize(&r.calibration.after),
+            &r.calibration.source,
+        ),
     ];
     if let Some(v) = &r.validation {
         rows.push(("validation before", v.summary_before(), &v.source));

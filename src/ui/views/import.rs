@@ -29,11 +29,7 @@ fn heading(ui: &mut egui::Ui, n: usize, text: &str, done: bool) {
 }
 
 /// The wizard in the side panel.
-pub fn panel(
-    ui: &mut egui::Ui,
-    w: &mut ImportWizard,
-    requests: &mut Vec<Request>,
-) {
+pub fn panel(ui: &mut egui::Ui, w: &mut ImportWizard, requests: &mut Vec<Request>) {
     ui.horizontal(|ui| {
         ui.heading("Import CMM features");
         ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {

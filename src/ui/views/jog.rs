@@ -1,61 +1,72 @@
 //! The Jog tab: drive the nominal or calibrated model by pose or by leg lengths, with the
 //! legs against the stroke, the Jacobian's condition number and the forward kinematics'
-//! iterations. A view over the workbench's `jog` state and its jog actions.
+//! iterations. A view over [`JogState`] and the two models.
 
 use eframe::egui;
 
-use crate::model::{LEGS, Pose};
+use crate::model::{LEGS, Pose, Robot};
 
 use super::super::colors::{leg_color, linear_to_color32, stroke_fraction};
-use super::super::state::Workbench;
-use super::super::state::jog::{JOG_STEPS, JogMode, JogModel};
+use super::super::state::jog::{JOG_STEPS, JogMode, JogModel, JogState};
 
-pub fn jog(ui: &mut egui::Ui, wb: &mut Workbench) {
-    if wb.robot().is_none() {
+/// The tab over the jog state, with the nominal and (once identified) calibrated models.
+pub fn jog(
+    ui: &mut egui::Ui,
+    jog: &mut JogState,
+    nominal: Option<&Robot>,
+    calibrated: Option<&Robot>,
+) {
+    let Some(nominal) = nominal else {
         ui.label("No robot is loaded.");
         ui.label("File → Open robot… (Ctrl+O), or File → Open demo.");
         return;
-    }
+    };
+    // The model jogged now; the calibrated one only once there is one.
+    let model = |j: &JogState| match (j.model, calibrated) {
+        (JogModel::Calibrated, Some(c)) => c,
+        _ => nominal,
+    };
     ui.horizontal(|ui| {
         ui.label("Model:");
-        let has_cal = wb.calibrated().is_some();
-        let before = wb.jog.model;
-        ui.selectable_value(&mut wb.jog.model, JogModel::Nominal, "Nominal");
+        let has_cal = calibrated.is_some();
+        let before = jog.model;
+        ui.selectable_value(&mut jog.model, JogModel::Nominal, "Nominal");
         ui.add_enabled_ui(has_cal, |ui| {
-            ui.selectable_value(&mut wb.jog.model, JogModel::Calibrated, "Calibrated")
+            ui.selectable_value(&mut jog.model, JogModel::Calibrated, "Calibrated")
                 .on_disabled_hover_text("Run identification first");
         });
-        if wb.jog.model != before {
+        if jog.model != before {
             // Keep the commanded legs; the new model puts the platform elsewhere.
-            let legs = wb.jog.legs;
-            wb.jog_legs(legs);
+            let legs = jog.legs;
+            let robot = model(jog);
+            jog.jog_legs(robot, legs);
         }
     });
-    if wb.calibrated().is_some() {
+    if calibrated.is_some() {
         ui.small("The other model is drawn as a wireframe at the same commanded legs.");
     }
     ui.horizontal(|ui| {
         ui.label("Command:");
-        ui.selectable_value(&mut wb.jog.mode, JogMode::Pose, "Pose");
-        ui.selectable_value(&mut wb.jog.mode, JogMode::Legs, "Leg lengths");
+        ui.selectable_value(&mut jog.mode, JogMode::Pose, "Pose");
+        ui.selectable_value(&mut jog.mode, JogMode::Legs, "Leg lengths");
     });
     ui.horizontal(|ui| {
         let label = ui.label("Step:");
         egui::ComboBox::from_id_salt("jog-step")
-            .selected_text(JOG_STEPS[wb.jog.step].0)
+            .selected_text(JOG_STEPS[jog.step].0)
             .show_ui(ui, |ui| {
                 for (i, (label, _, _)) in JOG_STEPS.iter().enumerate() {
-                    ui.selectable_value(&mut wb.jog.step, i, *label);
+                    ui.selectable_value(&mut jog.step, i, *label);
                 }
             })
             .response
             .labelled_by(label.id);
     });
     ui.separator();
-    let (_, step_mm, step_deg) = JOG_STEPS[wb.jog.step];
-    match wb.jog.mode {
+    let (_, step_mm, step_deg) = JOG_STEPS[jog.step];
+    match jog.mode {
         JogMode::Pose => {
-            let mut values = wb.jog.pose.to_array();
+            let mut values = jog.pose.to_array();
             let mut changed = false;
             egui::Grid::new("jog-pose")
                 .num_columns(4)
@@ -104,11 +115,12 @@ pub fn jog(ui: &mut egui::Ui, wb: &mut Workbench) {
                     }
                 });
             if changed {
-                wb.jog_to(Pose::from_array(values));
+                let robot = model(jog);
+                jog.jog_to(robot, Pose::from_array(values));
             }
         }
         JogMode::Legs => {
-            let mut legs = wb.jog.legs;
+            let mut legs = jog.legs;
             let mut changed = false;
             egui::Grid::new("jog-legs")
                 .num_columns(4)
@@ -136,7 +148,8 @@ pub fn jog(ui: &mut egui::Ui, wb: &mut Workbench) {
                     }
                 });
             if changed {
-                wb.jog_legs(legs);
+                let robot = model(jog);
+                jog.jog_legs(robot, legs);
             }
             ui.small("Forward kinematics is warm-started from the current pose.");
         }
@@ -147,18 +160,17 @@ pub fn jog(ui: &mut egui::Ui, wb: &mut Workbench) {
             .on_hover_text("Home: the robot file's start pose")
             .clicked()
         {
-            wb.reset_jog();
+            let robot = model(jog);
+            jog.reset(robot);
         }
     });
-    if let Some(msg) = &wb.jog.message {
+    if let Some(msg) = &jog.message {
         ui.colored_label(egui::Color32::from_rgb(240, 120, 90), msg);
     }
     ui.separator();
     ui.label(egui::RichText::new("Legs against the stroke").strong());
-    let Some(robot) = wb.jog_robot() else {
-        return;
-    };
-    let lengths = robot.inverse_kinematics(&wb.jog.pose);
+    let robot = model(jog);
+    let lengths = robot.inverse_kinematics(&jog.pose);
     for (i, &len) in lengths.iter().enumerate().take(LEGS) {
         let f = stroke_fraction(robot, len);
         ui.horizontal(|ui| {
@@ -178,11 +190,10 @@ pub fn jog(ui: &mut egui::Ui, wb: &mut Workbench) {
         "stroke {}–{} mm joint to joint",
         robot.leg_min, robot.leg_max
     ));
-    let c = robot.condition_number(&wb.jog.pose);
+    let c = robot.condition_number(&jog.pose);
     ui.label(format!("Jacobian condition number: {c:.2}"));
-    match wb.jog.fk_iterations {
+    match jog.fk_iterations {
         Some(n) => ui.label(format!("Forward kinematics: {n} iterations")),
         None => ui.label("Forward kinematics: not needed (pose commanded)"),
     };
 }
-
