@@ -891,6 +891,55 @@ fn the_window_blit_shows_the_same_image_on_linear_and_srgb_targets() {
 // ---- redrawing only what changed -----------------------------------------------------------
 
 #[test]
+fn shared_content_is_drawn_as_a_whole_scene_is_and_only_when_something_changed() {
+    use hexcal::render::FrameCamera;
+    use std::sync::Arc;
+    let camera = OrbitCamera::iso(Vec3::ZERO, 100.0);
+    let mut scene = empty_scene(&camera, 1.0);
+    scene
+        .spheres
+        .push(Instance::sphere(Vec3::ZERO, 12.0, [1.0, 0.5, 0.2, 1.0]));
+    let Some(mut whole) = gpu_or_skip(Headless::with_msaa(false)) else {
+        return;
+    };
+    let Some(mut shared) = gpu_or_skip(Headless::with_msaa(false)) else {
+        return;
+    };
+    let content = Arc::new(scene.clone());
+    let view = FrameCamera::of(&scene);
+    let a = whole.render(&scene, 64, 64).expect("renders");
+    let b = shared
+        .render_shared(&content, &view, 64, 64)
+        .expect("renders");
+    assert_eq!(a, b, "the shared path draws what the whole scene draws");
+    shared
+        .render_shared(&content, &view, 64, 64)
+        .expect("renders");
+    assert_eq!(shared.frames_drawn(), 1, "nothing changed, nothing drawn");
+    // Orbit: same content, new camera.
+    let mut orbited = camera;
+    orbited.orbit(glam::Vec2::new(0.3, 0.0));
+    let moved = FrameCamera::of(&empty_scene(&orbited, 1.0));
+    let c = shared
+        .render_shared(&content, &moved, 64, 64)
+        .expect("renders");
+    assert_eq!(shared.frames_drawn(), 2, "a new camera is drawn");
+    let mut orbited_scene = scene.clone();
+    orbited_scene.clip_from_world = moved.clip_from_world;
+    orbited_scene.eye_position = moved.eye_position;
+    orbited_scene.light_direction = moved.light_direction;
+    assert_eq!(c, whole.render(&orbited_scene, 64, 64).expect("renders"));
+    // New content (another Arc), same camera.
+    let mut bigger = scene.clone();
+    bigger.spheres[0] = Instance::sphere(Vec3::ZERO, 20.0, [1.0, 0.5, 0.2, 1.0]);
+    let d = shared
+        .render_shared(&Arc::new(bigger), &moved, 64, 64)
+        .expect("renders");
+    assert_eq!(shared.frames_drawn(), 3, "new content is drawn");
+    assert_ne!(c, d);
+}
+
+#[test]
 fn an_unchanged_scene_is_not_drawn_again_and_msaa_can_be_off() {
     let camera = OrbitCamera::iso(Vec3::ZERO, 100.0);
     let mut scene = empty_scene(&camera, 1.0);

@@ -6,12 +6,13 @@
 //! instance buffer only when it must grow (doubling), so nothing is re-created per frame.
 
 use std::collections::HashMap;
+use std::sync::Arc;
 
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
 
 use super::mesh::{Vertex, mesh_for};
-use super::scene::{Instance, LineVertex, Scene, Shape};
+use super::scene::{FrameCamera, Instance, LineVertex, Scene, Shape};
 
 /// Colour format of the offscreen target (stored sRGB-encoded, blended in linear).
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
@@ -112,6 +113,9 @@ pub struct Renderer {
     batches: Batches,
     /// The scene in the target now: an unchanged frame is not drawn again.
     last_scene: Option<Scene>,
+    /// The shared content and camera last drawn by `render_shared`.
+    last_shared: Option<Arc<Scene>>,
+    last_camera: Option<FrameCamera>,
     /// Frames actually drawn, for tests and diagnostics.
     frames_drawn: u64,
 }
@@ -382,6 +386,8 @@ impl Renderer {
             targets: None,
             batches: Batches::default(),
             last_scene: None,
+            last_shared: None,
+            last_camera: None,
             frames_drawn: 0,
         }
     }
@@ -458,6 +464,7 @@ impl Renderer {
     }
 
     /// Uploads `scene` and records its drawing into the offscreen target of `size` pixels.
+    /// An unchanged scene (compared whole) is not drawn again.
     pub fn render(
         &mut self,
         device: &wgpu::Device,
@@ -466,23 +473,69 @@ impl Renderer {
         scene: &Scene,
         size: [u32; 2],
     ) {
-        let wanted = [size[0].clamp(1, 8192), size[1].clamp(1, 8192)];
-        let resized = self.targets.as_ref().is_none_or(|t| t.size != wanted);
-        self.ensure_targets(device, size);
+        let resized = self.ensure_size(device, size);
         // Most frames of a workbench change nothing in 3D (a hovered button, a tooltip):
         // keep the image instead of drawing it again.
         if !resized && self.last_scene.as_ref() == Some(scene) {
             return;
         }
         self.last_scene = Some(scene.clone());
-        self.frames_drawn += 1;
+        self.last_shared = None;
+        self.upload(device, queue, scene);
+        self.write_camera(queue, &FrameCamera::of(scene));
+        self.draw(encoder);
+    }
+
+    /// Draws `content` (its instances and lines; its camera fields are ignored) seen
+    /// through `camera`. The content is uploaded only when it is another `Arc` than last
+    /// time, so orbiting the camera over 100,000 measured poses costs a uniform write, not
+    /// a copy of every instance; nothing is drawn when neither changed.
+    pub fn render_shared(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        content: &Arc<Scene>,
+        camera: &FrameCamera,
+        size: [u32; 2],
+    ) {
+        let resized = self.ensure_size(device, size);
+        let same_content = self
+            .last_shared
+            .as_ref()
+            .is_some_and(|c| Arc::ptr_eq(c, content));
+        let same_camera = self.last_camera.as_ref() == Some(camera);
+        if !resized && same_content && same_camera {
+            return;
+        }
+        if !same_content {
+            self.upload(device, queue, content);
+            self.last_shared = Some(content.clone());
+            self.last_scene = None;
+        }
+        self.write_camera(queue, camera);
+        self.draw(encoder);
+    }
+
+    /// Makes the targets `size`; true when they were (re)made.
+    fn ensure_size(&mut self, device: &wgpu::Device, size: [u32; 2]) -> bool {
+        let wanted = [size[0].clamp(1, 8192), size[1].clamp(1, 8192)];
+        let resized = self.targets.as_ref().is_none_or(|t| t.size != wanted);
+        self.ensure_targets(device, size);
+        resized
+    }
+
+    fn write_camera(&mut self, queue: &wgpu::Queue, camera: &FrameCamera) {
         let uniforms = FrameUniforms {
-            clip_from_world: scene.clip_from_world.to_cols_array_2d(),
-            eye_position: scene.eye_position.extend(1.0).to_array(),
-            light_direction: scene.light_direction.extend(0.0).to_array(),
+            clip_from_world: camera.clip_from_world.to_cols_array_2d(),
+            eye_position: camera.eye_position.extend(1.0).to_array(),
+            light_direction: camera.light_direction.extend(0.0).to_array(),
         };
         queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&uniforms));
+        self.last_camera = Some(*camera);
+    }
 
+    fn upload(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene) {
         // One buffer for every shape's instances, each shape a contiguous range.
         let mut all: Vec<Instance> = Vec::with_capacity(scene.instance_count());
         let mut shapes = Vec::new();
@@ -509,7 +562,10 @@ impl Renderer {
             line_vertices: scene.lines.len() as u32,
             background: scene.background,
         };
+    }
 
+    fn draw(&mut self, encoder: &mut wgpu::CommandEncoder) {
+        self.frames_drawn += 1;
         let Some(t) = &self.targets else { return };
         let [r, g, b, a] = self.batches.background.map(f64::from);
         // Multisampled: draw into the MSAA target and resolve; otherwise draw directly.

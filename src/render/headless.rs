@@ -108,6 +108,40 @@ impl Headless {
         })
     }
 
+    /// Renders shared `content` through `camera`, as the window does, and reads it back.
+    pub fn render_shared(
+        &mut self,
+        content: &std::sync::Arc<Scene>,
+        camera: &super::FrameCamera,
+        width: u32,
+        height: u32,
+    ) -> Result<RgbaImage, HeadlessError> {
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("hexcal headless shared"),
+            });
+        self.renderer.render_shared(
+            &self.device,
+            &self.queue,
+            &mut encoder,
+            content,
+            camera,
+            [width, height],
+        );
+        self.queue.submit([encoder.finish()]);
+        let texture = self
+            .renderer
+            .resolved_texture()
+            .ok_or_else(|| HeadlessError::Readback("no target".into()))?;
+        let pixels = read_texture(&self.device, &self.queue, texture, width, height)?;
+        Ok(RgbaImage {
+            width,
+            height,
+            pixels,
+        })
+    }
+
     /// Frames the renderer actually drew (an unchanged scene is not drawn again).
     pub fn frames_drawn(&self) -> u64 {
         self.renderer.frames_drawn()

@@ -14,7 +14,7 @@ pub mod scene;
 
 pub use camera::OrbitCamera;
 pub use gpu::{COLOR_FORMAT, DEPTH_FORMAT, MSAA_SAMPLES, Renderer};
-pub use scene::{Instance, LineVertex, Scene, Shape};
+pub use scene::{FrameCamera, Instance, LineVertex, Scene, Shape};
 
 /// WGSL sources of every pipeline, by file name (validated by naga in the tests).
 pub const SHADERS: [(&str, &str); 3] = [

@@ -89,6 +89,27 @@ impl LineVertex {
     }
 }
 
+/// Where a frame is seen from: the camera part of a [`Scene`], given apart from it when the
+/// content is shared between frames (`Renderer::render_shared`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameCamera {
+    pub clip_from_world: Mat4,
+    pub eye_position: Vec3,
+    /// Direction the light travels, in world coordinates.
+    pub light_direction: Vec3,
+}
+
+impl FrameCamera {
+    /// The camera a scene carries.
+    pub fn of(scene: &Scene) -> Self {
+        Self {
+            clip_from_world: scene.clip_from_world,
+            eye_position: scene.eye_position,
+            light_direction: scene.light_direction,
+        }
+    }
+}
+
 /// Everything one frame of the 3D view shows.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Scene {

@@ -46,6 +46,9 @@ pub struct SceneInput<'a> {
     pub aspect: f32,
 }
 
+/// Above this many measured poses, error vectors are drawn as lines (level of detail).
+pub const DETAIL_LIMIT: usize = 2000;
+
 /// Spacing of the ground grid (mm).
 pub const GRID_MM: f32 = 10.0;
 
@@ -137,7 +140,11 @@ pub fn build_scene(input: &SceneInput<'_>) -> Scene {
         }
     }
 
-    // Measured frames, predictions and magnified error vectors.
+    // Measured frames, predictions and magnified error vectors. Past a few thousand poses
+    // (a tracker sweep) each is drawn as lines only, bar the selected and hovered ones:
+    // the instanced arrows would cost the software renderer a frame per second, and at
+    // that density the lines read as well.
+    let detailed = input.overlay.len() <= DETAIL_LIMIT;
     let k = input.magnification;
     let triad_len = size * 0.06;
     let thin = size * 0.005;
@@ -152,6 +159,7 @@ pub fn build_scene(input: &SceneInput<'_>) -> Scene {
         } else {
             1.0
         };
+        let full = detailed || emphasis > 1.0;
         s.line_triad(measured, triad_len * emphasis.min(1.6));
         let mut predicted = |model: &Option<Pose>, draw: bool| {
             let Some(model) = model else { return };
@@ -161,6 +169,10 @@ pub fn build_scene(input: &SceneInput<'_>) -> Scene {
             let error = pm - v3(&model.position);
             let at = pm - error * k;
             let color = error_color(error.length() / scale);
+            if !full {
+                s.line(at, pm, color);
+                return;
+            }
             // The predicted frame, moved with the magnified error so it sits at the arrow's
             // tail, in dimmed axis colours.
             let frame = world_from_pose(model);
@@ -632,6 +644,52 @@ mod tests {
         assert_eq!(leg_color(-0.1), warn);
         assert_ne!(leg_color(0.5), warn);
         assert_ne!(leg_color(0.97), warn);
+    }
+
+    #[test]
+    fn many_poses_draw_their_errors_as_lines_but_the_selected_one_in_full() {
+        let r = crate::sspm_robot();
+        let cam = OrbitCamera::default();
+        let scene_of = |n: usize| {
+            let overlay: Vec<OverlayPose> = (0..n)
+                .map(|i| {
+                    let measured = Pose::new(i as f64 * 0.01, 0.0, 101.0, 0.0, 0.0, 0.0);
+                    let mut before = measured;
+                    before.position.x -= 0.2;
+                    OverlayPose {
+                        measured,
+                        before: Some(before),
+                        after: None,
+                    }
+                })
+                .collect();
+            build_scene(&SceneInput {
+                robot: &r,
+                pose: r.home,
+                ghost: None,
+                overlay: &overlay,
+                show: ErrorShow::Before,
+                magnification: 100.0,
+                scale_max_mm: 0.5,
+                selected: Some(0),
+                hovered: None,
+                camera: &cam,
+                aspect: 1.5,
+            })
+        };
+        // The robot's own triads have arrow heads too.
+        let robot_cones = scene_of(0).cones.len();
+        let few = scene_of(10);
+        assert_eq!(few.cones.len() - robot_cones, 10, "an arrow head per error");
+        let many = scene_of(DETAIL_LIMIT + 1);
+        assert_eq!(
+            many.cones.len() - robot_cones,
+            1,
+            "only the selected pose keeps its arrow"
+        );
+        // Each other pose: its triad (3 lines) and its error (1 line).
+        assert!(many.lines.len() / 2 >= (DETAIL_LIMIT) * 4);
+        assert!(many.instance_count() < few.instance_count() + 50);
     }
 
     #[test]

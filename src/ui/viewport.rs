@@ -2,6 +2,9 @@
 //! renderer, an `egui_wgpu::CallbackTrait` whose [`Renderer`] lives in egui-wgpu's
 //! `callback_resources`, created once at start-up (egui's `custom3d_wgpu` pattern).
 
+use std::hash::{Hash, Hasher};
+use std::sync::Arc;
+
 use eframe::egui;
 use eframe::egui_wgpu;
 use glam::{Vec2, Vec3};
@@ -11,7 +14,7 @@ use crate::measurement::PoseId;
 use crate::model::Robot;
 use crate::render::OrbitCamera;
 use crate::render::camera::ViewPreset;
-use crate::render::{Renderer, Scene};
+use crate::render::{FrameCamera, Renderer, Scene};
 
 use super::colors::{error_color, linear_to_color32};
 use super::format::{error_pair, magnification as format_magnification, nice_ceiling};
@@ -41,9 +44,12 @@ pub fn install_renderer(render_state: &egui_wgpu::RenderState, msaa: bool) {
         .insert(renderer);
 }
 
-/// One frame's drawing request: plain data, uploaded in `prepare`, drawn in `paint`.
+/// One frame's drawing request: plain data, uploaded in `prepare`, drawn in `paint`. The
+/// content is shared between frames until the state it shows changes; only the camera is
+/// per frame.
 struct ViewCallback {
-    scene: Scene,
+    content: Arc<Scene>,
+    camera: FrameCamera,
     size_px: [u32; 2],
 }
 
@@ -57,7 +63,14 @@ impl egui_wgpu::CallbackTrait for ViewCallback {
         resources: &mut egui_wgpu::CallbackResources,
     ) -> Vec<wgpu::CommandBuffer> {
         if let Some(renderer) = resources.get_mut::<Renderer>() {
-            renderer.render(device, queue, encoder, &self.scene, self.size_px);
+            renderer.render_shared(
+                device,
+                queue,
+                encoder,
+                &self.content,
+                &self.camera,
+                self.size_px,
+            );
         }
         Vec::new()
     }
@@ -127,53 +140,25 @@ pub fn show(ui: &mut egui::Ui, wb: &mut Workbench, gpu: bool, requests: &mut Vec
         wb.select_pose(picked.clicked);
     }
 
-    let ghost = wb.ghost();
-    let input = SceneInput {
-        robot: &robot,
-        pose: wb.jog.pose,
-        ghost,
-        overlay: &overlay,
-        show: wb.view.show,
-        magnification: wb.view.magnification,
-        scale_max_mm,
-        selected: wb.view.selected,
-        hovered: wb.view.hovered,
-        camera: &wb.view.camera,
-        aspect,
+    let key = scene_key(wb, aspect);
+    let cache_id = egui::Id::unique("hexcal-scene-cache");
+    let cached = ui
+        .ctx()
+        .data(|d| d.get_temp::<(u64, Arc<Scene>)>(cache_id))
+        .filter(|(k, _)| *k == key)
+        .map(|(_, s)| s);
+    let content = match cached {
+        Some(s) => s,
+        None => {
+            let s = Arc::new(world_scene(wb, &robot, &overlay, scale_max_mm, aspect));
+            ui.ctx()
+                .data_mut(|d| d.insert_temp(cache_id, (key, s.clone())));
+            s
+        }
     };
-    let mut scene = build_scene(&input);
-    let a = &wb.analysis;
-    let mut cloud_note = None;
-    if a.visible {
-        let size = robot_size(&robot);
-        if a.show_cloud
-            && let Some(r) = a
-                .repeatability
-                .as_ref()
-                .and_then(|s| s.results.get(a.selected))
-        {
-            super::scene::add_cloud(&mut scene, r, a.cloud_magnification, size);
-            cloud_note = Some(format!(
-                "repeatability cloud of pose {} ×{}: RP {:.2} µm (yellow rings)",
-                r.pose
-                    .as_ref()
-                    .map_or_else(|| "–".into(), |p| p.to_string()),
-                format_magnification(a.cloud_magnification),
-                r.rp_mm * 1e3
-            ));
-        }
-        if a.show_map_3d
-            && let Some(m) = &a.map
-        {
-            super::scene::add_map_tiles(&mut scene, m);
-        }
-        if a.show_plan
-            && let Some(p) = &a.plan
-        {
-            super::scene::add_ghost_platforms(&mut scene, &robot, &p.targets);
-        }
-    }
-    paint_scene(ui, rect, scene, gpu);
+    let cloud_note = cloud_note(wb);
+    let camera = FrameCamera::of(&empty_scene(&wb.view.camera, aspect));
+    paint_shared(ui, rect, content, camera, gpu);
     draw_overlays(ui, rect, wb, &targets, scale_max_mm, requests);
     if let Some(note) = cloud_note {
         ui.painter_at(rect).text(
@@ -184,6 +169,101 @@ pub fn show(ui: &mut egui::Ui, wb: &mut Workbench, gpu: bool, requests: &mut Vec
             egui::Color32::from_rgb(220, 222, 226),
         );
     }
+}
+
+/// A number that changes whenever what the 3D scene shows changes (not the camera): the
+/// document, the jog, the display choices, the selection and the Analysis tab's overlays.
+fn scene_key(wb: &Workbench, aspect: f32) -> u64 {
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    wb.doc.generation.hash(&mut h);
+    for v in wb.jog.pose.to_array() {
+        v.to_bits().hash(&mut h);
+    }
+    (wb.jog.model == super::state::jog::JogModel::Calibrated).hash(&mut h);
+    (wb.view.show as u8).hash(&mut h);
+    wb.view.magnification.to_bits().hash(&mut h);
+    wb.view.selected.hash(&mut h);
+    wb.view.hovered.hash(&mut h);
+    let a = &wb.analysis;
+    (
+        a.visible,
+        a.show_cloud,
+        a.selected,
+        a.cloud_magnification.to_bits(),
+        a.show_map_3d,
+        a.show_plan,
+        a.map_generation,
+        a.results_generation,
+        a.inputs_generation,
+    )
+        .hash(&mut h);
+    // The aspect ratio is only in the camera, but a new size is a new image anyway.
+    aspect.to_bits().hash(&mut h);
+    h.finish()
+}
+
+/// The world part of the scene: robot, measured frames, arrows, the Analysis overlays.
+fn world_scene(
+    wb: &Workbench,
+    robot: &Robot,
+    overlay: &[OverlayPose],
+    scale_max_mm: f32,
+    aspect: f32,
+) -> Scene {
+    let input = SceneInput {
+        robot,
+        pose: wb.jog.pose,
+        ghost: wb.ghost(),
+        overlay,
+        show: wb.view.show,
+        magnification: wb.view.magnification,
+        scale_max_mm,
+        selected: wb.view.selected,
+        hovered: wb.view.hovered,
+        camera: &wb.view.camera,
+        aspect,
+    };
+    let mut scene = build_scene(&input);
+    let a = &wb.analysis;
+    if a.visible {
+        let size = robot_size(robot);
+        if a.show_cloud
+            && let Some(r) = a
+                .repeatability
+                .as_ref()
+                .and_then(|s| s.results.get(a.selected))
+        {
+            super::scene::add_cloud(&mut scene, r, a.cloud_magnification, size);
+        }
+        if a.show_map_3d
+            && let Some(m) = &a.map
+        {
+            super::scene::add_map_tiles(&mut scene, m);
+        }
+        if a.show_plan
+            && let Some(p) = &a.plan
+        {
+            super::scene::add_ghost_platforms(&mut scene, robot, &p.targets);
+        }
+    }
+    scene
+}
+
+/// The line under the view buttons naming the repeatability cloud on show.
+fn cloud_note(wb: &Workbench) -> Option<String> {
+    let a = &wb.analysis;
+    if !(a.visible && a.show_cloud) {
+        return None;
+    }
+    let r = a.repeatability.as_ref()?.results.get(a.selected)?;
+    Some(format!(
+        "repeatability cloud of pose {} ×{}: RP {:.2} µm (yellow rings)",
+        r.pose
+            .as_ref()
+            .map_or_else(|| "–".into(), |p| p.to_string()),
+        format_magnification(a.cloud_magnification),
+        r.rp_mm * 1e3
+    ))
 }
 
 /// The largest error among the vectors on show (mm).
@@ -201,8 +281,21 @@ fn largest_shown_error(overlay: &[OverlayPose], show: ErrorShow) -> f64 {
         .fold(0.0f64, f64::max)
 }
 
-/// Hands the scene to the renderer through the paint callback (or says why it cannot).
+/// Hands a one-off scene to the renderer (or says why it cannot).
 fn paint_scene(ui: &mut egui::Ui, rect: egui::Rect, scene: Scene, gpu: bool) {
+    let camera = FrameCamera::of(&scene);
+    paint_shared(ui, rect, Arc::new(scene), camera, gpu);
+}
+
+/// Hands the content and this frame's camera to the renderer through the paint callback
+/// (or says why it cannot).
+fn paint_shared(
+    ui: &mut egui::Ui,
+    rect: egui::Rect,
+    content: Arc<Scene>,
+    camera: FrameCamera,
+    gpu: bool,
+) {
     let ppp = ui.ctx().pixels_per_point();
     let size_px = [
         (rect.width() * ppp).round().max(1.0) as u32,
@@ -211,7 +304,11 @@ fn paint_scene(ui: &mut egui::Ui, rect: egui::Rect, scene: Scene, gpu: bool) {
     if gpu {
         ui.painter().add(egui_wgpu::Callback::new_paint_callback(
             rect,
-            ViewCallback { scene, size_px },
+            ViewCallback {
+                content,
+                camera,
+                size_px,
+            },
         ));
     } else {
         ui.painter()

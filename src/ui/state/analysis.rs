@@ -82,6 +82,9 @@ pub struct AnalysisState {
     pub map_value: MapValue,
     pub map_job: Option<Job<ClearanceMap>>,
     pub map: Option<ClearanceMap>,
+    /// Bumped when a Monte Carlo draw, a map or a plan arrives or goes (the 3D view
+    /// rebuilds its scene then, and only then).
+    pub results_generation: u64,
     /// Bumped when the repeatability run changes (the recovery file follows it).
     pub inputs_generation: u64,
     /// Bumped when a new map arrives, so a view can keep its image until then.
@@ -118,6 +121,7 @@ impl AnalysisState {
             map: None,
             map_generation: 0,
             inputs_generation: 0,
+            results_generation: 0,
             plan_options: PlanOptions::default(),
             plan_job: None,
             plan: None,
@@ -293,6 +297,9 @@ impl AnalysisState {
                 r.map(|p| self.plan = Some(p)),
             );
         }
+        if !notes.is_empty() {
+            self.results_generation += 1;
+        }
         notes
     }
 
@@ -347,6 +354,7 @@ impl AnalysisState {
         self.map = None;
         self.plan = None;
         self.map_generation += 1;
+        self.results_generation += 1;
         if let Some(r) = robot {
             self.map_z_mm = r.home.position.z;
         }
