@@ -97,6 +97,8 @@ pub struct HexcalApp {
     pub recovery_offer: Option<Session>,
     note_times: Vec<(u64, f64)>,
     show_messages: bool,
+    /// A screenshot or benchmark run: it leaves the user's saved state alone.
+    scripted: bool,
 }
 
 impl HexcalApp {
@@ -111,8 +113,13 @@ impl HexcalApp {
             .and_then(|s| eframe::get_value(s, PERSIST_KEY))
             .unwrap_or_default();
         let scripted = launch.scripted();
+        if scripted {
+            // A screenshot or benchmark must not inherit panel sizes from the user's runs.
+            cc.egui_ctx.memory_mut(|m| *m = egui::Memory::default());
+        }
         let launch_msaa = launch.msaa;
         let mut app = Self::from_launch(launch, gpu);
+        app.scripted = scripted;
         app.recent = persisted.recent;
         // Scripted runs (screenshots, benchmarks) start from the defaults so they repeat.
         if !app.wait_for_identify && !scripted {
@@ -184,6 +191,7 @@ impl HexcalApp {
             recovery_offer: None,
             note_times: Vec::new(),
             show_messages: false,
+            scripted: false,
         };
         if launch.identify {
             app.tab = Tab::Identify;
@@ -1027,12 +1035,19 @@ impl eframe::App for HexcalApp {
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        if self.scripted {
+            return;
+        }
         let p = Persisted {
             recent: self.recent.clone(),
             tab: self.tab,
             msaa: Some(self.msaa),
         };
         eframe::set_value(storage, PERSIST_KEY, &p);
+    }
+
+    fn persist_egui_memory(&self) -> bool {
+        !self.scripted
     }
 
     fn on_exit(&mut self) {

@@ -58,7 +58,11 @@ pub fn charts(ui: &mut egui::Ui, doc: &Document) {
     };
     let result = doc.result.as_ref();
     let width = ui.available_width();
-    let h = ui.available_height().max(120.0);
+    // The panel takes its size from its content: hold the content at the panel's size and
+    // the plots inside it, or the panel creeps a few pixels every frame.
+    ui.set_min_height(ui.available_height());
+    let label_h = ui.text_style_height(&egui::TextStyle::Body) + ui.spacing().item_spacing.y;
+    let plot_h = (ui.available_height() - label_h - 6.0).max(80.0);
     ui.horizontal(|ui| {
         let w = if result.is_some() { width * 0.5 } else { width };
         ui.vertical(|ui| {
@@ -84,7 +88,7 @@ pub fn charts(ui: &mut egui::Ui, doc: &Document) {
                 .map(|e| e.id.to_string())
                 .collect();
             Plot::new("per-pose")
-                .height(h - 24.0)
+                .height(plot_h)
                 .legend(Legend::default())
                 .allow_scroll(false)
                 .y_axis_label("µm")
@@ -115,7 +119,7 @@ pub fn charts(ui: &mut egui::Ui, doc: &Document) {
                 .map(|(k, s)| [k as f64 + 1.0, s.max(1e-300).log10()])
                 .collect();
             Plot::new("singular")
-                .height(h - 24.0)
+                .height(plot_h)
                 .allow_scroll(false)
                 .x_axis_label("index")
                 .show(ui, |plot| {
@@ -132,7 +136,7 @@ pub fn charts(ui: &mut egui::Ui, doc: &Document) {
                 .map(|(k, c)| [k as f64, c.max(1e-300).log10()])
                 .collect();
             Plot::new("cost")
-                .height(h - 24.0)
+                .height(plot_h)
                 .allow_scroll(false)
                 .x_axis_label("iteration")
                 .show(ui, |plot| {

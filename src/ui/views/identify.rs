@@ -4,7 +4,7 @@
 
 use eframe::egui;
 
-use crate::calib::{self, CalibrationRun, Method, PARAMETERS, params};
+use crate::calib::{CalibrationRun, Method, PARAMETERS, params};
 
 use super::super::colors::{CAUTION, WARN};
 use super::super::format::{magnification, mrad, um};
@@ -117,44 +117,43 @@ fn error_display(ui: &mut egui::Ui, wb: &mut Workbench) {
 
 /// Before / after on the calibration set and the validation set, each with its source.
 pub fn results_table(ui: &mut egui::Ui, r: &CalibrationRun) {
-    let mut rows = vec![
-        (
-            "before",
-            calib::summarize(&r.calibration.before),
-            &r.calibration.source,
-        ),
-        (
-            "after",
-            calib::summarize(&r.calibration.after),
-            &r.calibration.source,
-        ),
-    ];
-    if let Some(v) = &r.validation {
-        rows.push(("validation before", v.summary_before(), &v.source));
-        rows.push(("validation after", v.summary_after(), &v.source));
-    }
     egui::Grid::new("results")
         .striped(true)
-        .num_columns(6)
+        .num_columns(5)
         .show(ui, |ui| {
             ui.strong("");
             ui.strong("max pos (µm)");
             ui.strong("rms pos (µm)");
             ui.strong("max angle (mrad)");
             ui.strong("rms angle (mrad)");
-            ui.strong("data");
             ui.end_row();
-            for (name, s, source) in rows {
+            for (name, s) in r.summary_rows() {
                 ui.label(name);
                 ui.monospace(um(s.max_position_mm));
                 ui.monospace(um(s.rms_position_mm));
                 ui.monospace(mrad(s.max_angle_rad));
                 ui.monospace(mrad(s.rms_angle_rad));
-                ui.small(short_name(source)).on_hover_text(source.as_str());
                 ui.end_row();
             }
         });
-    ui.small(format!("robot: {}", r.robot_source));
+    // Whose figures these are: a validation set from another machine looks like a bad
+    // calibration unless its source is in sight.
+    ui.small(format!(
+        "calibrated on {} ({} poses)",
+        short_name(&r.calibration.source),
+        r.calibration.before.len()
+    ))
+    .on_hover_text(r.calibration.source.as_str());
+    if let Some(v) = &r.validation {
+        ui.small(format!(
+            "validated on {} ({} poses)",
+            short_name(&v.source),
+            v.before.len()
+        ))
+        .on_hover_text(v.source.as_str());
+    }
+    ui.small(format!("robot: {}", short_name(&r.robot_source)))
+        .on_hover_text(r.robot_source.as_str());
 }
 
 /// The file name of a source, for a narrow column (the whole path is in the tooltip).
