@@ -41,14 +41,16 @@ impl SetErrors {
 /// Why a run stopped without a result.
 #[derive(Debug, Clone, thiserror::Error)]
 pub enum RunError {
-    #[error("{source}: evaluating the {which} model: {error}")]
+    // The set's name is not called `source`: thiserror would take such a field for the
+    // underlying error.
+    #[error("{set}: evaluating the {which} model: {error}")]
     Evaluate {
-        source: String,
+        set: String,
         which: &'static str,
         error: CalibError,
     },
-    #[error("{source}: identification failed: {error}")]
-    Identify { source: String, error: CalibError },
+    #[error("{set}: identification failed: {error}")]
+    Identify { set: String, error: CalibError },
     #[error("identification was cancelled")]
     Cancelled,
 }
@@ -80,7 +82,7 @@ impl CalibrationRun {
         let started = Instant::now();
         let evaluate = |robot: &Robot, set: NamedData<'_>, which: &'static str| {
             pose_errors(robot, set.measurements).map_err(|error| RunError::Evaluate {
-                source: set.source.to_string(),
+                set: set.source.to_string(),
                 which,
                 error,
             })
@@ -94,7 +96,7 @@ impl CalibrationRun {
                 |error| match error {
                     CalibError::Cancelled => RunError::Cancelled,
                     error => RunError::Identify {
-                        source: calibration.source.to_string(),
+                        set: calibration.source.to_string(),
                         error,
                     },
                 },
