@@ -183,7 +183,22 @@ mod tests {
     fn a_validation_set_from_another_machine_is_flagged() {
         let nominal = crate::sspm_robot();
         let ours = simulate_experiment(&nominal, SimOptions::default(), 1, 13, 20).unwrap();
-        let theirs = simulate_experiment(&nominal, SimOptions::default(), 2, 13, 20).unwrap();
+        // Another machine whose joint errors are ours reversed: a model fitted to ours
+        // doubles its errors. (An independent random machine need not get worse in rms: with
+        // seed 2 its rms position error still fell from 629 to 533 µm.)
+        let mut other = ours.simulator.clone();
+        let (n, t) = (
+            crate::calib::params::to_vector(&nominal),
+            crate::calib::params::to_vector(&other.truth),
+        );
+        other.truth = crate::calib::params::with_vector(&nominal, &(&n * 2.0 - t));
+        let targets: Vec<_> = ours.validation.iter().map(|(_, t)| *t).collect();
+        let theirs: Vec<Measurement> = other
+            .measure(&targets, 1)
+            .unwrap()
+            .into_iter()
+            .map(|(m, _)| m)
+            .collect();
         let options = IdentifyOptions::default();
         let run = |v: &[Measurement]| {
             CalibrationRun::run(
@@ -207,7 +222,7 @@ mod tests {
         assert_eq!(good.validation.as_ref().unwrap().source, "val.csv");
         assert_eq!(good.calibration.source, "cal.csv");
         assert_eq!(good.summary_rows().len(), 4);
-        let bad = run(&theirs.validation_measurements()).unwrap();
+        let bad = run(&theirs).unwrap();
         assert!(bad.validation_worsened(), "{:?}", bad.summary_rows());
         assert!(bad.validation_warning().unwrap().contains("val.csv"));
     }
