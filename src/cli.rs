@@ -17,6 +17,11 @@ use hexcal::model::{LEGS, Pose};
 use hexcal::sim::{self, SimOptions};
 
 #[derive(Parser, Debug)]
+#[cfg_attr(
+    not(feature = "gui"),
+    command(after_help = "This build has no window (built without the `gui` feature): \
+                          every use is through a subcommand.")
+)]
 #[command(
     name = "hexcal",
     version,
@@ -27,11 +32,13 @@ use hexcal::sim::{self, SimOptions};
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
+    #[cfg(feature = "gui")]
     #[command(flatten)]
     pub window: WindowArgs,
 }
 
 /// Flags of the workbench window (no subcommand).
+#[cfg(feature = "gui")]
 #[derive(Args, Debug, Default)]
 pub struct WindowArgs {
     /// Robot file to open instead of the built-in demo robot.
@@ -67,6 +74,7 @@ pub struct WindowArgs {
     pub import_plan: Option<PathBuf>,
 }
 
+#[cfg(feature = "gui")]
 #[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum, Default)]
 pub enum MsaaArg {
     /// On for a GPU, off for a software rasteriser (or as last chosen in the View menu).
@@ -280,6 +288,9 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Plan(a)) => crate::cli_analysis::plan_poses(a),
         Some(Command::Report(a)) => crate::cli_analysis::report(a),
         Some(Command::Table(a)) => crate::cli_analysis::table(a),
+        #[cfg(not(feature = "gui"))]
+        None => Err(NoWindow.into()),
+        #[cfg(feature = "gui")]
         None => {
             let w = cli.window;
             for p in w
@@ -312,6 +323,23 @@ pub fn run(cli: Cli) -> Result<()> {
             })
             .map_err(|e| anyhow::anyhow!("the window could not be opened: {e}"))
         }
+    }
+}
+
+/// Asked for the window in a build without one: a usage error (exit status 2, as for
+/// clap's), not a failure of the work.
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "this build of hexcal has no window (it was built without the `gui` feature); use a subcommand (see `hexcal --help`)"
+)]
+pub struct NoWindow;
+
+/// The exit status for an error: 2 for a usage error, 1 for everything else.
+pub fn exit_code(e: &anyhow::Error) -> std::process::ExitCode {
+    if e.is::<NoWindow>() {
+        std::process::ExitCode::from(2)
+    } else {
+        std::process::ExitCode::FAILURE
     }
 }
 

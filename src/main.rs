@@ -15,7 +15,7 @@ fn main() -> ExitCode {
             // One message: the chain joined, outermost context first.
             let msg: Vec<String> = e.chain().map(|c| c.to_string()).collect();
             eprintln!("error: {}", msg.join(": "));
-            ExitCode::FAILURE
+            cli::exit_code(&e)
         }
     }
 }

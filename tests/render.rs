@@ -9,6 +9,8 @@
 //! missing adapter fails them. Set `HEXCAL_UPDATE_REFERENCE=1` to rewrite the reference
 //! image after an intended change of the look. On a failed check the rendered image is
 //! written to `target/render-test-output/`.
+// The window and the renderer come with the `gui` feature.
+#![cfg(feature = "gui")]
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;

@@ -135,6 +135,7 @@ fn the_correction_table_is_the_difference_of_the_two_models() {
 
 /// The window's Write report… on the demo, after identification and with the Analysis tab's
 /// demo repeatability run, a map and a plan: every section, with the tab's numbers.
+#[cfg(feature = "gui")]
 #[test]
 fn the_window_report_carries_the_analysis_tab() {
     use hexcal::ui::analysis::{DEMO_POINTS, DEMO_POINTS_NAME};

@@ -8,6 +8,8 @@
 //! start it step the harness until the result arrives (with a timeout).
 //!
 //! [`Workbench`]: hexcal::ui::workbench::Workbench
+// The window and the renderer come with the `gui` feature.
+#![cfg(feature = "gui")]
 
 use eframe::egui::{self, Key, accesskit::Role};
 use egui_kittest::kittest::Queryable;

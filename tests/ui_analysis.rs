@@ -8,6 +8,8 @@
 //! sleeps and a timeout) instead of `run`.
 //!
 //! [`AnalysisState`]: hexcal::ui::analysis::AnalysisState
+// The window and the renderer come with the `gui` feature.
+#![cfg(feature = "gui")]
 
 use std::path::Path;
 use std::time::{Duration, Instant};

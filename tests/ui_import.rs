@@ -4,6 +4,8 @@
 //! chosen per label family, a flagged pose is left out and ticked back in, and the frames
 //! become the measurement set that identification runs on. The inputs come from
 //! `hexcal simulate --features`, so the frames are checked against the simulated poses.
+// The window and the renderer come with the `gui` feature.
+#![cfg(feature = "gui")]
 
 use std::path::Path;
 use std::process::Command;

@@ -2,6 +2,8 @@
 //! opens the workbench with the built-in demo, runs identification, writes a PNG of the
 //! whole window and exits 0. Needs an X display (CI starts Xvfb); without one it is
 //! skipped, except under CI, where that is a failure.
+// The window and the renderer come with the `gui` feature.
+#![cfg(feature = "gui")]
 
 use std::process::Command;
 

@@ -5,4 +5,5 @@
 #![allow(dead_code)]
 
 pub mod cli;
+#[cfg(feature = "gui")]
 pub mod ui;
