@@ -9,8 +9,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
-use hexcal::calib::{self, IdentifyOptions, Method, PoseError, Weighting};
-use hexcal::io::report::{ErrorsBeforeAfter, IdentifyJson};
+use hexcal::calib::{self, CalibrationRun, IdentifyOptions, Method, NamedData, Weighting};
+use hexcal::io::report::IdentifyJson;
 use hexcal::io::{self, RobotDocument};
 use hexcal::measurement::{Measurement, PoseId};
 use hexcal::model::{LEGS, Pose};
@@ -19,8 +19,10 @@ use hexcal::sim::{self, SimOptions};
 #[derive(Parser, Debug)]
 #[cfg_attr(
     not(feature = "gui"),
-    command(after_help = "This build has no window (built without the `gui` feature): \
-                          every use is through a subcommand.")
+    command(
+        after_help = "This build has no window (built without the `gui` feature): \
+                          every use is through a subcommand."
+    )
 )]
 #[command(
     name = "hexcal",
@@ -362,22 +364,12 @@ pub fn read_measurements(path: &Path, robot: &hexcal::model::Robot) -> Result<Ve
     Ok(file.measurements)
 }
 
-pub fn errors(
-    robot: &hexcal::model::Robot,
-    data: &[Measurement],
-    file: &Path,
-    which: &str,
-) -> Result<Vec<PoseError>> {
-    calib::pose_errors(robot, data)
-        .with_context(|| format!("{}: evaluating the {which} model", file.display()))
-}
-
 fn identify(a: IdentifyArgs) -> Result<()> {
     let doc = read_robot(&a.robot)?;
     let nominal = &doc.robot;
     let data = read_measurements(&a.measurements, nominal)?;
     let validation = match &a.validate {
-        Some(p) => Some((p.clone(), read_measurements(p, nominal)?)),
+        Some(p) => Some((p.display().to_string(), read_measurements(p, nominal)?)),
         None => None,
     };
     if !(a.leg_clearance > 0.0 && a.leg_clearance.is_finite()) {
@@ -407,75 +399,53 @@ fn identify(a: IdentifyArgs) -> Result<()> {
     options.noise.cmm_position_mm = a.cmm_noise;
     options.noise.cmm_angle_rad = a.cmm_noise / nominal.platform_radius().max(1.0);
 
-    let before = errors(nominal, &data, &a.measurements, "nominal")?;
     eprintln!(
         "identification started: {} poses, method {}, {} weighting",
         data.len(),
         options.method.name(),
         options.weighting.name()
     );
-    let started = std::time::Instant::now();
-    let id = calib::identify(nominal, &data, &options)
-        .with_context(|| format!("{}: identification failed", a.measurements.display()))?;
+    let measurements = a.measurements.display().to_string();
+    let run = CalibrationRun::run(
+        nominal,
+        &a.robot.display().to_string(),
+        NamedData {
+            source: &measurements,
+            measurements: &data,
+        },
+        validation.as_ref().map(|(source, v)| NamedData {
+            source,
+            measurements: v,
+        }),
+        &options,
+        // Nothing cancels a command-line run but the user's Ctrl+C.
+        &mut |_, _| true,
+    )?;
     eprintln!(
         "identification finished in {} iterations ({:.1} ms)",
-        id.iterations,
-        started.elapsed().as_secs_f64() * 1e3
+        run.identification.iterations, run.elapsed_ms
     );
-    let after = errors(&id.robot, &data, &a.measurements, "identified")?;
-    let val = match &validation {
-        Some((p, v)) => Some((
-            errors(nominal, v, p, "nominal")?,
-            errors(&id.robot, v, p, "identified")?,
-        )),
-        None => None,
-    };
 
-    print_stdout(&identification_summary(
-        nominal,
-        &id,
-        &before,
-        &after,
-        val.as_ref(),
-    ));
+    print_stdout(&identification_summary(nominal, &run));
+    if let Some(w) = run.validation_warning() {
+        eprintln!("warning: {w}");
+    }
 
     if let Some(path) = &a.json {
-        let doc = IdentifyJson::new(
-            &id,
-            ErrorsBeforeAfter {
-                before: &before,
-                after: &after,
-            },
-            val.as_ref().map(|(b, af)| ErrorsBeforeAfter {
-                before: b,
-                after: af,
-            }),
-        );
-        doc.write(path)?;
+        IdentifyJson::from_run(&run).write(path)?;
         eprintln!("wrote results to {}", path.display());
     }
     if let Some(path) = &a.out_robot {
-        let comment = format!(
-            "Identified by hexcal {} ({}, {} weighting) from {} poses of {}",
-            env!("CARGO_PKG_VERSION"),
-            id.method.name(),
-            id.weighting.name(),
-            id.poses,
-            a.measurements.display()
-        );
-        io::write_robot(path, &id.robot, &doc.extra, &comment)?;
+        io::write_robot(path, run.robot(), &doc.extra, &run.robot_file_comment())?;
         eprintln!("wrote calibrated robot to {}", path.display());
     }
     Ok(())
 }
 
-fn identification_summary(
-    nominal: &hexcal::model::Robot,
-    id: &calib::Identification,
-    before: &[PoseError],
-    after: &[PoseError],
-    validation: Option<&(Vec<PoseError>, Vec<PoseError>)>,
-) -> String {
+/// The stdout summary (FORMATS.md): the run, the error table, per-pose errors, the
+/// singular values and the parameters.
+fn identification_summary(nominal: &hexcal::model::Robot, run: &CalibrationRun) -> String {
+    let id = &run.identification;
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -498,8 +468,7 @@ fn identification_summary(
         (22, 16),
         ["", "max position", "rms position", "max angle", "rms angle"],
     );
-    let mut row = |name: &str, e: &[PoseError]| {
-        let s = calib::summarize(e);
+    for (name, s) in run.summary_rows() {
         let _ = writeln!(
             out,
             "{:<22}{:>16.2}{:>16.2}{:>16.4}{:>16.4}",
@@ -509,12 +478,6 @@ fn identification_summary(
             s.max_angle_rad * 1e3,
             s.rms_angle_rad * 1e3
         );
-    };
-    row("before", before);
-    row("after", after);
-    if let Some((vb, va)) = validation {
-        row("validation before", vb);
-        row("validation after", va);
     }
     let _ = writeln!(out);
     table_header(
@@ -528,7 +491,8 @@ fn identification_summary(
             "angle after",
         ],
     );
-    for (b, a) in before.iter().zip(after) {
+    let set = &run.calibration;
+    for (b, a) in set.before.iter().zip(&set.after) {
         let _ = writeln!(
             out,
             "{:<10}{:>18.2}{:>18.2}{:>18.4}{:>18.4}",

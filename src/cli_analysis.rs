@@ -392,7 +392,7 @@ pub struct TableArgs {
 
 pub fn report(a: ReportArgs) -> Result<()> {
     use hexcal::analysis::clearance::{MapValue, Slice, clearance_map};
-    use hexcal::calib::{self, IdentifyOptions};
+    use hexcal::calib::{CalibrationRun, IdentifyOptions, NamedData};
     use hexcal::report::{ReportInput, html};
     use std::sync::atomic::AtomicUsize;
 
@@ -400,7 +400,10 @@ pub fn report(a: ReportArgs) -> Result<()> {
     let robot = &doc.robot;
     let data = crate::cli::read_measurements(&a.measurements, robot)?;
     let validation = match &a.validate {
-        Some(p) => Some((p.clone(), crate::cli::read_measurements(p, robot)?)),
+        Some(p) => Some((
+            p.display().to_string(),
+            crate::cli::read_measurements(p, robot)?,
+        )),
         None => None,
     };
     let points = match &a.points {
@@ -415,17 +418,24 @@ pub fn report(a: ReportArgs) -> Result<()> {
         }
         None => None,
     };
-    let before = crate::cli::errors(robot, &data, &a.measurements, "nominal")?;
-    let id = calib::identify(robot, &data, &IdentifyOptions::default())
-        .with_context(|| format!("{}: identification failed", a.measurements.display()))?;
-    let after = crate::cli::errors(&id.robot, &data, &a.measurements, "calibrated")?;
-    let (vb, va) = match &validation {
-        Some((p, v)) => (
-            Some(crate::cli::errors(robot, v, p, "nominal")?),
-            Some(crate::cli::errors(&id.robot, v, p, "calibrated")?),
-        ),
-        None => (None, None),
-    };
+    let measurements = a.measurements.display().to_string();
+    let run = CalibrationRun::run(
+        robot,
+        &a.robot.display().to_string(),
+        NamedData {
+            source: &measurements,
+            measurements: &data,
+        },
+        validation.as_ref().map(|(source, v)| NamedData {
+            source,
+            measurements: v,
+        }),
+        &IdentifyOptions::default(),
+        &mut |_, _| true,
+    )?;
+    if let Some(w) = run.validation_warning() {
+        eprintln!("warning: {w}");
+    }
     let model = ClearanceModel::default();
     let at = clearance_at(robot, &robot.home, &model)
         .with_context(|| format!("{}: clearance at home", a.robot.display()))?;
@@ -458,14 +468,14 @@ pub fn report(a: ReportArgs) -> Result<()> {
     let input = ReportInput {
         title: format!("Calibration of '{}'", robot.name),
         robot,
-        robot_source: a.robot.display().to_string(),
-        measurements_source: a.measurements.display().to_string(),
-        before: &before,
-        identification: Some(&id),
-        after: Some(&after),
-        validation_source: validation.as_ref().map(|(p, _)| p.display().to_string()),
-        validation_before: vb.as_deref(),
-        validation_after: va.as_deref(),
+        robot_source: run.robot_source.clone(),
+        measurements_source: run.calibration.source.clone(),
+        before: &run.calibration.before,
+        identification: Some(&run.identification),
+        after: Some(&run.calibration.after),
+        validation_source: run.validation.as_ref().map(|v| v.source.clone()),
+        validation_before: run.validation.as_ref().map(|v| v.before.as_slice()),
+        validation_after: run.validation.as_ref().map(|v| v.after.as_slice()),
         repeatability: points.as_ref().map(|(n, r)| (n.clone(), r.as_slice())),
         clearance: Some(&at),
         map: Some(&map),

@@ -926,6 +926,58 @@ fn identify_good_demo() {
     assert!(j.get("validation_after").is_none());
 }
 
+/// A validation set from another machine (simulated with seed 4; the demo is seed 1) gets
+/// worse after calibration: `identify` says so on stderr, naming the file, and stdout (the
+/// contract) is the same table as always, without the warning.
+#[test]
+fn identify_warns_when_the_validation_set_gets_worse() {
+    let s = Sandbox::with_robot();
+    s.write("m.csv", asset(MEASUREMENTS));
+    let sim = s.run(&[
+        "simulate",
+        "--robot",
+        "robot.toml",
+        "--seed",
+        "4",
+        "--out-dir",
+        "other",
+    ]);
+    assert_success(&sim);
+    let out = s.run(&[
+        "identify",
+        "--robot",
+        "robot.toml",
+        "--measurements",
+        "m.csv",
+        "--validate",
+        "other/validation.csv",
+    ]);
+    assert_success(&out);
+    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
+    let warning = stderr
+        .lines()
+        .find(|l| l.starts_with("warning: the validation set"))
+        .unwrap_or_else(|| panic!("no validation warning on stderr:\n{stderr}"));
+    assert!(warning.contains("other/validation.csv"), "{warning}");
+    assert!(warning.contains("worse after calibration"), "{warning}");
+    assert!(!stdout.contains("warning"), "{stdout}");
+    assert!(stdout.contains("validation after"), "{stdout}");
+
+    // The demo's own validation set improves: no warning.
+    s.write("v.csv", asset(VALIDATION));
+    let out = s.run(&[
+        "identify",
+        "--robot",
+        "robot.toml",
+        "--measurements",
+        "m.csv",
+        "--validate",
+        "v.csv",
+    ]);
+    assert_success(&out);
+    assert!(!text(&out.stderr).contains("warning: the validation set"));
+}
+
 /// Rows of a targets or poses CSV as (pose, [x y z α β γ]).
 fn read_poses(text: &str) -> Vec<(String, [f64; 6])> {
     let t = Csv::parse(text);

@@ -138,7 +138,10 @@ impl CalibrationRun {
 
     /// The sentence to show beside a worse validation set, naming it.
     pub fn validation_warning(&self) -> Option<String> {
-        let v = self.validation.as_ref().filter(|_| self.validation_worsened())?;
+        let v = self
+            .validation
+            .as_ref()
+            .filter(|_| self.validation_worsened())?;
         Some(format!(
             "the validation set {} is worse after calibration (rms {:.1} → {:.1} µm): it may not belong to this robot or measurement session",
             v.source,

@@ -7,7 +7,9 @@ use serde::Serialize;
 
 use super::FileError;
 use super::atomic::write_atomic;
-use crate::calib::{ErrorSummary, Identification, ParameterSet, PoseError, params};
+use crate::calib::{
+    CalibrationRun, ErrorSummary, Identification, ParameterSet, PoseError, SetErrors, params,
+};
 
 #[derive(Debug, Serialize)]
 pub struct PoseErrorJson {
@@ -121,10 +123,74 @@ impl IdentifyJson {
         }
     }
 
+    /// The document of a finished run: its identification, and the errors it leaves on the
+    /// calibration set and, when there was one, the validation set.
+    pub fn from_run(run: &CalibrationRun) -> Self {
+        fn set(e: &SetErrors) -> ErrorsBeforeAfter<'_> {
+            ErrorsBeforeAfter {
+                before: &e.before,
+                after: &e.after,
+            }
+        }
+        Self::new(
+            &run.identification,
+            set(&run.calibration),
+            run.validation.as_ref().map(set),
+        )
+    }
+
     /// Writes the document, atomically.
     pub fn write(&self, path: &Path) -> Result<(), FileError> {
         let text = serde_json::to_string_pretty(self)
             .map_err(|e| FileError::new(path, format!("cannot encode JSON: {e}")))?;
         write_atomic(path, text.as_bytes())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::calib::{IdentifyOptions, NamedData};
+    use crate::sim::{SimOptions, simulate_experiment};
+
+    /// `from_run` is the document the command line wrote before there was a run type.
+    #[test]
+    fn from_run_is_the_document_of_its_parts() {
+        let nominal = crate::sspm_robot();
+        let exp = simulate_experiment(&nominal, SimOptions::default(), 1, 13, 5).unwrap();
+        let (cal, val) = (
+            exp.calibration_measurements(),
+            exp.validation_measurements(),
+        );
+        let run = CalibrationRun::run(
+            &nominal,
+            "r.toml",
+            NamedData {
+                source: "m.csv",
+                measurements: &cal,
+            },
+            Some(NamedData {
+                source: "v.csv",
+                measurements: &val,
+            }),
+            &IdentifyOptions::default(),
+            &mut |_, _| true,
+        )
+        .unwrap();
+        let v = run.validation.as_ref().unwrap();
+        let parts = IdentifyJson::new(
+            &run.identification,
+            ErrorsBeforeAfter {
+                before: &run.calibration.before,
+                after: &run.calibration.after,
+            },
+            Some(ErrorsBeforeAfter {
+                before: &v.before,
+                after: &v.after,
+            }),
+        );
+        let json = |d: &IdentifyJson| serde_json::to_string(d).unwrap();
+        assert_eq!(json(&IdentifyJson::from_run(&run)), json(&parts));
+        assert!(json(&parts).contains("\"validation_after\""));
     }
 }
