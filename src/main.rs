@@ -1,7 +1,6 @@
 //! The `hexcal` binary: the command line over the library (see `cli`).
 
 mod cli;
-mod cli_analysis;
 
 use std::process::ExitCode;
 

@@ -1,0 +1,65 @@
+//! What several subcommands share and that knows no subcommand: reading the robot and the
+//! measurements with their stderr lines, printing to stdout, and `MIN:MAX` ranges. A leaf,
+//! so that subcommand modules depend on it and never on each other.
+
+use std::io::Write as _;
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+
+use hexcal::io::{self, RobotDocument};
+use hexcal::measurement::Measurement;
+use hexcal::model::Robot;
+
+pub fn read_robot(path: &Path) -> Result<RobotDocument> {
+    let doc = io::read_robot(path)?;
+    eprintln!("loaded robot '{}' from {}", doc.robot.name, path.display());
+    Ok(doc)
+}
+
+pub fn read_measurements(path: &Path, robot: &Robot) -> Result<Vec<Measurement>> {
+    let file = io::read_measurements(path, robot)?;
+    for w in &file.warnings {
+        eprintln!("warning: {w}");
+    }
+    eprintln!(
+        "imported {} poses from {}",
+        file.measurements.len(),
+        path.display()
+    );
+    Ok(file.measurements)
+}
+
+/// Prints to stdout; a closed pipe (`hexcal identify … | head`) is not an error.
+pub fn print_stdout(text: &str) {
+    let mut out = std::io::stdout().lock();
+    let _ = out.write_all(text.as_bytes()).and_then(|()| out.flush());
+}
+
+/// `MIN:MAX` or one number (both ends then), non-negative mm; `flag` names the option in
+/// the message.
+pub fn parse_range(flag: &str, s: &str) -> Result<(f64, f64)> {
+    let parse = |t: &str| -> Result<f64> {
+        let v: f64 = t
+            .trim()
+            .parse()
+            .with_context(|| format!("{flag}: expected MIN:MAX in mm, found '{s}'"))?;
+        if !(v.is_finite() && v >= 0.0) {
+            bail!("{flag}: expected non-negative numbers of mm, found '{s}'");
+        }
+        Ok(v)
+    };
+    match s.split_once(':') {
+        Some((a, b)) => {
+            let (lo, hi) = (parse(a)?, parse(b)?);
+            if lo > hi {
+                bail!("{flag}: MIN must not exceed MAX, found '{s}'");
+            }
+            Ok((lo, hi))
+        }
+        None => {
+            let v = parse(s)?;
+            Ok((v, v))
+        }
+    }
+}

@@ -1,0 +1,261 @@
+//! `hexcal identify`: the 42 parameters from measured poses, through the calibration run
+//! every front end shares (`calib::CalibrationRun`), so the figures printed here are the
+//! ones the window and the report show. The summary on stdout is part of the contract
+//! (FORMATS.md); the validation warning goes to stderr for that reason.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use anyhow::{Result, bail};
+use clap::{Args, ValueEnum};
+
+use hexcal::calib::{self, CalibrationRun, IdentifyOptions, Method, NamedData, Weighting};
+use hexcal::io::report::IdentifyJson;
+use hexcal::io::{self};
+use hexcal::model::Robot;
+
+use super::common::{print_stdout, read_measurements, read_robot};
+
+#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
+pub enum MethodArg {
+    /// The paper's loop: forward kinematics from the recorded commanded legs.
+    FkLoop,
+    /// Inverse-kinematics residual at the measured poses.
+    IkResidual,
+}
+
+#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
+pub enum WeightingArg {
+    /// Inverse square root of each pose's residual covariance (leg clearance + CMM noise).
+    Covariance,
+    /// Angle rows scaled by the platform joint radius.
+    Radius,
+}
+
+#[derive(Args, Debug)]
+pub struct IdentifyArgs {
+    /// Nominal robot file (TOML).
+    #[arg(long)]
+    pub robot: PathBuf,
+    /// Measurement CSV: commanded legs and measured platform frames.
+    #[arg(long)]
+    pub measurements: PathBuf,
+    /// Validation measurement CSV, evaluated before and after but not used to identify.
+    #[arg(long)]
+    pub validate: Option<PathBuf>,
+    #[arg(long, value_enum, default_value = "fk-loop")]
+    pub method: MethodArg,
+    /// Row weighting of the least-squares problem.
+    #[arg(long, value_enum, default_value = "covariance")]
+    pub weighting: WeightingArg,
+    /// Leg clearance band assumed by the covariance weighting (mm, full width).
+    #[arg(long, default_value_t = 0.0091, value_name = "MM")]
+    pub leg_clearance: f64,
+    /// CMM position noise assumed by the weighting (mm, standard deviation per axis).
+    #[arg(long, default_value_t = 0.0006, value_name = "MM")]
+    pub cmm_noise: f64,
+    /// Write the identification results as JSON.
+    #[arg(long, value_name = "OUT.json")]
+    pub json: Option<PathBuf>,
+    /// Write the identified (calibrated) robot file.
+    #[arg(long, value_name = "CAL.toml")]
+    pub out_robot: Option<PathBuf>,
+}
+
+pub fn run(a: IdentifyArgs) -> Result<()> {
+    let doc = read_robot(&a.robot)?;
+    let nominal = &doc.robot;
+    let data = read_measurements(&a.measurements, nominal)?;
+    let validation = match &a.validate {
+        Some(p) => Some((p.display().to_string(), read_measurements(p, nominal)?)),
+        None => None,
+    };
+    if !(a.leg_clearance > 0.0 && a.leg_clearance.is_finite()) {
+        bail!(
+            "--leg-clearance: expected a positive number of mm, found {}",
+            a.leg_clearance
+        );
+    }
+    if !(a.cmm_noise >= 0.0 && a.cmm_noise.is_finite()) {
+        bail!(
+            "--cmm-noise: expected a non-negative number of mm, found {}",
+            a.cmm_noise
+        );
+    }
+    let mut options = IdentifyOptions {
+        method: match a.method {
+            MethodArg::FkLoop => Method::FkLoop,
+            MethodArg::IkResidual => Method::IkResidual,
+        },
+        weighting: match a.weighting {
+            WeightingArg::Covariance => Weighting::Covariance,
+            WeightingArg::Radius => Weighting::Radius,
+        },
+        ..Default::default()
+    };
+    options.noise.leg_mm = a.leg_clearance / 12f64.sqrt();
+    options.noise.cmm_position_mm = a.cmm_noise;
+    options.noise.cmm_angle_rad = a.cmm_noise / nominal.platform_radius().max(1.0);
+
+    eprintln!(
+        "identification started: {} poses, method {}, {} weighting",
+        data.len(),
+        options.method.name(),
+        options.weighting.name()
+    );
+    let measurements = a.measurements.display().to_string();
+    let run = CalibrationRun::run(
+        nominal,
+        &a.robot.display().to_string(),
+        NamedData {
+            source: &measurements,
+            measurements: &data,
+        },
+        validation.as_ref().map(|(source, v)| NamedData {
+            source,
+            measurements: v,
+        }),
+        &options,
+        // Nothing cancels a command-line run but the user's Ctrl+C.
+        &mut |_, _| true,
+    )?;
+    eprintln!(
+        "identification finished in {} iterations ({:.1} ms)",
+        run.identification.iterations, run.elapsed_ms
+    );
+
+    print_stdout(&identification_summary(nominal, &run));
+    if let Some(w) = run.validation_warning() {
+        eprintln!("warning: {w}");
+    }
+
+    if let Some(path) = &a.json {
+        IdentifyJson::from_run(&run).write(path)?;
+        eprintln!("wrote results to {}", path.display());
+    }
+    if let Some(path) = &a.out_robot {
+        io::write_robot(path, run.robot(), &doc.extra, &run.robot_file_comment())?;
+        eprintln!("wrote calibrated robot to {}", path.display());
+    }
+    Ok(())
+}
+
+/// The stdout summary (FORMATS.md): the run, the error table, per-pose errors, the
+/// singular values and the parameters.
+fn identification_summary(nominal: &Robot, run: &CalibrationRun) -> String {
+    let id = &run.identification;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "Identification: {} poses, method {}, {} weighting, {} in {} iterations",
+        id.poses,
+        id.method.name(),
+        id.weighting.name(),
+        if id.converged {
+            "converged"
+        } else {
+            "NOT converged"
+        },
+        id.iterations
+    );
+    let costs: Vec<String> = id.cost_history.iter().map(|c| format!("{c:.4e}")).collect();
+    let _ = writeln!(out, "cost per iteration: {}", costs.join(" → "));
+    let _ = writeln!(out);
+    table_header(
+        &mut out,
+        (22, 16),
+        ["", "max position", "rms position", "max angle", "rms angle"],
+    );
+    for (name, s) in run.summary_rows() {
+        let _ = writeln!(
+            out,
+            "{:<22}{:>16.2}{:>16.2}{:>16.4}{:>16.4}",
+            name,
+            s.max_position_mm * 1e3,
+            s.rms_position_mm * 1e3,
+            s.max_angle_rad * 1e3,
+            s.rms_angle_rad * 1e3
+        );
+    }
+    let _ = writeln!(out);
+    table_header(
+        &mut out,
+        (10, 18),
+        [
+            "pose",
+            "position before",
+            "position after",
+            "angle before",
+            "angle after",
+        ],
+    );
+    let set = &run.calibration;
+    for (b, a) in set.before.iter().zip(&set.after) {
+        let _ = writeln!(
+            out,
+            "{:<10}{:>18.2}{:>18.2}{:>18.4}{:>18.4}",
+            b.id.to_string(),
+            b.position_mm * 1e3,
+            a.position_mm * 1e3,
+            b.angle_rad * 1e3,
+            a.angle_rad * 1e3
+        );
+    }
+    let _ = writeln!(out);
+    let sv = &id.singular_values;
+    let _ = writeln!(
+        out,
+        "rank {}/{}, condition number {:.4e}, singular values {:.4e} … {:.4e}, variance factor {:.3}",
+        id.rank,
+        calib::PARAMETERS,
+        id.condition_number,
+        sv.first().copied().unwrap_or(0.0),
+        sv.last().copied().unwrap_or(0.0),
+        id.variance_factor
+    );
+    for c in &id.undetermined {
+        let _ = writeln!(
+            out,
+            "warning: the data cannot determine {} (predicted σ {}); it is left at its nominal value",
+            c.describe(),
+            if c.std_mm.is_finite() {
+                format!("{:.3e} mm", c.std_mm)
+            } else {
+                "infinite".into()
+            }
+        );
+    }
+    let _ = writeln!(out);
+    let _ = writeln!(
+        out,
+        "{:<8}{:>14}{:>14}{:>14}{:>12}",
+        "param", "nominal (mm)", "identified", "change (µm)", "σ (µm)"
+    );
+    let old = calib::params::to_vector(nominal);
+    let new = calib::params::to_vector(&id.robot);
+    for k in 0..calib::PARAMETERS {
+        let _ = writeln!(
+            out,
+            "{:<8}{:>14.4}{:>14.4}{:>14.2}{:>12.2}",
+            calib::params::parameter_name(k),
+            old[k],
+            new[k],
+            (new[k] - old[k]) * 1e3,
+            id.std_dev[k] * 1e3
+        );
+    }
+    out
+}
+
+/// Two header lines of an error table: the names, then the units (µm, µm, mrad, mrad).
+fn table_header(out: &mut String, (first, col): (usize, usize), names: [&str; 5]) {
+    let _ = write!(out, "{:<first$}", names[0]);
+    for n in &names[1..] {
+        let _ = write!(out, "{n:>col$}");
+    }
+    let _ = write!(out, "\n{:<first$}", "");
+    for u in ["(µm)", "(µm)", "(mrad)", "(mrad)"] {
+        let _ = write!(out, "{u:>col$}");
+    }
+    out.push('\n');
+}

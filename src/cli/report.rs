@@ -1,0 +1,129 @@
+//! `hexcal report`: a self-contained HTML report of a calibration: the same calibration
+//! run as `identify` (default options), with repeatability, clearance at home, a worst-case
+//! map and, on request, the plan of the next calibration. The page itself is `report::html`.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicUsize};
+
+use anyhow::{Context, Result};
+use clap::Args;
+
+use hexcal::analysis::clearance::{ClearanceModel, MapValue, Slice, clearance_at, clearance_map};
+use hexcal::analysis::plan::{PlanOptions, plan};
+use hexcal::analysis::repeatability::repeatability_by_pose;
+use hexcal::calib::{CalibrationRun, IdentifyOptions, NamedData};
+use hexcal::io::{self};
+use hexcal::measurement::PoseId;
+use hexcal::report::{ReportInput, html};
+
+use super::common::{read_measurements, read_robot};
+
+#[derive(Args, Debug)]
+pub struct ReportArgs {
+    /// Nominal robot file (TOML).
+    #[arg(long)]
+    pub robot: PathBuf,
+    /// Measurement CSV to identify from.
+    #[arg(long)]
+    pub measurements: PathBuf,
+    /// Validation measurement CSV (evaluated, not identified on).
+    #[arg(long)]
+    pub validate: Option<PathBuf>,
+    /// Repeatability points CSV (cycle,x,y,z[,pose]).
+    #[arg(long)]
+    pub points: Option<PathBuf>,
+    /// Also plan the next calibration (13 poses from 10,000 candidates).
+    #[arg(long)]
+    pub plan: bool,
+    /// The HTML file to write.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+pub fn run(a: ReportArgs) -> Result<()> {
+    let doc = read_robot(&a.robot)?;
+    let robot = &doc.robot;
+    let data = read_measurements(&a.measurements, robot)?;
+    let validation = match &a.validate {
+        Some(p) => Some((p.display().to_string(), read_measurements(p, robot)?)),
+        None => None,
+    };
+    let points = match &a.points {
+        Some(p) => {
+            let rows = io::read_points(p)?;
+            let grouped: Vec<(Option<PoseId>, nalgebra::Vector3<f64>)> =
+                rows.iter().map(|r| (r.pose.clone(), r.point)).collect();
+            Some((
+                p.display().to_string(),
+                repeatability_by_pose(&grouped).with_context(|| format!("{}", p.display()))?,
+            ))
+        }
+        None => None,
+    };
+    let measurements = a.measurements.display().to_string();
+    let run = CalibrationRun::run(
+        robot,
+        &a.robot.display().to_string(),
+        NamedData {
+            source: &measurements,
+            measurements: &data,
+        },
+        validation.as_ref().map(|(source, v)| NamedData {
+            source,
+            measurements: v,
+        }),
+        &IdentifyOptions::default(),
+        &mut |_, _| true,
+    )?;
+    if let Some(w) = run.validation_warning() {
+        eprintln!("warning: {w}");
+    }
+    let model = ClearanceModel::default();
+    let at = clearance_at(robot, &robot.home, &model)
+        .with_context(|| format!("{}: clearance at home", a.robot.display()))?;
+    let map = clearance_map(
+        robot,
+        &model,
+        Slice::Height {
+            z_mm: robot.home.position.z,
+            half_mm: 40.0,
+        },
+        MapValue::WorstPosition,
+        80,
+        &AtomicUsize::new(0),
+        &AtomicBool::new(false),
+    )
+    .with_context(|| format!("{}: clearance map", a.robot.display()))?;
+    let planned = if a.plan {
+        Some(
+            plan(
+                robot,
+                &PlanOptions::default(),
+                &AtomicBool::new(false),
+                &|_, _| {},
+            )
+            .with_context(|| format!("{}: planning", a.robot.display()))?,
+        )
+    } else {
+        None
+    };
+    let input = ReportInput {
+        title: format!("Calibration of '{}'", robot.name),
+        robot,
+        robot_source: run.robot_source.clone(),
+        measurements_source: run.calibration.source.clone(),
+        before: &run.calibration.before,
+        identification: Some(&run.identification),
+        after: Some(&run.calibration.after),
+        validation_source: run.validation.as_ref().map(|v| v.source.clone()),
+        validation_before: run.validation.as_ref().map(|v| v.before.as_slice()),
+        validation_after: run.validation.as_ref().map(|v| v.after.as_slice()),
+        repeatability: points.as_ref().map(|(n, r)| (n.clone(), r.as_slice())),
+        clearance: Some(&at),
+        map: Some(&map),
+        plan: planned.as_ref(),
+    };
+    io::write_atomic(&a.out, html(&input).as_bytes())?;
+    eprintln!("wrote {}", a.out.display());
+    Ok(())
+}
