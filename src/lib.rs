@@ -5,6 +5,29 @@
 //! The 3D renderer (`render`) and the workbench window (`ui`) come with the cargo feature
 //! `gui` (on by default); `default-features = false` leaves them, and every GPU and window
 //! crate, out.
+//!
+//! One calibration, as `hexcal identify` runs it (the README's "Without the window"):
+//!
+//! ```
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! use hexcal::calib::{CalibrationRun, IdentifyOptions, NamedData};
+//! use std::path::Path;
+//!
+//! let doc = hexcal::io::read_robot(Path::new("assets/robots/sspm.toml"))?;
+//! let m = "assets/datasets/sspm-demo/measurements.csv";
+//! let data = hexcal::io::read_measurements(Path::new(m), &doc.robot)?.measurements;
+//! let run = CalibrationRun::run(
+//!     &doc.robot,
+//!     "sspm.toml",
+//!     NamedData { source: m, measurements: &data },
+//!     None,
+//!     &IdentifyOptions::default(),
+//!     &mut |_iteration, _cost| true, // false cancels
+//! )?;
+//! assert!(run.calibration.summary_after().rms_position_mm < 0.01);
+//! # Ok(())
+//! # }
+//! ```
 
 pub mod analysis;
 pub mod calib;
