@@ -1,7 +1,6 @@
 //! The `hexcal` binary: the command line over the library (see `cli`).
 
 mod cli;
-mod cli_analysis;
 
 use std::process::ExitCode;
 
@@ -15,7 +14,7 @@ fn main() -> ExitCode {
             // One message: the chain joined, outermost context first.
             let msg: Vec<String> = e.chain().map(|c| c.to_string()).collect();
             eprintln!("error: {}", msg.join(": "));
-            ExitCode::FAILURE
+            cli::exit_code(&e)
         }
     }
 }

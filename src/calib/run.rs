@@ -41,15 +41,16 @@ impl SetErrors {
 /// Why a run stopped without a result.
 #[derive(Debug, Clone, thiserror::Error)]
 pub enum RunError {
-    #[error("{data}: evaluating the {which} model: {error}")]
+    // The set's name is not called `source`: thiserror would take such a field for the
+    // underlying error.
+    #[error("{set}: evaluating the {which} model: {error}")]
     Evaluate {
-        /// The data set's source.
-        data: String,
+        set: String,
         which: &'static str,
         error: CalibError,
     },
-    #[error("{data}: identification failed: {error}")]
-    Identify { data: String, error: CalibError },
+    #[error("{set}: identification failed: {error}")]
+    Identify { set: String, error: CalibError },
     #[error("identification was cancelled")]
     Cancelled,
 }
@@ -81,7 +82,7 @@ impl CalibrationRun {
         let started = Instant::now();
         let evaluate = |robot: &Robot, set: NamedData<'_>, which: &'static str| {
             pose_errors(robot, set.measurements).map_err(|error| RunError::Evaluate {
-                data: set.source.to_string(),
+                set: set.source.to_string(),
                 which,
                 error,
             })
@@ -95,7 +96,7 @@ impl CalibrationRun {
                 |error| match error {
                     CalibError::Cancelled => RunError::Cancelled,
                     error => RunError::Identify {
-                        data: calibration.source.to_string(),
+                        set: calibration.source.to_string(),
                         error,
                     },
                 },
@@ -185,12 +186,22 @@ mod tests {
     fn a_validation_set_from_another_machine_is_flagged() {
         let nominal = crate::sspm_robot();
         let ours = simulate_experiment(&nominal, SimOptions::default(), 1, 13, 20).unwrap();
-        // A machine built exactly to the nominal drawing: calibrating on ours moves the
-        // model away from it.
-        let mut theirs = ours.validation_measurements();
-        for m in &mut theirs {
-            m.measured = nominal.forward_kinematics_commanded(&m.commanded_legs).pose;
-        }
+        // Another machine whose joint errors are ours reversed: a model fitted to ours
+        // doubles its errors. (An independent random machine need not get worse in rms: with
+        // seed 2 its rms position error still fell from 629 to 533 µm.)
+        let mut other = ours.simulator.clone();
+        let (n, t) = (
+            crate::calib::params::to_vector(&nominal),
+            crate::calib::params::to_vector(&other.truth),
+        );
+        other.truth = crate::calib::params::with_vector(&nominal, &(&n * 2.0 - t));
+        let targets: Vec<_> = ours.validation.iter().map(|(_, t)| *t).collect();
+        let theirs: Vec<Measurement> = other
+            .measure(&targets, 1)
+            .unwrap()
+            .into_iter()
+            .map(|(m, _)| m)
+            .collect();
         let options = IdentifyOptions::default();
         let run = |v: &[Measurement]| {
             CalibrationRun::run(
