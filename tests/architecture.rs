@@ -59,7 +59,7 @@ fn paths(code: &str) -> Vec<String> {
             if at[end..].starts_with('{') {
                 let close = at[end..].find('}').map_or(at.len(), |c| end + c);
                 for item in at[end + 1..close].split(',') {
-                    let item = item.trim().split_whitespace().next().unwrap_or("");
+                    let item = item.split_whitespace().next().unwrap_or("");
                     let item = item.trim_start_matches('{');
                     if !item.is_empty() && item != "self" {
                         out.push(format!("{head}::{item}"));

@@ -77,7 +77,7 @@ impl fmt::Display for NotFit {
 }
 
 /// The nominal errors of `data` on `robot`, or why the set does not fit it.
-pub fn check_fit(robot: &Robot, data: &[Measurement]) -> Result<Vec<PoseError>, NotFit> {
+pub fn check_fit(robot: &Robot, data: &[Measurement]) -> Result<Vec<PoseError>, Box<NotFit>> {
     let error = match pose_errors(robot, data) {
         Ok(errors) => return Ok(errors),
         Err(e) => e,
@@ -105,7 +105,7 @@ pub fn check_fit(robot: &Robot, data: &[Measurement]) -> Result<Vec<PoseError>, 
             }
         }
     }
-    Err(NotFit {
+    Err(Box::new(NotFit {
         robot: robot.name.clone(),
         stroke_mm: (robot.leg_min, robot.leg_max),
         poses: data.len(),
@@ -113,7 +113,7 @@ pub fn check_fit(robot: &Robot, data: &[Measurement]) -> Result<Vec<PoseError>, 
         worst,
         legs_outside,
         error,
-    })
+    }))
 }
 
 #[cfg(test)]

@@ -537,20 +537,7 @@ impl Workbench {
 
     pub fn export_json(&mut self, path: &Path) -> Result<(), WorkbenchError> {
         let run = self.run()?;
-        io::report::IdentifyJson::new(
-            &run.identification,
-            io::report::ErrorsBeforeAfter {
-                before: &run.calibration.before,
-                after: &run.calibration.after,
-            },
-            run.validation
-                .as_ref()
-                .map(|v| io::report::ErrorsBeforeAfter {
-                    before: &v.before,
-                    after: &v.after,
-                }),
-        )
-        .write(path)?;
+        io::report::IdentifyJson::from_run(run).write(path)?;
         self.wrote(path);
         Ok(())
     }
