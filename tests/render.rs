@@ -126,7 +126,9 @@ fn gpu_or_skip<T, E: std::fmt::Display>(made: Result<T, E>) -> Option<T> {
             if ci {
                 panic!("CI is set, so the rendering tests need a GPU adapter: {e}");
             }
-            eprintln!("skipped: {e}");
+            // Straight to the terminal: the harness hides a passing test's output.
+            use std::io::Write as _;
+            let _ = writeln!(std::io::stderr(), "SKIPPED rendering test: {e}");
             None
         }
     }

@@ -14,13 +14,19 @@ fn display_available() -> Result<(), String> {
     }
 }
 
+/// Says on the terminal, not in the captured test output, that a test did not run.
+fn skipped(why: &str) {
+    use std::io::Write as _;
+    let _ = writeln!(std::io::stderr(), "SKIPPED window test: {why}");
+}
+
 #[test]
 fn the_window_opens_identifies_and_writes_a_screenshot() {
     if let Err(why) = display_available() {
         if std::env::var_os("CI").is_some() {
             panic!("CI must run the window test: {why}");
         }
-        eprintln!("skipped: {why}");
+        skipped(&why);
         return;
     }
     let dir = tempfile::tempdir().unwrap();
@@ -51,4 +57,72 @@ fn the_window_opens_identifies_and_writes_a_screenshot() {
         "only {} colours in the 3D view",
         colours.len()
     );
+}
+
+/// Kills a real window after it has loaded the user's robot and data, and checks that the
+/// next start finds the recovery file and offers it.
+#[test]
+fn a_killed_window_leaves_a_recovery_file_that_the_next_start_offers() {
+    use std::io::{BufRead, BufReader};
+    use std::process::Stdio;
+    use std::time::{Duration, Instant};
+    if let Err(why) = display_available() {
+        if std::env::var_os("CI").is_some() {
+            panic!("CI must run the window test: {why}");
+        }
+        skipped(&why);
+        return;
+    }
+    let state = tempfile::tempdir().unwrap();
+    let runtime = tempfile::tempdir().unwrap();
+    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/jugglebot");
+    let window = |args: &[&std::ffi::OsStr]| {
+        Command::new(env!("CARGO_BIN_EXE_hexcal"))
+            .args(args)
+            .env("HEXCAL_RECOVERY_DIR", state.path())
+            .env("XDG_DATA_HOME", state.path())
+            .env("XDG_RUNTIME_DIR", runtime.path())
+            .stderr(Stdio::piped())
+            .stdout(Stdio::null())
+            .spawn()
+            .unwrap()
+    };
+    let file = state.path().join("recovery.hexcal.json");
+    let robot = data.join("robot.toml");
+    let measurements = data.join("measurements.csv");
+    let mut first = window(&[
+        "--robot".as_ref(),
+        robot.as_os_str(),
+        "--measurements".as_ref(),
+        measurements.as_os_str(),
+    ]);
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while !std::fs::read_to_string(&file).is_ok_and(|t| t.contains("jugglebot")) {
+        assert!(
+            Instant::now() < deadline,
+            "no recovery file with the robot after 60 s"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    first.kill().unwrap(); // SIGKILL: no clean exit, the file stays.
+    let _ = first.wait();
+    assert!(file.exists());
+
+    let mut second = window(&[]);
+    let stderr = second.stderr.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+            if line.contains("found the recovery file") {
+                let _ = tx.send(line);
+                return;
+            }
+        }
+    });
+    let offered = rx.recv_timeout(Duration::from_secs(60));
+    second.kill().unwrap();
+    let _ = second.wait();
+    let offered = offered.expect("the second start offers the recovery file within 60 s");
+    assert!(offered.contains("robot.toml"), "{offered}");
+    assert!(offered.contains("measurements.csv"), "{offered}");
 }

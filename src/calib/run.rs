@@ -143,7 +143,7 @@ impl CalibrationRun {
             .as_ref()
             .filter(|_| self.validation_worsened())?;
         Some(format!(
-            "the validation set {} is worse after calibration (rms {:.1} → {:.1} µm): it may not belong to this robot or measurement session",
+            "the validation set {} is worse after calibration (rms position error {:.1} µm before, {:.1} µm after): it may not belong to this robot or measurement session",
             v.source,
             summarize(&v.before).rms_position_mm * 1e3,
             summarize(&v.after).rms_position_mm * 1e3

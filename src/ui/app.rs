@@ -887,7 +887,7 @@ impl HexcalApp {
                             );
                         }
                         None => {
-                            ui.label("Open a robot to analyse it (File → Open robot…).");
+                            ui.label("Open a robot to analyse it (File > Open robot…).");
                         }
                     },
                 });

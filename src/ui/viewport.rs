@@ -100,7 +100,7 @@ pub fn show(ui: &mut egui::Ui, wb: &mut Workbench, gpu: bool, requests: &mut Vec
         ui.painter_at(rect).text(
             rect.center(),
             egui::Align2::CENTER_CENTER,
-            "No robot loaded: File → Open robot… (Ctrl+O) or File → Open demo",
+            "No robot loaded: File > Open robot… (Ctrl+O) or File > Open demo",
             egui::FontId::proportional(16.0),
             egui::Color32::from_gray(200),
         );

@@ -245,7 +245,7 @@ impl Document {
                     role,
                     source: source.clone(),
                     text,
-                    fit: Fit::DoesNotFit("no robot is loaded (File → Open robot…)".into()),
+                    fit: Fit::DoesNotFit("no robot is loaded (File > Open robot…)".into()),
                 },
             };
             match (&reread.fit, was_fit) {
@@ -274,7 +274,7 @@ impl Document {
     ) -> Result<Vec<String>, WorkbenchError> {
         let Some(robot) = self.robot() else {
             return Err(WorkbenchError::needs(format!(
-                "{source}: open the robot these poses were measured on first (File → Open robot…): the measurements are read against it"
+                "{source}: open the robot these poses were measured on first (File > Open robot…): the measurements are read against it"
             )));
         };
         let set = read_set(robot, role, text, source.clone())?;
@@ -339,10 +339,10 @@ impl Document {
         let robot = self
             .robot
             .as_ref()
-            .ok_or_else(|| WorkbenchError::needs("open a robot first (File → Open robot…)"))?;
+            .ok_or_else(|| WorkbenchError::needs("open a robot first (File > Open robot…)"))?;
         let set = self.calibration.as_ref().ok_or_else(|| {
             WorkbenchError::needs(
-                "import measurements first (File → Import measurements… or Import CMM features…)",
+                "import measurements first (File > Import measurements… or Import CMM features…)",
             )
         })?;
         if let Some(why) = set.misfit() {

@@ -176,7 +176,7 @@ impl Workbench {
         self.view.camera = camera;
         self.notes.info(match kind {
             NewDocument::DemoRobot => "New document with the demo robot: import measurements next",
-            NewDocument::Empty => "New empty document: open a robot next (File → Open robot…)",
+            NewDocument::Empty => "New empty document: open a robot next (File > Open robot…)",
         });
         eprintln!("new document");
     }
@@ -524,7 +524,7 @@ impl Workbench {
         self.doc
             .robot
             .as_ref()
-            .ok_or_else(|| WorkbenchError::needs("open a robot first (File → Open robot…)"))
+            .ok_or_else(|| WorkbenchError::needs("open a robot first (File > Open robot…)"))
     }
 
     pub fn save_calibrated(&mut self, path: &Path) -> Result<(), WorkbenchError> {

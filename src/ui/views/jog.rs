@@ -18,7 +18,7 @@ pub fn jog(
 ) {
     let Some(nominal) = nominal else {
         ui.label("No robot is loaded.");
-        ui.label("File → Open robot… (Ctrl+O), or File → Open demo.");
+        ui.label("File > Open robot… (Ctrl+O), or File > Open demo.");
         return;
     };
     // The model jogged now; the calibrated one only once there is one.
