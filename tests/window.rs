@@ -126,3 +126,43 @@ fn a_killed_window_leaves_a_recovery_file_that_the_next_start_offers() {
     assert!(offered.contains("robot.toml"), "{offered}");
     assert!(offered.contains("measurements.csv"), "{offered}");
 }
+
+/// The real window opened on another robot and its own data (the Jugglebot, four times the
+/// demo's size) identifies with no error on the way and draws the calibrated scene.
+#[test]
+fn the_window_calibrates_another_robot_from_its_files_without_an_error() {
+    if let Err(why) = display_available() {
+        if std::env::var_os("CI").is_some() {
+            panic!("CI must run the window test: {why}");
+        }
+        skipped(&why);
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let shot = dir.path().join("jugglebot.png");
+    let runtime = tempfile::tempdir().unwrap();
+    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/jugglebot");
+    let out = Command::new(env!("CARGO_BIN_EXE_hexcal"))
+        .arg("--robot")
+        .arg(data.join("robot.toml"))
+        .arg("--measurements")
+        .arg(data.join("measurements.csv"))
+        .args(["--identify", "--screenshot"])
+        .arg(&shot)
+        .env("XDG_RUNTIME_DIR", runtime.path())
+        .env("XDG_DATA_HOME", dir.path())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "exit {:?}\n{stderr}", out.status);
+    assert!(stderr.contains("loaded robot 'jugglebot'"), "{stderr}");
+    assert!(stderr.contains("imported 108 poses from"), "{stderr}");
+    assert!(stderr.contains("identification finished in"), "{stderr}");
+    let errors: Vec<&str> = stderr
+        .lines()
+        .filter(|l| l.starts_with("error:") && !l.contains("cannot determine"))
+        .collect();
+    assert!(errors.is_empty(), "{errors:?}");
+    let img = image::open(&shot).unwrap().to_rgba8();
+    assert_eq!((img.width(), img.height()), (1440, 900));
+}

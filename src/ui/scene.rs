@@ -146,6 +146,10 @@ pub fn build_scene(input: &SceneInput<'_>) -> Scene {
     // that density the lines read as well.
     let detailed = input.overlay.len() <= DETAIL_LIMIT;
     let k = input.magnification;
+    // Dense sets draw the measured triads of every n-th pose only (the arrows of all end at
+    // the measured positions): ten thousand triads overlap into a blob, and a software
+    // renderer pays per line, not per pixel.
+    let triad_every = input.overlay.len().div_ceil(DETAIL_LIMIT).max(1);
     let triad_len = size * 0.06;
     let thin = size * 0.005;
     let scale = input.scale_max_mm.max(1e-9);
@@ -160,7 +164,9 @@ pub fn build_scene(input: &SceneInput<'_>) -> Scene {
             1.0
         };
         let full = detailed || emphasis > 1.0;
-        s.line_triad(measured, triad_len * emphasis.min(1.6));
+        if full || j % triad_every == 0 {
+            s.line_triad(measured, triad_len * emphasis.min(1.6));
+        }
         let mut predicted = |model: &Option<Pose>, draw: bool| {
             let Some(model) = model else { return };
             if !draw {
@@ -687,8 +693,9 @@ mod tests {
             1,
             "only the selected pose keeps its arrow"
         );
-        // Each other pose: its triad (3 lines) and its error (1 line).
-        assert!(many.lines.len() / 2 >= (DETAIL_LIMIT) * 4);
+        // Each other pose: its error (1 line), and every second one its triad (3 lines).
+        assert!(many.lines.len() / 2 >= DETAIL_LIMIT + DETAIL_LIMIT / 2 * 3);
+        assert!(many.lines.len() / 2 < DETAIL_LIMIT * 3 + 100);
         assert!(many.instance_count() < few.instance_count() + 50);
     }
 

@@ -73,14 +73,14 @@ pub fn charts(ui: &mut egui::Ui, doc: &Document) {
             let after_bars = result
                 .map(|r| bars(&r.calibration.after, max_bars, 0.18).0)
                 .unwrap_or_default();
-            if per > 1 {
-                ui.label(format!(
-                    "Position error per pose (µm): each bar the worst of {per} consecutive poses of {}",
-                    f.before.len()
-                ));
+            // One line, cut to the chart's width: a label that wraps or widens the panel
+            // changes the 3D view's size, and with it redraws everything, every frame.
+            let title = if per > 1 {
+                format!("Position error per pose (µm), each bar the worst of {per} poses")
             } else {
-                ui.label("Position error per pose (µm)");
-            }
+                "Position error per pose (µm)".to_string()
+            };
+            ui.add(egui::Label::new(title).truncate());
             let ids: Vec<String> = f
                 .before
                 .iter()
