@@ -502,8 +502,9 @@ fn session_round_trip_restores_data_and_results() {
     let mut h = harness(demo_app());
     assert_demo_measurements(&h);
     drop_file(&mut h, &session);
-    // Ten poses leave a combination undetermined; that warning is the only error expected.
-    let errors = error_texts(&h);
+    // Ten poses leave a combination undetermined: that warning is all, and no error.
+    assert!(error_texts(&h).is_empty(), "{:?}", error_texts(&h));
+    let errors = common::ui::warning_texts(&h);
     assert!(
         errors
             .iter()

@@ -17,7 +17,9 @@ use hexcal::ui::request::Dialog;
 use hexcal::ui::state::document::{DEMO_MEASUREMENTS_NAME, DEMO_ROBOT_NAME};
 
 mod common;
-use common::ui::{CTRL, H, click_tab, demo_app, error_texts, harness, wait_for_result};
+use common::ui::{
+    CTRL, H, click_tab, demo_app, error_texts, harness, wait_for_result, warning_texts,
+};
 
 fn jugglebot(file: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -67,12 +69,14 @@ fn from_the_demo_a_user_calibrates_a_robot_of_another_size() {
         why.contains("Is this the robot they were measured on?"),
         "{why}"
     );
-    let errors = error_texts(&h);
+    // Told as a warning, not an error: nothing failed, nothing was lost.
+    assert!(error_texts(&h).is_empty(), "{:?}", error_texts(&h));
+    let warnings = warning_texts(&h);
     assert!(
-        errors
+        warnings
             .iter()
             .any(|e| e.contains("does not fit this robot and is kept aside")),
-        "{errors:?}"
+        "{warnings:?}"
     );
     // Identify says what to do instead of failing in forward kinematics.
     click_tab(&mut h, "Identify");
@@ -147,15 +151,8 @@ fn from_the_demo_a_user_calibrates_a_robot_of_another_size() {
     let page = std::fs::read_to_string(&report).unwrap();
     assert!(page.contains("jugglebot"));
     assert!(page.contains("measurements.csv"));
-    let unexpected: Vec<String> = error_texts(&h)
-        .into_iter()
-        .filter(|e| {
-            !(e.contains("does not fit this robot")
-                || e.starts_with("The data cannot determine")
-                || e.contains("identifying without it"))
-        })
-        .collect();
-    assert!(unexpected.is_empty(), "{unexpected:?}");
+    // No error on the whole way.
+    assert!(error_texts(&h).is_empty(), "{:?}", error_texts(&h));
 }
 
 #[test]

@@ -14,6 +14,21 @@ fn display_available() -> Result<(), String> {
     }
 }
 
+/// Whether there is a display to open windows on; says so on the terminal when there is
+/// not (and fails under CI, which must run these tests).
+fn display_or_skip() -> bool {
+    match display_available() {
+        Ok(()) => true,
+        Err(why) => {
+            if std::env::var_os("CI").is_some() {
+                panic!("CI must run the window test: {why}");
+            }
+            skipped(&why);
+            false
+        }
+    }
+}
+
 /// Says on the terminal, not in the captured test output, that a test did not run.
 fn skipped(why: &str) {
     use std::io::Write as _;
@@ -22,11 +37,7 @@ fn skipped(why: &str) {
 
 #[test]
 fn the_window_opens_identifies_and_writes_a_screenshot() {
-    if let Err(why) = display_available() {
-        if std::env::var_os("CI").is_some() {
-            panic!("CI must run the window test: {why}");
-        }
-        skipped(&why);
+    if !display_or_skip() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
@@ -66,11 +77,7 @@ fn a_killed_window_leaves_a_recovery_file_that_the_next_start_offers() {
     use std::io::{BufRead, BufReader};
     use std::process::Stdio;
     use std::time::{Duration, Instant};
-    if let Err(why) = display_available() {
-        if std::env::var_os("CI").is_some() {
-            panic!("CI must run the window test: {why}");
-        }
-        skipped(&why);
+    if !display_or_skip() {
         return;
     }
     let state = tempfile::tempdir().unwrap();
@@ -131,11 +138,7 @@ fn a_killed_window_leaves_a_recovery_file_that_the_next_start_offers() {
 /// demo's size) identifies with no error on the way and draws the calibrated scene.
 #[test]
 fn the_window_calibrates_another_robot_from_its_files_without_an_error() {
-    if let Err(why) = display_available() {
-        if std::env::var_os("CI").is_some() {
-            panic!("CI must run the window test: {why}");
-        }
-        skipped(&why);
+    if !display_or_skip() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();

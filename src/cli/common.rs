@@ -7,6 +7,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 
+use hexcal::calib::{CalibrationRun, IdentifyOptions, NamedData};
 use hexcal::io::{self, RobotDocument};
 use hexcal::measurement::Measurement;
 use hexcal::model::Robot;
@@ -62,4 +63,32 @@ pub fn parse_range(flag: &str, s: &str) -> Result<(f64, f64)> {
             Ok((v, v))
         }
     }
+}
+
+/// One calibration run from the files' poses, as every front end makes it: `validation`
+/// is the validation file's name and poses. Nothing cancels a command-line run but the
+/// user's Ctrl+C.
+pub fn calibrate(
+    robot: &Robot,
+    robot_path: &Path,
+    measurements_path: &Path,
+    data: &[Measurement],
+    validation: Option<&(String, Vec<Measurement>)>,
+    options: &IdentifyOptions,
+) -> Result<CalibrationRun> {
+    let measurements = measurements_path.display().to_string();
+    Ok(CalibrationRun::run(
+        robot,
+        &robot_path.display().to_string(),
+        NamedData {
+            source: &measurements,
+            measurements: data,
+        },
+        validation.map(|(source, v)| NamedData {
+            source,
+            measurements: v,
+        }),
+        options,
+        &mut |_, _| true,
+    )?)
 }

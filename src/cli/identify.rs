@@ -9,12 +9,12 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
 
-use hexcal::calib::{self, CalibrationRun, IdentifyOptions, Method, NamedData, Weighting};
+use hexcal::calib::{self, CalibrationRun, IdentifyOptions, Method, Weighting};
 use hexcal::io::report::IdentifyJson;
 use hexcal::io::{self};
 use hexcal::model::Robot;
 
-use super::common::{print_stdout, read_measurements, read_robot};
+use super::common::{calibrate, print_stdout, read_measurements, read_robot};
 
 #[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
 pub enum MethodArg {
@@ -103,21 +103,13 @@ pub fn run(a: IdentifyArgs) -> Result<()> {
         options.method.name(),
         options.weighting.name()
     );
-    let measurements = a.measurements.display().to_string();
-    let run = CalibrationRun::run(
+    let run = calibrate(
         nominal,
-        &a.robot.display().to_string(),
-        NamedData {
-            source: &measurements,
-            measurements: &data,
-        },
-        validation.as_ref().map(|(source, v)| NamedData {
-            source,
-            measurements: v,
-        }),
+        &a.robot,
+        &a.measurements,
+        &data,
+        validation.as_ref(),
         &options,
-        // Nothing cancels a command-line run but the user's Ctrl+C.
-        &mut |_, _| true,
     )?;
     eprintln!(
         "identification finished in {} iterations ({:.1} ms)",

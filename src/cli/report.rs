@@ -11,12 +11,12 @@ use clap::Args;
 use hexcal::analysis::clearance::{ClearanceModel, MapValue, Slice, clearance_at, clearance_map};
 use hexcal::analysis::plan::{PlanOptions, plan};
 use hexcal::analysis::repeatability::repeatability_by_pose;
-use hexcal::calib::{CalibrationRun, IdentifyOptions, NamedData};
+use hexcal::calib::IdentifyOptions;
 use hexcal::io::{self};
 use hexcal::measurement::PoseId;
 use hexcal::report::{ReportInput, html};
 
-use super::common::{read_measurements, read_robot};
+use super::common::{calibrate, read_measurements, read_robot};
 
 #[derive(Args, Debug)]
 pub struct ReportArgs {
@@ -60,20 +60,13 @@ pub fn run(a: ReportArgs) -> Result<()> {
         }
         None => None,
     };
-    let measurements = a.measurements.display().to_string();
-    let run = CalibrationRun::run(
+    let run = calibrate(
         robot,
-        &a.robot.display().to_string(),
-        NamedData {
-            source: &measurements,
-            measurements: &data,
-        },
-        validation.as_ref().map(|(source, v)| NamedData {
-            source,
-            measurements: v,
-        }),
+        &a.robot,
+        &a.measurements,
+        &data,
+        validation.as_ref(),
         &IdentifyOptions::default(),
-        &mut |_, _| true,
     )?;
     if let Some(w) = run.validation_warning() {
         eprintln!("warning: {w}");

@@ -95,17 +95,7 @@ impl Headless {
             scene,
             [width, height],
         );
-        self.queue.submit([encoder.finish()]);
-        let texture = self
-            .renderer
-            .resolved_texture()
-            .ok_or_else(|| HeadlessError::Readback("no target".into()))?;
-        let pixels = read_texture(&self.device, &self.queue, texture, width, height)?;
-        Ok(RgbaImage {
-            width,
-            height,
-            pixels,
-        })
+        self.finish(encoder, width, height)
     }
 
     /// Renders shared `content` through `camera`, as the window does, and reads it back.
@@ -129,6 +119,16 @@ impl Headless {
             camera,
             [width, height],
         );
+        self.finish(encoder, width, height)
+    }
+
+    /// Submits the frame and reads the image back.
+    fn finish(
+        &mut self,
+        encoder: wgpu::CommandEncoder,
+        width: u32,
+        height: u32,
+    ) -> Result<RgbaImage, HeadlessError> {
         self.queue.submit([encoder.finish()]);
         let texture = self
             .renderer

@@ -11,7 +11,7 @@ use std::time::Instant;
 use eframe::egui;
 use image::ImageEncoder as _;
 
-use super::colors::WARN;
+use super::colors::{CAUTION, WARN};
 use super::request::{Dialog, DialogKind, NewDocument, Request, SetRole};
 use super::shortcuts as sc;
 use super::state::import::ImportWizard;
@@ -718,10 +718,11 @@ impl HexcalApp {
                 self.note_times.push((n.id, now));
             }
         }
-        // Notes fade after a while; errors stay until closed.
+        // Notes fade after a while; errors and warnings stay until closed.
         let times = self.note_times.clone();
         notes.retain(|n| {
             n.error
+                || n.warning
                 || times
                     .iter()
                     .find(|(id, _)| *id == n.id)
@@ -729,7 +730,7 @@ impl HexcalApp {
         });
         self.note_times
             .retain(|(id, _)| notes.iter().any(|n| n.id == *id));
-        if notes.iter().any(|n| !n.error) {
+        if notes.iter().any(|n| !n.error && !n.warning) {
             ui.ctx()
                 .request_repaint_after(std::time::Duration::from_millis(500));
         }
@@ -737,11 +738,7 @@ impl HexcalApp {
         ui.horizontal(|ui| {
             match notes.last() {
                 Some(n) => {
-                    let color = if n.error {
-                        WARN
-                    } else {
-                        egui::Color32::from_gray(220)
-                    };
+                    let color = note_color(n);
                     if ui.small_button("×").on_hover_text("Dismiss").clicked() {
                         close = Some(n.id);
                     }
@@ -767,11 +764,7 @@ impl HexcalApp {
                             if ui.small_button("×").clicked() {
                                 close = Some(n.id);
                             }
-                            let color = if n.error {
-                                WARN
-                            } else {
-                                egui::Color32::from_gray(220)
-                            };
+                            let color = note_color(n);
                             ui.add(
                                 egui::Label::new(egui::RichText::new(&n.text).color(color)).wrap(),
                             );
@@ -997,6 +990,17 @@ impl HexcalApp {
         }
         ctx.request_repaint();
         b.baseline
+    }
+}
+
+/// Red for an error, amber for a warning, light grey for a note.
+fn note_color(n: &super::state::workbench::Notification) -> egui::Color32 {
+    if n.error {
+        WARN
+    } else if n.warning {
+        CAUTION
+    } else {
+        egui::Color32::from_gray(220)
     }
 }
 

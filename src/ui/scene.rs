@@ -49,8 +49,12 @@ pub struct SceneInput<'a> {
 /// Above this many measured poses, error vectors are drawn as lines (level of detail).
 pub const DETAIL_LIMIT: usize = 2000;
 
-/// Spacing of the ground grid (mm).
-pub const GRID_MM: f32 = 10.0;
+/// Spacing of the ground grid (mm): 10 mm for the demo's 120 mm base, 1-2-5 steps that
+/// keep about 12 cells across the base of any robot (a 10 mm grid under a 1 m hexapod is a
+/// grey blur).
+pub fn grid_mm(robot: &Robot) -> f32 {
+    super::format::nice_ceiling(f64::from(robot_size(robot)) / 12.0).max(1.0) as f32
+}
 
 /// A scene with the camera, the light (over the viewer's shoulder) and the background.
 pub fn empty_scene(camera: &OrbitCamera, aspect: f32) -> Scene {
@@ -77,12 +81,13 @@ pub fn build_scene(input: &SceneInput<'_>) -> Scene {
 
     // Ground grid just under the base plate.
     let grid_z = base_z - 6.0;
-    let half = (size * 1.25 / GRID_MM).ceil() * GRID_MM;
+    let grid = grid_mm(robot);
+    let half = (size * 1.25 / grid).ceil() * grid;
     let minor = srgb(70, 75, 82, 1.0);
     let major = srgb(105, 110, 118, 1.0);
-    let n = (half / GRID_MM) as i32;
+    let n = (half / grid) as i32;
     for i in -n..=n {
-        let t = i as f32 * GRID_MM;
+        let t = i as f32 * grid;
         let c = if i % 5 == 0 { major } else { minor };
         s.line(Vec3::new(t, -half, grid_z), Vec3::new(t, half, grid_z), c);
         s.line(Vec3::new(-half, t, grid_z), Vec3::new(half, t, grid_z), c);
@@ -650,6 +655,17 @@ mod tests {
         assert_eq!(leg_color(-0.1), warn);
         assert_ne!(leg_color(0.5), warn);
         assert_ne!(leg_color(0.97), warn);
+    }
+
+    #[test]
+    fn the_grid_follows_the_robot_size() {
+        let r = crate::sspm_robot();
+        assert_eq!(grid_mm(&r), 10.0, "the demo keeps its 10 mm grid");
+        let mut big = r.clone();
+        for b in &mut big.base_joints {
+            *b *= 4.0;
+        }
+        assert_eq!(grid_mm(&big), 50.0);
     }
 
     #[test]

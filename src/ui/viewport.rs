@@ -17,10 +17,10 @@ use crate::render::camera::ViewPreset;
 use crate::render::{FrameCamera, Renderer, Scene};
 
 use super::colors::{error_color, linear_to_color32};
-use super::format::{error_pair, magnification as format_magnification, nice_ceiling};
+use super::format::{magnification as format_magnification, nice_ceiling};
 use super::request::Request;
 use super::scene::{
-    GRID_MM, McsSceneInput, SceneInput, build_mcs_scene, build_scene, empty_scene, mcs_bounds,
+    McsSceneInput, SceneInput, build_mcs_scene, build_scene, empty_scene, grid_mm, mcs_bounds,
     measured_bounds, scene_bounds, table_grid, v3,
 };
 use super::state::Workbench;
@@ -609,6 +609,7 @@ fn draw_overlays(
     let text = egui::Color32::from_rgb(220, 222, 226);
     let font = egui::FontId::proportional(13.0);
     let has_overlay = !targets.is_empty();
+    let grid = wb.robot().map_or(10.0, grid_mm);
 
     if let Some(fit) = view_buttons(ui, rect, &mut wb.view.camera, has_overlay) {
         requests.push(match fit {
@@ -622,8 +623,8 @@ fn draw_overlays(
         rect.left_bottom() + egui::vec2(10.0, -10.0),
         egui::Align2::LEFT_BOTTOM,
         format!(
-            "grid {GRID_MM:.0} mm (major {:.0} mm) · drag: orbit · right drag: pan · wheel: zoom · double-click: focus",
-            GRID_MM * 5.0
+            "grid {grid:.0} mm (major {:.0} mm) · drag: orbit · right drag: pan · wheel: zoom · double-click: focus",
+            grid * 5.0
         ),
         font.clone(),
         egui::Color32::from_gray(160),
@@ -636,24 +637,8 @@ fn draw_overlays(
     ) && let (Some(before), Some(meas), Some(at)) =
         (f.before.get(j), f.data.get(j), targets.get(j))
     {
-        let mut lines = vec![
-            format!("pose {}", before.id),
-            format!(
-                "before: {}",
-                error_pair(before.position_mm, Some(before.angle_rad))
-            ),
-        ];
-        if let Some(a) = wb
-            .doc
-            .result
-            .as_ref()
-            .and_then(|r| r.calibration.after.get(j))
-        {
-            lines.push(format!(
-                "after: {}",
-                error_pair(a.position_mm, Some(a.angle_rad))
-            ));
-        }
+        let mut lines = vec![format!("pose {}", before.id)];
+        lines.extend(wb.doc.pose_error_lines(j));
         let p = meas.measured.position;
         lines.push(format!(
             "measured at x {:.3}, y {:.3}, z {:.3} mm",
@@ -726,11 +711,20 @@ fn draw_overlays(
         );
         painter.rect_filled(r, 0.0, srgb);
     }
-    for t in [0.0f32, 0.5, 1.0] {
+    for (t, align) in [
+        (0.0f32, egui::Align2::LEFT_TOP),
+        (0.5, egui::Align2::CENTER_TOP),
+        (1.0, egui::Align2::RIGHT_TOP),
+    ] {
+        let um = scale_max_mm * t * 1000.0;
         painter.text(
             egui::pos2(bar.left() + t * w, bar.bottom() + 3.0),
-            egui::Align2::CENTER_TOP,
-            format!("{:.1}", scale_max_mm * t * 1000.0),
+            align,
+            if scale_max_mm >= 0.1 {
+                format!("{um:.0}")
+            } else {
+                format!("{um:.1}")
+            },
             font.clone(),
             text,
         );

@@ -84,6 +84,18 @@ pub fn error_texts(h: &H) -> Vec<String> {
         .collect()
 }
 
+/// The texts of the warning notifications (data kept aside, undetermined parameters).
+pub fn warning_texts(h: &H) -> Vec<String> {
+    h.state()
+        .wb
+        .notes
+        .items
+        .iter()
+        .filter(|n| n.warning)
+        .map(|n| n.text.clone())
+        .collect()
+}
+
 /// Steps the harness until identification has finished (no job running and a result),
 /// failing at once when none is running and no result is there, and after a timeout.
 pub fn wait_for_result(h: &mut H) {

@@ -13,6 +13,7 @@ use crate::io::{self, RobotDocument};
 use crate::measurement::Measurement;
 use crate::model::Robot;
 
+use super::super::format::error_pair;
 use super::super::request::SetRole;
 use super::error::WorkbenchError;
 
@@ -365,6 +366,22 @@ impl Document {
         }
         let validation = self.validation.as_ref().and_then(DataSet::named);
         Ok((robot, named, validation))
+    }
+
+    /// Calibration pose `j`'s errors as people read them: `before: 12.30 µm, 0.4000 mrad`
+    /// and, once identified, `after: …` (the pose table and the 3D view's box show these).
+    pub fn pose_error_lines(&self, j: usize) -> Vec<String> {
+        let before = self.calibration_fitted().and_then(|f| f.before.get(j));
+        let after = self
+            .result
+            .as_ref()
+            .and_then(|r| r.calibration.after.get(j));
+        [("before", before), ("after", after)]
+            .into_iter()
+            .filter_map(|(name, e)| {
+                e.map(|e| format!("{name}: {}", error_pair(e.position_mm, Some(e.angle_rad))))
+            })
+            .collect()
     }
 
     /// Keeps a finished run if it was computed from what is loaded now.

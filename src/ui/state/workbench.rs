@@ -24,7 +24,11 @@ use super::view::{FitTarget, OverlayPose, ViewState, default_magnification};
 #[derive(Debug, Clone, PartialEq)]
 pub struct Notification {
     pub text: String,
+    /// Something failed (red; stays until closed).
     pub error: bool,
+    /// Nothing failed but the user should know (amber; stays until closed): data kept aside
+    /// because it does not fit, a parameter the data cannot determine.
+    pub warning: bool,
     pub id: u64,
 }
 
@@ -37,13 +41,19 @@ pub struct Notifications {
 
 impl Notifications {
     pub fn info(&mut self, text: impl Into<String>) {
-        self.push(text.into(), false);
+        self.push(text.into(), false, false);
+    }
+
+    pub fn warning(&mut self, text: impl Into<String>) {
+        let text = text.into();
+        eprintln!("warning: {text}");
+        self.push(text, false, true);
     }
 
     pub fn error(&mut self, text: impl Into<String>) {
         let text = text.into();
         eprintln!("error: {text}");
-        self.push(text, true);
+        self.push(text, true, false);
     }
 
     /// An error, or a plain note when it is a cancel (the user's choice, not a failure).
@@ -56,11 +66,12 @@ impl Notifications {
         }
     }
 
-    fn push(&mut self, text: String, error: bool) {
+    fn push(&mut self, text: String, error: bool, warning: bool) {
         self.next_id += 1;
         self.items.push(Notification {
             text,
             error,
+            warning,
             id: self.next_id,
         });
         if self.items.len() > 6 {
@@ -218,7 +229,7 @@ impl Workbench {
         self.robot_changed();
         self.notes.info(note);
         for m in misfits {
-            self.notes.error(m);
+            self.notes.warning(m);
         }
         Ok(())
     }
@@ -288,7 +299,7 @@ impl Workbench {
         }
         self.notes.info(format!("Imported {n} {what} from {name}"));
         for w in warnings {
-            self.notes.error(w);
+            self.notes.warning(w);
         }
         Ok(())
     }
@@ -343,7 +354,7 @@ impl Workbench {
             .as_ref()
             .and_then(|v| v.misfit().map(|_| v))
         {
-            self.notes.error(format!(
+            self.notes.warning(format!(
                 "The validation set {} does not fit this robot: identifying without it",
                 v.source
             ));
@@ -428,13 +439,12 @@ impl Workbench {
                     ));
                 }
                 if let Some(w) = run.validation_warning() {
-                    eprintln!("warning: {w}");
                     notes.push((capitalised(&w), true));
                 }
                 if self.doc.set_result(run) {
-                    for (text, error) in notes {
-                        if error {
-                            self.notes.error(text);
+                    for (text, warning) in notes {
+                        if warning {
+                            self.notes.warning(text);
                         } else {
                             self.notes.info(text);
                         }
@@ -769,7 +779,7 @@ impl Workbench {
                 doc.keep_unchecked(role, csv, name);
             }
             for m in doc.set_robot(robot) {
-                self.notes.error(m);
+                self.notes.warning(m);
             }
         }
         self.stop_identify();

@@ -5,7 +5,7 @@
 use eframe::egui;
 
 use super::super::colors::{CAUTION, WARN};
-use super::super::format::{error_pair, um};
+use super::super::format::um;
 use super::super::request::{Dialog, NewDocument, Request, SetRole};
 use super::super::shortcuts as sc;
 use super::super::state::{DataSet, Workbench};
@@ -266,21 +266,7 @@ fn selected_pose(ui: &mut egui::Ui, wb: &Workbench) {
         .collect();
     ui.label(format!("commanded legs (mm): {}", legs.join(", ")));
     ui.label(format!("measured: {}", meas.measured.describe(4)));
-    if let Some(e) = f.before.get(j) {
-        ui.label(format!(
-            "before: {}",
-            error_pair(e.position_mm, Some(e.angle_rad))
-        ));
-    }
-    if let Some(e) = wb
-        .doc
-        .result
-        .as_ref()
-        .and_then(|r| r.calibration.after.get(j))
-    {
-        ui.label(format!(
-            "after: {}",
-            error_pair(e.position_mm, Some(e.angle_rad))
-        ));
+    for line in wb.doc.pose_error_lines(j) {
+        ui.label(line);
     }
 }
