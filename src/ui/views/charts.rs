@@ -109,40 +109,52 @@ pub fn charts(ui: &mut egui::Ui, doc: &Document) {
         });
         let Some(r) = result else { return };
         let id = &r.identification;
-        ui.vertical(|ui| {
-            ui.set_width(width * 0.25 - 8.0);
-            ui.label("Singular values (log₁₀)");
-            let pts: PlotPoints = id
-                .singular_values
-                .iter()
-                .enumerate()
-                .map(|(k, s)| [k as f64 + 1.0, s.max(1e-300).log10()])
-                .collect();
-            Plot::new("singular")
-                .height(plot_h)
-                .allow_scroll(false)
-                .x_axis_label("index")
-                .show(ui, |plot| {
-                    plot.line(Line::new("σ", pts).color(egui::Color32::from_rgb(150, 200, 120)));
-                });
-        });
-        ui.vertical(|ui| {
-            ui.set_width(width * 0.25 - 8.0);
-            ui.label("Cost per iteration (log₁₀)");
-            let pts: PlotPoints = id
-                .cost_history
-                .iter()
-                .enumerate()
-                .map(|(k, c)| [k as f64, c.max(1e-300).log10()])
-                .collect();
-            Plot::new("cost")
-                .height(plot_h)
-                .allow_scroll(false)
-                .x_axis_label("iteration")
-                .show(ui, |plot| {
-                    plot.line(Line::new("cost", pts).color(egui::Color32::from_rgb(220, 120, 200)));
-                });
-        });
+        let side = width * 0.25 - 8.0;
+        let singular = id
+            .singular_values
+            .iter()
+            .enumerate()
+            .map(|(k, s)| [k as f64 + 1.0, s.max(1e-300).log10()]);
+        let cost = id
+            .cost_history
+            .iter()
+            .enumerate()
+            .map(|(k, c)| [k as f64, c.max(1e-300).log10()]);
+        log_plot(
+            ui,
+            ("Singular values (log₁₀)", "singular", "index", "σ"),
+            singular.collect(),
+            egui::Color32::from_rgb(150, 200, 120),
+            (side, plot_h),
+        );
+        log_plot(
+            ui,
+            ("Cost per iteration (log₁₀)", "cost", "iteration", "cost"),
+            cost.collect(),
+            egui::Color32::from_rgb(220, 120, 200),
+            (side, plot_h),
+        );
+    });
+}
+
+/// A titled line plot of already-logarithmic values: (title, id, x label, line name).
+fn log_plot(
+    ui: &mut egui::Ui,
+    (title, id, x_label, name): (&str, &str, &str, &str),
+    points: PlotPoints,
+    color: egui::Color32,
+    (width, height): (f32, f32),
+) {
+    ui.vertical(|ui| {
+        ui.set_width(width);
+        ui.label(title);
+        Plot::new(id)
+            .height(height)
+            .allow_scroll(false)
+            .x_axis_label(x_label)
+            .show(ui, |plot| {
+                plot.line(Line::new(name, points).color(color));
+            });
     });
 }
 
