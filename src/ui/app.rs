@@ -1029,6 +1029,9 @@ impl eframe::App for HexcalApp {
                 if self.msaa { "MSAA 4×" } else { "off" }
             );
         }
+        // `--identify`: start identification once the window is up (scripted runs also
+        // wait for it before their screenshot or their timing).
+        self.waiting_for_identify(&ctx);
         if self.bench_frame(&ctx) {
             // The baseline: the same window and options with an empty central panel.
             egui::CentralPanel::default().show(ui, |_| {});
