@@ -1034,6 +1034,83 @@ fn ik_then_fk_round_trip() {
     assert_same_poses(&read_poses(&poses), &read_poses(TARGETS));
 }
 
+/// `fk --track` follows a path as a controller does (each row from the last solution) and
+/// `fk --start` starts where it is told: both find the same poses as from home, the path in
+/// fewer Newton steps; a bad `--start` names the flag.
+#[test]
+fn fk_along_a_path_and_from_a_start() {
+    let s = Sandbox::with_robot();
+    let mut path = String::from("pose,x,y,z,alpha,beta,gamma\n");
+    for k in 0..40 {
+        let t = f64::from(k) / 39.0;
+        path.push_str(&format!(
+            "{},{},{},{},{},{},{}\n",
+            k + 1,
+            12.0 * t,
+            -8.0 * t,
+            100.0 + 15.0 * t,
+            0.05 * t,
+            -0.04 * t,
+            0.3 * t
+        ));
+    }
+    s.write("path.csv", &path);
+    assert_success(&s.run(&[
+        "ik",
+        "--robot",
+        "robot.toml",
+        "--targets",
+        "path.csv",
+        "--out",
+        "legs.csv",
+    ]));
+    let fk = |out: &str, extra: &[&str]| {
+        let mut args = vec![
+            "fk",
+            "--robot",
+            "robot.toml",
+            "--legs",
+            "legs.csv",
+            "--out",
+            out,
+        ];
+        args.extend_from_slice(extra);
+        assert_success(&s.run(&args));
+        let text = s.read_string(out);
+        let t = Csv::parse(&text);
+        let steps: usize = (1..=t.rows())
+            .map(|r| t.get(r, "iterations").parse::<usize>().unwrap())
+            .sum();
+        (read_poses(&text), steps)
+    };
+    let (home, home_steps) = fk("home.csv", &[]);
+    let (tracked, tracked_steps) = fk("track.csv", &["--track"]);
+    let (started, _) = fk("start.csv", &["--start=12,-8,115,0.05,-0.04,0.3"]);
+    let want = read_poses(&path);
+    assert_same_poses(&home, &want);
+    assert_same_poses(&tracked, &want);
+    assert_same_poses(&started, &want);
+    assert!(
+        tracked_steps < home_steps,
+        "tracking took {tracked_steps} Newton steps, from home {home_steps}"
+    );
+    let out = s.run(&[
+        "fk",
+        "--robot",
+        "robot.toml",
+        "--legs",
+        "legs.csv",
+        "--out",
+        "bad.csv",
+        "--start",
+        "1,2,3",
+    ]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--start: expected six numbers"), "{err}");
+    assert!(!s.path("bad.csv").exists(), "nothing written");
+}
+
 #[test]
 fn compensate_good() {
     // With the true robot of the demo (non-zero leg offsets) the compensated commands put

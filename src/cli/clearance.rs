@@ -10,9 +10,9 @@ use clap::Args;
 
 use hexcal::analysis::clearance::{ClearanceModel, clearance_at, monte_carlo};
 use hexcal::io::analysis::{ClearanceJson, write_json};
-use hexcal::model::{LEGS, Pose};
+use hexcal::model::LEGS;
 
-use super::common::{parse_range, print_stdout, read_robot};
+use super::common::{parse_pose, parse_range, print_stdout, read_robot};
 
 #[derive(Args, Debug)]
 pub struct ClearanceArgs {
@@ -50,27 +50,6 @@ pub struct ClearanceArgs {
     pub json: Option<PathBuf>,
 }
 
-fn parse_pose(s: &str) -> Result<Pose> {
-    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
-    if parts.len() != 6 {
-        bail!(
-            "--pose: expected six numbers x,y,z,alpha,beta,gamma (mm, rad), found {} in '{s}'",
-            parts.len()
-        );
-    }
-    let mut v = [0.0; 6];
-    for (k, p) in parts.iter().enumerate() {
-        v[k] = match p.parse::<f64>() {
-            Ok(x) if x.is_finite() => x,
-            _ => bail!(
-                "--pose: value {} ('{p}') is not a finite number; expected x,y,z,alpha,beta,gamma (mm, rad)",
-                k + 1
-            ),
-        };
-    }
-    Ok(Pose::from_array(v))
-}
-
 /// The most Monte Carlo samples (each 48 bytes).
 const MAX_SAMPLES: usize = 50_000_000;
 
@@ -78,7 +57,7 @@ pub fn run(a: ClearanceArgs) -> Result<()> {
     let doc = read_robot(&a.robot)?;
     let robot = doc.robot;
     let pose = match &a.pose {
-        Some(s) => parse_pose(s)?,
+        Some(s) => parse_pose("--pose", s)?,
         None => robot.home,
     };
     // The band's upper end: the worst joint (FORMATS.md).

@@ -92,3 +92,25 @@ pub fn calibrate(
         &mut |_, _| true,
     )?)
 }
+
+/// A pose given on the command line as `x,y,z,alpha,beta,gamma` (mm, rad) after `flag`.
+pub fn parse_pose(flag: &str, s: &str) -> Result<hexcal::model::Pose> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 6 {
+        bail!(
+            "{flag}: expected six numbers x,y,z,alpha,beta,gamma (mm, rad), found {} in '{s}'",
+            parts.len()
+        );
+    }
+    let mut v = [0.0; 6];
+    for (k, p) in parts.iter().enumerate() {
+        v[k] = match p.parse::<f64>() {
+            Ok(x) if x.is_finite() => x,
+            _ => bail!(
+                "{flag}: value {} ('{p}') is not a finite number; expected x,y,z,alpha,beta,gamma (mm, rad)",
+                k + 1
+            ),
+        };
+    }
+    Ok(hexcal::model::Pose::from_array(v))
+}
