@@ -322,3 +322,39 @@ fn a_recovery_file_is_written_as_the_document_changes_and_offered_back() {
     );
     assert_eq!(h.state().wb.robot().unwrap().name, "sspm");
 }
+
+/// A session whose sets do not fit its robot loads with them kept aside (as after a robot
+/// change), and a broken robot in it is refused with nothing changed.
+#[test]
+fn a_session_with_data_kept_aside_loads_as_it_was_saved() {
+    use hexcal::ui::state::Workbench;
+    let dir = tempfile::tempdir().unwrap();
+    let session = dir.path().join("aside.hexcal.json");
+    let mut wb = Workbench::demo();
+    wb.open_robot(&jugglebot("robot.toml")).unwrap();
+    wb.save_session(&session).unwrap();
+
+    let mut other = Workbench::demo();
+    other.load_session(&session).unwrap();
+    assert_eq!(other.robot().unwrap().name, "jugglebot");
+    let cal = other.doc.calibration.as_ref().unwrap();
+    assert_eq!(cal.source, DEMO_MEASUREMENTS_NAME);
+    assert!(cal.misfit().unwrap().contains("robot 'jugglebot'"));
+    assert!(
+        other
+            .notes
+            .items
+            .iter()
+            .any(|n| n.warning && n.text.contains("kept aside")),
+        "{:?}",
+        other.notes.items
+    );
+
+    let text = std::fs::read_to_string(&session).unwrap();
+    let broken = dir.path().join("broken.hexcal.json");
+    std::fs::write(&broken, text.replacen("base_joints", "base_jointz", 1)).unwrap();
+    let mut third = Workbench::demo();
+    assert!(third.load_session(&broken).is_err());
+    assert_eq!(third.robot().unwrap().name, "sspm", "nothing changed");
+    assert_eq!(third.doc.calibration.as_ref().unwrap().len(), 13);
+}

@@ -123,6 +123,28 @@ impl CalibrationRun {
         })
     }
 
+    /// Takes `set` as the validation set from now on: `before` is its nominal errors, and
+    /// the calibrated model is evaluated on it here.
+    pub fn set_validation(
+        &mut self,
+        set: NamedData<'_>,
+        before: Vec<PoseError>,
+    ) -> Result<(), RunError> {
+        let after = pose_errors(&self.identification.robot, set.measurements).map_err(|error| {
+            RunError::Evaluate {
+                set: set.source.to_string(),
+                which: "calibrated",
+                error,
+            }
+        })?;
+        self.validation = Some(SetErrors {
+            source: set.source.to_string(),
+            before,
+            after,
+        });
+        Ok(())
+    }
+
     /// The calibrated model.
     pub fn robot(&self) -> &Robot {
         &self.identification.robot

@@ -140,7 +140,7 @@ pub fn show(ui: &mut egui::Ui, wb: &mut Workbench, gpu: bool, requests: &mut Vec
         wb.select_pose(picked.clicked);
     }
 
-    let key = scene_key(wb, aspect);
+    let key = scene_key(wb);
     let cache_id = egui::Id::unique("hexcal-scene-cache");
     let cached = ui
         .ctx()
@@ -173,7 +173,7 @@ pub fn show(ui: &mut egui::Ui, wb: &mut Workbench, gpu: bool, requests: &mut Vec
 
 /// A number that changes whenever what the 3D scene shows changes (not the camera): the
 /// document, the jog, the display choices, the selection and the Analysis tab's overlays.
-fn scene_key(wb: &Workbench, aspect: f32) -> u64 {
+fn scene_key(wb: &Workbench) -> u64 {
     let mut h = std::collections::hash_map::DefaultHasher::new();
     wb.doc.generation.hash(&mut h);
     for v in wb.jog.pose.to_array() {
@@ -197,8 +197,6 @@ fn scene_key(wb: &Workbench, aspect: f32) -> u64 {
         a.inputs_generation,
     )
         .hash(&mut h);
-    // The aspect ratio is only in the camera, but a new size is a new image anyway.
-    aspect.to_bits().hash(&mut h);
     h.finish()
 }
 

@@ -8,7 +8,7 @@
 
 use std::path::Path;
 
-use crate::calib::{self, CalibrationRun, NamedData, PoseError, SetErrors, check_fit};
+use crate::calib::{self, CalibrationRun, NamedData, PoseError, check_fit};
 use crate::io::{self, RobotDocument};
 use crate::measurement::Measurement;
 use crate::model::Robot;
@@ -114,6 +114,15 @@ impl DataSet {
             measurements: &f.data,
         })
     }
+}
+
+/// The sentence for a set kept aside because it does not fit the robot.
+fn kept_aside(set: &DataSet, why: &str) -> String {
+    format!(
+        "The {} {} does not fit this robot and is kept aside: {why}",
+        set.role.name(),
+        set.source
+    )
 }
 
 /// Reads a measurement set against `robot`. A file error is an error; a set that reads but
@@ -222,47 +231,63 @@ impl Document {
     pub fn set_robot(&mut self, entry: Option<RobotEntry>) -> Vec<String> {
         self.robot = entry;
         self.result = None;
-        self.touch();
         let mut notes = Vec::new();
         for role in [SetRole::Calibration, SetRole::Validation] {
-            let robot = self
-                .robot
-                .as_ref()
-                .map(|r| (r.robot().clone(), r.source.clone()));
             let Some(set) = self.slot(role).take() else {
                 continue;
             };
             let was_fit = set.fitted().is_some();
             let (text, source) = (set.text, set.source);
-            let reread = match &robot {
-                Some((robot, _)) => read_set(robot, role, text.clone(), source.clone())
-                    .unwrap_or_else(|e| DataSet {
-                        role,
-                        source: source.clone(),
-                        text: text.clone(),
-                        fit: Fit::DoesNotFit(e.to_string()),
-                    }),
-                None => DataSet {
+            // A text that read before reads again; if not, it is kept aside like a misfit.
+            let reread = self
+                .read(role, text.clone(), source.clone())
+                .unwrap_or_else(|e| DataSet {
                     role,
-                    source: source.clone(),
+                    source,
                     text,
-                    fit: Fit::DoesNotFit("no robot is loaded (File > Open robot…)".into()),
-                },
-            };
+                    fit: Fit::DoesNotFit(e.to_string()),
+                });
             match (&reread.fit, was_fit) {
-                (Fit::DoesNotFit(why), _) => notes.push(format!(
-                    "The {} {source} does not fit this robot and is kept aside: {why}",
-                    role.name()
-                )),
+                (Fit::DoesNotFit(why), _) => notes.push(kept_aside(&reread, why)),
                 (Fit::Fits(_), false) => notes.push(format!(
-                    "The {} {source} fits this robot again",
-                    role.name()
+                    "The {} {} fits this robot again",
+                    role.name(),
+                    reread.source
                 )),
                 (Fit::Fits(_), true) => {}
             }
             *self.slot(role) = Some(reread);
         }
+        self.touch();
         notes
+    }
+
+    /// Reads a set against the current robot (without one, it does not fit).
+    fn read(&self, role: SetRole, text: String, source: String) -> Result<DataSet, WorkbenchError> {
+        match self.robot() {
+            Some(robot) => read_set(robot, role, text, source),
+            None => Ok(DataSet {
+                role,
+                source,
+                text,
+                fit: Fit::DoesNotFit("no robot is loaded (File > Open robot…)".into()),
+            }),
+        }
+    }
+
+    /// Puts a set in `role` as a session brings it back: a file error is an error, a set
+    /// that does not fit the robot is kept aside (and the sentence saying so returned).
+    pub fn restore(
+        &mut self,
+        role: SetRole,
+        text: String,
+        source: String,
+    ) -> Result<Option<String>, WorkbenchError> {
+        let set = self.read(role, text, source)?;
+        let note = set.misfit().map(|why| kept_aside(&set, why));
+        *self.slot(role) = Some(set);
+        self.touch();
+        Ok(note)
     }
 
     /// Imports a measurement set's text into `role`. A file error, or a set that does not
@@ -289,33 +314,17 @@ impl Document {
         match role {
             SetRole::Calibration => self.result = None,
             SetRole::Validation => {
-                if let (Some(run), Some(f)) = (&mut self.result, set.fitted()) {
-                    run.validation =
-                        calib::pose_errors(run.robot(), &f.data)
-                            .ok()
-                            .map(|after| SetErrors {
-                                source: set.source.clone(),
-                                before: f.before.clone(),
-                                after,
-                            });
+                if let (Some(run), Some(named)) = (&mut self.result, set.named()) {
+                    let before = set.fitted().map(|f| f.before.clone()).unwrap_or_default();
+                    if run.set_validation(named, before).is_err() {
+                        run.validation = None;
+                    }
                 }
             }
         }
         *self.slot(role) = Some(set);
         self.touch();
         Ok(warnings)
-    }
-
-    /// Puts a set in `role` without reading it (a session's set that does not fit its
-    /// robot); [`Document::set_robot`] reads it and says how it fits.
-    pub fn keep_unchecked(&mut self, role: SetRole, text: String, source: String) {
-        *self.slot(role) = Some(DataSet {
-            role,
-            source,
-            text,
-            fit: Fit::DoesNotFit("not read yet".into()),
-        });
-        self.touch();
     }
 
     /// Closes a set; a result computed from the calibration set goes with it.

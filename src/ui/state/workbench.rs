@@ -485,24 +485,29 @@ impl Workbench {
 
     /// Moves the jogged robot to `pose` if every leg stays inside the stroke.
     pub fn jog_to(&mut self, pose: Pose) -> bool {
-        let Some(robot) = self.jog_robot().cloned() else {
-            return false;
-        };
-        self.jog.jog_to(&robot, pose)
+        self.jogged()
+            .is_some_and(|(jog, robot)| jog.jog_to(robot, pose))
     }
 
     /// Commands leg lengths: forward kinematics warm-started from the current pose.
     pub fn jog_legs(&mut self, commanded: [f64; LEGS]) -> bool {
-        let Some(robot) = self.jog_robot().cloned() else {
-            return false;
-        };
-        self.jog.jog_legs(&robot, commanded)
+        self.jogged()
+            .is_some_and(|(jog, robot)| jog.jog_legs(robot, commanded))
     }
 
     pub fn reset_jog(&mut self) {
-        if let Some(robot) = self.jog_robot().cloned() {
-            self.jog.reset(&robot);
+        if let Some((jog, robot)) = self.jogged() {
+            jog.reset(robot);
         }
+    }
+
+    /// The jog state with the model it drives (borrowed apart, so no copy of the robot).
+    fn jogged(&mut self) -> Option<(&mut JogState, &Robot)> {
+        let robot = match (self.jog.model, self.doc.calibrated()) {
+            (JogModel::Calibrated, Some(r)) => r,
+            _ => self.doc.robot()?,
+        };
+        Some((&mut self.jog, robot))
     }
 
     /// Selects measured pose `j` and drives the jogged model to it (forward kinematics of
@@ -747,7 +752,8 @@ impl Workbench {
             robot,
             ..Document::empty()
         };
-        let mut misfits = Vec::new();
+        // A set that does not fit the session's robot is kept aside, as on a robot change.
+        let mut kept_aside = Vec::new();
         for (role, csv, name) in [
             (
                 SetRole::Calibration,
@@ -758,29 +764,7 @@ impl Workbench {
         ] {
             let Some(csv) = csv else { continue };
             let name = name.clone().unwrap_or_else(|| role.name().into());
-            match doc.import(role, csv.clone(), name) {
-                Ok(_) => {}
-                // A set that does not fit (or no robot) is kept aside, not refused.
-                Err(WorkbenchError::DoesNotFit { .. }) | Err(WorkbenchError::NeedsFirst(_)) => {
-                    misfits.push((role, csv.clone()));
-                }
-                Err(e) => return Err(in_session(e)),
-            }
-        }
-        if !misfits.is_empty() {
-            // Keep them with their reason: set_robot marks what does not fit.
-            let robot = doc.robot.take();
-            for (role, csv) in misfits {
-                let name = match role {
-                    SetRole::Calibration => s.measurements_name.clone(),
-                    SetRole::Validation => s.validation_name.clone(),
-                }
-                .unwrap_or_else(|| role.name().into());
-                doc.keep_unchecked(role, csv, name);
-            }
-            for m in doc.set_robot(robot) {
-                self.notes.warning(m);
-            }
+            kept_aside.extend(doc.restore(role, csv.clone(), name).map_err(in_session)?);
         }
         self.stop_identify();
         let generation = self.doc.generation + 1;
@@ -788,6 +772,9 @@ impl Workbench {
         *self = Self::with_document(doc);
         self.doc.generation = generation;
         self.notes = notes;
+        for note in kept_aside {
+            self.notes.warning(note);
+        }
         if let Some(p) = points {
             self.analysis.set_repeatability(p);
         }
