@@ -76,14 +76,66 @@ impl std::hash::Hash for PoseId {
     }
 }
 
+/// What the instrument measured of the platform (FORMATS.md, "Measurement CSV").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MeasuredKind {
+    /// A full frame: position and orientation (a CMM's probed frame, motion capture).
+    #[default]
+    Frame,
+    /// One point fixed to the platform (a tracker reflector): position only.
+    Point,
+}
+
+impl MeasuredKind {
+    /// Residual rows a pose of this kind gives: 6 for a frame, 3 for a point.
+    pub fn rows(self) -> usize {
+        match self {
+            MeasuredKind::Frame => 6,
+            MeasuredKind::Point => 3,
+        }
+    }
+}
+
+/// The session key of a file without a `session` column (FORMATS.md).
+pub const DEFAULT_SESSION: &str = "default";
+
 /// One measured pose: what the robot was told and where the CMM found its platform.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Measurement {
     pub id: PoseId,
     /// Commanded joint-to-joint leg lengths as recorded when the robot was driven (mm).
     pub commanded_legs: [f64; LEGS],
-    /// Measured platform frame in the base frame (`base_from_platform`).
+    /// What was measured, in the instrument's frame: the platform frame (or the tool's), or
+    /// for a point measurement only `measured.position` (its angles are zero and unused).
     pub measured: Pose,
+    pub kind: MeasuredKind,
+    /// The measurement set-up (the instrument's placement) the pose was measured in.
+    pub session: String,
     /// Line of the source file the row came from, for messages (0 when not from a file).
     pub line: usize,
+}
+
+impl Measurement {
+    /// A measured platform frame in the base frame, the paper's case.
+    pub fn frame(id: PoseId, commanded_legs: [f64; LEGS], measured: Pose, line: usize) -> Self {
+        Self {
+            id,
+            commanded_legs,
+            measured,
+            kind: MeasuredKind::Frame,
+            session: DEFAULT_SESSION.to_string(),
+            line,
+        }
+    }
+}
+
+/// The sessions of `data` in order of first appearance.
+pub fn sessions(data: &[Measurement]) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for m in data {
+        if !out.iter().any(|s| *s == m.session) {
+            out.push(m.session.clone());
+        }
+    }
+    out
 }

@@ -101,7 +101,7 @@ fn the_papers_experiment_is_reproduced() {
             "seed {seed}: after {:.4} mm",
             after.max_position_mm
         );
-        assert!(after.max_angle_rad <= 0.0011, "seed {seed}");
+        assert!(after.max_angle_rad.unwrap() <= 0.0011, "seed {seed}");
         assert!(
             id.iterations <= 6,
             "seed {seed}: {} iterations",
@@ -152,7 +152,7 @@ fn fewer_than_seven_poses_are_refused() {
         &options(Method::FkLoop),
     )
     .unwrap_err();
-    assert_eq!(err, CalibError::TooFewPoses { found: 6 });
+    assert_eq!(err, CalibError::too_few(6));
     assert!(err.to_string().contains("at least 7 poses"));
 }
 

@@ -2,18 +2,24 @@
 //! or the inverse-kinematics residual (Sec. 1.3, Eq. 13–14), and the error measures that
 //! compare a model with measurements. Pure nalgebra f64; no I/O.
 
+pub mod cross;
 pub mod error_model;
 pub mod fit;
 pub mod identify;
 pub mod metrics;
 pub mod params;
 pub mod run;
+pub mod setup;
 
+pub use cross::{CrossValidation, cross_validate};
 pub use fit::{NotFit, check_fit};
 pub use identify::{
     CalibError, Combination, Identification, IdentifyOptions, MIN_POSES, Method, NoiseModel,
-    Weighting, identify, identify_with_progress,
+    Outlier, Registered, Weighting, identify, identify_with_progress, register_frames,
 };
-pub use metrics::{ErrorSummary, PoseError, compensation_errors, pose_errors, summarize};
+pub use metrics::{
+    ErrorSummary, PoseError, compensation_errors, pose_errors, pose_errors_in, summarize,
+};
 pub use params::{PARAMETERS, ParameterSet};
 pub use run::{CalibrationRun, NamedData, RunError, SetErrors};
+pub use setup::{Layout, ModelParts, SessionFrames};

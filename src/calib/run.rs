@@ -7,6 +7,7 @@
 
 use std::time::Instant;
 
+use super::cross::{CrossValidation, cross_validate, errors_after, errors_under};
 use super::identify::{CalibError, Identification, IdentifyOptions, identify_with_progress};
 use super::metrics::{ErrorSummary, PoseError, pose_errors, summarize};
 use crate::measurement::Measurement;
@@ -65,6 +66,12 @@ pub struct CalibrationRun {
     pub calibration: SetErrors,
     /// The validation set (evaluated only), when one was given.
     pub validation: Option<SetErrors>,
+    /// The held-out predictions, with `--cross-validate K`.
+    pub cross_validation: Option<CrossValidation>,
+    /// What the figures needed beyond the plain fit (a frame fitted alone), for the report.
+    pub notes: Vec<String>,
+    /// The options the run was made with, so that a late validation set is treated alike.
+    pub options: IdentifyOptions,
     pub elapsed_ms: f64,
 }
 
@@ -80,17 +87,10 @@ impl CalibrationRun {
         progress: &mut dyn FnMut(usize, f64) -> bool,
     ) -> Result<Self, RunError> {
         let started = Instant::now();
-        let evaluate = |robot: &Robot, set: NamedData<'_>, which: &'static str| {
-            pose_errors(robot, set.measurements).map_err(|error| RunError::Evaluate {
-                set: set.source.to_string(),
-                which,
-                error,
-            })
+        let fail = |set: NamedData<'_>, which: &'static str| {
+            let set = set.source.to_string();
+            move |error| RunError::Evaluate { set, which, error }
         };
-        let before = evaluate(nominal, calibration, "nominal")?;
-        let validation_before = validation
-            .map(|v| evaluate(nominal, v, "nominal"))
-            .transpose()?;
         let identification =
             identify_with_progress(nominal, calibration.measurements, options, progress).map_err(
                 |error| match error {
@@ -101,14 +101,64 @@ impl CalibrationRun {
                     },
                 },
             )?;
-        let after = evaluate(&identification.robot, calibration, "calibrated")?;
-        let validation = match (validation, validation_before) {
-            (Some(v), Some(before)) => Some(SetErrors {
+        let mut notes = Vec::new();
+        // "Before" is the nominal model, with the instruments registered to it when the
+        // model has frames or a tool (FORMATS.md).
+        let before_of = |set: NamedData<'_>, notes: &mut Vec<String>| {
+            let errors = match &identification.registered {
+                None => pose_errors(nominal, set.measurements).map_err(fail(set, "nominal"))?,
+                Some(reg) => {
+                    let (e, n) = errors_under(
+                        &reg.robot,
+                        &reg.frames,
+                        identification.layout.parts.base_frame,
+                        set.measurements,
+                        options,
+                        set.source,
+                    )
+                    .map_err(fail(set, "nominal"))?;
+                    notes.extend(n);
+                    e
+                }
+            };
+            Ok::<_, RunError>(errors)
+        };
+        let after_of = |set: NamedData<'_>, notes: &mut Vec<String>| {
+            let (e, n) = errors_after(&identification, set.measurements, options, set.source)
+                .map_err(fail(set, "calibrated"))?;
+            notes.extend(n);
+            Ok::<_, RunError>(e)
+        };
+        let before = before_of(calibration, &mut notes)?;
+        let after = after_of(calibration, &mut notes)?;
+        let validation = match validation {
+            Some(v) => Some(SetErrors {
                 source: v.source.to_string(),
-                before,
-                after: evaluate(&identification.robot, v, "calibrated")?,
+                before: before_of(v, &mut notes)?,
+                after: after_of(v, &mut notes)?,
             }),
-            _ => None,
+            None => None,
+        };
+        let cross_validation = match options.folds {
+            None => None,
+            Some(k) => {
+                let cv = cross_validate(
+                    nominal,
+                    calibration.measurements,
+                    options,
+                    k,
+                    &mut |_, _| progress(identification.iterations, 0.0),
+                )
+                .map_err(|error| match error {
+                    CalibError::Cancelled => RunError::Cancelled,
+                    error => RunError::Identify {
+                        set: format!("{} (cross-validation)", calibration.source),
+                        error,
+                    },
+                })?;
+                notes.extend(cv.notes.iter().cloned());
+                Some(cv)
+            }
         };
         Ok(Self {
             robot_source: robot_source.to_string(),
@@ -119,6 +169,9 @@ impl CalibrationRun {
                 after,
             },
             validation,
+            cross_validation,
+            notes,
+            options: *options,
             elapsed_ms: started.elapsed().as_secs_f64() * 1e3,
         })
     }
@@ -130,13 +183,18 @@ impl CalibrationRun {
         set: NamedData<'_>,
         before: Vec<PoseError>,
     ) -> Result<(), RunError> {
-        let after = pose_errors(&self.identification.robot, set.measurements).map_err(|error| {
-            RunError::Evaluate {
-                set: set.source.to_string(),
-                which: "calibrated",
-                error,
-            }
+        let (after, notes) = errors_after(
+            &self.identification,
+            set.measurements,
+            &self.options,
+            set.source,
+        )
+        .map_err(|error| RunError::Evaluate {
+            set: set.source.to_string(),
+            which: "calibrated",
+            error,
         })?;
+        self.notes.extend(notes);
         self.validation = Some(SetErrors {
             source: set.source.to_string(),
             before,
@@ -194,6 +252,9 @@ impl CalibrationRun {
         if let Some(v) = &self.validation {
             rows.push(("validation before", v.summary_before()));
             rows.push(("validation after", v.summary_after()));
+        }
+        if let Some(cv) = &self.cross_validation {
+            rows.push(("cross-validated", cv.summary()));
         }
         rows
     }

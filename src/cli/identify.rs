@@ -1,7 +1,9 @@
-//! `hexcal identify`: the 42 parameters from measured poses, through the calibration run
-//! every front end shares (`calib::CalibrationRun`), so the figures printed here are the
-//! ones the window and the report show. The summary on stdout is part of the contract
-//! (FORMATS.md); the validation warning goes to stderr for that reason.
+//! `hexcal identify`: the 42 parameters from measured poses (and, with `--model`, the parts
+//! real set-ups add), through the calibration run every front end shares
+//! (`calib::CalibrationRun`), so the figures printed here are the ones the window and the
+//! report show. The summary on stdout is part of the contract (FORMATS.md); the validation
+//! warning goes to stderr for that reason, and what only the new options produce is printed
+//! only when they are used.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -9,7 +11,8 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
 
-use hexcal::calib::{self, CalibrationRun, IdentifyOptions, Method, Weighting};
+use hexcal::calib::setup::Unit;
+use hexcal::calib::{self, CalibrationRun, IdentifyOptions, Method, ModelParts, Weighting};
 use hexcal::io::report::IdentifyJson;
 use hexcal::io::{self};
 use hexcal::model::Robot;
@@ -54,6 +57,19 @@ pub struct IdentifyArgs {
     /// CMM position noise assumed by the weighting (mm, standard deviation per axis).
     #[arg(long, default_value_t = 0.0006, value_name = "MM")]
     pub cmm_noise: f64,
+    /// The instrument's orientation noise (rad, standard deviation per axis); default: the
+    /// position noise over the platform joint radius.
+    #[arg(long, value_name = "RAD")]
+    pub angle_noise: Option<f64>,
+    /// Model parts to identify: joints[,scale][,quadratic][,base-frame][,tool].
+    #[arg(long, default_value = "joints", value_name = "PARTS")]
+    pub model: String,
+    /// Down-weight poses the noise model cannot explain (Huber, k = 2, re-weighted).
+    #[arg(long)]
+    pub robust: bool,
+    /// K-fold cross-validation by pose: each fold predicted by the model fitted without it.
+    #[arg(long, value_name = "K")]
+    pub cross_validate: Option<usize>,
     /// Write the identification results as JSON.
     #[arg(long, value_name = "OUT.json")]
     pub json: Option<PathBuf>,
@@ -96,6 +112,24 @@ pub fn run(a: IdentifyArgs) -> Result<()> {
     options.noise.leg_mm = a.leg_clearance / 12f64.sqrt();
     options.noise.cmm_position_mm = a.cmm_noise;
     options.noise.cmm_angle_rad = a.cmm_noise / nominal.platform_radius().max(1.0);
+    if let Some(rad) = a.angle_noise {
+        if !(rad >= 0.0 && rad.is_finite()) {
+            bail!("--angle-noise: expected a non-negative number of rad, found {rad}");
+        }
+        options.noise.cmm_angle_rad = rad;
+    }
+    options.parts = ModelParts::parse(&a.model).map_err(|e| anyhow::anyhow!("--model: {e}"))?;
+    options.robust = a.robust;
+    if let Some(k) = a.cross_validate {
+        if k < 2 || k > data.len() {
+            bail!(
+                "--cross-validate: expected between 2 and {} folds (the number of poses in {}), found {k}",
+                data.len(),
+                a.measurements.display()
+            );
+        }
+        options.folds = Some(k);
+    }
 
     eprintln!(
         "identification started: {} poses, method {}, {} weighting",
@@ -161,12 +195,12 @@ fn identification_summary(nominal: &Robot, run: &CalibrationRun) -> String {
     for (name, s) in run.summary_rows() {
         let _ = writeln!(
             out,
-            "{:<22}{:>16.2}{:>16.2}{:>16.4}{:>16.4}",
+            "{:<22}{:>16.2}{:>16.2}{}{}",
             name,
             s.max_position_mm * 1e3,
             s.rms_position_mm * 1e3,
-            s.max_angle_rad * 1e3,
-            s.rms_angle_rad * 1e3
+            mrad_cell(s.max_angle_rad, 16),
+            mrad_cell(s.rms_angle_rad, 16)
         );
     }
     let _ = writeln!(out);
@@ -185,12 +219,12 @@ fn identification_summary(nominal: &Robot, run: &CalibrationRun) -> String {
     for (b, a) in set.before.iter().zip(&set.after) {
         let _ = writeln!(
             out,
-            "{:<10}{:>18.2}{:>18.2}{:>18.4}{:>18.4}",
+            "{:<10}{:>18.2}{:>18.2}{}{}",
             b.id.to_string(),
             b.position_mm * 1e3,
             a.position_mm * 1e3,
-            b.angle_rad * 1e3,
-            a.angle_rad * 1e3
+            mrad_cell(b.angle_rad, 18),
+            mrad_cell(a.angle_rad, 18)
         );
     }
     let _ = writeln!(out);
@@ -199,7 +233,7 @@ fn identification_summary(nominal: &Robot, run: &CalibrationRun) -> String {
         out,
         "rank {}/{}, condition number {:.4e}, singular values {:.4e} … {:.4e}, variance factor {:.3}",
         id.rank,
-        calib::PARAMETERS,
+        sv.len(),
         id.condition_number,
         sv.first().copied().unwrap_or(0.0),
         sv.last().copied().unwrap_or(0.0),
@@ -236,7 +270,140 @@ fn identification_summary(nominal: &Robot, run: &CalibrationRun) -> String {
             id.std_dev[k] * 1e3
         );
     }
+    extended_summary(&mut out, nominal, run);
     out
+}
+
+/// What only `--model`, `--robust` and `--cross-validate` add, and the outliers: nothing
+/// for the paper's model on data it explains, so that old runs print what they did.
+fn extended_summary(out: &mut String, nominal: &Robot, run: &CalibrationRun) {
+    let id = &run.identification;
+    let layout = &id.layout;
+    if !layout.parts.is_joints_only() || run.options.robust {
+        let _ = writeln!(out);
+        let _ = writeln!(
+            out,
+            "model: {}{}",
+            layout.parts.names().join(", "),
+            if run.options.robust {
+                " (robust: Huber weights, k = 2)"
+            } else {
+                ""
+            }
+        );
+        if id.gauge > 0 {
+            let _ = writeln!(
+                out,
+                "gauge: the {} rigid motions of the {} that the {} absorb are kept at the nominal joints (not undetermined: no measurement can tell them apart)",
+                id.gauge,
+                match (layout.parts.base_frame, layout.parts.tool) {
+                    (true, true) => "base and platform joints",
+                    (true, false) => "base joints",
+                    _ => "platform joints",
+                },
+                match (layout.parts.base_frame, layout.parts.tool) {
+                    (true, true) => "session frames and the tool",
+                    (true, false) => "session frames",
+                    _ => "tool",
+                },
+            );
+        }
+        if id.registered.is_some() {
+            let _ = writeln!(
+                out,
+                "before: the nominal joints and legs with only the frames and tool fitted"
+            );
+        }
+    }
+    if layout.len() > calib::PARAMETERS {
+        let _ = writeln!(out);
+        let _ = writeln!(
+            out,
+            "{:<22}{:>16}{:>16}{:>14}  unit",
+            "param", "nominal", "identified", "σ"
+        );
+        let old = layout.to_vector(nominal, &calib::SessionFrames::none());
+        let new = layout.to_vector(&id.robot, &id.frames);
+        for k in calib::PARAMETERS..layout.len() {
+            let (factor, unit) = match layout.unit(k) {
+                Unit::Mm => (1.0, "mm"),
+                Unit::Rad => (180.0 / std::f64::consts::PI, "°"),
+                Unit::Ratio => (100.0, "%"),
+                Unit::PerMm => (1e6, "ppm/mm"),
+            };
+            let nominal_value = if matches!(layout.params()[k], calib::setup::Param::Frame(..)) {
+                "-".to_string()
+            } else {
+                format!("{:.6}", old[k] * factor)
+            };
+            let _ = writeln!(
+                out,
+                "{:<22}{:>16}{:>16.6}{:>14.6}  {}",
+                layout.name(k),
+                nominal_value,
+                new[k] * factor,
+                id.std_dev[k] * factor,
+                unit
+            );
+        }
+    }
+    if !id.outliers.is_empty() {
+        let _ = writeln!(out);
+        let _ = writeln!(
+            out,
+            "{} poses have residuals beyond 3 standard deviations of the noise model ({}):",
+            id.outliers.len(),
+            if run.options.robust {
+                "down-weighted"
+            } else {
+                "use --robust to down-weight them, or re-measure them"
+            }
+        );
+        let _ = writeln!(
+            out,
+            "{:<10}{:>24}{:>10}",
+            "pose", "standardized residual", "weight"
+        );
+        for o in &id.outliers {
+            let _ = writeln!(
+                out,
+                "{:<10}{:>24.2}{:>10.3}",
+                o.id.to_string(),
+                o.standardized_residual,
+                o.weight
+            );
+        }
+        if id.variance_factor > 9.0 {
+            let _ = writeln!(
+                out,
+                "note: the variance factor is {:.1}: the residuals are {:.1}× what the noise model (--cmm-noise, --angle-noise, --leg-clearance) explains; if that noise is underestimated every pose looks like an outlier",
+                id.variance_factor,
+                id.variance_factor.sqrt()
+            );
+        }
+    }
+    if let Some(cv) = &run.cross_validation {
+        let _ = writeln!(out);
+        let s = cv.summary();
+        let _ = writeln!(
+            out,
+            "cross-validation ({} folds): held-out poses {:.2} µm rms, {:.2} µm max position error",
+            cv.folds,
+            s.rms_position_mm * 1e3,
+            s.max_position_mm * 1e3
+        );
+    }
+    for n in &run.notes {
+        let _ = writeln!(out, "note: {n}");
+    }
+}
+
+/// An angle cell in mrad, blank for a point measurement (FORMATS.md).
+fn mrad_cell(rad: Option<f64>, width: usize) -> String {
+    match rad {
+        Some(r) => format!("{:>width$.4}", r * 1e3),
+        None => " ".repeat(width),
+    }
 }
 
 /// Two header lines of an error table: the names, then the units (µm, µm, mrad, mrad).

@@ -13,7 +13,7 @@ use nalgebra::{Matrix3, Vector3};
 use super::FileError;
 use super::atomic::write_atomic;
 use super::text::{LineCursor, parse_finite, read_text};
-use crate::measurement::{Measurement, PoseId};
+use crate::measurement::{DEFAULT_SESSION, MeasuredKind, Measurement, PoseId};
 use crate::model::pose::orthonormality_error;
 use crate::model::{FkResult, LEGS, Pose, Robot};
 
@@ -252,7 +252,17 @@ pub fn parse_measurements(
     }
     t.require(&["x", "y", "z"], "the measured position x, y, z")?;
     let use_matrix = t.has_all(&ROTATION_COLUMNS);
-    if !use_matrix {
+    let any_rotation = ROTATION_COLUMNS
+        .iter()
+        .chain(["alpha", "beta", "gamma"].iter())
+        .any(|c| t.has(c));
+    // Only x, y, z: one point fixed to the platform (FORMATS.md, point measurements).
+    let kind = if any_rotation {
+        MeasuredKind::Frame
+    } else {
+        MeasuredKind::Point
+    };
+    if !use_matrix && any_rotation {
         let partial = ROTATION_COLUMNS.iter().any(|c| t.has(c));
         if partial || !["alpha", "beta", "gamma"].iter().any(|c| t.has(c)) {
             t.require(
@@ -279,7 +289,12 @@ pub fn parse_measurements(
         };
         positive_legs(path, line, &commanded_legs)?;
         let position = Vector3::from(t.numbers(line, rec, &["x", "y", "z"])?);
-        let measured = if use_matrix {
+        let measured = if kind == MeasuredKind::Point {
+            Pose {
+                position,
+                angles: Vector3::zeros(),
+            }
+        } else if use_matrix {
             let r = t.numbers(line, rec, &ROTATION_COLUMNS)?;
             let m = Matrix3::from_row_slice(&r);
             let (err, det) = orthonormality_error(&m);
@@ -305,10 +320,16 @@ pub fn parse_measurements(
         if !robot.legs_outside_stroke(&real).is_empty() {
             outside.push(format!("{id} (line {line})"));
         }
+        let session = match t.cell(rec, "session").trim() {
+            "" => DEFAULT_SESSION.to_string(),
+            s => s.to_string(),
+        };
         measurements.push(Measurement {
             id,
             commanded_legs,
             measured,
+            kind,
+            session,
             line,
         });
     }
@@ -480,8 +501,9 @@ pub fn write_poses(path: &Path, poses: &[(PoseId, FkResult)]) -> Result<(), File
     write_atomic(path, s.as_bytes())
 }
 
-/// Writes a measurement CSV: commanded legs, measured position and rotation matrix by rows,
-/// and the commanded pose (`cmd_*`) when known, for people reading the file.
+/// Writes a measurement CSV: commanded legs, measured position and rotation matrix by rows
+/// (position only for point measurements), the commanded pose (`cmd_*`) when known, for
+/// people reading the file, and the `session` column when there is more than the default.
 pub fn write_measurements(
     path: &Path,
     rows: &[(Measurement, Option<Pose>)],
@@ -492,27 +514,40 @@ pub fn write_measurements(
         let _ = writeln!(s, "# {line}");
     }
     let with_cmd = rows.iter().all(|(_, c)| c.is_some());
-    s.push_str("pose,l1,l2,l3,l4,l5,l6,x,y,z,r11,r12,r13,r21,r22,r23,r31,r32,r33");
+    let points = !rows.is_empty() && rows.iter().all(|(m, _)| m.kind == MeasuredKind::Point);
+    let with_session = rows.iter().any(|(m, _)| m.session != DEFAULT_SESSION);
+    s.push_str("pose,l1,l2,l3,l4,l5,l6,x,y,z");
+    if !points {
+        s.push_str(",r11,r12,r13,r21,r22,r23,r31,r32,r33");
+    }
     if with_cmd {
         s.push_str(",cmd_x,cmd_y,cmd_z,cmd_alpha,cmd_beta,cmd_gamma");
     }
+    if with_session {
+        s.push_str(",session");
+    }
     s.push('\n');
     for (m, cmd) in rows {
-        let r = m.measured.rotation();
-        let rot: Vec<f64> = (0..3)
-            .flat_map(|i| (0..3).map(move |j| r[(i, j)]))
-            .collect();
         let p = m.measured.position;
         let _ = write!(
             s,
-            "{},{},{},{}",
+            "{},{},{}",
             m.id,
             join(&m.commanded_legs),
             join(&[p.x, p.y, p.z]),
-            join(&rot)
         );
+        if !points {
+            let r = m.measured.rotation();
+            let rot: Vec<f64> = (0..3)
+                .flat_map(|i| (0..3).map(move |j| r[(i, j)]))
+                .collect();
+            let _ = write!(s, ",{}", join(&rot));
+        }
         if let (true, Some(c)) = (with_cmd, cmd) {
             let _ = write!(s, ",{}", join(&c.to_array()));
+        }
+        if with_session {
+            let _ = write!(s, ",{}", m.session);
         }
         s.push('\n');
     }

@@ -1,6 +1,7 @@
 //! The `identify --json` document of FORMATS.md, plus optional extensions (rank, weighting,
 //! per-pose errors, undetermined combinations) that other tools may ignore.
 
+use std::collections::BTreeMap;
 use std::path::Path;
 
 use serde::Serialize;
@@ -8,14 +9,15 @@ use serde::Serialize;
 use super::FileError;
 use super::atomic::write_atomic;
 use crate::calib::{
-    CalibrationRun, ErrorSummary, Identification, ParameterSet, PoseError, SetErrors, params,
+    CalibrationRun, ErrorSummary, Identification, PARAMETERS, ParameterSet, PoseError, SetErrors,
 };
+use crate::model::LEGS;
 
 #[derive(Debug, Serialize)]
 pub struct PoseErrorJson {
     pub pose: String,
     pub position_mm: f64,
-    pub angle_rad: f64,
+    pub angle_rad: Option<f64>,
 }
 
 impl From<&PoseError> for PoseErrorJson {
@@ -55,8 +57,8 @@ pub struct IdentifyJson {
     pub validation_before: Option<ErrorSummary>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub validation_after: Option<ErrorSummary>,
-    pub parameters: ParameterSet,
-    pub std_dev: ParameterSet,
+    pub parameters: ParametersJson,
+    pub std_dev: ParametersJson,
     pub singular_values: Vec<f64>,
     /// `null` when the Jacobian is rank deficient (infinite condition number).
     pub condition_number: Option<f64>,
@@ -69,6 +71,87 @@ pub struct IdentifyJson {
     pub per_pose: PerPoseJson,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub validation_per_pose: Option<PerPoseJson>,
+    /// The model parts fitted (FORMATS.md, "Identification of real set-ups").
+    pub model: Vec<String>,
+    pub outliers: Vec<OutlierJson>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cross_validation: Option<CrossValidationJson>,
+    /// Directions of the joints fixed by the gauge of the frames and tool.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub gauge: usize,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
+}
+
+/// `parameters` / `std_dev`: the paper's 42, then each optional part when it is in the model.
+#[derive(Debug, Serialize)]
+pub struct ParametersJson {
+    #[serde(flatten)]
+    pub joints: ParameterSet,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub leg_scale: Option<[f64; LEGS]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub leg_quadratic: Option<[f64; LEGS]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub leg_reference: Option<[f64; LEGS]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub base_frame: Option<BTreeMap<String, [f64; 6]>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tool: Option<Vec<f64>>,
+}
+
+impl ParametersJson {
+    /// The values (`std = false`) or standard deviations (`std = true`) of `id`.
+    fn of(id: &Identification, std: bool) -> Self {
+        let layout = &id.layout;
+        let values = if std {
+            id.std_dev.clone()
+        } else {
+            layout.to_vector(&id.robot, &id.frames)
+        };
+        let per_leg = |first: Option<usize>| -> Option<[f64; LEGS]> {
+            first.map(|k| std::array::from_fn(|i| values[k + i]))
+        };
+        Self {
+            joints: ParameterSet::from_vector(&values.rows(0, PARAMETERS).into_owned()),
+            leg_scale: per_leg(layout.scale_index(0)),
+            leg_quadratic: per_leg(layout.quadratic_index(0)),
+            leg_reference: (!std && (layout.parts.scale || layout.parts.quadratic))
+                .then(|| id.robot.leg_reference_lengths()),
+            base_frame: layout.parts.base_frame.then(|| {
+                layout
+                    .sessions
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(s, name)| {
+                        let k = layout.frame_index(s)?;
+                        Some((name.clone(), std::array::from_fn(|c| values[k + c])))
+                    })
+                    .collect()
+            }),
+            tool: layout
+                .tool_index()
+                .map(|k| (0..layout.tool_len).map(|c| values[k + c]).collect()),
+        }
+    }
+}
+
+#[derive(Debug, Serialize)]
+pub struct OutlierJson {
+    pub pose: String,
+    pub weight: f64,
+    pub standardized_residual: f64,
+}
+
+#[derive(Debug, Serialize)]
+pub struct CrossValidationJson {
+    pub folds: usize,
+    #[serde(flatten)]
+    pub errors: ErrorSummary,
 }
 
 /// Errors before and after calibration of one data set.
@@ -101,8 +184,8 @@ impl IdentifyJson {
             after: summarize(calibration.after),
             validation_before: validation.as_ref().map(|v| summarize(v.before)),
             validation_after: validation.as_ref().map(|v| summarize(v.after)),
-            parameters: ParameterSet::from_vector(&params::to_vector(&id.robot)),
-            std_dev: ParameterSet::from_vector(&id.std_dev),
+            parameters: ParametersJson::of(id, false),
+            std_dev: ParametersJson::of(id, true),
             singular_values: id.singular_values.clone(),
             condition_number: finite(id.condition_number),
             weighting: id.weighting.name().into(),
@@ -120,6 +203,25 @@ impl IdentifyJson {
                 .collect(),
             per_pose: per_pose(&calibration),
             validation_per_pose: validation.as_ref().map(per_pose),
+            model: id
+                .layout
+                .parts
+                .names()
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
+            outliers: id
+                .outliers
+                .iter()
+                .map(|o| OutlierJson {
+                    pose: o.id.to_string(),
+                    weight: o.weight,
+                    standardized_residual: o.standardized_residual,
+                })
+                .collect(),
+            cross_validation: None,
+            gauge: id.gauge,
+            notes: vec![],
         }
     }
 
@@ -132,11 +234,17 @@ impl IdentifyJson {
                 after: &e.after,
             }
         }
-        Self::new(
+        let mut doc = Self::new(
             &run.identification,
             set(&run.calibration),
             run.validation.as_ref().map(set),
-        )
+        );
+        doc.cross_validation = run.cross_validation.as_ref().map(|cv| CrossValidationJson {
+            folds: cv.folds,
+            errors: cv.summary(),
+        });
+        doc.notes = run.notes.clone();
+        doc
     }
 
     /// Writes the document, atomically.

@@ -11,9 +11,9 @@ use nalgebra::Vector3;
 use super::FileError;
 use super::atomic::write_atomic;
 use super::text::{line_of_offset, read_text};
-use crate::model::{LEGS, Pose, Robot};
+use crate::model::{LEGS, Pose, Robot, Tool};
 
-const KNOWN_KEYS: [&str; 8] = [
+const KNOWN_KEYS: [&str; 12] = [
     "name",
     "units",
     "base_joints",
@@ -22,6 +22,10 @@ const KNOWN_KEYS: [&str; 8] = [
     "leg_min",
     "leg_max",
     "home",
+    "leg_scale",
+    "leg_quadratic",
+    "leg_reference",
+    "tool",
 ];
 
 /// A robot together with the keys of its file that hexcal does not use.
@@ -161,6 +165,43 @@ pub fn parse_robot(text: &str, path: &Path) -> Result<RobotDocument, FileError> 
             std::array::from_fn(|i| n[i])
         }
     };
+    let per_leg = |key: &str| -> Result<Option<[f64; LEGS]>, FileError> {
+        table
+            .get(key)
+            .map(|v| numbers(key, v, LEGS).map(|n| std::array::from_fn(|i| n[i])))
+            .transpose()
+    };
+    let leg_scale = per_leg("leg_scale")?.unwrap_or([0.0; LEGS]);
+    if let Some(i) = leg_scale.iter().position(|s| *s <= -1.0) {
+        return Err(err(
+            "leg_scale",
+            format!(
+                "leg {}: expected a scale above −1 (the leg must lengthen when commanded longer), found {}",
+                i + 1,
+                leg_scale[i]
+            ),
+        ));
+    }
+    let leg_quadratic = per_leg("leg_quadratic")?.unwrap_or([0.0; LEGS]);
+    let leg_reference = per_leg("leg_reference")?;
+    let tool = match table.get("tool") {
+        None => None,
+        Some(v) => {
+            let len = v.as_array().map_or(0, |a| a.len());
+            let n = numbers("tool", v, if len == 6 { 6 } else { 3 }).map_err(|e| FileError {
+                message: format!(
+                    "{} (tool is [x, y, z] for a point target or [x, y, z, α, β, γ] for a frame)",
+                    e.message
+                ),
+                ..e
+            })?;
+            Some(if n.len() == 6 {
+                Tool::Frame(Pose::from_array(std::array::from_fn(|i| n[i])))
+            } else {
+                Tool::Point(Vector3::new(n[0], n[1], n[2]))
+            })
+        }
+    };
     let leg_min = number("leg_min", get("leg_min")?)?;
     let leg_max = number("leg_max", get("leg_max")?)?;
     if leg_min <= 0.0 || leg_min >= leg_max {
@@ -180,6 +221,10 @@ pub fn parse_robot(text: &str, path: &Path) -> Result<RobotDocument, FileError> 
         leg_min,
         leg_max,
         home: Pose::from_array(std::array::from_fn(|i| home[i])),
+        leg_scale,
+        leg_quadratic,
+        leg_reference,
+        tool,
     };
     let home_legs = robot.inverse_kinematics(&robot.home);
     if robot.jacobian(&robot.home).determinant().abs() < 1e-9 {
@@ -249,6 +294,21 @@ pub fn robot_to_toml(robot: &Robot, extra: &toml::Table, comment: &str) -> Strin
             .collect(),
     );
     let _ = writeln!(s, "home = {home}");
+    let floats = |v: &[f64]| toml::Value::Array(v.iter().map(|x| toml::Value::Float(*x)).collect());
+    // Written only when the legs have such terms, so that a robot of the paper's kind is
+    // written exactly as before.
+    if robot.has_leg_nonlinearity() || robot.leg_reference.is_some() {
+        let _ = writeln!(s, "leg_scale = {}", floats(&robot.leg_scale));
+        let _ = writeln!(s, "leg_quadratic = {}", floats(&robot.leg_quadratic));
+        let _ = writeln!(
+            s,
+            "leg_reference = {}",
+            floats(&robot.leg_reference_lengths())
+        );
+    }
+    if let Some(tool) = &robot.tool {
+        let _ = writeln!(s, "tool = {}", floats(&tool.to_vec()));
+    }
     if !extra.is_empty() {
         s.push('\n');
         s.push_str(&toml::to_string(extra).unwrap_or_default());

@@ -7,4 +7,4 @@ pub mod robot;
 
 pub use kinematics::{FkFailure, FkOptions, FkResult};
 pub use pose::Pose;
-pub use robot::{LEGS, Robot};
+pub use robot::{LEGS, Robot, Tool};

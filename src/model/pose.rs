@@ -7,8 +7,9 @@
 
 use nalgebra::{Matrix3, Rotation3, Vector3, Vector6};
 
-/// A platform pose in the base frame: position in mm, Z-Y-X Euler angles in rad.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// A platform pose in the base frame: position in mm, Z-Y-X Euler angles in rad. The default
+/// is the identity.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Pose {
     /// Origin of the platform frame `p-uvw` in the base frame `o-xyz` (mm).
     pub position: Vector3<f64>,

@@ -2,7 +2,10 @@
 //!
 //! A [`Robot`] is both the nominal model read from a robot file and any identified model;
 //! the 42 calibration parameters of Eq. 7 are exactly its `leg_offsets`, `base_joints` and
-//! `platform_joints`, so a calibrated robot is written back in the same format.
+//! `platform_joints`, so a calibrated robot is written back in the same format. Real legs
+//! read through a screw lead, an encoder or a spool also have a scale and a quadratic term
+//! (MODEL.md, "Beyond the paper"), and a tracker sees a target fixed to the platform, the
+//! [`Tool`]; both are optional and absent from the paper's machine.
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -10,6 +13,44 @@ use super::pose::Pose;
 
 /// Number of legs of a 6-SPS hexapod.
 pub const LEGS: usize = 6;
+
+/// The measured target in the platform frame, `platform_from_target` (FORMATS.md, `tool`):
+/// a reflector or marker (a point) or a measured frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Tool {
+    Point(Vector3<f64>),
+    Frame(Pose),
+}
+
+impl Tool {
+    /// The target's origin in the platform frame.
+    pub fn position(&self) -> Vector3<f64> {
+        match self {
+            Tool::Point(p) => *p,
+            Tool::Frame(f) => f.position,
+        }
+    }
+
+    /// The target's rotation relative to the platform (identity for a point).
+    pub fn rotation(&self) -> Matrix3<f64> {
+        match self {
+            Tool::Point(_) => Matrix3::identity(),
+            Tool::Frame(f) => f.rotation(),
+        }
+    }
+
+    /// The numbers of the robot file's `tool` key: 3 for a point, 6 for a frame.
+    pub fn to_vec(&self) -> Vec<f64> {
+        match self {
+            Tool::Point(p) => p.iter().copied().collect(),
+            Tool::Frame(f) => f.to_array().to_vec(),
+        }
+    }
+
+    pub fn is_finite(&self) -> bool {
+        self.to_vec().iter().all(|x| x.is_finite())
+    }
+}
 
 /// Hexapod geometry in the paper's frames (MODEL.md, "Frames and pose").
 #[derive(Debug, Clone, PartialEq)]
@@ -28,6 +69,15 @@ pub struct Robot {
     pub leg_max: f64,
     /// Start pose of forward kinematics.
     pub home: Pose,
+    /// `s_i`: leg scale error (dimensionless), `l = c + δl + s (c − r) + q (c − r)²`.
+    pub leg_scale: [f64; LEGS],
+    /// `q_i`: quadratic leg error (1/mm).
+    pub leg_quadratic: [f64; LEGS],
+    /// `r_i`: the commanded length about which scale and quadratic act (mm); `None` is mid
+    /// stroke, so that `δl` stays the offset there and the three terms stay apart.
+    pub leg_reference: Option<[f64; LEGS]>,
+    /// The measured target on the platform, when the robot file names one.
+    pub tool: Option<Tool>,
 }
 
 impl Robot {
@@ -49,14 +99,62 @@ impl Robot {
         self.leg_vectors(pose).map(|c| c.norm())
     }
 
-    /// The lengths to command so that the real legs are `geometric`: `l − δl`.
-    pub fn commanded_from_geometric(&self, geometric: &[f64; LEGS]) -> [f64; LEGS] {
-        std::array::from_fn(|i| geometric[i] - self.leg_offsets[i])
+    /// The commanded lengths about which `leg_scale` and `leg_quadratic` act (mm).
+    pub fn leg_reference_lengths(&self) -> [f64; LEGS] {
+        self.leg_reference
+            .unwrap_or([0.5 * (self.leg_min + self.leg_max); LEGS])
     }
 
-    /// The real legs produced by commanding `commanded`: `l_cmd + δl`.
+    /// Whether the legs have a scale or quadratic term: without one, the leg model is the
+    /// paper's `l = c + δl` and is computed exactly as that.
+    pub fn has_leg_nonlinearity(&self) -> bool {
+        self.leg_scale
+            .iter()
+            .chain(self.leg_quadratic.iter())
+            .any(|x| *x != 0.0)
+    }
+
+    /// `c − r` and `(c − r)²` per leg: `∂l/∂s` and `∂l/∂q` (MODEL.md, "Beyond the paper").
+    pub fn leg_model_derivatives(&self, commanded: &[f64; LEGS]) -> ([f64; LEGS], [f64; LEGS]) {
+        let r = self.leg_reference_lengths();
+        let u: [f64; LEGS] = std::array::from_fn(|i| commanded[i] - r[i]);
+        (u, u.map(|x| x * x))
+    }
+
+    /// The lengths to command so that the real legs are `geometric`: the exact inverse of
+    /// [`Self::geometric_from_commanded`] (`l − δl` for the paper's legs). NaN for a leg
+    /// whose quadratic term cannot reach the length.
+    pub fn commanded_from_geometric(&self, geometric: &[f64; LEGS]) -> [f64; LEGS] {
+        if !self.has_leg_nonlinearity() {
+            return std::array::from_fn(|i| geometric[i] - self.leg_offsets[i]);
+        }
+        let r = self.leg_reference_lengths();
+        std::array::from_fn(|i| {
+            // q u² + (1 + s) u + (r + δl − l) = 0 for u = c − r; the root that continues the
+            // linear one as q → 0, in the form that does not cancel.
+            let (a, b) = (self.leg_quadratic[i], 1.0 + self.leg_scale[i]);
+            let c = r[i] + self.leg_offsets[i] - geometric[i];
+            let disc = b * b - 4.0 * a * c;
+            if disc < 0.0 || b <= 0.0 {
+                return f64::NAN;
+            }
+            r[i] - 2.0 * c / (b + disc.sqrt())
+        })
+    }
+
+    /// The real legs produced by commanding `commanded`:
+    /// `c + δl + s (c − r) + q (c − r)²` (FORMATS.md, robot file).
     pub fn geometric_from_commanded(&self, commanded: &[f64; LEGS]) -> [f64; LEGS] {
-        std::array::from_fn(|i| commanded[i] + self.leg_offsets[i])
+        if !self.has_leg_nonlinearity() {
+            return std::array::from_fn(|i| commanded[i] + self.leg_offsets[i]);
+        }
+        let (u, u2) = self.leg_model_derivatives(commanded);
+        std::array::from_fn(|i| {
+            commanded[i]
+                + self.leg_offsets[i]
+                + self.leg_scale[i] * u[i]
+                + self.leg_quadratic[i] * u2[i]
+        })
     }
 
     /// Commanded lengths that put this robot on `target`: `IK(target) − δl` (FORMATS.md,
@@ -94,7 +192,14 @@ impl Robot {
             .iter()
             .chain(self.platform_joints.iter())
             .all(|v| v.iter().all(|x| x.is_finite()))
-            && self.leg_offsets.iter().all(|x| x.is_finite())
+            && self
+                .leg_offsets
+                .iter()
+                .chain(self.leg_scale.iter())
+                .chain(self.leg_quadratic.iter())
+                .chain(self.leg_reference.iter().flatten())
+                .all(|x| x.is_finite())
+            && self.tool.is_none_or(|t| t.is_finite())
             && self.home.is_finite();
         if !finite {
             return Err("every coordinate must be a finite number".into());

@@ -77,8 +77,8 @@ fn um(mm: f64) -> String {
     format!("{:.2}", mm * 1e3)
 }
 
-fn mrad(rad: f64) -> String {
-    format!("{:.4}", rad * 1e3)
+fn mrad(rad: Option<f64>) -> String {
+    rad.map(|r| format!("{:.4}", r * 1e3)).unwrap_or_default()
 }
 
 /// The report page.

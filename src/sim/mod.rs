@@ -236,12 +236,7 @@ impl Simulator {
             let rotation = nalgebra::Rotation3::new(dw).matrix() * fk.pose.rotation();
             let measured = Pose::from_position_rotation(fk.pose.position + dp, &rotation);
             out.push((
-                Measurement {
-                    id: PoseId::from(first_id + k),
-                    commanded_legs: commanded,
-                    measured,
-                    line: 0,
-                },
+                Measurement::frame(PoseId::from(first_id + k), commanded, measured, 0),
                 *target,
             ));
         }

@@ -11,6 +11,11 @@ pub fn mrad(rad: f64) -> String {
     format!("{:.4}", rad * 1e3)
 }
 
+/// An angle that a point measurement does not have: blank then (FORMATS.md).
+pub fn mrad_opt(rad: Option<f64>) -> String {
+    rad.map(mrad).unwrap_or_default()
+}
+
 /// A position and angle error with units, e.g. `12.34 µm, 0.0567 mrad`.
 pub fn error_pair(position_mm: f64, angle_rad: Option<f64>) -> String {
     match angle_rad {

@@ -388,7 +388,7 @@ impl Document {
         [("before", before), ("after", after)]
             .into_iter()
             .filter_map(|(name, e)| {
-                e.map(|e| format!("{name}: {}", error_pair(e.position_mm, Some(e.angle_rad))))
+                e.map(|e| format!("{name}: {}", error_pair(e.position_mm, e.angle_rad)))
             })
             .collect()
     }

@@ -7,7 +7,7 @@ use eframe::egui;
 use crate::calib::{CalibrationRun, Method, PARAMETERS, params};
 
 use super::super::colors::{CAUTION, WARN};
-use super::super::format::{magnification, mrad, um};
+use super::super::format::{magnification, mrad_opt, um};
 use super::super::request::Request;
 use super::super::shortcuts as sc;
 use super::super::state::Workbench;
@@ -131,8 +131,8 @@ pub fn results_table(ui: &mut egui::Ui, r: &CalibrationRun) {
                 ui.label(name);
                 ui.monospace(um(s.max_position_mm));
                 ui.monospace(um(s.rms_position_mm));
-                ui.monospace(mrad(s.max_angle_rad));
-                ui.monospace(mrad(s.rms_angle_rad));
+                ui.monospace(mrad_opt(s.max_angle_rad));
+                ui.monospace(mrad_opt(s.rms_angle_rad));
                 ui.end_row();
             }
         });
