@@ -380,6 +380,8 @@ fn magnified_error_vectors_point_from_prediction_to_measurement() {
         measured,
         before: Some(before),
         after: Some(after),
+        point: false,
+        outlier: false,
     }];
     let pm = v3(&measured.position);
     let before_mid = pm + Vec3::new(10.0, 0.0, 0.0);

@@ -27,6 +27,8 @@ pub struct PoseError {
     pub delta_position: Vector3<f64>,
     /// Where the model puts the platform for this row's commanded legs (base frame).
     pub model: Pose,
+    /// Where the model puts the measured target (the platform, or its tool): base frame.
+    pub model_target: Pose,
     /// Forward-kinematics iterations from home.
     pub iterations: usize,
     pub kind: MeasuredKind,
@@ -91,6 +93,7 @@ pub fn pose_errors_in(
             }
             let frame = frames.get(&m.session);
             let predicted = target_pose(frame, &fk.pose, robot.tool.as_ref());
+            let model_target = target_pose(None, &fk.pose, robot.tool.as_ref());
             let delta = m.measured.position - predicted.position;
             let measured_in_base = match frame {
                 None => m.measured,
@@ -112,6 +115,7 @@ pub fn pose_errors_in(
                     Some(f) => f.rotation().transpose() * delta,
                 },
                 model: fk.pose,
+                model_target,
                 iterations: fk.iterations,
                 kind: m.kind,
                 measured_in_base,

@@ -18,7 +18,8 @@ use crate::model::{LEGS, Pose, Robot, Tool};
 
 /// The optional parts of the model `identify --model` names; `joints` (the paper's 42) is
 /// always in it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct ModelParts {
     /// `leg_scale`: one conversion (scale) error per leg.
     pub scale: bool,

@@ -21,6 +21,8 @@ pub fn srgb(r: u8, g: u8, b: u8, a: f32) -> [f32; 4] {
 /// Colour of a leg at or beyond its stroke limit.
 pub const WARNING_SRGB: [u8; 3] = [230, 40, 40];
 pub const BACKGROUND_SRGB: [u8; 3] = [30, 33, 38];
+/// An outlier pose (residual beyond the noise model), in 3D, tables and charts alike.
+pub const OUTLIER_SRGB: [u8; 3] = [225, 90, 225];
 
 /// Where each leg's length sits in its stroke: 0 at `leg_min`, 1 at `leg_max`.
 pub fn stroke_fraction(robot: &Robot, length: f64) -> f64 {
@@ -80,3 +82,5 @@ pub const GOOD: egui::Color32 = egui::Color32::from_rgb(120, 200, 120);
 /// Bar colours of "before" and "after" in every chart.
 pub const BEFORE: egui::Color32 = egui::Color32::from_rgb(230, 140, 60);
 pub const AFTER: egui::Color32 = egui::Color32::from_rgb(70, 170, 220);
+pub const OUTLIER: egui::Color32 =
+    egui::Color32::from_rgb(OUTLIER_SRGB[0], OUTLIER_SRGB[1], OUTLIER_SRGB[2]);

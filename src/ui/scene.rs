@@ -8,7 +8,9 @@ use crate::measurement::PoseId;
 use crate::model::{LEGS, Pose, Robot};
 use crate::render::{Instance, OrbitCamera, Scene};
 
-use super::colors::{BACKGROUND_SRGB, WARNING_SRGB, error_color, leg_color, srgb, stroke_fraction};
+use super::colors::{
+    BACKGROUND_SRGB, OUTLIER_SRGB, WARNING_SRGB, error_color, leg_color, srgb, stroke_fraction,
+};
 use super::state::view::{ErrorShow, OverlayPose, robot_size};
 
 /// `world_from_platform` of a pose as a glam matrix (world = the base frame).
@@ -169,8 +171,24 @@ pub fn build_scene(input: &SceneInput<'_>) -> Scene {
             1.0
         };
         let full = detailed || emphasis > 1.0;
-        if full || j % triad_every == 0 {
+        if o.point {
+            // A reflector or marker has no orientation to draw.
+            s.markers.push(Instance::sphere(
+                pm,
+                thin * 2.2 * emphasis,
+                srgb(235, 235, 240, 1.0),
+            ));
+        } else if full || j % triad_every == 0 {
             s.line_triad(measured, triad_len * emphasis.min(1.6));
+        }
+        if o.outlier {
+            // The poses to re-measure, in the colour the tables mark them with.
+            s.translucent_cylinders.extend(Instance::along(
+                pm - Vec3::Z * thin,
+                pm + Vec3::Z * thin,
+                triad_len * 0.45,
+                srgb(OUTLIER_SRGB[0], OUTLIER_SRGB[1], OUTLIER_SRGB[2], 0.45),
+            ));
         }
         let mut predicted = |model: &Option<Pose>, draw: bool| {
             let Some(model) = model else { return };
@@ -182,6 +200,12 @@ pub fn build_scene(input: &SceneInput<'_>) -> Scene {
             let color = error_color(error.length() / scale);
             if !full {
                 s.line(at, pm, color);
+                return;
+            }
+            if o.point {
+                s.markers
+                    .push(Instance::sphere(at, thin * 1.8 * emphasis, color));
+                s.arrow(at, pm, thin * 1.2 * emphasis, color);
                 return;
             }
             // The predicted frame, moved with the magnified error so it sits at the arrow's
@@ -680,6 +704,8 @@ mod tests {
                     before.position.x -= 0.2;
                     OverlayPose {
                         measured,
+                        point: false,
+                        outlier: false,
                         before: Some(before),
                         after: None,
                     }
@@ -726,6 +752,8 @@ mod tests {
             measured,
             before: Some(before),
             after: None,
+            point: false,
+            outlier: false,
         }];
         let input = SceneInput {
             robot: &r,

@@ -32,6 +32,9 @@ pub struct Session {
     #[serde(default)]
     pub validation_csv: Option<String>,
     pub method: String,
+    /// Model parts, robust, folds and noise (sessions from before they were kept have none).
+    #[serde(default)]
+    pub identify: Option<super::settings::IdentifySettings>,
     /// Whether identification had been run; it is re-run on load.
     pub identified: bool,
     pub camera: OrbitCamera,

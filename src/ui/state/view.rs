@@ -31,6 +31,10 @@ pub struct OverlayPose {
     pub before: Option<Pose>,
     /// Calibrated model's pose for the commanded legs.
     pub after: Option<Pose>,
+    /// A point measurement: a position without orientation, drawn without a triad.
+    pub point: bool,
+    /// Listed among the identification's outliers.
+    pub outlier: bool,
 }
 
 /// The view's state.

@@ -6,9 +6,9 @@
 
 use std::path::Path;
 
-use crate::calib::{self, CalibrationRun, IdentifyOptions, Method};
+use crate::calib::{self, CalibrationRun, Method};
 use crate::io;
-use crate::measurement::Measurement;
+use crate::measurement::{MeasuredKind, Measurement};
 use crate::model::{FkOptions, LEGS, Pose, Robot};
 
 use super::super::request::{NewDocument, SetRole};
@@ -18,6 +18,7 @@ use super::error::WorkbenchError;
 use super::jobs::Job;
 use super::jog::{JogModel, JogState};
 use super::session::{SESSION_FORMAT, Session};
+use super::settings::IdentifySettings;
 use super::view::{FitTarget, OverlayPose, ViewState, default_magnification};
 
 /// A message shown to the user without blocking.
@@ -93,6 +94,8 @@ pub struct Workbench {
     pub jog: JogState,
     pub view: ViewState,
     pub method: Method,
+    /// Model parts, robust, cross-validation and noise for the next identification.
+    pub settings: IdentifySettings,
     /// Identification running in the background.
     pub job: Option<Job<CalibrationRun>>,
     pub notes: Notifications,
@@ -121,6 +124,7 @@ impl Workbench {
             doc,
             view: ViewState::default(),
             method: Method::FkLoop,
+            settings: IdentifySettings::default(),
             job: None,
             notes: Notifications::default(),
         };
@@ -324,14 +328,32 @@ impl Workbench {
         let Some(f) = self.doc.calibration_fitted() else {
             return Vec::new();
         };
-        let after = self.doc.result.as_ref().map(|r| &r.calibration.after);
+        let run = self.doc.result.as_ref();
+        // Once identified, "before" is the run's (instruments registered to the nominal
+        // model when the model has frames or a tool).
+        let before = run.map_or(&f.before, |r| &r.calibration.before);
+        let after = run.map(|r| &r.calibration.after);
+        let outliers = run.map(|r| &r.identification.outliers);
         f.data
             .iter()
             .enumerate()
-            .map(|(j, meas)| OverlayPose {
-                measured: meas.measured,
-                before: f.before.get(j).map(|e| e.model),
-                after: after.and_then(|a| a.get(j)).map(|e| e.model),
+            .map(|(j, meas)| {
+                let a = after.and_then(|a| a.get(j));
+                let b = before.get(j);
+                // Drawn in the base frame: the measurement carried there by the session's
+                // frame, each model's target one error vector away from it.
+                let measured = a.or(b).map_or(meas.measured, |e| e.measured_in_base);
+                let tail = |e: &calib::PoseError| Pose {
+                    position: measured.position - e.delta_position,
+                    angles: e.model_target.angles,
+                };
+                OverlayPose {
+                    measured,
+                    before: b.map(tail),
+                    after: a.map(tail),
+                    point: meas.kind == MeasuredKind::Point,
+                    outlier: outliers.is_some_and(|o| o.iter().any(|o| o.id == meas.id)),
+                }
             })
             .collect()
     }
@@ -366,10 +388,8 @@ impl Workbench {
             calibration.measurements.to_vec(),
         );
         let val = validation.map(|v| (v.source.to_string(), v.measurements.to_vec()));
-        let options = IdentifyOptions {
-            method: self.method,
-            ..Default::default()
-        };
+        self.settings.validate().map_err(WorkbenchError::needs)?;
+        let options = self.settings.options(self.method, &nominal);
         let what = format!(
             "identification of {} poses from {}, method {}",
             cal.1.len(),
@@ -673,6 +693,7 @@ impl Workbench {
             validation_name: set(SetRole::Validation).map(|m| m.source.clone()),
             validation_csv: set(SetRole::Validation).map(|m| m.text.clone()),
             method: self.method.name().into(),
+            identify: Some(self.settings),
             identified: self.doc.result.is_some(),
             camera: self.view.camera,
             magnification: self.view.magnification,
@@ -780,6 +801,7 @@ impl Workbench {
         }
         self.analysis.model = clearance;
         self.method = method;
+        self.settings = s.identify.unwrap_or_default();
         self.view.camera = s.camera;
         self.view.magnification = s.magnification.clamp(1.0, 10_000.0);
         self.view.fit = None;

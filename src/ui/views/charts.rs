@@ -7,7 +7,7 @@ use egui_plot::{Bar, BarChart, Legend, Line, Plot, PlotPoints};
 
 use crate::calib::PoseError;
 
-use super::super::colors::{AFTER, BEFORE};
+use super::super::colors::{AFTER, BEFORE, OUTLIER};
 use super::super::state::Document;
 
 /// The per-pose values grouped into at most `max_bars` bars, each the largest of its
@@ -32,7 +32,12 @@ pub fn aggregate(values: &[f64], max_bars: usize) -> Vec<(usize, usize, f64)> {
         .collect()
 }
 
-fn bars(errors: &[PoseError], max_bars: usize, offset: f64) -> (Vec<Bar>, usize) {
+fn bars(
+    errors: &[PoseError],
+    max_bars: usize,
+    offset: f64,
+    outlier: &dyn Fn(&PoseError) -> bool,
+) -> (Vec<Bar>, usize) {
     let values: Vec<f64> = errors.iter().map(|e| e.position_mm * 1e3).collect();
     let groups = aggregate(&values, max_bars);
     let per = groups.first().map_or(1, |g| g.1 - g.0 + 1);
@@ -45,7 +50,13 @@ fn bars(errors: &[PoseError], max_bars: usize, offset: f64) -> (Vec<Bar>, usize)
             } else {
                 format!("{} … {}", errors[first].id, errors[last].id)
             };
-            Bar::new(k as f64 + offset, v).width(0.34).name(name)
+            let bar = Bar::new(k as f64 + offset, v).width(0.34).name(name);
+            // A group holding an outlier takes its colour: the bar to look at first.
+            if errors[first..=last].iter().any(outlier) {
+                bar.fill(OUTLIER)
+            } else {
+                bar
+            }
         })
         .collect();
     (bars, per)
@@ -69,20 +80,27 @@ pub fn charts(ui: &mut egui::Ui, doc: &Document) {
             ui.set_width(w - 8.0);
             // Two bars a group need at least 6 px to read.
             let max_bars = ((w / 6.0) as usize).max(10);
-            let (before_bars, per) = bars(&f.before, max_bars, -0.18);
+            let before = result.map_or(&f.before, |r| &r.calibration.before);
+            let outlier = |e: &PoseError| {
+                result.is_some_and(|r| r.identification.outliers.iter().any(|o| o.id == e.id))
+            };
+            let (before_bars, per) = bars(before, max_bars, -0.18, &|_| false);
             let after_bars = result
-                .map(|r| bars(&r.calibration.after, max_bars, 0.18).0)
+                .map(|r| bars(&r.calibration.after, max_bars, 0.18, &outlier).0)
                 .unwrap_or_default();
+            let any_outlier = result.is_some_and(|r| !r.identification.outliers.is_empty());
             // One line, cut to the chart's width: a label that wraps or widens the panel
             // changes the 3D view's size, and with it redraws everything, every frame.
-            let title = if per > 1 {
+            let mut title = if per > 1 {
                 format!("Position error per pose (µm), each bar the worst of {per} poses")
             } else {
                 "Position error per pose (µm)".to_string()
             };
+            if any_outlier {
+                title.push_str("; outliers in magenta");
+            }
             ui.add(egui::Label::new(title).truncate());
-            let ids: Vec<String> = f
-                .before
+            let ids: Vec<String> = before
                 .iter()
                 .step_by(per)
                 .map(|e| e.id.to_string())

@@ -4,7 +4,7 @@
 
 use eframe::egui;
 
-use super::super::colors::{CAUTION, WARN};
+use super::super::colors::{CAUTION, OUTLIER, WARN};
 use super::super::format::um;
 use super::super::request::{Dialog, NewDocument, Request, SetRole};
 use super::super::shortcuts as sc;
@@ -202,7 +202,14 @@ fn pose_table(ui: &mut egui::Ui, wb: &mut Workbench) {
         return;
     };
     ui.label(egui::RichText::new(format!("Poses ({})", f.data.len())).strong());
-    let after = wb.doc.result.as_ref().map(|r| &r.calibration.after);
+    let run = wb.doc.result.as_ref();
+    let after = run.map(|r| &r.calibration.after);
+    // Once identified, "before" is the run's: with frames or a tool, the instruments
+    // registered to the nominal model.
+    let before = run.map_or(&f.before, |r| &r.calibration.before);
+    let outlier = |id: &crate::measurement::PoseId| {
+        run.is_some_and(|r| r.identification.outliers.iter().any(|o| o.id == *id))
+    };
     let mut clicked = None;
     let row_h = ui.text_style_height(&egui::TextStyle::Body) + ui.spacing().item_spacing.y;
     let widths = [90.0, 100.0, 100.0];
@@ -218,16 +225,26 @@ fn pose_table(ui: &mut egui::Ui, wb: &mut Workbench) {
         .id_salt("poses")
         .max_height(220.0)
         .auto_shrink([false, true])
-        .show_rows(ui, row_h, f.before.len(), |ui, rows| {
+        .show_rows(ui, row_h, before.len(), |ui, rows| {
             for j in rows {
-                let e = &f.before[j];
+                let e = &before[j];
                 ui.horizontal(|ui| {
                     let selected = wb.view.selected == Some(j);
+                    let label = if outlier(&e.id) {
+                        egui::RichText::new(format!("{} !", e.id)).color(OUTLIER)
+                    } else {
+                        egui::RichText::new(e.id.to_string())
+                    };
                     if ui
                         .add_sized(
                             [widths[0], row_h],
-                            egui::Button::selectable(selected, e.id.to_string()),
+                            egui::Button::selectable(selected, label),
                         )
+                        .on_hover_text(if outlier(&e.id) {
+                            "an outlier: its residual is beyond 3σ of the noise model"
+                        } else {
+                            "select this pose"
+                        })
                         .clicked()
                     {
                         clicked = Some(j);

@@ -1,12 +1,15 @@
-//! The Identify tab: the method, Identify with its progress and Cancel, and the results:
-//! before / after / validation with the source of each figure named beside it, a warning
-//! when the validation set gets worse, rank and conditioning, and the parameter table.
+//! The Identify tab: the method, the model parts (each with a line on what it is for),
+//! robust weighting, cross-validation and the noise the weighting assumes; Identify with its
+//! progress and Cancel; and the results: before / after / validation / cross-validated with
+//! the source of each figure named beside it, a warning when the validation set gets worse,
+//! rank and conditioning, the outliers, and the parameter tables with their σ and units.
 
 use eframe::egui;
 
-use crate::calib::{CalibrationRun, Method, PARAMETERS, params};
+use crate::calib::setup::{PART_NAMES, Param, Unit};
+use crate::calib::{CalibrationRun, Method, PARAMETERS, SessionFrames, params};
 
-use super::super::colors::{CAUTION, WARN};
+use super::super::colors::{CAUTION, OUTLIER, WARN};
 use super::super::format::{magnification, mrad_opt, um};
 use super::super::request::Request;
 use super::super::shortcuts as sc;
@@ -26,6 +29,7 @@ pub fn identify(ui: &mut egui::Ui, wb: &mut Workbench, requests: &mut Vec<Reques
                 .on_hover_text("Inverse-kinematics residual at the measured poses");
         });
     });
+    model_settings(ui, wb);
     let blocker = wb.doc.identification_inputs().err();
     ui.horizontal(|ui| {
         let can_run = wb.job.is_none() && blocker.is_none();
@@ -84,17 +88,215 @@ pub fn identify(ui: &mut egui::Ui, wb: &mut Workbench, requests: &mut Vec<Reques
         ui.colored_label(WARN, w);
     }
     ui.label(format!(
-        "rank {}/{PARAMETERS}, condition number {:.3e}, variance factor {:.3}",
-        id.rank, id.condition_number, id.variance_factor
+        "rank {}/{}, condition number {:.3e}, variance factor {:.3}",
+        id.rank,
+        id.singular_values.len(),
+        id.condition_number,
+        id.variance_factor
     ));
+    if id.gauge > 0 {
+        ui.small(format!(
+            "{} rigid motions of the joints are absorbed by the frames and tool: kept at the nominal joints, not undetermined. \"before\" is the nominal model with only the instruments registered.",
+            id.gauge
+        ));
+    }
     for c in &id.undetermined {
         ui.colored_label(CAUTION, format!("undetermined: {}", c.describe()));
     }
+    outliers(ui, wb, &mut *requests);
+    if let Some(r) = &wb.doc.result {
+        for n in &r.notes {
+            ui.small(n.as_str());
+        }
+    }
+    let Some(r) = &wb.doc.result else { return };
     ui.separator();
     ui.label(egui::RichText::new("Parameters").strong());
     if let Some(robot) = wb.robot() {
         parameter_table(ui, robot, r);
+        extra_parameter_table(ui, robot, r);
     }
+}
+
+/// The model parts, robust weighting, cross-validation and noise: what `identify`'s flags
+/// choose on the command line.
+fn model_settings(ui: &mut egui::Ui, wb: &mut Workbench) {
+    let running = wb.job.is_some();
+    let s = &mut wb.settings;
+    ui.add_enabled_ui(!running, |ui| {
+        egui::CollapsingHeader::new("Model and noise")
+            .default_open(!s.parts.is_joints_only() || s.robust || s.folds().is_some())
+            .show(ui, |ui| {
+                let flags = [
+                    None,
+                    Some(&mut s.parts.scale),
+                    Some(&mut s.parts.quadratic),
+                    Some(&mut s.parts.base_frame),
+                    Some(&mut s.parts.tool),
+                ];
+                for (flag, (name, what)) in flags.into_iter().zip(PART_NAMES) {
+                    ui.horizontal(|ui| {
+                        match flag {
+                            Some(f) => ui.checkbox(f, name),
+                            None => ui.add_enabled(false, egui::Checkbox::new(&mut true, name)),
+                        };
+                        ui.small(what);
+                    });
+                }
+                ui.horizontal(|ui| {
+                    ui.checkbox(&mut s.robust, "robust");
+                    ui.small("down-weight poses the noise cannot explain (Huber, k = 2)");
+                });
+                ui.horizontal(|ui| {
+                    let mut on = s.folds >= 2;
+                    if ui.checkbox(&mut on, "cross-validate").changed() {
+                        s.folds = if on { 5 } else { 0 };
+                    }
+                    if on {
+                        ui.add(
+                            egui::DragValue::new(&mut s.folds)
+                                .range(2..=50)
+                                .suffix(" folds"),
+                        );
+                    }
+                    ui.small("the accuracy on poses held out of the fit");
+                });
+                ui.horizontal(|ui| {
+                    ui.label("instrument noise σ");
+                    ui.add(
+                        egui::DragValue::new(&mut s.position_noise_mm)
+                            .range(1e-6..=100.0)
+                            .speed(0.0001)
+                            .max_decimals(4)
+                            .suffix(" mm"),
+                    );
+                    let mut auto = s.angle_noise_mrad.is_none();
+                    ui.label("angle σ");
+                    if ui.checkbox(&mut auto, "auto").changed() {
+                        s.angle_noise_mrad = if auto { None } else { Some(1.0) };
+                    }
+                    if let Some(a) = s.angle_noise_mrad.as_mut() {
+                        ui.add(
+                            egui::DragValue::new(a)
+                                .range(1e-6..=1000.0)
+                                .speed(0.01)
+                                .max_decimals(4)
+                                .suffix(" mrad"),
+                        );
+                    }
+                    ui.label("leg clearance");
+                    ui.add(
+                        egui::DragValue::new(&mut s.leg_clearance_mm)
+                            .range(1e-6..=100.0)
+                            .speed(0.0001)
+                            .max_decimals(4)
+                            .suffix(" mm"),
+                    );
+                });
+            });
+    });
+}
+
+/// The poses the noise model cannot explain, and what to do about them.
+fn outliers(ui: &mut egui::Ui, wb: &mut Workbench, requests: &mut Vec<Request>) {
+    let Some(r) = &wb.doc.result else { return };
+    let id = &r.identification;
+    if id.outliers.is_empty() {
+        return;
+    }
+    let n = id.poses.max(1);
+    if id.outliers.len() * 2 > n && id.variance_factor > 9.0 {
+        // Most poses beyond 3σ: the noise model is too small, not the poses bad.
+        let suggested = wb.settings.position_noise_mm * id.variance_factor.sqrt();
+        ui.colored_label(
+            CAUTION,
+            format!(
+                "{} of {} poses are beyond 3σ: the residuals are {:.1}× what the noise model explains. Is the instrument noise nearer {:.3} mm?",
+                id.outliers.len(),
+                n,
+                id.variance_factor.sqrt(),
+                suggested
+            ),
+        );
+        if ui
+            .button(format!("Use {suggested:.3} mm and identify again"))
+            .clicked()
+        {
+            wb.settings.position_noise_mm = suggested;
+            requests.push(Request::Identify);
+        }
+        return;
+    }
+    let names: Vec<String> = id
+        .outliers
+        .iter()
+        .map(|o| {
+            format!(
+                "{} ({:.1}σ, weight {:.2})",
+                o.id, o.standardized_residual, o.weight
+            )
+        })
+        .collect();
+    ui.colored_label(
+        OUTLIER,
+        format!(
+            "outliers{}: {}",
+            if r.options.robust {
+                ", down-weighted"
+            } else {
+                " (turn on robust to down-weight them)"
+            },
+            names.join(", ")
+        ),
+    );
+}
+
+/// The parameters beyond the paper's 42: leg scale (ppm) and quadratic terms, each
+/// session's frame and the tool, with their σ.
+fn extra_parameter_table(ui: &mut egui::Ui, nominal: &crate::model::Robot, r: &CalibrationRun) {
+    let id = &r.identification;
+    let layout = &id.layout;
+    if layout.len() <= PARAMETERS {
+        return;
+    }
+    let old = layout.to_vector(nominal, &SessionFrames::none());
+    let new = layout.to_vector(&id.robot, &id.frames);
+    ui.label(egui::RichText::new("Legs, frames and tool").strong());
+    egui::Grid::new("extra-param-table")
+        .striped(true)
+        .num_columns(4)
+        .show(ui, |ui| {
+            ui.strong("parameter");
+            ui.strong("nominal");
+            ui.strong("identified");
+            ui.strong("σ");
+            ui.end_row();
+            for k in PARAMETERS..layout.len() {
+                let (factor, unit, decimals) = match layout.unit(k) {
+                    Unit::Mm => (1.0, "mm", 4),
+                    Unit::Rad => (180.0 / std::f64::consts::PI, "°", 4),
+                    Unit::Ratio => (1e6, "ppm", 0),
+                    Unit::PerMm => (1e6, "ppm/mm", 3),
+                };
+                let value = |v: f64| format!("{:.*} {unit}", decimals, v * factor);
+                ui.label(layout.name(k));
+                if matches!(layout.params()[k], Param::Frame(..)) {
+                    ui.label("–");
+                } else {
+                    ui.monospace(value(old[k]));
+                }
+                // A leg scale more than 3σ from nominal is a real conversion error.
+                let off = (new[k] - old[k]).abs() > 3.0 * id.std_dev[k];
+                let text = egui::RichText::new(value(new[k])).monospace();
+                ui.label(if off && layout.unit(k) == Unit::Ratio {
+                    text.color(CAUTION)
+                } else {
+                    text
+                });
+                ui.monospace(value(id.std_dev[k]));
+                ui.end_row();
+            }
+        });
 }
 
 fn error_display(ui: &mut egui::Ui, wb: &mut Workbench) {

@@ -1,0 +1,109 @@
+//! A real machine calibrated in the window (issue 10): the Jugglebot's motion-capture data
+//! identified with the paper's model first, the window noticing that the noise model is far
+//! too small and offering a better one, then the leg scale and quadratic parts and
+//! cross-validation chosen in the Identify tab, as a user would, with the results table
+//! showing the new parameters in ppm and the held-out accuracy. File dialogs are stood in
+//! for by `HexcalApp::dialog_chosen`.
+#![cfg(feature = "gui")]
+
+use std::path::{Path, PathBuf};
+
+use eframe::egui::Key;
+use egui_kittest::kittest::Queryable;
+use hexcal::ui::request::Dialog;
+
+mod common;
+use common::ui::{CTRL, H, click_tab, demo_app, error_texts, harness, wait_for_result};
+
+fn jugglebot(file: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data/jugglebot")
+        .join(file)
+}
+
+fn choose(h: &mut H, dialog: Dialog, path: &Path) {
+    h.state_mut().dialog_chosen(dialog, &[path.to_path_buf()]);
+    h.run();
+}
+
+fn click(h: &mut H, label: &str) {
+    h.get_by_label(label).click();
+    h.run();
+}
+
+fn identify(h: &mut H) {
+    h.key_press_modifiers(CTRL, Key::R);
+    h.step();
+    wait_for_result(h);
+}
+
+#[test]
+fn a_real_hexapod_is_calibrated_with_leg_scales_and_cross_validation() {
+    let mut h = harness(demo_app());
+    choose(&mut h, Dialog::OpenRobot, &jugglebot("robot.toml"));
+    choose(
+        &mut h,
+        Dialog::ImportMeasurements,
+        &jugglebot("measurements.csv"),
+    );
+    click_tab(&mut h, "Identify");
+
+    // 1. The paper's model with a CMM's noise: every pose is far beyond it, and the window
+    // says the noise model is wrong rather than calling 108 poses bad.
+    identify(&mut h);
+    let run = h.state().wb.doc.result.clone().unwrap();
+    assert_eq!(run.identification.outliers.len(), 108);
+    assert!(
+        h.query_by_label_contains("poses are beyond 3σ").is_some(),
+        "no noise hint"
+    );
+    h.query_by_label_contains("and identify again")
+        .expect("a button offers the noise the data shows")
+        .click();
+    h.step();
+    wait_for_result(&mut h);
+    let noise = h.state().wb.settings.position_noise_mm;
+    assert!((0.05..0.5).contains(&noise), "suggested noise {noise} mm");
+    let run = h.state().wb.doc.result.clone().unwrap();
+    let joints_only = run.calibration.summary_after().rms_position_mm;
+    assert!(joints_only > 1.2, "42 parameters: {joints_only} mm rms");
+
+    // 2. Leg scale and quadratic terms, cross-validated in 4 folds, chosen in the tab.
+    click(&mut h, "Model and noise");
+    click(&mut h, "scale");
+    click(&mut h, "quadratic");
+    click(&mut h, "cross-validate");
+    h.state_mut().wb.settings.folds = 4;
+    let parts = h.state().wb.settings.parts;
+    assert!(
+        parts.scale && parts.quadratic && !parts.base_frame,
+        "{parts:?}"
+    );
+    identify(&mut h);
+    let run = h.state().wb.doc.result.clone().unwrap();
+    let after = run.calibration.summary_after().rms_position_mm;
+    let held_out = run
+        .cross_validation
+        .as_ref()
+        .expect("cross-validated")
+        .summary()
+        .rms_position_mm;
+    // Within the motion capture's noise (a few tenths of a mm per axis), on held-out poses
+    // too, where the paper's model left well over a millimetre.
+    assert!(after < 0.75, "after {after} mm rms");
+    assert!(held_out < 0.8, "cross-validated {held_out} mm rms");
+    assert!(held_out < 0.6 * joints_only);
+    // The table shows what the new parts came to, with units.
+    assert!(h.query_by_label("cross-validated").is_some());
+    assert!(h.query_by_label("Legs, frames and tool").is_some());
+    assert!(h.query_by_label("s1").is_some());
+    assert!(h.query_all_by_label_contains(" ppm").next().is_some());
+    let s1 = run.identification.robot.leg_scale[0];
+    assert!((-0.10..-0.03).contains(&s1), "leg 1 scale {s1}");
+    assert!(error_texts(&h).is_empty(), "{:?}", error_texts(&h));
+
+    // 3. The choices are kept in a session and come back with it.
+    let session = h.state().wb.session();
+    let settings = session.identify.expect("kept");
+    assert!(settings.parts.scale && settings.folds == 4);
+}
