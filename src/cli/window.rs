@@ -42,6 +42,12 @@ pub struct WindowArgs {
     /// With --import-features: the plan CSV (pose and l1..l6 or cmd_x..cmd_gamma).
     #[arg(long, value_name = "PLAN.csv", requires = "import_features")]
     pub import_plan: Option<PathBuf>,
+    /// Model parts for identification, as `identify --model`: joints[,scale][,quadratic][,base-frame][,tool].
+    #[arg(long, value_name = "PARTS")]
+    pub model: Option<String>,
+    /// The instrument's position noise (mm, σ per axis), as `identify --cmm-noise`.
+    #[arg(long, value_name = "MM")]
+    pub cmm_noise: Option<f64>,
 }
 
 #[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum, Default)]
@@ -66,7 +72,23 @@ pub fn run(w: WindowArgs) -> Result<()> {
             bail!("{}: no such file", p.display());
         }
     }
+    let identify_settings = if w.model.is_some() || w.cmm_noise.is_some() {
+        let mut s = hexcal::ui::state::settings::IdentifySettings::default();
+        if let Some(m) = &w.model {
+            s.parts =
+                hexcal::calib::ModelParts::parse(m).map_err(|e| anyhow::anyhow!("--model: {e}"))?;
+        }
+        if let Some(n) = w.cmm_noise {
+            s.position_noise_mm = n;
+        }
+        s.validate()
+            .map_err(|e| anyhow::anyhow!("--cmm-noise: {e}"))?;
+        Some(s)
+    } else {
+        None
+    };
     hexcal::ui::run(hexcal::ui::LaunchOptions {
+        identify_settings,
         robot: w.robot,
         measurements: w.measurements,
         identify: w.identify,

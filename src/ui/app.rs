@@ -36,6 +36,8 @@ pub struct LaunchOptions {
     pub import_features: Vec<PathBuf>,
     pub import_labels: Option<PathBuf>,
     pub import_plan: Option<PathBuf>,
+    /// The Identify tab's model parts and noise to start with (`--model`, `--cmm-noise`).
+    pub identify_settings: Option<super::state::settings::IdentifySettings>,
 }
 
 impl LaunchOptions {
@@ -163,6 +165,9 @@ impl HexcalApp {
             && let Err(e) = wb.import_measurements(m)
         {
             wb.notes.report(&e);
+        }
+        if let Some(settings) = launch.identify_settings {
+            wb.settings = settings;
         }
         let bench = launch.bench_frames.map(|frames| Bench {
             frames,
