@@ -133,7 +133,7 @@ impl Measurement {
 pub fn sessions(data: &[Measurement]) -> Vec<String> {
     let mut out: Vec<String> = Vec::new();
     for m in data {
-        if !out.iter().any(|s| *s == m.session) {
+        if !out.contains(&m.session) {
             out.push(m.session.clone());
         }
     }

@@ -111,10 +111,11 @@ pub fn identify(ui: &mut egui::Ui, wb: &mut Workbench, requests: &mut Vec<Reques
     }
     let Some(r) = &wb.doc.result else { return };
     ui.separator();
-    ui.label(egui::RichText::new("Parameters").strong());
     if let Some(robot) = wb.robot() {
-        parameter_table(ui, robot, r);
+        // The parts a real machine needs come first: they are what the user chose to fit.
         extra_parameter_table(ui, robot, r);
+        ui.label(egui::RichText::new("Parameters").strong());
+        parameter_table(ui, robot, r);
     }
 }
 
