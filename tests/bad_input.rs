@@ -1109,6 +1109,28 @@ fn fk_along_a_path_and_from_a_start() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--start: expected six numbers"), "{err}");
     assert!(!s.path("bad.csv").exists(), "nothing written");
+
+    // `ik` takes the same flag (FORMATS.md): checked, and the closed-form legs unchanged.
+    let ik = |out: &str, extra: &[&str]| {
+        let mut args = vec![
+            "ik",
+            "--robot",
+            "robot.toml",
+            "--targets",
+            "path.csv",
+            "--out",
+            out,
+        ];
+        args.extend_from_slice(extra);
+        s.run(&args)
+    };
+    assert_success(&ik("ik-start.csv", &["--start", "-1,0,110,0,0,0.1"]));
+    assert_eq!(s.read_string("ik-start.csv"), s.read_string("legs.csv"));
+    let out = ik("ik-bad.csv", &["--start", "1,2"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--start: expected six numbers"), "{err}");
+    assert!(!s.path("ik-bad.csv").exists(), "nothing written");
 }
 
 #[test]

@@ -1,5 +1,7 @@
 //! `hexcal ik`: inverse kinematics of target poses to commanded leg lengths, through the
-//! code `compensate` uses too (see `legs`).
+//! code `compensate` uses too (see `legs`). It takes `--start` as `fk` does (FORMATS.md), so
+//! a script can pass both the same flags; inverse kinematics and the leg model's inverse are
+//! closed forms, so the start is checked but changes nothing.
 
 use std::path::PathBuf;
 
@@ -17,8 +19,15 @@ pub struct IkArgs {
     /// Legs CSV to write: pose,l1..l6 (commanded: IK − leg_offsets).
     #[arg(long)]
     pub out: PathBuf,
+    /// A start pose x,y,z,alpha,beta,gamma, as `fk --start`: accepted and checked; the
+    /// inverse is closed-form, so it does not change the legs.
+    #[arg(long, value_name = "POSE", allow_hyphen_values = true)]
+    pub start: Option<String>,
 }
 
 pub fn run(a: IkArgs) -> Result<()> {
+    if let Some(s) = &a.start {
+        super::common::parse_pose("--start", s)?;
+    }
     super::legs::write_legs_for_targets(&a.robot, &a.targets, &a.out)
 }
