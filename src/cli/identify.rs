@@ -347,7 +347,20 @@ fn extended_summary(out: &mut String, nominal: &Robot, run: &CalibrationRun) {
             );
         }
     }
-    if !id.outliers.is_empty() {
+    if id.outliers.len() * 2 > id.poses && id.variance_factor > 9.0 {
+        // Most poses beyond 3σ: the noise model is wrong, not the poses; the JSON still
+        // lists each.
+        let _ = writeln!(out);
+        let _ = writeln!(
+            out,
+            "{} of {} poses have residuals beyond 3 standard deviations of the noise model: the variance factor is {:.1}, the residuals {:.1}× what --cmm-noise, --angle-noise and --leg-clearance explain; is the instrument's noise nearer {:.4} mm?",
+            id.outliers.len(),
+            id.poses,
+            id.variance_factor,
+            id.variance_factor.sqrt(),
+            run.options.noise.cmm_position_mm * id.variance_factor.sqrt()
+        );
+    } else if !id.outliers.is_empty() {
         let _ = writeln!(out);
         let _ = writeln!(
             out,
@@ -371,14 +384,6 @@ fn extended_summary(out: &mut String, nominal: &Robot, run: &CalibrationRun) {
                 o.id.to_string(),
                 o.standardized_residual,
                 o.weight
-            );
-        }
-        if id.variance_factor > 9.0 {
-            let _ = writeln!(
-                out,
-                "note: the variance factor is {:.1}: the residuals are {:.1}× what the noise model (--cmm-noise, --angle-noise, --leg-clearance) explains; if that noise is underestimated every pose looks like an outlier",
-                id.variance_factor,
-                id.variance_factor.sqrt()
             );
         }
     }
