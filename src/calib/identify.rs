@@ -28,8 +28,8 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3, Vector6};
 use super::error_model::pose_sensitivity;
 use super::params::{PARAMETERS, base_joint_index, leg_offset_index, platform_joint_index};
 use super::setup::{
-    Layout, ModelParts, SessionFrames, machine_size, platform_from_measured, rigid_fit,
-    target_from_platform_motion, target_pose,
+    Layout, ModelParts, SessionFrames, left_jacobian, machine_size, platform_from_measured,
+    rigid_fit, target_from_platform_motion, target_pose,
 };
 use crate::measurement::{MeasuredKind, Measurement, PoseId};
 use crate::model::pose::{angular_velocity_from_euler_rates, rotation_vector_between};
@@ -353,6 +353,10 @@ struct Problem<'a> {
     offsets: Vec<usize>,
     rows: usize,
     fk: FkOptions,
+    /// At the vector being evaluated: the angular velocity per unit change of each fitted
+    /// session frame's and of the tool's rotation vector (their left Jacobians).
+    frame_rates: Vec<Matrix3<f64>>,
+    tool_rate: Matrix3<f64>,
 }
 
 /// One pose's residual rows and, when asked, its Jacobian rows (weighted), before copying.
@@ -406,6 +410,8 @@ impl<'a> Problem<'a> {
             offsets,
             rows,
             fk,
+            frame_rates: vec![Matrix3::identity(); layout.sessions.len()],
+            tool_rate: Matrix3::identity(),
         }
     }
 
@@ -449,6 +455,16 @@ impl<'a> Problem<'a> {
         jacobian: bool,
     ) -> Result<(DVector<f64>, Option<DMatrix<f64>>), CalibError> {
         let (robot, frames) = self.model(x);
+        self.frame_rates = (0..self.layout.sessions.len())
+            .map(|s| {
+                self.layout.frame_index(s).map_or(Matrix3::identity(), |k| {
+                    left_jacobian(&Layout::rotation_offset(x, k))
+                })
+            })
+            .collect();
+        if let Some(k) = self.layout.tool_index().filter(|_| self.layout.tool_len == 6) {
+            self.tool_rate = left_jacobian(&Layout::rotation_offset(x, k));
+        }
         let n = self.layout.len();
         let mut r = DVector::zeros(self.rows);
         let mut a = jacobian.then(|| DMatrix::zeros(self.rows, n));
@@ -516,11 +532,11 @@ impl<'a> Problem<'a> {
         a.view_mut((0, 0), (6, PARAMETERS)).copy_from(&joints);
         self.leg_model_columns(robot, m, &mut a, |row, leg| joints[(row, leg)]);
         let rm = frame.map_or(Matrix3::identity(), |f| f.rotation());
-        if let Some(fi) = self.session_column(m) {
-            // predicted = pm + Rm q: ∂/∂pm = I, ∂/∂θm = −[Rm q]× E(θm) (position),
-            // E(θm) (rotation).
+        if let Some((s, fi)) = self.session_column(m) {
+            // predicted = pm + Rm q: ∂/∂pm = I, ∂/∂ωm = −[Rm q]× J(ωm) (position),
+            // J(ωm) (rotation), J the rotation vector's left Jacobian.
             let f = frame.copied().unwrap_or_default();
-            let em = angular_velocity_from_euler_rates(&f.angles);
+            let em = self.frame_rates[s];
             let lever = predicted.position - f.position;
             let mut d = Matrix6::zeros();
             d.fixed_view_mut::<3, 3>(0, 0)
@@ -535,11 +551,8 @@ impl<'a> Problem<'a> {
             let mut d = DMatrix::zeros(6, self.layout.tool_len);
             d.view_mut((0, 0), (3, 3)).copy_from(&rr);
             if self.layout.tool_len == 6 {
-                let et = match tool {
-                    Some(Tool::Frame(t)) => angular_velocity_from_euler_rates(&t.angles),
-                    _ => Matrix3::identity(),
-                };
-                d.view_mut((3, 3), (3, 3)).copy_from(&(rr * et));
+                d.view_mut((3, 3), (3, 3))
+                    .copy_from(&(rr * self.tool_rate));
             }
             let wm = DMatrix::from_column_slice(6, 6, w.as_slice());
             a.view_mut((0, ti), (6, self.layout.tool_len))
@@ -592,10 +605,10 @@ impl<'a> Problem<'a> {
             // tool move the pose the measurement implies.
             let wj = -(w * robot.jacobian(&xb));
             let rx = rot;
-            if let Some(fi) = fi {
+            if let Some((s, fi)) = fi {
                 let f = frame.copied().unwrap_or_default();
                 let rmt = f.rotation().transpose();
-                let em = angular_velocity_from_euler_rates(&f.angles);
+                let em = self.frame_rates[s];
                 let o = f.rotation() * xb.position;
                 let mut d = Matrix6::zeros();
                 d.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-rmt));
@@ -609,7 +622,7 @@ impl<'a> Problem<'a> {
                 let mut d = nalgebra::SMatrix::<f64, 6, 6>::zeros();
                 d.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-rx));
                 if let Some(Tool::Frame(t)) = tool {
-                    let et = angular_velocity_from_euler_rates(&t.angles);
+                    let et = self.tool_rate;
                     d.fixed_view_mut::<3, 3>(0, 3)
                         .copy_from(&(-rx * t.position.cross_matrix() * et));
                     d.fixed_view_mut::<3, 3>(3, 3).copy_from(&(-rx * et));
@@ -645,10 +658,11 @@ impl<'a> Problem<'a> {
         }
     }
 
-    /// First column of the frame of `m`'s session, when frames are fitted.
-    fn session_column(&self, m: &Measurement) -> Option<usize> {
+    /// The layout's index of `m`'s session and the first column of its frame, when frames
+    /// are fitted.
+    fn session_column(&self, m: &Measurement) -> Option<(usize, usize)> {
         let s = self.layout.sessions.iter().position(|s| *s == m.session)?;
-        self.layout.frame_index(s)
+        Some((s, self.layout.frame_index(s)?))
     }
 
     /// Per-pose whitening at the model `x`, from the noise model (FORMATS.md: a priori).
@@ -825,7 +839,7 @@ pub fn identify_with_progress(
             parts.base_frame,
             options.fk,
         );
-        let x0 = layout.to_vector(&start_robot, &start_frames);
+        let x0 = layout.solver_vector(&start_robot, &start_frames);
         problem.set_weights(&x0, options)?;
         let select = registration_basis(&layout);
         let fit = levenberg_marquardt(
@@ -854,7 +868,7 @@ pub fn identify_with_progress(
         parts.base_frame,
         options.fk,
     );
-    let x0 = layout.to_vector(&start_robot, &start_frames);
+    let x0 = layout.solver_vector(&start_robot, &start_frames);
     problem.set_weights(&x0, options)?;
 
     // Fit; judge what is determined on the noise the fit shows, and fit again from the start
@@ -863,6 +877,7 @@ pub fn identify_with_progress(
     let mut offset = 0;
     let mut fit;
     let mut rounds = 0;
+    let mut robust_weights = vec![1.0; data.len()];
     loop {
         fit = levenberg_marquardt(
             &mut problem,
@@ -875,54 +890,56 @@ pub fn identify_with_progress(
             &mut |i, c| progress(offset + i, c),
         )?;
         offset += fit.iterations;
+        if options.robust {
+            // Re-weighted before the noise is judged: a gross pose is not noise the others
+            // have, and must not make good directions look undetermined.
+            for _ in 0..20 {
+                let r = problem.standardized(&fit.x)?;
+                let new: Vec<f64> = r
+                    .iter()
+                    .map(|&r| if r <= HUBER_K { 1.0 } else { HUBER_K / r })
+                    .collect();
+                let change = new
+                    .iter()
+                    .zip(&robust_weights)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
+                robust_weights = new;
+                problem.robust = robust_weights.iter().map(|h| h.sqrt()).collect();
+                let history = fit.cost_history.clone();
+                let next = levenberg_marquardt(
+                    &mut problem,
+                    fit.x.clone(),
+                    basis.as_ref(),
+                    &scale,
+                    threshold,
+                    noise_factor,
+                    options,
+                    &mut |i, c| progress(offset + i, c),
+                )?;
+                offset += next.iterations;
+                fit = LmFit {
+                    cost_history: history
+                        .into_iter()
+                        .chain(next.cost_history.iter().copied().skip(1))
+                        .collect(),
+                    ..next
+                };
+                if change < 1e-3 {
+                    break;
+                }
+            }
+            // The noise the fit shows is that of the poses it kept whole.
+            if let Some(vf) = inlier_variance_factor(&mut problem, &fit, &robust_weights)? {
+                fit.variance_factor = vf;
+            }
+        }
         rounds += 1;
-        let vf = fit.variance_factor();
-        let factor = vf.max(1.0).sqrt();
+        let factor = fit.variance_factor.max(1.0).sqrt();
         if rounds >= 3 || rank_of(&fit.dec.sigma, options.rcond, threshold, factor) == fit.rank {
             break;
         }
         noise_factor = factor;
-    }
-
-    let mut robust_weights = vec![1.0; data.len()];
-    if options.robust {
-        for _ in 0..20 {
-            let r = problem.standardized(&fit.x)?;
-            let new: Vec<f64> = r
-                .iter()
-                .map(|&r| if r <= HUBER_K { 1.0 } else { HUBER_K / r })
-                .collect();
-            let change = new
-                .iter()
-                .zip(&robust_weights)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max);
-            robust_weights = new;
-            problem.robust = robust_weights.iter().map(|h| h.sqrt()).collect();
-            let history = fit.cost_history.clone();
-            let next = levenberg_marquardt(
-                &mut problem,
-                fit.x.clone(),
-                basis.as_ref(),
-                &scale,
-                threshold,
-                noise_factor,
-                options,
-                &mut |i, c| progress(offset + i, c),
-            )?;
-            offset += next.iterations;
-            fit = LmFit {
-                cost_history: history
-                    .into_iter()
-                    .chain(next.cost_history.iter().copied().skip(1))
-                    .collect(),
-                iterations: offset,
-                ..next
-            };
-            if change < 1e-3 {
-                break;
-            }
-        }
     }
 
     let standardized = problem.standardized(&fit.x)?;
@@ -987,7 +1004,7 @@ pub fn register_frames(
         true,
         options.fk,
     );
-    let x0 = layout.to_vector(robot, &frames);
+    let x0 = layout.solver_vector(robot, &frames);
     problem.set_weights(
         &x0,
         &IdentifyOptions {
@@ -1105,24 +1122,32 @@ fn rank_of(sigma: &DVector<f64>, rcond: f64, threshold: f64, noise_factor: f64) 
 /// The outcome of one Levenberg–Marquardt run, in the solver's coordinates.
 struct LmFit {
     x: DVector<f64>,
-    cost: f64,
     cost_history: Vec<f64>,
     iterations: usize,
     converged: bool,
     dec: Decomposition,
     rank: usize,
-    rows: usize,
+    /// A-posteriori variance factor `2·cost / (m − rank)` (of the inliers with `robust`).
+    variance_factor: f64,
 }
 
-impl LmFit {
-    fn variance_factor(&self) -> f64 {
-        let dof = self.rows.saturating_sub(self.rank);
-        if dof > 0 {
-            2.0 * self.cost / dof as f64
-        } else {
-            1.0
+/// The variance factor of the poses a robust fit kept at full weight: `Σ ‖w r‖² / (m − rank)`
+/// over them. `None` when they leave no degrees of freedom.
+fn inlier_variance_factor(
+    problem: &mut Problem<'_>,
+    fit: &LmFit,
+    weights: &[f64],
+) -> Result<Option<f64>, CalibError> {
+    let r = problem.residual(&fit.x)?;
+    let (mut sum, mut rows) = (0.0, 0usize);
+    for (j, m) in problem.data.iter().enumerate() {
+        if weights[j] == 1.0 {
+            let d = m.kind.rows();
+            sum += r.rows(problem.offsets[j], d).norm_squared();
+            rows += d;
         }
     }
+    Ok((rows > fit.rank).then(|| sum / (rows - fit.rank) as f64))
 }
 
 /// `A D B`: the Jacobian in the solver's coordinates (scaled, gauge-free); `A` itself when
@@ -1193,16 +1218,21 @@ fn levenberg_marquardt(
         let dec = decompose(solver_jacobian(a, scale, basis), &r)?;
         let rank = rank_of(&dec.sigma, options.rcond, threshold, noise_factor);
         let n = dec.sigma.len();
-        let finish = |x, cost, cost_history, iterations, converged, dec| {
+        let finish = |x, cost: f64, cost_history, iterations, converged, dec| {
+            let dof = rows.saturating_sub(rank);
+            let variance_factor = if dof > 0 {
+                2.0 * cost / dof as f64
+            } else {
+                1.0
+            };
             Ok(LmFit {
                 x,
-                cost,
                 cost_history,
                 iterations,
                 converged,
                 dec,
                 rank,
-                rows,
+                variance_factor,
             })
         };
         if iterations >= options.max_iterations {
@@ -1281,9 +1311,37 @@ fn report(
     let rank = fit.rank;
     let n = layout.len();
     let k = dec.sigma.len();
-    let variance_factor = fit.variance_factor();
+    let variance_factor = fit.variance_factor;
+    // The solver moves a frame's or the tool's rotation by a rotation vector; the results
+    // are Euler angles: δθ = E(θ)⁻¹ J(ω) δω for each.
+    let mut to_euler: Vec<(usize, Matrix3<f64>)> = Vec::new();
+    let mut euler_map = |k: usize, angles: &Vector3<f64>| {
+        let j = left_jacobian(&Layout::rotation_offset(&fit.x, k));
+        let e = angular_velocity_from_euler_rates(angles)
+            .try_inverse()
+            .unwrap_or_else(|| Matrix3::from_element(f64::INFINITY));
+        to_euler.push((k + 3, e * j));
+    };
+    for (s, session) in layout.sessions.iter().enumerate() {
+        if let (Some(k), Some(f)) = (layout.frame_index(s), frames.get(session)) {
+            euler_map(k, &f.angles);
+        }
+    }
+    if let (Some(k), Some(Tool::Frame(t))) = (
+        layout.tool_index().filter(|_| layout.tool_len == 6),
+        robot.tool.as_ref(),
+    ) {
+        euler_map(k, &t.angles);
+    }
     // A right singular vector in the parameters' own coordinates: D B v.
-    let direction = |c: usize| parameter_step(dec.v.column(c).into_owned(), scale, basis);
+    let direction = |c: usize| {
+        let mut d = parameter_step(dec.v.column(c).into_owned(), scale, basis);
+        for (k, m) in &to_euler {
+            let w = m * Vector3::new(d[*k], d[k + 1], d[k + 2]);
+            d.rows_mut(*k, 3).copy_from(&w);
+        }
+        d
+    };
     let mut var = DVector::<f64>::zeros(n);
     for c in 0..rank {
         let s2 = dec.sigma[c].powi(2);

@@ -414,7 +414,23 @@ impl Layout {
         )
     }
 
-    /// `robot` and `frames` with the parameters of this layout replaced by `v`.
+    /// The solver's vector at `robot` and `frames`: [`Self::to_vector`], but each rotation
+    /// of a frame or a tool is a rotation vector relative to the one it has now, so zero
+    /// here. Euler angles would lose a direction wherever an instrument stands at β = ±90°;
+    /// a rotation vector about the current rotation never does.
+    pub fn solver_vector(&self, robot: &Robot, frames: &SessionFrames) -> DVector<f64> {
+        let mut v = self.to_vector(robot, frames);
+        for (k, p) in self.params.iter().enumerate() {
+            if matches!(p, Param::Frame(_, c) | Param::Tool(c) if *c >= 3) {
+                v[k] = 0.0;
+            }
+        }
+        v
+    }
+
+    /// `robot` and `frames` with the parameters of this layout replaced by the solver's
+    /// vector `v` (see [`Self::solver_vector`]: rotations of frames and tool are rotation
+    /// vectors applied on the left of the ones `frames` and `robot` have).
     pub fn apply(
         &self,
         robot: &Robot,
@@ -423,33 +439,48 @@ impl Layout {
     ) -> (Robot, SessionFrames) {
         let mut out = super::params::with_vector(robot, &v.rows(0, PARAMETERS).into_owned());
         let mut frames = frames.clone();
-        let mut tool = robot.tool.map(|t| t.to_vec()).unwrap_or_default();
-        tool.resize(self.tool_len.max(tool.len()), 0.0);
         for (k, p) in self.params.iter().enumerate() {
             match p {
-                Param::Joint(_) => {}
                 Param::Scale(i) => out.leg_scale[*i] = v[k],
                 Param::Quadratic(i) => out.leg_quadratic[*i] = v[k],
-                Param::Frame(s, c) => {
-                    let session = &self.sessions[*s];
-                    let i = match frames.index(session) {
-                        Some(i) => i,
-                        None => {
-                            frames.frames.push((session.clone(), Pose::default()));
-                            frames.frames.len() - 1
-                        }
-                    };
-                    let mut a = frames.frames[i].1.to_array();
-                    a[*c] = v[k];
-                    frames.frames[i].1 = Pose::from_array(a);
-                }
-                Param::Tool(c) => tool[*c] = v[k],
+                _ => {}
             }
         }
-        if self.tool_len > 0 {
-            out.tool = Some(tool_from_vec(&tool));
+        for (s, session) in self.sessions.iter().enumerate() {
+            let Some(k) = self.frame_index(s) else {
+                continue;
+            };
+            let i = match frames.index(session) {
+                Some(i) => i,
+                None => {
+                    frames.frames.push((session.clone(), Pose::default()));
+                    frames.frames.len() - 1
+                }
+            };
+            frames.frames[i].1 = moved(&frames.frames[i].1, v, k);
+        }
+        if let Some(k) = self.tool_index() {
+            let old = robot.tool.unwrap_or(Tool::Point(Vector3::zeros()));
+            out.tool = Some(if self.tool_len == 6 {
+                let base = match old {
+                    Tool::Frame(f) => f,
+                    Tool::Point(p) => Pose {
+                        position: p,
+                        angles: Vector3::zeros(),
+                    },
+                };
+                Tool::Frame(moved(&base, v, k))
+            } else {
+                Tool::Point(Vector3::new(v[k], v[k + 1], v[k + 2]))
+            });
         }
         (out, frames)
+    }
+
+    /// The rotation vectors of the solver's vector `v` for the frame or tool starting at
+    /// column `k`.
+    pub fn rotation_offset(v: &DVector<f64>, k: usize) -> Vector3<f64> {
+        Vector3::new(v[k + 3], v[k + 4], v[k + 5])
     }
 
     /// Directions of the joint coordinates no measurement can tell from the frames or the
@@ -505,17 +536,26 @@ impl Layout {
     }
 }
 
-/// The robot file's `tool` numbers as a [`Tool`].
-pub fn tool_from_vec(v: &[f64]) -> Tool {
-    if v.len() >= 6 {
-        Tool::Frame(Pose::from_array(std::array::from_fn(|i| v[i])))
+/// `base` with the position of `v[k..k+3]` and the rotation `exp(v[k+3..k+6]) · R_base`.
+fn moved(base: &Pose, v: &DVector<f64>, k: usize) -> Pose {
+    let w = Layout::rotation_offset(v, k);
+    let r = if w == Vector3::zeros() {
+        base.rotation()
     } else {
-        Tool::Point(Vector3::new(
-            v.first().copied().unwrap_or(0.0),
-            v.get(1).copied().unwrap_or(0.0),
-            v.get(2).copied().unwrap_or(0.0),
-        ))
+        nalgebra::Rotation3::new(w).matrix() * base.rotation()
+    };
+    Pose::from_position_rotation(Vector3::new(v[k], v[k + 1], v[k + 2]), &r)
+}
+
+/// The left Jacobian of SO(3): `d/dε exp(w + ε δ) = [J(w) δ]× exp(w)`, the angular velocity
+/// a change of a rotation vector gives.
+pub fn left_jacobian(w: &Vector3<f64>) -> Matrix3<f64> {
+    let t = w.norm();
+    let k = w.cross_matrix();
+    if t < 1e-8 {
+        return Matrix3::identity() + k * 0.5;
     }
+    Matrix3::identity() + k * ((1.0 - t.cos()) / (t * t)) + k * k * ((t - t.sin()) / (t * t * t))
 }
 
 /// The length on which a joint coordinate matters: the machine's size (its longest leg or
@@ -617,7 +657,22 @@ mod tests {
         assert_eq!(layout.len(), 42 + 6 + 6 + 12 + 3);
         let v = DVector::from_fn(layout.len(), |k, _| 0.001 * k as f64);
         let (r, f) = layout.apply(&robot, &SessionFrames::none(), &v);
-        assert_eq!(layout.to_vector(&r, &f), v);
+        // Positions, legs and joints as given; rotations as rotation vectors about the
+        // current ones, so the solver's vector of the result is v with them zero.
+        let mut want = v.clone();
+        for k in [layout.frame_index(0).unwrap(), layout.frame_index(1).unwrap()] {
+            for c in 3..6 {
+                want[k + c] = 0.0;
+            }
+        }
+        assert!((layout.solver_vector(&r, &f) - want).amax() < 1e-15);
+        let frame = f.get("b").unwrap();
+        let k = layout.frame_index(1).unwrap();
+        let w = Layout::rotation_offset(&v, k);
+        assert!(
+            (frame.rotation() - *nalgebra::Rotation3::new(w).matrix()).amax() < 1e-15,
+            "a frame's rotation is the rotation vector"
+        );
         assert_eq!(layout.name(layout.scale_index(0).unwrap()), "s1");
         assert_eq!(
             layout.name(layout.frame_index(1).unwrap() + 3),
@@ -628,6 +683,21 @@ mod tests {
         assert_eq!(basis.ncols(), layout.len() - 12);
         for d in layout.gauge_directions(&robot) {
             assert!((basis.transpose() * d).amax() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn left_jacobian_matches_finite_differences() {
+        for w in [Vector3::new(0.3, -0.2, 0.9), Vector3::new(1e-10, 0.0, 0.0)] {
+            let j = left_jacobian(&w);
+            let r = *nalgebra::Rotation3::new(w).matrix();
+            for c in 0..3 {
+                let h = 1e-7;
+                let mut wh = w;
+                wh[c] += h;
+                let d = rotation_vector_between(&r, nalgebra::Rotation3::new(wh).matrix()) / h;
+                assert_relative_eq!(d, j.column(c).into_owned(), epsilon = 1e-6);
+            }
         }
     }
 
