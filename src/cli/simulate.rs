@@ -2,6 +2,12 @@
 //! (measurements.csv, validation.csv, truth.toml), and on request the probed features and a
 //! repeatability run, so every other subcommand can be tried without a machine. The true
 //! robot is written with the clearance it was simulated with, to judge an identification.
+//!
+//! Any of the tracker options makes a tracker experiment instead (`sim::tracker`): sessions
+//! with their own instrument frames, a point or frame target on the platform, leg scale and
+//! quadratic errors, gross errors. Its truth.toml also holds each session's true frame and
+//! the gross poses, and gross.csv says how far each was thrown, so that an identification
+//! of every part can be judged. Without those options nothing written changes.
 
 use std::path::PathBuf;
 
@@ -9,8 +15,11 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 
 use hexcal::io;
+use hexcal::measurement::MeasuredKind;
 use hexcal::measurement::{Measurement, PoseId};
+use hexcal::model::Tool;
 use hexcal::model::{LEGS, Pose};
+use hexcal::sim::tracker::{ToolChoice, TrackerExperiment, TrackerOptions};
 use hexcal::sim::{self, SimOptions};
 
 use super::common::{parse_range, read_robot};
@@ -49,15 +58,81 @@ pub struct SimulateArgs {
     pub noise_free: bool,
     /// Also write the probed features (features.csv, features.dmo with site labels and
     /// labels.toml), with the robot on its side in machine coordinates, and plan.csv.
-    #[arg(long)]
+    #[arg(long, conflicts_with_all = TRACKER_FLAGS)]
     pub features: bool,
     /// With --features: write the DMIS file in inches.
     #[arg(long, requires = "features")]
     pub inch: bool,
     /// Also write repeatability.csv: CYCLES repeated moves to home and to the first two
     /// calibration targets, measured on the CMM (the paper ran 475).
-    #[arg(long, value_name = "CYCLES")]
+    #[arg(long, value_name = "CYCLES", conflicts_with_all = TRACKER_FLAGS)]
     pub repeatability: Option<usize>,
+    /// Tracker experiment: the instrument sees one point on the platform (a reflector or
+    /// marker), written as x, y, z only. Without it a tracker experiment measures frames.
+    #[arg(long)]
+    pub tracker: bool,
+    /// Tracker experiment: N placements of the instrument (a session column when N > 1),
+    /// each with its own random frame; 0 measures in the base frame. Default 1.
+    #[arg(long, value_name = "N")]
+    pub sessions: Option<usize>,
+    /// Tracker experiment: distance of the instrument from the base origin (mm).
+    #[arg(long, value_name = "MM")]
+    pub instrument_distance: Option<f64>,
+    /// Tracker experiment: the target in the platform frame, x,y,z (or
+    /// x,y,z,alpha,beta,gamma for frames), or `random`. Default: the platform origin.
+    #[arg(long, value_name = "X,Y,Z|random", allow_hyphen_values = true)]
+    pub tool: Option<String>,
+    /// Tracker experiment: standard deviation of each leg's scale error, a fraction
+    /// (0.0005) or in ppm (500ppm).
+    #[arg(long, value_name = "S")]
+    pub scale_error: Option<String>,
+    /// Tracker experiment: standard deviation of each leg's quadratic error (1/mm).
+    #[arg(long, value_name = "Q")]
+    pub quadratic_error: Option<f64>,
+    /// Tracker experiment: N calibration poses with a gross position error (an occluded
+    /// marker), listed in gross.csv and truth.toml.
+    #[arg(long, value_name = "N")]
+    pub gross: Option<usize>,
+    /// Tracker experiment: size of each gross error (mm). Default 2.
+    #[arg(long, value_name = "MM")]
+    pub gross_size: Option<f64>,
+    /// Tracker experiment: the instrument's position noise, standard deviation per axis
+    /// (mm). Default: --cmm-noise.
+    #[arg(long, value_name = "MM")]
+    pub position_noise: Option<f64>,
+    /// Tracker experiment measuring frames: the instrument's orientation noise per axis
+    /// (rad). Default: the position noise over the platform joint radius.
+    #[arg(long, value_name = "RAD")]
+    pub angle_noise: Option<f64>,
+}
+
+/// The options that make a tracker experiment.
+const TRACKER_FLAGS: [&str; 10] = [
+    "tracker",
+    "sessions",
+    "instrument_distance",
+    "tool",
+    "scale_error",
+    "quadratic_error",
+    "gross",
+    "gross_size",
+    "position_noise",
+    "angle_noise",
+];
+
+impl SimulateArgs {
+    fn is_tracker(&self) -> bool {
+        self.tracker
+            || self.sessions.is_some()
+            || self.instrument_distance.is_some()
+            || self.tool.is_some()
+            || self.scale_error.is_some()
+            || self.quadratic_error.is_some()
+            || self.gross.is_some()
+            || self.gross_size.is_some()
+            || self.position_noise.is_some()
+            || self.angle_noise.is_some()
+    }
 }
 
 pub fn run(a: SimulateArgs) -> Result<()> {
@@ -70,6 +145,9 @@ pub fn run(a: SimulateArgs) -> Result<()> {
         cmm_angle_rad: a.cmm_noise / doc.robot.platform_radius().max(1.0),
         ..Default::default()
     };
+    if a.is_tracker() {
+        return run_tracker(&a, &doc, options);
+    }
     if a.noise_free {
         options = options.noise_free();
     }
@@ -168,4 +246,260 @@ pub fn run(a: SimulateArgs) -> Result<()> {
         t.display()
     );
     Ok(())
+}
+
+fn non_negative(flag: &str, v: f64) -> Result<f64> {
+    if !(v.is_finite() && v >= 0.0) {
+        bail!("{flag}: expected a finite, non-negative number, found {v}");
+    }
+    Ok(v)
+}
+
+/// A fraction (`0.0005`) or parts per million (`500ppm`).
+fn parse_scale(s: &str) -> Result<f64> {
+    let t = s.trim();
+    let (number, factor) = match t.strip_suffix("ppm") {
+        Some(n) => (n.trim(), 1e-6),
+        None => (t, 1.0),
+    };
+    match number.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v * factor),
+        _ => bail!(
+            "--scale-error: expected a non-negative fraction (0.0005) or ppm (500ppm), found '{s}'"
+        ),
+    }
+}
+
+/// `x,y,z`, `x,y,z,alpha,beta,gamma` (frames only) or `random`.
+fn parse_tool(s: &str, frames: bool) -> Result<ToolChoice> {
+    if s.trim() == "random" {
+        return Ok(ToolChoice::Random);
+    }
+    let mut v = Vec::new();
+    for (k, p) in s.split(',').map(str::trim).enumerate() {
+        match p.parse::<f64>() {
+            Ok(x) if x.is_finite() => v.push(x),
+            _ => bail!(
+                "--tool: value {} ('{p}') is not a finite number; expected x,y,z, x,y,z,alpha,beta,gamma (mm, rad) or random",
+                k + 1
+            ),
+        }
+    }
+    match v.len() {
+        3 => Ok(ToolChoice::Given(Tool::Point(nalgebra::Vector3::new(
+            v[0], v[1], v[2],
+        )))),
+        6 if frames => Ok(ToolChoice::Given(Tool::Frame(Pose::from_array(
+            std::array::from_fn(|i| v[i]),
+        )))),
+        6 => bail!(
+            "--tool: a point target (--tracker) has no orientation; expected x,y,z, found six numbers in '{s}'"
+        ),
+        n => bail!(
+            "--tool: expected x,y,z (mm), x,y,z,alpha,beta,gamma (mm, rad) or random, found {n} numbers in '{s}'"
+        ),
+    }
+}
+
+fn floats(v: &[f64]) -> toml::Value {
+    toml::Value::Array(v.iter().map(|x| toml::Value::Float(*x)).collect())
+}
+
+/// `hexcal simulate` with any tracker option: [`hexcal::sim::tracker`].
+fn run_tracker(a: &SimulateArgs, doc: &io::RobotDocument, base: SimOptions) -> Result<()> {
+    let points = a.tracker;
+    let defaults = TrackerOptions::default();
+    let position_noise = non_negative("--position-noise", a.position_noise.unwrap_or(a.cmm_noise))?;
+    let angle_noise = match a.angle_noise {
+        Some(r) => non_negative("--angle-noise", r)?,
+        None => position_noise / doc.robot.platform_radius().max(1.0),
+    };
+    let mut sim = SimOptions {
+        cmm_position_mm: position_noise,
+        cmm_angle_rad: angle_noise,
+        ..base
+    };
+    if a.noise_free {
+        sim = sim.noise_free();
+    }
+    let options = TrackerOptions {
+        sim,
+        target: if points {
+            MeasuredKind::Point
+        } else {
+            MeasuredKind::Frame
+        },
+        sessions: a.sessions.unwrap_or(defaults.sessions),
+        instrument_distance_mm: non_negative(
+            "--instrument-distance",
+            a.instrument_distance
+                .unwrap_or(defaults.instrument_distance_mm),
+        )?,
+        tool: match &a.tool {
+            None => ToolChoice::None,
+            Some(t) => parse_tool(t, !points)?,
+        },
+        scale_error: match &a.scale_error {
+            None => 0.0,
+            Some(s) => parse_scale(s)?,
+        },
+        quadratic_error: non_negative("--quadratic-error", a.quadratic_error.unwrap_or(0.0))?,
+        gross: a.gross.unwrap_or(0),
+        gross_mm: non_negative("--gross-size", a.gross_size.unwrap_or(defaults.gross_mm))?,
+    };
+    let exp = sim::tracker::simulate_tracker_experiment(
+        &doc.robot,
+        options,
+        a.seed,
+        a.poses,
+        a.validation_poses,
+    )
+    .with_context(|| format!("{}: simulation failed", a.robot.display()))?;
+    std::fs::create_dir_all(&a.out_dir)
+        .with_context(|| format!("{}: cannot create the directory", a.out_dir.display()))?;
+    let header = tracker_header(a, &exp);
+    let m = a.out_dir.join("measurements.csv");
+    let v = a.out_dir.join("validation.csv");
+    let t = a.out_dir.join("truth.toml");
+    let g = a.out_dir.join("gross.csv");
+    let rows = |set: &[(Measurement, Pose)]| -> Vec<(Measurement, Option<Pose>)> {
+        set.iter().map(|(m, p)| (m.clone(), Some(*p))).collect()
+    };
+    io::write_measurements(&m, &rows(&exp.calibration), &header)?;
+    io::write_measurements(&v, &rows(&exp.validation), &header)?;
+
+    let s = &exp.simulator;
+    let mut extra = doc.extra.clone();
+    extra.insert("simulated_leg_clearance_mm".into(), floats(&s.clearance));
+    extra.insert(
+        "simulated_instrument_noise_mm".into(),
+        toml::Value::Float(options.sim.cmm_position_mm),
+    );
+    if !points {
+        extra.insert(
+            "simulated_instrument_angle_noise_rad".into(),
+            toml::Value::Float(options.sim.cmm_angle_rad),
+        );
+    }
+    extra.insert(
+        "simulated_gross_poses".into(),
+        toml::Value::Array(
+            exp.gross
+                .iter()
+                .map(|e| match &e.id {
+                    PoseId::Number(n) => toml::Value::Integer(*n),
+                    PoseId::Text(t) => toml::Value::String(t.clone()),
+                })
+                .collect(),
+        ),
+    );
+    if !exp.frames.is_empty() {
+        let frames: toml::Table = exp
+            .frames
+            .frames
+            .iter()
+            .map(|(name, f)| (name.clone(), floats(&f.to_array())))
+            .collect();
+        extra.insert(
+            "simulated_meas_from_base".into(),
+            toml::Value::Table(frames),
+        );
+    }
+    io::write_robot(&t, &s.truth, &extra, &header)?;
+
+    let mut csv = String::from(
+        "# gross errors added to the measured positions, in the instrument's frame (mm)\npose,session,dx,dy,dz\n",
+    );
+    for e in &exp.gross {
+        csv.push_str(&format!(
+            "{},{},{},{},{}\n",
+            e.id, e.session, e.offset.x, e.offset.y, e.offset.z
+        ));
+    }
+    io::write_atomic(&g, csv.as_bytes())?;
+    eprintln!(
+        "wrote {} calibration poses ({} with gross errors) to {}, {} validation poses to {}, the true robot, frames and gross poses to {} and {}",
+        exp.calibration.len(),
+        exp.gross.len(),
+        m.display(),
+        exp.validation.len(),
+        v.display(),
+        t.display(),
+        g.display()
+    );
+    Ok(())
+}
+
+/// The comment at the head of each file a tracker experiment writes.
+fn tracker_header(a: &SimulateArgs, exp: &TrackerExperiment) -> String {
+    let o = exp.options;
+    let s = &exp.simulator;
+    let clearance: Vec<String> = s
+        .clearance
+        .iter()
+        .map(|c| format!("{:.2}", c * 1e3))
+        .collect();
+    let instrument = match o.sessions {
+        0 => "measured in the base frame".to_string(),
+        1 => format!(
+            "one session, the instrument {} mm away in its own frame",
+            o.instrument_distance_mm
+        ),
+        n => format!(
+            "{n} sessions (session column), each with the instrument {} mm away in its own frame",
+            o.instrument_distance_mm
+        ),
+    };
+    let tool = match &s.truth.tool {
+        None => "the platform origin".to_string(),
+        Some(t) => format!(
+            "tool [{}] in the platform frame",
+            t.to_vec()
+                .iter()
+                .map(|x| format!("{x:.3}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    };
+    let (target, seen) = match o.target {
+        MeasuredKind::Point => (
+            format!(
+                "a point target at {tool}, position noise σ {} mm",
+                o.sim.cmm_position_mm
+            ),
+            "x, y, z the measured point",
+        ),
+        MeasuredKind::Frame => (
+            format!(
+                "a frame target at {tool}, position noise σ {} mm, angle noise σ {} rad",
+                o.sim.cmm_position_mm, o.sim.cmm_angle_rad
+            ),
+            "x..r33 the measured frame",
+        ),
+    };
+    let mut h = format!(
+        "Simulated by hexcal {} from {} with seed {}: a tracker experiment\n\
+         joint errors σ {} mm (no rigid motion of base or platform joints), leg offset errors σ {} mm, \
+         leg scale errors σ {}, leg quadratic errors σ {} 1/mm, leg clearance δ {} µm\n\
+         {instrument}; {target}\n",
+        env!("CARGO_PKG_VERSION"),
+        a.robot.display(),
+        a.seed,
+        o.sim.joint_error_mm,
+        o.sim.offset_error_mm,
+        o.scale_error,
+        o.quadratic_error,
+        clearance.join(" / "),
+    );
+    if o.gross > 0 {
+        h.push_str(&format!(
+            "{} calibration poses have gross position errors of {} mm (which: gross.csv, truth.toml)\n",
+            o.gross, o.gross_mm
+        ));
+    }
+    h.push_str(&format!(
+        "units: mm and rad; l1..l6 are the commanded leg lengths, {seen} in the instrument's frame; \
+         truth.toml holds the true robot, each session's meas_from_base and the gross poses"
+    ));
+    h
 }

@@ -6,8 +6,11 @@
 //! the real legs are those plus the true offsets plus a clearance error drawn uniformly in
 //! `±δ_i/2` for each move (ball-screw backlash plus two joint clearances, MODEL.md); the CMM
 //! then sees the true robot's forward kinematics of those legs with its own noise.
+//! [`tracker`] measures the same machine as a tracker or motion-capture system does: in
+//! each session's own frame, a target on the platform, with non-ideal legs and gross errors.
 
 pub mod features;
+pub mod tracker;
 
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
@@ -109,6 +112,10 @@ pub enum SimError {
     ForwardKinematics { pose: usize },
     #[error("{0} must be a finite, non-negative number")]
     BadSize(&'static str),
+    #[error("{gross} gross errors were asked for among only {poses} calibration poses")]
+    TooManyGross { gross: usize, poses: usize },
+    #[error("a point target has no orientation: give the tool as x, y, z (or measure frames)")]
+    FrameToolOnPoint,
 }
 
 fn gaussian(rng: &mut ChaCha8Rng, sigma: f64) -> f64 {
@@ -207,6 +214,63 @@ impl Simulator {
         Ok(out)
     }
 
+    /// One move's clearance error of each real leg, uniform in `±δ_i/2` (zero for a leg
+    /// without clearance, and then no random number is drawn, as before clearance existed).
+    pub fn draw_clearance(&mut self) -> [f64; LEGS] {
+        let mut out = [0.0; LEGS];
+        for (i, l) in out.iter_mut().enumerate() {
+            let half = self.clearance[i] / 2.0;
+            if half > 0.0 {
+                *l = self.rng.random_range(-half..half);
+            }
+        }
+        out
+    }
+
+    /// Where the true robot's platform goes (base frame) when `commanded` is commanded and
+    /// the clearance moves its real legs by `clearance`; forward kinematics starts at `near`
+    /// (the target), which keeps the assembly mode. `None` when it does not converge.
+    pub fn reach(
+        &self,
+        commanded: &[f64; LEGS],
+        clearance: &[f64; LEGS],
+        near: &Pose,
+    ) -> Option<Pose> {
+        let mut real = self.truth.geometric_from_commanded(commanded);
+        for (l, e) in real.iter_mut().zip(clearance) {
+            *l += e;
+        }
+        let fk = self
+            .truth
+            .forward_kinematics_from(&real, near, &Default::default());
+        fk.converged.then_some(fk.pose)
+    }
+
+    /// The position error (mm) of the point `at` (platform frame) left at each target when
+    /// the true robot is driven by the legs `model` commands for it (`hexcal compensate`)
+    /// and moved by the clearance errors `clearance[k]`: the same realisation can then be
+    /// given to another model, so that two models are compared on the same noise. `at` is
+    /// the platform origin (zero) or, for a tracker, the target it measured. NaN where
+    /// forward kinematics fails.
+    pub fn compensation_errors(
+        &self,
+        model: &Robot,
+        targets: &[Pose],
+        clearance: &[[f64; LEGS]],
+        at: &Vector3<f64>,
+    ) -> Vec<f64> {
+        targets
+            .iter()
+            .zip(clearance)
+            .map(|(t, e)| {
+                self.reach(&model.commanded_legs(t), e, t)
+                    .map_or(f64::NAN, |p| {
+                        (p.position + p.rotation() * at - t.position - t.rotation() * at).norm()
+                    })
+            })
+            .collect()
+    }
+
     /// Drives the true robot to each target with the nominal controller and measures it.
     /// Returns the measurements (ids numbered from `first_id`) with their targets.
     pub fn measure(
@@ -217,24 +281,15 @@ impl Simulator {
         let mut out = Vec::with_capacity(targets.len());
         for (k, target) in targets.iter().enumerate() {
             let commanded = self.nominal.commanded_legs(target);
-            let mut real = self.truth.geometric_from_commanded(&commanded);
-            for (i, l) in real.iter_mut().enumerate() {
-                let half = self.clearance[i] / 2.0;
-                if half > 0.0 {
-                    *l += self.rng.random_range(-half..half);
-                }
-            }
-            let fk = self
-                .truth
-                .forward_kinematics_from(&real, target, &Default::default());
-            if !fk.converged {
-                return Err(SimError::ForwardKinematics { pose: first_id + k });
-            }
+            let clearance = self.draw_clearance();
+            let platform = self
+                .reach(&commanded, &clearance, target)
+                .ok_or(SimError::ForwardKinematics { pose: first_id + k })?;
             let o = self.options;
             let dp = Vector3::from_fn(|_, _| gaussian(&mut self.rng, o.cmm_position_mm));
             let dw = Vector3::from_fn(|_, _| gaussian(&mut self.rng, o.cmm_angle_rad));
-            let rotation = nalgebra::Rotation3::new(dw).matrix() * fk.pose.rotation();
-            let measured = Pose::from_position_rotation(fk.pose.position + dp, &rotation);
+            let rotation = nalgebra::Rotation3::new(dw).matrix() * platform.rotation();
+            let measured = Pose::from_position_rotation(platform.position + dp, &rotation);
             out.push((
                 Measurement::frame(PoseId::from(first_id + k), commanded, measured, 0),
                 *target,
