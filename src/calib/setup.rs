@@ -558,6 +558,19 @@ pub fn left_jacobian(w: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::identity() + k * ((1.0 - t.cos()) / (t * t)) + k * k * ((t - t.sin()) / (t * t * t))
 }
 
+/// The robot file's `tool` numbers as a [`Tool`]: six are a frame, fewer a point.
+pub fn tool_from_vec(v: &[f64]) -> Tool {
+    if v.len() >= 6 {
+        Tool::Frame(Pose::from_array(std::array::from_fn(|i| v[i])))
+    } else {
+        Tool::Point(Vector3::new(
+            v.first().copied().unwrap_or(0.0),
+            v.get(1).copied().unwrap_or(0.0),
+            v.get(2).copied().unwrap_or(0.0),
+        ))
+    }
+}
+
 /// The length on which a joint coordinate matters: the machine's size (its longest leg or
 /// its widest joint circle).
 pub fn machine_size(robot: &Robot) -> f64 {
