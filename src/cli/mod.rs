@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand};
 
 mod common;
 mod legs;
+mod options;
 
 mod clearance;
 mod compensate;

@@ -1,6 +1,7 @@
 //! `hexcal report`: a self-contained HTML report of a calibration: the same calibration
-//! run as `identify` (default options), with repeatability, clearance at home, a worst-case
-//! map and, on request, the plan of the next calibration. The page itself is `report::html`.
+//! run as `identify` (with the same identification options, parsed by `options`), with
+//! repeatability, clearance at home, a worst-case map and, on request, the plan of the next
+//! calibration. The page itself is `report::html`.
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicUsize};
@@ -11,12 +12,12 @@ use clap::Args;
 use hexcal::analysis::clearance::{ClearanceModel, MapValue, Slice, clearance_at, clearance_map};
 use hexcal::analysis::plan::{PlanOptions, plan};
 use hexcal::analysis::repeatability::repeatability_by_pose;
-use hexcal::calib::IdentifyOptions;
 use hexcal::io::{self};
 use hexcal::measurement::PoseId;
 use hexcal::report::{ReportInput, html};
 
 use super::common::{calibrate, read_measurements, read_robot};
+use super::options::IdentificationArgs;
 
 #[derive(Args, Debug)]
 pub struct ReportArgs {
@@ -38,12 +39,17 @@ pub struct ReportArgs {
     /// The HTML file to write.
     #[arg(long)]
     pub out: PathBuf,
+    #[command(flatten)]
+    pub identification: IdentificationArgs,
 }
 
 pub fn run(a: ReportArgs) -> Result<()> {
     let doc = read_robot(&a.robot)?;
     let robot = &doc.robot;
     let data = read_measurements(&a.measurements, robot)?;
+    let options = a
+        .identification
+        .options(robot, data.len(), &a.measurements)?;
     let validation = match &a.validate {
         Some(p) => Some((p.display().to_string(), read_measurements(p, robot)?)),
         None => None,
@@ -66,7 +72,7 @@ pub fn run(a: ReportArgs) -> Result<()> {
         &a.measurements,
         &data,
         validation.as_ref(),
-        &IdentifyOptions::default(),
+        &options,
     )?;
     if let Some(w) = run.validation_warning() {
         eprintln!("warning: {w}");
