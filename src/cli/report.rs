@@ -1,7 +1,7 @@
 //! `hexcal report`: a self-contained HTML report of a calibration: the same calibration
 //! run as `identify` (with the same identification options, parsed by `options`), with
 //! repeatability, clearance at home, a worst-case map and, on request, the plan of the next
-//! calibration. The page itself is `report::html`.
+//! calibration. The page itself is `report::html_with_run`.
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicUsize};
@@ -14,7 +14,7 @@ use hexcal::analysis::plan::{PlanOptions, plan};
 use hexcal::analysis::repeatability::repeatability_by_pose;
 use hexcal::io::{self};
 use hexcal::measurement::PoseId;
-use hexcal::report::{ReportInput, html};
+use hexcal::report::{ReportInput, RunDetails, html_with_run};
 
 use super::common::{calibrate, read_measurements, read_robot};
 use super::options::IdentificationArgs;
@@ -122,7 +122,10 @@ pub fn run(a: ReportArgs) -> Result<()> {
         map: Some(&map),
         plan: planned.as_ref(),
     };
-    io::write_atomic(&a.out, html(&input).as_bytes())?;
+    io::write_atomic(
+        &a.out,
+        html_with_run(&input, Some(&RunDetails::of(&run))).as_bytes(),
+    )?;
     eprintln!("wrote {}", a.out.display());
     Ok(())
 }

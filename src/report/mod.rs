@@ -1,9 +1,11 @@
 //! The calibration report: one self-contained HTML page (inline CSS and SVG, no script, no
 //! external file) with the robot, the data, the errors before and after calibration and on
 //! the validation set, per-pose charts, the parameter table with standard deviations, and,
-//! when given, repeatability, clearance (with a worst-case map) and a calibration plan.
+//! when given, repeatability, clearance (with a worst-case map) and a calibration plan;
+//! with the run's details, the model beyond the paper's (`model`) and cross-validation.
 //! Building the page is pure; `io::write_atomic` writes it.
 
+mod model;
 pub mod svg;
 
 use std::fmt::Write as _;
@@ -11,7 +13,10 @@ use std::fmt::Write as _;
 use crate::analysis::clearance::{ClearanceAtPose, ClearanceMap, Slice};
 use crate::analysis::plan::Plan;
 use crate::analysis::repeatability::Repeatability;
-use crate::calib::{Identification, PARAMETERS, PoseError, params, summarize};
+use crate::calib::{
+    CalibrationRun, CrossValidation, Identification, IdentifyOptions, PARAMETERS, PoseError,
+    params, summarize,
+};
 use crate::model::{LEGS, Robot};
 
 use svg::esc;
@@ -34,6 +39,30 @@ pub struct ReportInput<'a> {
     pub plan: Option<&'a Plan>,
 }
 
+/// What the calibration run adds to its identification: the options it was made with (the
+/// model's parts, `--robust`, the noise model), the held-out predictions and the notes.
+/// Apart from [`ReportInput`] so that a caller without a run still builds the page.
+#[derive(Debug, Clone, Copy)]
+pub struct RunDetails<'a> {
+    pub options: &'a IdentifyOptions,
+    pub cross_validation: Option<&'a CrossValidation>,
+    pub notes: &'a [String],
+}
+
+impl<'a> RunDetails<'a> {
+    pub fn of(run: &'a CalibrationRun) -> Self {
+        Self {
+            options: &run.options,
+            cross_validation: run.cross_validation.as_ref(),
+            notes: &run.notes,
+        }
+    }
+}
+
+/// The id of the section on the model beyond the paper's, present only when the run did
+/// more than the paper's plain fit (so not in [`SECTIONS`]).
+pub const MODEL_SECTION: &str = "model";
+
 /// Section ids, in order; a test checks each is present when its data is.
 pub const SECTIONS: [&str; 9] = [
     "robot",
@@ -49,6 +78,7 @@ pub const SECTIONS: [&str; 9] = [
 
 const BEFORE: &str = "#e08c3c";
 const AFTER: &str = "#3a9bd5";
+const HELD_OUT: &str = "#8e6bbf";
 
 const STYLE: &str = "body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;max-width:980px;margin:24px auto;padding:0 16px;color:#222}\
 h1{font-size:24px;margin-bottom:4px}h2{font-size:19px;margin-top:32px;border-bottom:1px solid #ddd;padding-bottom:4px}\
@@ -81,14 +111,30 @@ fn mrad(rad: Option<f64>) -> String {
     rad.map(|r| format!("{:.4}", r * 1e3)).unwrap_or_default()
 }
 
-/// The report page.
+/// The report page, without a run's details.
 pub fn html(input: &ReportInput<'_>) -> String {
+    html_with_run(input, None)
+}
+
+/// The report page; with `run`, also the model beyond the paper's and cross-validation
+/// when the run had them.
+pub fn html_with_run(input: &ReportInput<'_>, run: Option<&RunDetails<'_>>) -> String {
+    let cv = run.and_then(|r| r.cross_validation);
+    let model_section = match (input.identification, run) {
+        (Some(id), Some(run)) if model::shown(id, run) => Some((id, run)),
+        _ => None,
+    };
     let mut s = String::new();
     let _ = write!(
         s,
-        "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>{t}</title><style>{STYLE}</style></head><body><h1>{t}</h1><p class=\"note\">Written by hexcal {v}. Units: µm and mrad in tables and charts, mm and rad in the files.</p>",
+        "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>{t}</title><style>{STYLE}</style></head><body><h1>{t}</h1><p class=\"note\">Written by hexcal {v}. Units: µm and mrad in tables and charts, mm and rad in the files{m}.</p>",
         t = esc(&input.title),
-        v = env!("CARGO_PKG_VERSION")
+        v = env!("CARGO_PKG_VERSION"),
+        m = if model_section.is_some() {
+            "; the Model section's parameters in %, ppm/mm, mm and degrees, as each column says"
+        } else {
+            ""
+        }
     );
 
     // Headline numbers.
@@ -112,6 +158,13 @@ pub fn html(input: &ReportInput<'_>) -> String {
             s,
             "<div class=\"card\">on the validation set<div class=\"big\">{} µm</div></div>",
             um(summarize(v).max_position_mm)
+        );
+    }
+    if let Some(cv) = cv {
+        let _ = write!(
+            s,
+            "<div class=\"card\">cross-validated (held out)<div class=\"big\">{} µm</div></div>",
+            um(cv.summary().max_position_mm)
         );
     }
     if let Some((_, r)) = &input.repeatability {
@@ -192,6 +245,10 @@ pub fn html(input: &ReportInput<'_>) -> String {
     if let Some(v) = input.validation_after {
         row("validation after", v);
     }
+    let cv_label = cv.map(|cv| format!("cross-validated, held out ({} folds)", cv.folds));
+    if let (Some(cv), Some(label)) = (cv, &cv_label) {
+        row(label, &cv.errors);
+    }
     table(
         &mut s,
         &[
@@ -215,7 +272,7 @@ pub fn html(input: &ReportInput<'_>) -> String {
             },
             id.iterations,
             id.rank,
-            PARAMETERS,
+            id.singular_values.len(),
             if id.condition_number.is_finite() {
                 format!("{:.3e}", id.condition_number)
             } else {
@@ -223,6 +280,9 @@ pub fn html(input: &ReportInput<'_>) -> String {
             },
             id.variance_factor
         );
+        if model_section.is_some() && id.registered.is_some() {
+            s.push_str("<p class=\"note\">“Before” is the nominal robot with only the instruments registered (see Model).</p>");
+        }
     }
 
     // Per-pose charts.
@@ -242,6 +302,13 @@ pub fn html(input: &ReportInput<'_>) -> String {
             "after",
             AFTER,
             a.iter().map(|e| e.position_mm * 1e3).collect(),
+        ));
+    }
+    if let Some(cv) = cv {
+        series.push((
+            "held out",
+            HELD_OUT,
+            cv.errors.iter().map(|e| e.position_mm * 1e3).collect(),
         ));
     }
     s.push_str(&svg::bars(
@@ -271,6 +338,11 @@ pub fn html(input: &ReportInput<'_>) -> String {
         ));
     }
 
+    if let Some((id, run)) = model_section {
+        let points = input.before.iter().all(|e| e.angle_rad.is_none());
+        model::section(&mut s, input.robot, id, run, input.after, points);
+    }
+
     // Parameters.
     if let Some(id) = input.identification {
         s.push_str("<h2 id=\"parameters\">Identified parameters</h2>");
@@ -298,6 +370,14 @@ pub fn html(input: &ReportInput<'_>) -> String {
             ],
             &rows,
         );
+        if model_section.is_some() && id.layout.len() > PARAMETERS {
+            let _ = write!(
+                s,
+                "<p class=\"note\">The other {} parameters ({}) are in the Model section.</p>",
+                id.layout.len() - PARAMETERS,
+                id.layout.parts.names()[1..].join(", ")
+            );
+        }
         s.push_str("<h2 id=\"singular-values\">Singular values and cost</h2>");
         let sv: Vec<(f64, f64)> = id
             .singular_values
