@@ -1,6 +1,8 @@
 //! The HTML report and the correction table from the command line, on the demo data: the
 //! report is one self-contained page with every section, balanced markup and no missing
-//! numbers; the table's corrections are the two models' commanded legs apart.
+//! numbers; the table's corrections are the two models' commanded legs apart. On real data
+//! (tests/fixtures/jugglebot) with the identification options of `identify`, the report says
+//! what the extra model parts came to; point measurements leave the angle cells blank.
 
 use std::path::Path;
 use std::process::Command;
@@ -67,6 +69,254 @@ fn the_report_has_every_section_and_is_self_contained() {
         html.contains("347.78 µm") && html.contains("7.00 µm"),
         "headline"
     );
+}
+
+/// The cells (header and data) of the first table with a header cell `header`, row by row,
+/// as text.
+fn table_with(html: &str, header: &str) -> Vec<Vec<String>> {
+    let at = html
+        .find(&format!("<th>{header}</th>"))
+        .unwrap_or_else(|| panic!("no table with a column '{header}'"));
+    let start = html[..at].rfind("<table>").unwrap();
+    let end = at + html[at..].find("</table>").unwrap();
+    html[start..end]
+        .split("</tr>")
+        .filter(|r| r.contains("<t"))
+        .map(|r| {
+            // Each cell: from the end of its opening tag (which may carry a style) to
+            // its closing tag.
+            let mut cells = Vec::new();
+            let mut rest = r;
+            while let Some(i) = rest.find("<td").or_else(|| rest.find("<th")) {
+                let open = i + rest[i..].find('>').unwrap() + 1;
+                let close = open + rest[open..].find("</t").unwrap();
+                cells.push(rest[open..close].replace("&amp;", "&"));
+                rest = &rest[close..];
+            }
+            cells
+        })
+        .collect()
+}
+
+/// The row of `rows` whose first cell is `first`, and the cell in column `column`.
+fn cell<'a>(rows: &'a [Vec<String>], first: &str, column: &str) -> &'a str {
+    let k = rows[0]
+        .iter()
+        .position(|h| h == column)
+        .unwrap_or_else(|| panic!("no column '{column}' in {:?}", rows[0]));
+    let row = rows
+        .iter()
+        .find(|r| r[0] == first)
+        .unwrap_or_else(|| panic!("no row '{first}' in {rows:?}"));
+    &row[k]
+}
+
+fn report(args: &[&str], page: &Path) -> String {
+    let mut all = vec!["report"];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--out", page.to_str().unwrap()]);
+    ok(&hexcal(&all));
+    std::fs::read_to_string(page).unwrap()
+}
+
+const JUGGLEBOT: [&str; 4] = [
+    "--robot",
+    "tests/fixtures/jugglebot/robot.toml",
+    "--measurements",
+    "tests/fixtures/jugglebot/measurements.csv",
+];
+
+/// Motion capture of a real hexapod whose leg 1 has the wrong conversion factor: the report
+/// names the fitted parts, gives each leg's scale in % with σ and flags leg 1, and shows the
+/// held-out errors beside the fitted ones.
+#[test]
+fn the_jugglebot_report_shows_the_leg_scales_and_the_held_out_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut args = JUGGLEBOT.to_vec();
+    args.extend_from_slice(&[
+        "--model",
+        "joints,scale,quadratic",
+        "--cmm-noise",
+        "0.3",
+        "--cross-validate",
+        "4",
+    ]);
+    let html = report(&args, &dir.path().join("jugglebot.html"));
+    assert!(html.contains(&format!("id=\"{}\"", hexcal::report::MODEL_SECTION)));
+    for part in ["joints", "scale", "quadratic"] {
+        assert!(
+            html.contains(&format!("<tr><td>{part}</td>")),
+            "the model section lists {part}"
+        );
+    }
+    let legs = table_with(&html, "scale s (%)");
+    assert_eq!(legs.len(), 7, "a header and six legs");
+    let s1: f64 = cell(&legs, "1", "scale s (%)").parse().unwrap();
+    assert!((-10.0..-3.0).contains(&s1), "leg 1's scale is {s1} %");
+    let sigma1: f64 = cell(&legs, "1", "σ (%)").parse().unwrap();
+    assert!(sigma1 > 0.0 && s1.abs() > 3.0 * sigma1);
+    for leg in 2..=6 {
+        let s: f64 = cell(&legs, &leg.to_string(), "scale s (%)")
+            .parse()
+            .unwrap();
+        assert!(s.abs() < 3.0, "leg {leg}'s scale is {s} %");
+    }
+    assert!(html.contains("Scale beyond 3σ on leg"), "leg 1 is flagged");
+    let q1: f64 = cell(&legs, "1", "quadratic q (ppm/mm)").parse().unwrap();
+    assert!(q1.is_finite());
+
+    let errors = table_with(&html, "rms position (µm)");
+    let after: f64 = cell(&errors, "after", "rms position (µm)").parse().unwrap();
+    let held: f64 = cell(
+        &errors,
+        "cross-validated, held out (4 folds)",
+        "rms position (µm)",
+    )
+    .parse()
+    .unwrap();
+    // About 0.6 mm fitted and 0.67 mm held out (motion capture σ 0.3 mm).
+    assert!((400.0..800.0).contains(&after), "after {after} µm");
+    assert!(held > after && held < 1.5 * after, "held out {held} µm");
+    assert!(html.contains("cross-validated (held out)"), "headline card");
+    assert!(html.contains("Noise model (a priori"));
+    assert!(!html.contains("NaN") && !html.contains("inf µm"));
+    for (open, close) in [("<svg", "</svg>"), ("<table", "</table>"), ("<tr", "</tr>")] {
+        assert_eq!(html.matches(open).count(), html.matches(close).count());
+    }
+}
+
+/// With frames and a tool: the gauge, what "before" means, and the frame and tool in mm and
+/// degrees.
+#[test]
+fn the_jugglebot_report_with_frames_states_the_gauge_and_the_registered_before() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut args = JUGGLEBOT.to_vec();
+    args.extend_from_slice(&[
+        "--model",
+        "joints,scale,base-frame,tool",
+        "--cmm-noise",
+        "0.3",
+    ]);
+    let html = report(&args, &dir.path().join("frames.html"));
+    assert!(html.contains("Gauge: moving all the base and platform joints rigidly"));
+    assert!(html.contains("with only the instruments registered"));
+    let frames = table_with(&html, "z (mm)");
+    // The motion-capture origin sits some 34 mm from the base frame along z.
+    let z = cell(&frames, "frame 'default'", "z (mm)");
+    let z: f64 = z.split(" ± ").next().unwrap().parse().unwrap();
+    assert!((20.0..50.0).contains(&z), "frame z {z} mm");
+    assert!(cell(&frames, "tool, identified", "γ (°)").contains(" ± "));
+    assert!(!html.contains("NaN"));
+}
+
+/// The paper's model and options give the paper's report: no model section, and the
+/// identification options at their defaults change nothing.
+#[test]
+fn the_default_report_has_no_model_section_and_explicit_defaults_change_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = "assets/datasets/sspm-demo";
+    let (m, v) = (
+        format!("{d}/measurements.csv"),
+        format!("{d}/validation.csv"),
+    );
+    let base = [
+        "--robot",
+        "assets/robots/sspm.toml",
+        "--measurements",
+        &m,
+        "--validate",
+        &v,
+    ];
+    let plain = report(&base, &dir.path().join("plain.html"));
+    assert!(!plain.contains("id=\"model\""));
+    assert!(!plain.contains("cross-validated"));
+    let mut explicit = base.to_vec();
+    explicit.extend_from_slice(&[
+        "--model",
+        "joints",
+        "--method",
+        "fk-loop",
+        "--weighting",
+        "covariance",
+        "--cmm-noise",
+        "0.0006",
+        "--leg-clearance",
+        "0.0091",
+    ]);
+    assert_eq!(plain, report(&explicit, &dir.path().join("explicit.html")));
+    // An option identify refuses, the report refuses alike.
+    let mut bad = base.to_vec();
+    bad.extend_from_slice(&["--cross-validate", "1", "--out", "never.html"]);
+    let mut all = vec!["report"];
+    all.extend_from_slice(&bad);
+    let out = hexcal(&all);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--cross-validate: expected between 2"));
+}
+
+/// Point measurements (a reflector: x, y, z only): every angle cell is blank, never 0 or NaN,
+/// in the error table (held-out row included) and for the point tool.
+#[test]
+fn a_point_measurement_report_leaves_the_angles_blank() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("tests/fixtures/jugglebot/measurements.csv").unwrap();
+    let mut columns: Option<Vec<usize>> = None;
+    let mut points = String::new();
+    for line in text.lines().filter(|l| !l.starts_with('#')) {
+        let cells: Vec<&str> = line.split(',').collect();
+        let keep = columns.get_or_insert_with(|| {
+            ["pose", "l1", "l2", "l3", "l4", "l5", "l6", "x", "y", "z"]
+                .iter()
+                .map(|n| cells.iter().position(|c| c == n).unwrap())
+                .collect()
+        });
+        let row: Vec<&str> = keep.iter().map(|&k| cells[k]).collect();
+        points.push_str(&row.join(","));
+        points.push('\n');
+    }
+    let csv = dir.path().join("points.csv");
+    std::fs::write(&csv, points).unwrap();
+    for (name, model) in [
+        ("joints", "joints"),
+        ("tool", "joints,scale,base-frame,tool"),
+    ] {
+        let html = report(
+            &[
+                "--robot",
+                "tests/fixtures/jugglebot/robot.toml",
+                "--measurements",
+                csv.to_str().unwrap(),
+                "--model",
+                model,
+                "--cmm-noise",
+                "0.3",
+                "--cross-validate",
+                "3",
+            ],
+            &dir.path().join(format!("{name}.html")),
+        );
+        assert!(!html.contains("NaN"), "{name}: NaN in the page");
+        let errors = table_with(&html, "rms position (µm)");
+        assert_eq!(errors.len(), 4, "{name}: before, after, cross-validated");
+        for row in &errors[1..] {
+            assert!(!row[1].is_empty() && row[1].parse::<f64>().is_ok());
+            for column in ["max angle (mrad)", "rms angle (mrad)"] {
+                assert_eq!(cell(&errors, &row[0], column), "", "{name}: {}", row[0]);
+            }
+        }
+        assert!(
+            !html.contains("orientation σ"),
+            "{name}: no angle noise for points"
+        );
+        if name == "tool" {
+            let frames = table_with(&html, "z (mm)");
+            let tool = "tool (a point), identified";
+            assert!(cell(&frames, tool, "z (mm)").contains(" ± "));
+            for column in ["α (°)", "β (°)", "γ (°)"] {
+                assert_eq!(cell(&frames, tool, column), "");
+            }
+        }
+    }
 }
 
 #[test]
