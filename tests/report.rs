@@ -209,6 +209,46 @@ fn the_jugglebot_report_with_frames_states_the_gauge_and_the_registered_before()
     assert!(!html.contains("NaN"));
 }
 
+/// A validation set from a session the calibration did not see: its frame is fitted alone,
+/// and the report says so once (the run notes it for each model it evaluates).
+#[test]
+fn a_validation_session_not_calibrated_is_noted_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("tests/fixtures/jugglebot/measurements.csv").unwrap();
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let header = format!("{},session\n", lines.next().unwrap());
+    let (mut cal, mut val) = (header.clone(), header);
+    for (i, l) in lines.enumerate() {
+        if i < 80 {
+            cal.push_str(&format!("{l},a\n"));
+        } else {
+            val.push_str(&format!("{l},b\n"));
+        }
+    }
+    let (c, v) = (dir.path().join("cal.csv"), dir.path().join("val.csv"));
+    std::fs::write(&c, cal).unwrap();
+    std::fs::write(&v, val).unwrap();
+    let html = report(
+        &[
+            "--robot",
+            JUGGLEBOT[1],
+            "--measurements",
+            c.to_str().unwrap(),
+            "--validate",
+            v.to_str().unwrap(),
+            "--model",
+            "joints,scale,base-frame",
+            "--cmm-noise",
+            "0.3",
+        ],
+        &dir.path().join("sessions.html"),
+    );
+    let note = "session 'b' was not in the calibration set, so its frame was fitted alone";
+    assert_eq!(html.matches(note).count(), 1);
+    let errors = table_with(&html, "rms position (µm)");
+    assert!(!cell(&errors, "validation after", "rms position (µm)").is_empty());
+}
+
 /// The paper's model and options give the paper's report: no model section, and the
 /// identification options at their defaults change nothing.
 #[test]

@@ -306,8 +306,14 @@ pub(super) fn section(
     }
     if !run.notes.is_empty() {
         s.push_str("<h3>Notes</h3><ul>");
+        // The run notes a frame fitted alone once per model it evaluates (before and
+        // after); once is what the reader needs.
+        let mut seen: Vec<&String> = Vec::new();
         for n in run.notes {
-            let _ = write!(s, "<li>{}</li>", esc(n));
+            if !seen.contains(&n) {
+                seen.push(n);
+                let _ = write!(s, "<li>{}</li>", esc(n));
+            }
         }
         s.push_str("</ul>");
     }
@@ -463,12 +469,14 @@ fn outliers(
     let n = id.outliers.len();
     let _ = write!(
         s,
-        "<h3>Outliers</h3><p>{n} of {} poses have a standardized residual beyond {OUTLIER_LIMIT:.0} (‖w‖/√d: the residuals whitened by the a-priori noise model, d = 3 rows for a point, 6 for a frame){}.</p>",
+        "<h3>Outliers</h3><p>{n} of {} poses {} a standardized residual beyond {OUTLIER_LIMIT:.0} (‖w‖/√d: the residuals whitened by the a-priori noise model, d = 3 rows for a point, 6 for a frame){}.</p>",
         id.poses,
-        if run.options.robust {
-            "; the robust fit down-weighted them"
-        } else {
-            "; they were not down-weighted (--robust would)"
+        if n == 1 { "has" } else { "have" },
+        match (run.options.robust, n) {
+            (true, 1) => "; the robust fit down-weighted it",
+            (true, _) => "; the robust fit down-weighted them",
+            (false, 1) => "; it was not down-weighted (--robust would)",
+            (false, _) => "; they were not down-weighted (--robust would)",
         }
     );
     let mut list: Vec<_> = id.outliers.iter().collect();
@@ -512,7 +520,21 @@ fn outliers(
             fixed(id.variance_factor, 1)
         );
     } else {
-        s.push_str("<p>Most poses agree with the noise model, so these few are the ones the model cannot explain (an occluded marker, a loose reflector, a pose that slipped): re-measure them, or down-weight them with --robust.</p>");
+        let _ = write!(
+            s,
+            "<p>Most poses agree with the noise model, so {} the model cannot explain (an occluded marker, a loose reflector, a pose that slipped): re-measure {}{}.</p>",
+            if n == 1 {
+                "this is the pose"
+            } else {
+                "these few are the poses"
+            },
+            if n == 1 { "it" } else { "them" },
+            if run.options.robust {
+                ""
+            } else {
+                ", or down-weight with --robust"
+            }
+        );
     }
 }
 
