@@ -41,12 +41,18 @@ fn the_jugglebot_reaches_its_noise_with_leg_scales_on_held_out_poses() {
     ]);
     assert_success(&out);
     let stdout = text(&out.stdout);
-    assert!(stdout.contains("model: joints, scale, quadratic"), "{stdout}");
+    assert!(
+        stdout.contains("model: joints, scale, quadratic"),
+        "{stdout}"
+    );
     assert!(stdout.contains("cross-validated"), "{stdout}");
     assert!(stdout.contains("%"), "the scales in %: {stdout}");
 
     let j: Value = serde_json::from_str(&s.read_string("r.json")).unwrap();
-    assert_eq!(j["model"], serde_json::json!(["joints", "scale", "quadratic"]));
+    assert_eq!(
+        j["model"],
+        serde_json::json!(["joints", "scale", "quadratic"])
+    );
     let after = j["after"]["rms_position_mm"].as_f64().unwrap();
     let held_out = j["cross_validation"]["rms_position_mm"].as_f64().unwrap();
     assert_eq!(j["cross_validation"]["folds"], 4);
@@ -60,7 +66,10 @@ fn the_jugglebot_reaches_its_noise_with_leg_scales_on_held_out_poses() {
     let s1 = scale[0].as_f64().unwrap();
     assert!((-0.1..-0.03).contains(&s1), "leg 1 is several % off: {s1}");
     assert!(s1.abs() > 10.0 * sigma[0].as_f64().unwrap());
-    assert_eq!(j["parameters"]["leg_reference"].as_array().unwrap().len(), 6);
+    assert_eq!(
+        j["parameters"]["leg_reference"].as_array().unwrap().len(),
+        6
+    );
     assert!(j["std_dev"].get("leg_reference").is_none());
     assert!(j["parameters"].get("base_frame").is_none());
 
@@ -111,7 +120,13 @@ fn point_measurements_have_no_angles_and_need_the_fk_loop() {
     let j: Value = serde_json::from_str(&s.read_string("p.json")).unwrap();
     assert!(j["after"]["max_angle_rad"].is_null());
     assert!(j["per_pose"]["after"][0]["angle_rad"].is_null());
-    assert!(j["parameters"]["base_frame"]["default"].as_array().unwrap().len() == 6);
+    assert!(
+        j["parameters"]["base_frame"]["default"]
+            .as_array()
+            .unwrap()
+            .len()
+            == 6
+    );
     let after = j["after"]["rms_position_mm"].as_f64().unwrap();
     assert!(after < 0.8, "points: {after} mm rms");
     assert!(!text(&out.stdout).contains("NaN"));

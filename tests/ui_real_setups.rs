@@ -102,6 +102,18 @@ fn a_real_hexapod_is_calibrated_with_leg_scales_and_cross_validation() {
     assert!((-0.10..-0.03).contains(&s1), "leg 1 scale {s1}");
     assert!(error_texts(&h).is_empty(), "{:?}", error_texts(&h));
 
+    // The report written from the window says what was fitted, as `hexcal report` does.
+    let dir = tempfile::tempdir().unwrap();
+    let report = dir.path().join("report.html");
+    choose(&mut h, Dialog::WriteReport, &report);
+    let page = std::fs::read_to_string(&report).unwrap();
+    assert!(
+        page.contains("<h2 id=\"model\">Model</h2>"),
+        "no Model section"
+    );
+    assert!(page.contains("cross-validated"), "no held-out row");
+    assert!(!page.contains("NaN"));
+
     // 3. The choices are kept in a session and come back with it.
     let session = h.state().wb.session();
     let settings = session.identify.expect("kept");

@@ -462,7 +462,11 @@ impl<'a> Problem<'a> {
                 })
             })
             .collect();
-        if let Some(k) = self.layout.tool_index().filter(|_| self.layout.tool_len == 6) {
+        if let Some(k) = self
+            .layout
+            .tool_index()
+            .filter(|_| self.layout.tool_len == 6)
+        {
             self.tool_rate = left_jacobian(&Layout::rotation_offset(x, k));
         }
         let n = self.layout.len();
@@ -551,8 +555,7 @@ impl<'a> Problem<'a> {
             let mut d = DMatrix::zeros(6, self.layout.tool_len);
             d.view_mut((0, 0), (3, 3)).copy_from(&rr);
             if self.layout.tool_len == 6 {
-                d.view_mut((3, 3), (3, 3))
-                    .copy_from(&(rr * self.tool_rate));
+                d.view_mut((3, 3), (3, 3)).copy_from(&(rr * self.tool_rate));
             }
             let wm = DMatrix::from_column_slice(6, 6, w.as_slice());
             a.view_mut((0, ti), (6, self.layout.tool_len))

@@ -139,6 +139,9 @@ impl CalibrationRun {
             }),
             None => None,
         };
+        // Before and after each note the same frame fitted alone: say it once.
+        let mut seen = std::collections::HashSet::new();
+        notes.retain(|n| seen.insert(n.clone()));
         let cross_validation = match options.folds {
             None => None,
             Some(k) => {

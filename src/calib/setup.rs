@@ -673,7 +673,10 @@ mod tests {
         // Positions, legs and joints as given; rotations as rotation vectors about the
         // current ones, so the solver's vector of the result is v with them zero.
         let mut want = v.clone();
-        for k in [layout.frame_index(0).unwrap(), layout.frame_index(1).unwrap()] {
+        for k in [
+            layout.frame_index(0).unwrap(),
+            layout.frame_index(1).unwrap(),
+        ] {
             for c in 3..6 {
                 want[k + c] = 0.0;
             }

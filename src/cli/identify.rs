@@ -8,32 +8,17 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use anyhow::{Result, bail};
-use clap::{Args, ValueEnum};
+use anyhow::Result;
+use clap::Args;
 
 use hexcal::calib::setup::Unit;
-use hexcal::calib::{self, CalibrationRun, IdentifyOptions, Method, ModelParts, Weighting};
+use hexcal::calib::{self, CalibrationRun};
 use hexcal::io::report::IdentifyJson;
 use hexcal::io::{self};
 use hexcal::model::Robot;
 
 use super::common::{calibrate, print_stdout, read_measurements, read_robot};
-
-#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
-pub enum MethodArg {
-    /// The paper's loop: forward kinematics from the recorded commanded legs.
-    FkLoop,
-    /// Inverse-kinematics residual at the measured poses.
-    IkResidual,
-}
-
-#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
-pub enum WeightingArg {
-    /// Inverse square root of each pose's residual covariance (leg clearance + CMM noise).
-    Covariance,
-    /// Angle rows scaled by the platform joint radius.
-    Radius,
-}
+use super::options::IdentificationArgs;
 
 #[derive(Args, Debug)]
 pub struct IdentifyArgs {
@@ -46,30 +31,8 @@ pub struct IdentifyArgs {
     /// Validation measurement CSV, evaluated before and after but not used to identify.
     #[arg(long)]
     pub validate: Option<PathBuf>,
-    #[arg(long, value_enum, default_value = "fk-loop")]
-    pub method: MethodArg,
-    /// Row weighting of the least-squares problem.
-    #[arg(long, value_enum, default_value = "covariance")]
-    pub weighting: WeightingArg,
-    /// Leg clearance band assumed by the covariance weighting (mm, full width).
-    #[arg(long, default_value_t = 0.0091, value_name = "MM")]
-    pub leg_clearance: f64,
-    /// CMM position noise assumed by the weighting (mm, standard deviation per axis).
-    #[arg(long, default_value_t = 0.0006, value_name = "MM")]
-    pub cmm_noise: f64,
-    /// The instrument's orientation noise (rad, standard deviation per axis); default: the
-    /// position noise over the platform joint radius.
-    #[arg(long, value_name = "RAD")]
-    pub angle_noise: Option<f64>,
-    /// Model parts to identify: joints[,scale][,quadratic][,base-frame][,tool].
-    #[arg(long, default_value = "joints", value_name = "PARTS")]
-    pub model: String,
-    /// Down-weight poses the noise model cannot explain (Huber, k = 2, re-weighted).
-    #[arg(long)]
-    pub robust: bool,
-    /// K-fold cross-validation by pose: each fold predicted by the model fitted without it.
-    #[arg(long, value_name = "K")]
-    pub cross_validate: Option<usize>,
+    #[command(flatten)]
+    pub identification: IdentificationArgs,
     /// Write the identification results as JSON.
     #[arg(long, value_name = "OUT.json")]
     pub json: Option<PathBuf>,
@@ -86,50 +49,9 @@ pub fn run(a: IdentifyArgs) -> Result<()> {
         Some(p) => Some((p.display().to_string(), read_measurements(p, nominal)?)),
         None => None,
     };
-    if !(a.leg_clearance > 0.0 && a.leg_clearance.is_finite()) {
-        bail!(
-            "--leg-clearance: expected a positive number of mm, found {}",
-            a.leg_clearance
-        );
-    }
-    if !(a.cmm_noise >= 0.0 && a.cmm_noise.is_finite()) {
-        bail!(
-            "--cmm-noise: expected a non-negative number of mm, found {}",
-            a.cmm_noise
-        );
-    }
-    let mut options = IdentifyOptions {
-        method: match a.method {
-            MethodArg::FkLoop => Method::FkLoop,
-            MethodArg::IkResidual => Method::IkResidual,
-        },
-        weighting: match a.weighting {
-            WeightingArg::Covariance => Weighting::Covariance,
-            WeightingArg::Radius => Weighting::Radius,
-        },
-        ..Default::default()
-    };
-    options.noise.leg_mm = a.leg_clearance / 12f64.sqrt();
-    options.noise.cmm_position_mm = a.cmm_noise;
-    options.noise.cmm_angle_rad = a.cmm_noise / nominal.platform_radius().max(1.0);
-    if let Some(rad) = a.angle_noise {
-        if !(rad >= 0.0 && rad.is_finite()) {
-            bail!("--angle-noise: expected a non-negative number of rad, found {rad}");
-        }
-        options.noise.cmm_angle_rad = rad;
-    }
-    options.parts = ModelParts::parse(&a.model).map_err(|e| anyhow::anyhow!("--model: {e}"))?;
-    options.robust = a.robust;
-    if let Some(k) = a.cross_validate {
-        if k < 2 || k > data.len() {
-            bail!(
-                "--cross-validate: expected between 2 and {} folds (the number of poses in {}), found {k}",
-                data.len(),
-                a.measurements.display()
-            );
-        }
-        options.folds = Some(k);
-    }
+    let options = a
+        .identification
+        .options(nominal, data.len(), &a.measurements)?;
 
     eprintln!(
         "identification started: {} poses, method {}, {} weighting",

@@ -39,7 +39,8 @@ pub struct IdentificationArgs {
     /// Leg clearance band assumed by the covariance weighting (mm, full width).
     #[arg(long, default_value_t = 0.0091, value_name = "MM")]
     pub leg_clearance: f64,
-    /// CMM position noise assumed by the weighting (mm, standard deviation per axis).
+    /// The instrument's position noise assumed by the weighting (mm, standard deviation
+    /// per axis): a CMM's by default, a tracker's or motion capture's when it measured.
     #[arg(long, default_value_t = 0.0006, value_name = "MM")]
     pub cmm_noise: f64,
     /// The instrument's orientation noise (rad, standard deviation per axis); default: the

@@ -601,7 +601,8 @@ impl Workbench {
             robot: robot.robot(),
             robot_source: robot.source.clone(),
             measurements_source: set.source.clone(),
-            before: &fitted.before,
+            // The run's "before": with frames or a tool, the instruments registered.
+            before: r.map_or(&fitted.before, |r| &r.calibration.before),
             identification: r.map(|r| &r.identification),
             after: r.map(|r| r.calibration.after.as_slice()),
             validation_source: r.and_then(|r| r.validation.as_ref().map(|v| v.source.clone())),
@@ -615,7 +616,8 @@ impl Workbench {
             map: a.map.as_ref(),
             plan: a.plan.as_ref(),
         };
-        let page = crate::report::html(&input);
+        let details = r.map(crate::report::RunDetails::of);
+        let page = crate::report::html_with_run(&input, details.as_ref());
         io::write_atomic(path, page.as_bytes())?;
         self.wrote(path);
         Ok(())
