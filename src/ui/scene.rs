@@ -742,6 +742,49 @@ mod tests {
     }
 
     #[test]
+    fn points_are_drawn_without_triads_and_outliers_are_ringed() {
+        let r = sspm();
+        let cam = OrbitCamera::default();
+        let scene_of = |point: bool, outlier: bool| {
+            let measured = Pose::new(1.0, 2.0, 101.0, 0.0, 0.0, 0.0);
+            let mut before = measured;
+            before.position.x -= 0.2;
+            let overlay = [OverlayPose {
+                measured,
+                before: Some(before),
+                after: None,
+                point,
+                outlier,
+            }];
+            build_scene(&SceneInput {
+                robot: &r,
+                pose: r.home,
+                ghost: None,
+                overlay: &overlay,
+                show: ErrorShow::Before,
+                magnification: 100.0,
+                scale_max_mm: 0.5,
+                selected: None,
+                hovered: None,
+                camera: &cam,
+                aspect: 1.5,
+            })
+        };
+        let frame = scene_of(false, false);
+        let point = scene_of(true, false);
+        // A frame: its measured triad (3 lines) and the predicted one (3); a point: neither,
+        // a marker instead, and the same error arrow.
+        assert_eq!(frame.lines.len() - point.lines.len(), 2 * 6);
+        assert_eq!(point.markers.len(), frame.markers.len() + 1);
+        assert_eq!(point.cones.len(), frame.cones.len());
+        let ringed = scene_of(true, true);
+        assert_eq!(
+            ringed.translucent_cylinders.len(),
+            point.translucent_cylinders.len() + 1
+        );
+    }
+
+    #[test]
     fn the_scene_has_the_robot_and_an_arrow_per_error() {
         let r = sspm();
         let cam = OrbitCamera::default();
