@@ -9,6 +9,11 @@
 //!   complete identification of `n` poses; the throughput line (poses/s) shows whether the
 //!   cost grows linearly with the pose count.
 //!
+//! - `identify_tracker_all_parts/1000`: 1,000 tracker poses (`sim::tracker`: a point target
+//!   with a tool, two sessions, leg scale and quadratic errors, 2 µm tracker noise) identified
+//!   with every part of the model (`ModelParts::ALL`, fk-loop): the cost of a real set-up
+//!   next to the 1,000-pose fk-loop one above.
+//!
 //! Before timing, each problem is solved once and its iteration count and final error are
 //! printed (stderr), so a change in the number of solver steps is not mistaken for a change
 //! in the cost per step.
@@ -21,9 +26,13 @@ use std::time::Duration;
 use criterion::{
     BenchmarkId, Criterion, SamplingMode, Throughput, criterion_group, criterion_main,
 };
-use hexcal::calib::{IdentifyOptions, Method, identify, pose_errors, summarize};
+use hexcal::calib::{
+    IdentifyOptions, Method, ModelParts, NoiseModel, identify, pose_errors, pose_errors_in,
+    summarize,
+};
 use hexcal::measurement::Measurement;
 use hexcal::model::Robot;
+use hexcal::sim::tracker::{ToolChoice, TrackerOptions, simulate_tracker_experiment};
 use hexcal::sim::{SimOptions, simulate_experiment};
 
 /// Seed of the simulated experiments.
@@ -103,5 +112,62 @@ fn bench_scaling(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_demo, bench_scaling);
+/// The tracker's noise (mm per axis) in the simulated experiment and in the noise model.
+const TRACKER_NOISE_MM: f64 = 0.002;
+
+fn bench_tracker(c: &mut Criterion) {
+    let robot = hexcal::io::read_robot(&asset("assets/robots/sspm.toml"))
+        .unwrap_or_else(|e| panic!("{e}"))
+        .robot;
+    let n = 1000;
+    let tracker = TrackerOptions {
+        sim: SimOptions {
+            cmm_position_mm: TRACKER_NOISE_MM,
+            ..Default::default()
+        },
+        sessions: 2,
+        tool: ToolChoice::Random,
+        scale_error: 5e-4,
+        quadratic_error: 2e-5,
+        ..Default::default()
+    };
+    let data = simulate_tracker_experiment(&robot, tracker, SEED, n, 0)
+        .unwrap_or_else(|e| panic!("{e}"))
+        .calibration_measurements();
+    let options = IdentifyOptions {
+        parts: ModelParts::ALL,
+        noise: NoiseModel {
+            cmm_position_mm: TRACKER_NOISE_MM,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let id = identify(&robot, &data, &options).unwrap_or_else(|e| panic!("tracker: {e}"));
+    let after = pose_errors_in(&id.robot, &id.frames, &data)
+        .map(|e| summarize(&e).rms_position_mm * 1000.0)
+        .unwrap_or(f64::NAN);
+    eprintln!(
+        "identification check: tracker fk-loop, all parts: {} poses, converged {}, {} iterations, rank {}/{} (gauge {}), rms position error after {after:.2} µm",
+        data.len(),
+        id.converged,
+        id.iterations,
+        id.rank,
+        id.layout.len(),
+        id.gauge,
+    );
+
+    let mut group = c.benchmark_group("identify_tracker_all_parts");
+    group
+        .sample_size(10)
+        .sampling_mode(SamplingMode::Flat)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(5));
+    group.throughput(Throughput::Elements(n as u64));
+    group.bench_with_input(BenchmarkId::from_parameter(n), &data, |b, data| {
+        b.iter(|| identify(&robot, data, &options).expect("identification"))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_demo, bench_scaling, bench_tracker);
 criterion_main!(benches);
