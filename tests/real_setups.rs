@@ -911,6 +911,54 @@ fn simulate_writes_a_tracker_experiment_and_keeps_the_cmm_one() {
     }
     assert!(!sandbox.exists("cmm/gross.csv"));
 
+    // The shipped tracker demo is what its README's command makes.
+    let demo = sandbox.path("demo");
+    let out = common::cli::hexcal(
+        root,
+        &[
+            "simulate",
+            "--robot",
+            "assets/robots/sspm.toml",
+            "--seed",
+            "3",
+            "--poses",
+            "100",
+            "--validation-poses",
+            "40",
+            "--tracker",
+            "--sessions",
+            "2",
+            "--tool",
+            "random",
+            "--scale-error",
+            "500ppm",
+            "--quadratic-error",
+            "2e-5",
+            "--gross",
+            "3",
+            "--gross-size",
+            "0.1",
+            "--position-noise",
+            "0.002",
+            "--out-dir",
+            demo.to_str().unwrap(),
+        ],
+    );
+    assert!(out.status.success(), "{}", common::cli::text(&out.stderr));
+    for f in [
+        "measurements.csv",
+        "validation.csv",
+        "truth.toml",
+        "gross.csv",
+    ] {
+        assert!(
+            sandbox.read_string(&format!("demo/{f}"))
+                == std::fs::read_to_string(root.join("assets/datasets/tracker-demo").join(f))
+                    .unwrap(),
+            "tracker-demo/{f} is not what its README's command makes"
+        );
+    }
+
     let out = sandbox.run(&[
         "simulate",
         "--robot",
