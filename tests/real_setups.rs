@@ -122,8 +122,9 @@ fn noise_free_data_recovers_every_part() {
             MeasuredKind::Point => &[Method::FkLoop],
         };
         for sessions in [1, 2] {
-            // A point gives half a frame's rows, and the instrument's frame is only seen
-            // through them: twice the poses.
+            // A point gives half a frame's rows and sees the platform's rotation only
+            // through the tool's lever: three times the poses, so that at the a-priori noise
+            // no direction is judged undetermined.
             let poses = if kind == MeasuredKind::Point { 120 } else { 40 };
             let exp = experiment(
                 tracker_options(kind, sessions, true),
@@ -278,10 +279,12 @@ fn turned(mut exp: TrackerExperiment, q: &nalgebra::Matrix3<f64>) -> TrackerExpe
 
 #[test]
 fn an_instrument_turned_a_quarter_turn_is_registered() {
-    // A tracker whose axes stand at β ≈ 90° to the base's (its x axis along the base's
-    // vertical): a placement as good as any other. Its frame is measured as well as at β = 0,
-    // but in Euler angles α and γ then turn about nearly the same axis.
+    // A tracker whose frame has β ≈ 90° (the base's vertical in the instrument's x-y plane,
+    // as with a tracker laid on its side): a placement as good as any other. Its frame is
+    // measured as well as at β = 0, but in Euler angles α and γ then turn about nearly the
+    // same axis.
     let nominal = sspm();
+    let mut failures = Vec::new();
     for (kind, poses) in [(MeasuredKind::Frame, 40), (MeasuredKind::Point, 120)] {
         let exp = experiment(tracker_options(kind, 1, true), 41, poses);
         let wanted = hexcal::model::pose::rotation_from_euler(&nalgebra::Vector3::new(
@@ -313,20 +316,20 @@ fn an_instrument_turned_a_quarter_turn_is_registered() {
             - calib::params::to_vector(&exp.simulator.truth))
         .amax();
         eprintln!("{what}: frame rotation off by {angle:.2e} rad, joints by {joints:.2e} mm");
-        assert_eq!(
-            id.rank,
-            id.layout.len() - 12,
-            "{what}: a direction was left undetermined"
-        );
-        assert!(
-            angle < 1e-6,
-            "{what}: frame rotation off by {angle:.2e} rad"
-        );
-        assert!(
-            joints < 1e-6 * machine_size(&nominal),
-            "{what}: joints off by {joints:.2e} mm"
-        );
+        if id.rank != id.layout.len() - 12 {
+            failures.push(format!(
+                "{what}: {} directions left undetermined",
+                id.layout.len() - 12 - id.rank
+            ));
+        }
+        if angle >= 1e-6 {
+            failures.push(format!("{what}: frame rotation off by {angle:.2e} rad"));
+        }
+        if joints >= 1e-6 * machine_size(&nominal) {
+            failures.push(format!("{what}: joints off by {joints:.2e} mm"));
+        }
     }
+    assert!(failures.is_empty(), "{failures:#?}");
 }
 
 /// Poses of the workspace beyond the calibration: fresh targets and one clearance
@@ -381,7 +384,15 @@ fn gross_errors_are_flagged_and_do_not_pull_a_robust_fit() {
         );
     }
     let fit = calib::identify(&nominal, &data, &robust).unwrap();
-    assert_eq!(ids(&fit.outliers), gross, "{:?}", fit.outliers);
+    assert_eq!(
+        ids(&fit.outliers),
+        gross,
+        "the robust fit lists {} outliers (rank {} of {}, variance factor {:.2})",
+        fit.outliers.len(),
+        fit.rank,
+        reference.rank,
+        fit.variance_factor
+    );
     for o in &fit.outliers {
         assert!(o.weight < 0.05, "pose {} kept weight {}", o.id, o.weight);
     }
