@@ -119,3 +119,49 @@ fn a_real_hexapod_is_calibrated_with_leg_scales_and_cross_validation() {
     let settings = session.identify.expect("kept");
     assert!(settings.parts.scale && settings.folds == 4);
 }
+
+#[test]
+fn a_tracker_experiment_is_registered_and_its_gross_poses_marked() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut h = harness(demo_app());
+    choose(
+        &mut h,
+        Dialog::ImportMeasurements,
+        &root.join("assets/datasets/tracker-demo/measurements.csv"),
+    );
+    click_tab(&mut h, "Identify");
+    click(&mut h, "Model and noise");
+    for part in ["scale", "quadratic", "base-frame", "tool", "robust"] {
+        click(&mut h, part);
+    }
+    h.state_mut().wb.settings.position_noise_mm = 0.002;
+    identify(&mut h);
+    let wb = &h.state().wb;
+    let run = wb.doc.result.clone().unwrap();
+    let id = &run.identification;
+    let outliers: Vec<String> = id.outliers.iter().map(|o| o.id.to_string()).collect();
+    assert_eq!(outliers, ["3", "50", "57"], "the gross poses of its README");
+    assert_eq!(id.frames.frames.len(), 2, "one frame per session");
+    // "Before" is the nominal robot with the tracker registered: tens of µm, not metres.
+    let before = run.calibration.summary_before().rms_position_mm;
+    assert!(before < 0.05, "registered before: {before} mm rms");
+    assert!(run.calibration.summary_before().max_angle_rad.is_none());
+    // Drawn as points in the base frame, the gross ones marked.
+    let overlay = wb.overlay();
+    assert!(overlay.iter().all(|o| o.point));
+    assert_eq!(overlay.iter().filter(|o| o.outlier).count(), 3);
+    let far = overlay
+        .iter()
+        .map(|o| o.measured.position.norm())
+        .fold(0.0, f64::max);
+    assert!(
+        far < 300.0,
+        "a measured point {far} mm from the base: not carried into its frame"
+    );
+    assert!(h.query_by_label("frame[session-2].γ").is_some());
+    // The pose table marks the gross pose in view.
+    click_tab(&mut h, "Data");
+    assert!(h.query_by_label("3 !").is_some(), "pose 3 not marked");
+    assert!(h.query_by_label("4 !").is_none());
+    assert!(error_texts(&h).is_empty(), "{:?}", error_texts(&h));
+}
