@@ -48,6 +48,9 @@ pub struct WindowArgs {
     /// The instrument's position noise (mm, σ per axis), as `identify --cmm-noise`.
     #[arg(long, value_name = "MM")]
     pub cmm_noise: Option<f64>,
+    /// Robust identification, as `identify --robust`.
+    #[arg(long)]
+    pub robust: bool,
 }
 
 #[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum, Default)]
@@ -72,8 +75,11 @@ pub fn run(w: WindowArgs) -> Result<()> {
             bail!("{}: no such file", p.display());
         }
     }
-    let identify_settings = if w.model.is_some() || w.cmm_noise.is_some() {
-        let mut s = hexcal::ui::state::settings::IdentifySettings::default();
+    let identify_settings = if w.model.is_some() || w.cmm_noise.is_some() || w.robust {
+        let mut s = hexcal::ui::state::settings::IdentifySettings {
+            robust: w.robust,
+            ..Default::default()
+        };
         if let Some(m) = &w.model {
             s.parts =
                 hexcal::calib::ModelParts::parse(m).map_err(|e| anyhow::anyhow!("--model: {e}"))?;

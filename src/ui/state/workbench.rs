@@ -461,7 +461,23 @@ impl Workbench {
                 if let Some(w) = run.validation_warning() {
                     notes.push((capitalised(&w), true));
                 }
+                let registered = run.identification.registered.is_some();
+                let largest = run
+                    .calibration
+                    .before
+                    .iter()
+                    .map(|e| e.position_mm)
+                    .fold(0.0, f64::max);
                 if self.doc.set_result(run) {
+                    if registered {
+                        // The measurements were in the instrument's frame, possibly metres
+                        // away; registered, they sit on the platform: frame them there, at
+                        // the magnification their registered errors need.
+                        if let Some(robot) = self.doc.robot() {
+                            self.view.magnification = default_magnification(robot, largest);
+                        }
+                        self.view.fit = Some(FitTarget::Scene);
+                    }
                     for (text, warning) in notes {
                         if warning {
                             self.notes.warning(text);
