@@ -1440,3 +1440,107 @@ pub fn pose_covariance(robot: &Robot, pose: &Pose, noise: &NoiseModel) -> Option
     let ji = robot.jacobian(pose).try_inverse()?;
     Some(ji * ji.transpose() * noise.leg_mm.powi(2) + cmm_covariance(noise))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::tracker::{ToolChoice, TrackerOptions, simulate_tracker_experiment};
+    use proptest::prelude::*;
+
+    /// Every column of the analytic Jacobian against central differences of the residual,
+    /// at the true model of noise-free data (where the residual is zero, so Gauss–Newton's
+    /// Jacobian is the residual's exact derivative) but reached through rotation vectors
+    /// that are not zero, so their left Jacobians are tested too: each part, both methods
+    /// where they apply, frames and points, one and two sessions.
+    fn check_columns(kind: MeasuredKind, method: Method, sessions: usize, seed: u64) {
+        let nominal = crate::sspm_robot();
+        let options = TrackerOptions {
+            sim: crate::sim::SimOptions::default().noise_free(),
+            target: kind,
+            sessions,
+            tool: ToolChoice::Random,
+            scale_error: 1e-3,
+            quadratic_error: 1e-4,
+            ..Default::default()
+        };
+        let exp = simulate_tracker_experiment(&nominal, options, seed, 12, 0).unwrap();
+        let data = exp.calibration_measurements();
+        let layout = Layout::new(
+            ModelParts::ALL,
+            crate::measurement::sessions(&data),
+            kind.rows(),
+        );
+        let turn = Vector3::new(0.2, -0.1, 0.3);
+        let turned = |p: &Pose| {
+            Pose::from_position_rotation(
+                p.position,
+                &(nalgebra::Rotation3::new(turn).matrix() * p.rotation()),
+            )
+        };
+        let mut robot = exp.simulator.truth.clone();
+        if let Some(Tool::Frame(t)) = robot.tool {
+            robot.tool = Some(Tool::Frame(turned(&t)));
+        }
+        let mut frames = exp.frames.clone();
+        for (_, f) in frames.frames.iter_mut() {
+            *f = turned(f);
+        }
+        let mut x = layout.solver_vector(&robot, &frames);
+        let mut rotations: Vec<usize> = (0..layout.sessions.len())
+            .filter_map(|s| layout.frame_index(s))
+            .collect();
+        rotations.extend(layout.tool_index().filter(|_| layout.tool_len == 6));
+        for k in rotations {
+            x.rows_mut(k + 3, 3).copy_from(&(-turn));
+        }
+        let mut problem = Problem::new(
+            data.as_slice(),
+            method,
+            &layout,
+            (&robot, &frames),
+            true,
+            FkOptions::default(),
+        );
+        problem
+            .set_weights(&x, &IdentifyOptions::default())
+            .unwrap();
+        let r0 = problem.residual(&x).unwrap();
+        assert!(
+            r0.amax() < 1e-3, // whitened by micrometre noise: a nanometre
+            "not at the truth: residual {:e}",
+            r0.amax()
+        );
+        let (_, a) = problem.evaluate(&x, true).unwrap();
+        let a = a.unwrap();
+        let scale = layout.solver_scale(&robot);
+        for k in 0..x.len() {
+            // Steps of a micrometre of effect: forward kinematics converges to far less.
+            let h = 1e-3 * scale[k];
+            let mut xp = x.clone();
+            let mut xm = x.clone();
+            xp[k] += h;
+            xm[k] -= h;
+            let fd = (problem.residual(&xp).unwrap() - problem.residual(&xm).unwrap()) / (2.0 * h);
+            let col = a.column(k);
+            let err = (&fd - col).amax();
+            let size = col.amax().max(fd.amax()).max(1e-12);
+            assert!(
+                err <= 1e-5 * size + 1e-9,
+                "{kind:?} {method:?} {sessions} session(s): column {} off by {err:e} (size {size:e})",
+                layout.name(k)
+            );
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(6))]
+
+        #[test]
+        fn every_column_of_the_jacobian_is_its_finite_difference(seed in 1u64..1000, two in any::<bool>()) {
+            let sessions = if two { 2 } else { 1 };
+            check_columns(MeasuredKind::Point, Method::FkLoop, sessions, seed);
+            check_columns(MeasuredKind::Frame, Method::FkLoop, sessions, seed);
+            check_columns(MeasuredKind::Frame, Method::IkResidual, sessions, seed);
+        }
+    }
+}
