@@ -647,6 +647,9 @@ impl<'a> Problem<'a> {
         a: &mut DMatrix<f64>,
         offset_column: impl Fn(usize, usize) -> f64,
     ) {
+        if !(self.layout.parts.scale || self.layout.parts.quadratic) {
+            return;
+        }
         let (u, u2) = robot.leg_model_derivatives(&m.commanded_legs);
         for leg in 0..LEGS {
             for row in 0..6 {
@@ -736,21 +739,20 @@ impl<'a> Problem<'a> {
         Ok(())
     }
 
-    /// `‖w‖ / √d` of each pose at `x`, with the a-priori weights (no robust factor).
-    fn standardized(&mut self, x: &DVector<f64>) -> Result<Vec<f64>, CalibError> {
-        let saved = std::mem::replace(&mut self.robust, vec![1.0; self.data.len()]);
-        let r = self.residual(x);
-        self.robust = saved;
-        let r = r?;
-        Ok(self
-            .data
+    /// `‖w‖ / √d` of each pose at the fit, with the a-priori weights (no robust factor).
+    fn standardized(&self, fit: &LmFit) -> Vec<f64> {
+        // The fit's own residual, its robust factor taken out: no forward kinematics again.
+        self.data
             .iter()
             .enumerate()
             .map(|(j, m)| {
                 let d = m.kind.rows();
-                r.rows(self.offsets[j], d).norm() / (d as f64).sqrt()
+                let h = self.robust[j];
+                let norm = fit.residual.rows(self.offsets[j], d).norm();
+                let norm = if h == 1.0 { norm } else { norm / h };
+                norm / (d as f64).sqrt()
             })
-            .collect())
+            .collect()
     }
 }
 
@@ -897,7 +899,7 @@ pub fn identify_with_progress(
             // Re-weighted before the noise is judged: a gross pose is not noise the others
             // have, and must not make good directions look undetermined.
             for _ in 0..20 {
-                let r = problem.standardized(&fit.x)?;
+                let r = problem.standardized(&fit);
                 let new: Vec<f64> = r
                     .iter()
                     .map(|&r| if r <= HUBER_K { 1.0 } else { HUBER_K / r })
@@ -933,7 +935,7 @@ pub fn identify_with_progress(
                 }
             }
             // The noise the fit shows is that of the poses it kept whole.
-            if let Some(vf) = inlier_variance_factor(&mut problem, &fit, &robust_weights)? {
+            if let Some(vf) = inlier_variance_factor(&problem, &fit, &robust_weights) {
                 fit.variance_factor = vf;
             }
         }
@@ -945,7 +947,7 @@ pub fn identify_with_progress(
         noise_factor = factor;
     }
 
-    let standardized = problem.standardized(&fit.x)?;
+    let standardized = problem.standardized(&fit);
     let outliers = data
         .iter()
         .zip(&standardized)
@@ -1125,6 +1127,8 @@ fn rank_of(sigma: &DVector<f64>, rcond: f64, threshold: f64, noise_factor: f64) 
 /// The outcome of one Levenberg–Marquardt run, in the solver's coordinates.
 struct LmFit {
     x: DVector<f64>,
+    /// The weighted residual at `x` (with the robust weights it was fitted with).
+    residual: DVector<f64>,
     cost_history: Vec<f64>,
     iterations: usize,
     converged: bool,
@@ -1136,12 +1140,8 @@ struct LmFit {
 
 /// The variance factor of the poses a robust fit kept at full weight: `Σ ‖w r‖² / (m − rank)`
 /// over them. `None` when they leave no degrees of freedom.
-fn inlier_variance_factor(
-    problem: &mut Problem<'_>,
-    fit: &LmFit,
-    weights: &[f64],
-) -> Result<Option<f64>, CalibError> {
-    let r = problem.residual(&fit.x)?;
+fn inlier_variance_factor(problem: &Problem<'_>, fit: &LmFit, weights: &[f64]) -> Option<f64> {
+    let r = &fit.residual;
     let (mut sum, mut rows) = (0.0, 0usize);
     for (j, m) in problem.data.iter().enumerate() {
         if weights[j] == 1.0 {
@@ -1150,7 +1150,7 @@ fn inlier_variance_factor(
             rows += d;
         }
     }
-    Ok((rows > fit.rank).then(|| sum / (rows - fit.rank) as f64))
+    (rows > fit.rank).then(|| sum / (rows - fit.rank) as f64)
 }
 
 /// `A D B`: the Jacobian in the solver's coordinates (scaled, gauge-free); `A` itself when
@@ -1221,7 +1221,7 @@ fn levenberg_marquardt(
         let dec = decompose(solver_jacobian(a, scale, basis), &r)?;
         let rank = rank_of(&dec.sigma, options.rcond, threshold, noise_factor);
         let n = dec.sigma.len();
-        let finish = |x, cost: f64, cost_history, iterations, converged, dec| {
+        let finish = |x, residual, cost: f64, cost_history, iterations, converged, dec| {
             let dof = rows.saturating_sub(rank);
             let variance_factor = if dof > 0 {
                 2.0 * cost / dof as f64
@@ -1230,6 +1230,7 @@ fn levenberg_marquardt(
             };
             Ok(LmFit {
                 x,
+                residual,
                 cost_history,
                 iterations,
                 converged,
@@ -1239,7 +1240,7 @@ fn levenberg_marquardt(
             })
         };
         if iterations >= options.max_iterations {
-            return finish(x, cost, cost_history, iterations, false, dec);
+            return finish(x, r, cost, cost_history, iterations, false, dec);
         }
 
         // Try the Gauss–Newton step first; raise the damping only when it fails to descend.
@@ -1258,7 +1259,7 @@ fn levenberg_marquardt(
                 Ok(r_new) => {
                     let c_new = 0.5 * r_new.norm_squared();
                     if c_new.is_finite() && c_new <= cost {
-                        accepted = Some((x_new, c_new, step.amax()));
+                        accepted = Some((x_new, r_new, c_new, step.amax()));
                         break;
                     }
                 }
@@ -1273,7 +1274,7 @@ fn levenberg_marquardt(
             };
         }
         match accepted {
-            Some((x_new, c_new, step_max)) => {
+            Some((x_new, r_new, c_new, step_max)) => {
                 iterations += 1;
                 x = x_new;
                 cost_history.push(c_new);
@@ -1290,12 +1291,12 @@ fn levenberg_marquardt(
                     // The step changed nothing that matters: the Jacobian at the new point
                     // equals this one to that precision, so report from this decomposition
                     // rather than factorising again.
-                    return finish(x, c_new, cost_history, iterations, true, dec);
+                    return finish(x, r_new, c_new, cost_history, iterations, true, dec);
                 }
             }
             None => {
                 // No damping gives descent: the cost is at its minimum to rounding.
-                return finish(x, cost, cost_history, iterations, true, dec);
+                return finish(x, r, cost, cost_history, iterations, true, dec);
             }
         }
     }

@@ -322,27 +322,28 @@ impl Layout {
         &self.params
     }
 
-    /// Index of the first column of `kind`, if present.
-    fn first(&self, f: impl Fn(&Param) -> bool) -> Option<usize> {
-        self.params.iter().position(f)
+    // The columns come in a fixed order (see `new`), so each part's first column is a sum:
+    // these run once per pose and leg in the solver, where a search would cost.
+    fn after_quadratic(&self) -> usize {
+        PARAMETERS + LEGS * (usize::from(self.parts.scale) + usize::from(self.parts.quadratic))
     }
 
     pub fn scale_index(&self, leg: usize) -> Option<usize> {
-        self.first(|p| matches!(p, Param::Scale(_)))
-            .map(|i| i + leg)
+        self.parts.scale.then_some(PARAMETERS + leg)
     }
 
     pub fn quadratic_index(&self, leg: usize) -> Option<usize> {
-        self.first(|p| matches!(p, Param::Quadratic(_)))
-            .map(|i| i + leg)
+        self.parts
+            .quadratic
+            .then_some(PARAMETERS + LEGS * usize::from(self.parts.scale) + leg)
     }
 
     pub fn frame_index(&self, session: usize) -> Option<usize> {
-        self.first(|p| matches!(p, Param::Frame(s, 0) if *s == session))
+        (session < self.sessions.len()).then(|| self.after_quadratic() + 6 * session)
     }
 
     pub fn tool_index(&self) -> Option<usize> {
-        self.first(|p| matches!(p, Param::Tool(_)))
+        (self.tool_len > 0).then(|| self.after_quadratic() + 6 * self.sessions.len())
     }
 
     /// Name of column `k`: `δl1`, `b1.x`, `s1`, `q1`, `frame[default].α`, `tool.x`.
