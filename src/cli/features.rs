@@ -12,16 +12,18 @@ use hexcal::io;
 
 #[derive(Args, Debug)]
 pub struct FeaturesArgs {
-    /// A features CSV or DMIS output file (the format is found from the content).
+    /// A features CSV, DMIS output, CALYPSO table or QIF results file (the format is found
+    /// from the content).
     pub file: PathBuf,
-    /// Also list the statements that were skipped (DMIS), on stderr.
+    /// Also list the statements that were skipped (DMIS, QIF), on stderr.
     #[arg(long)]
     pub list_skipped: bool,
 }
 
 pub fn run(a: FeaturesArgs) -> Result<()> {
     let file = io::features::read_features(&a.file)?;
-    let skipped = if file.format == io::features::FeatureFormat::Dmis {
+    use io::features::FeatureFormat;
+    let skipped = if matches!(file.format, FeatureFormat::Dmis | FeatureFormat::Qif) {
         format!(", {} other statements skipped", file.skipped.len())
     } else {
         String::new()

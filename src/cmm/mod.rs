@@ -154,9 +154,21 @@ fn sources(features: &[&Feature]) -> String {
         .join(", ")
 }
 
-/// Fits the plane of `role` from its features: ≥ 3 points by SVD, or one fitted plane.
+/// Fits the plane of `role` from its features: ≥ 3 points by SVD, or one fitted plane. A
+/// file that gives both (a QIF plane: its probed points and its own fit) is fitted from the
+/// points.
 pub fn fit_plane(role: Role, features: &[&Feature]) -> Result<FittedPlane, FrameError> {
     let name = role.name();
+    let probed: Vec<&Feature> = features
+        .iter()
+        .copied()
+        .filter(|f| !matches!(f.geometry, Geometry::Plane { .. }))
+        .collect();
+    let features: &[&Feature] = if probed.len() >= 3 && probed.len() < features.len() {
+        &probed
+    } else {
+        features
+    };
     if let [f] = features
         && let Geometry::Plane { point, normal } = f.geometry
     {

@@ -19,12 +19,29 @@ pub enum FeatureFormat {
     Dmis,
     /// ZEISS CALYPSO table file (`*_chr.txt`).
     Calypso,
+    /// QIF results (ISO 23952, XML), read by `io::qif`.
+    Qif,
+}
+
+impl FeatureFormat {
+    /// The name people know the format by.
+    pub fn name(self) -> &'static str {
+        match self {
+            FeatureFormat::Csv => "features CSV",
+            FeatureFormat::Dmis => "DMIS",
+            FeatureFormat::Calypso => "CALYPSO",
+            FeatureFormat::Qif => "QIF",
+        }
+    }
 }
 
 /// Guesses the format from the content, not the name: a CALYPSO table starts with a
 /// tab-separated header naming `planid` or `featureid`; DMIS has `FEAT/` statements or
 /// `FILNAM/`, `UNITS/`, `DMISMN/` headers; anything else is read as a features CSV.
 pub fn detect_format(text: &str) -> FeatureFormat {
+    if super::qif::looks_like_xml(text.as_bytes()) {
+        return FeatureFormat::Qif;
+    }
     detect_format_lines(text.lines().take(SNIFF_LINES))
 }
 
@@ -65,16 +82,29 @@ pub struct FeatureFile {
 /// A numbered line of text, or why the stream ended.
 type Line = Result<(usize, String), FileError>;
 
-const WHAT: &str = "a CMM features file (features CSV, DMIS or CALYPSO table)";
+const WHAT: &str = "a CMM features file (features CSV, DMIS, CALYPSO table or QIF)";
 
 /// Reads a features file in any supported format, streaming: only the features and the
 /// current line are held, whatever the file's size.
 pub fn read_features(path: &Path) -> Result<FeatureFile, FileError> {
-    let reader = open_text(path, WHAT)?;
+    use std::io::BufRead as _;
+    let mut reader = open_text(path, WHAT)?;
+    // XML is told from its first bytes; it is read as a stream of elements, not of lines.
+    let xml = super::qif::looks_like_xml(
+        reader
+            .fill_buf()
+            .map_err(|e| FileError::new(path, format!("cannot read the file: {e}")))?,
+    );
+    if xml {
+        return super::qif::read_qif(path);
+    }
     features_from_lines(TextLines::new(reader, path, WHAT), path)
 }
 
 pub fn parse_features(text: &str, path: &Path) -> Result<FeatureFile, FileError> {
+    if super::qif::looks_like_xml(text.as_bytes()) {
+        return super::qif::parse_qif(text, path);
+    }
     features_from_lines(TextLines::new(text.as_bytes(), path, WHAT), path)
 }
 
@@ -105,6 +135,11 @@ fn features_from_lines(
         FeatureFormat::Csv => csv_from_lines(all, path),
         FeatureFormat::Dmis => dmis_from_lines(all, path),
         FeatureFormat::Calypso => calypso_from_lines(all, path),
+        // Told apart before lines are read.
+        FeatureFormat::Qif => Err(FileError::new(
+            path,
+            "an XML file read as lines: open it with read_features",
+        )),
     }
 }
 

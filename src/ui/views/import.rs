@@ -5,7 +5,6 @@ use eframe::egui;
 
 use crate::cmm::{Geometry, Role};
 use crate::io::Commanded;
-use crate::io::features::FeatureFormat;
 
 use super::super::colors::{GOOD, WARN};
 use super::super::request::{Dialog, Request};
@@ -107,11 +106,7 @@ pub fn panel(ui: &mut egui::Ui, w: &mut ImportWizard, requests: &mut Vec<Request
                         |n| n.to_string_lossy().into_owned(),
                     );
                     ui.label(name).on_hover_text(f.path.display().to_string());
-                    ui.label(match f.format {
-                        FeatureFormat::Csv => "features CSV",
-                        FeatureFormat::Dmis => "DMIS",
-                        FeatureFormat::Calypso => "CALYPSO",
-                    });
+                    ui.label(f.format.name());
                     ui.label(f.features.len().to_string());
                     ui.label(f.skipped.to_string())
                         .on_hover_text("statements that are not features (hexcal features --list-skipped lists them)");
