@@ -74,10 +74,13 @@ fn inputs() -> &'static BTreeMap<&'static str, Vec<u8>> {
         assert_eq!(read("mm/features.csv"), read("inch/features.csv"));
         assert_eq!(read("mm/plan.csv"), read("inch/plan.csv"));
         assert_ne!(read("mm/features.dmo"), read("inch/features.dmo"));
+        assert_ne!(read("mm/features.qif"), read("inch/features.qif"));
         BTreeMap::from([
             ("features.csv", read("mm/features.csv")),
             ("features.dmo", read("inch/features.dmo")),
             ("features_mm.dmo", read("mm/features.dmo")),
+            ("features.qif", read("inch/features.qif")),
+            ("features_mm.qif", read("mm/features.qif")),
             ("labels.toml", read("inch/labels.toml")),
             ("plan.csv", read("inch/plan.csv")),
             ("measurements.csv", read("inch/measurements.csv")),
@@ -1064,7 +1067,7 @@ fn parameters(v: &Value) -> Vec<f64> {
 #[test]
 fn frames_from_inch_dmis_mm_dmis_and_csv_agree_and_identify() {
     let s = Sandbox::with_inputs();
-    let runs: [(&str, &[&str], Option<&str>); 3] = [
+    let runs: [(&str, &[&str], Option<&str>); 5] = [
         ("from_dmis.csv", &["features.dmo"], Some("labels.toml")),
         (
             "from_dmis_mm.csv",
@@ -1072,6 +1075,8 @@ fn frames_from_inch_dmis_mm_dmis_and_csv_agree_and_identify() {
             Some("labels.toml"),
         ),
         ("from_csv.csv", &["features.csv"], None),
+        ("from_qif.csv", &["features.qif"], Some("labels.toml")),
+        ("from_qif_mm.csv", &["features_mm.qif"], Some("labels.toml")),
     ];
     for (out, features, labels) in runs {
         let mut args = vec!["frames", "--features"];
@@ -1102,6 +1107,12 @@ fn frames_from_inch_dmis_mm_dmis_and_csv_agree_and_identify() {
     assert!(d < 1e-9, "inch DMIS and CSV frames differ by {d:e}");
     let d = max_difference(&dmis_mm, &csv);
     assert!(d < 1e-9, "mm DMIS and CSV frames differ by {d:e}");
+    // The same run exported as QIF 3 (in inches and in mm) gives the same frames as DMIS.
+    let qif = measurement_rows(&s, "from_qif.csv");
+    let d = max_difference(&qif, &dmis);
+    assert!(d < 1e-9, "inch QIF and inch DMIS frames differ by {d:e}");
+    let d = max_difference(&measurement_rows(&s, "from_qif_mm.csv"), &dmis_mm);
+    assert!(d < 1e-9, "mm QIF and mm DMIS frames differ by {d:e}");
     // Noise-free: the frames are the simulated poses.
     let truth = measurement_rows(&s, "measurements.csv");
     let d = max_difference(&csv, &truth);

@@ -12,6 +12,30 @@ const FEATURES_CSV: &str = "pose,feature,x,y,z,i,j,k,d\nbase,base_plane,1,2,3,,,
 const CALYPSO: &str = "planid\tid\ttype\tactual\tfeatureid\np\tA.X\txValue\t1.5\tA\np\tA.Y\tyValue\t2.5\tA\np\tA.Z\tzValue\t3.5\tA\nEND\n";
 const ROBOT: &str = include_str!("../assets/robots/sspm.toml");
 const MEASUREMENTS: &str = include_str!("../assets/datasets/sspm-demo/measurements.csv");
+/// A small QIF 3 results file: units, items, a plane with points and its fit, a circle, a
+/// cylinder and a point, and a characteristic actual to skip.
+const QIF: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<QIFDocument xmlns="http://qifstandards.org/xsd/qif3" versionQIF="3.0.0">
+ <FileUnits><PrimaryUnits><LinearUnit><SIUnitName>meter</SIUnitName><UnitName>inch</UnitName>
+  <UnitConversion><Factor>0.0254</Factor></UnitConversion></LinearUnit></PrimaryUnits></FileUnits>
+ <Features><FeatureItems>
+  <PlaneFeatureItem id="1"><FeatureName>GRUND_EBENE</FeatureName></PlaneFeatureItem>
+  <CircleFeatureItem id="2"><FeatureName>PL1_MITTE &amp; A</FeatureName></CircleFeatureItem>
+  <CylinderFeatureItem id="3"><FeatureName>C</FeatureName></CylinderFeatureItem>
+  <PointFeatureItem id="4"><FeatureName>P</FeatureName></PointFeatureItem>
+ </FeatureItems></Features>
+ <MeasurementsResults><MeasurementResultsSet><MeasurementResults><MeasuredFeatures><FeatureActuals>
+  <PlaneFeatureActual id="10"><FeatureItemId>1</FeatureItemId><PointList>
+   <MeasurePoint><Point>0 0 1</Point></MeasurePoint><MeasurePoint><Point>1 0 1</Point></MeasurePoint>
+   <MeasurePoint><Point>0 1 1</Point></MeasurePoint></PointList>
+   <Location>0.3 0.3 1</Location><Normal>0 0 1</Normal></PlaneFeatureActual>
+  <CircleFeatureActual id="11"><FeatureItemId>2</FeatureItemId><Location>1 2 3</Location><Normal>0 0 1</Normal><Diameter>0.2</Diameter></CircleFeatureActual>
+  <CylinderFeatureActual id="12"><FeatureItemId>3</FeatureItemId><Axis><AxisPoint>1 1 1</AxisPoint><Direction>0 0 1</Direction></Axis><Diameter>1</Diameter></CylinderFeatureActual>
+  <PointFeatureActual id="13"><FeatureItemId>4</FeatureItemId><Location>4 5 6</Location></PointFeatureActual>
+  <FlatnessCharacteristicActual id="14"><Value>0.001</Value></FlatnessCharacteristicActual>
+ </FeatureActuals></MeasuredFeatures></MeasurementResults></MeasurementResultsSet></MeasurementsResults>
+</QIFDocument>
+"#;
 const LABELS: &str = "base_plane = \"GRUND_EBENE*\"\nplatform_center = \"PL{pose}_MITTE\"\n";
 
 /// `PROPTEST_CASES` if set, else `n`.
@@ -29,6 +53,7 @@ fn all_parsers(text: &str) {
     let _ = io::features::parse_features_csv(text, p);
     let _ = io::features::parse_calypso(text, Path::new("fuzz_07_chr.txt"));
     let _ = io::features::parse_label_map(text, p);
+    let _ = io::qif::parse_qif(text, p);
     if let Ok(doc) = io::parse_robot(text, p) {
         let _ = doc
             .robot
@@ -80,6 +105,11 @@ proptest! {
 
     #[test]
     fn mutated_features_csv_never_panics(text in mutated(FEATURES_CSV)) {
+        all_parsers(&text);
+    }
+
+    #[test]
+    fn mutated_qif_never_panics(text in mutated(QIF)) {
         all_parsers(&text);
     }
 

@@ -183,3 +183,23 @@ fn bad_input_is_one_message_with_the_file_line_and_element() {
     let m = error("<?xml version=\"1.0\"?><svg></svg>");
     assert!(m.contains("QIFDocument"), "{m}");
 }
+
+#[test]
+fn the_fuzz_sample_reads() {
+    // The small QIF 3 file the fuzzer mutates must itself be valid, or the fuzzing only
+    // tries error paths.
+    let text = include_str!("fuzz_parsers.rs");
+    let start = text.find("r#\"<?xml").unwrap() + 3;
+    let end = text[start..].find("\"#;").unwrap() + start;
+    let file = parse_features(&text[start..end], Path::new("f.qif")).unwrap();
+    assert_eq!(file.features.len(), 1 + 3 + 1 + 1 + 1);
+    assert!(
+        labelled(&file.features, "PL1_MITTE & A").len() == 1,
+        "entities resolved"
+    );
+    let Geometry::Circle { diameter, .. } = labelled(&file.features, "C")[0].geometry else {
+        panic!()
+    };
+    assert!((diameter.unwrap() - 25.4).abs() < 1e-12, "inches");
+    assert_eq!(file.skipped.len(), 1);
+}

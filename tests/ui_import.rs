@@ -347,3 +347,34 @@ fn every_wizard_widget_has_an_accessible_name() {
         unnamed.join("\n")
     );
 }
+
+#[test]
+fn a_qif_export_dropped_on_the_window_goes_the_way_of_a_dmis_one() {
+    let sim = simulated(true);
+    let mut h = harness(demo_app());
+    // Dropped on the window with no wizard open: the wizard opens with it.
+    drop_file(&mut h, &sim.path().join("features.qif"));
+    let w = wizard(&h);
+    assert_eq!(w.files.len(), 1);
+    assert_eq!(w.files[0].format, hexcal::io::features::FeatureFormat::Qif);
+    assert_eq!(w.features.len(), 6 + 13 * 6);
+    assert!(w.map_origin.contains("guessed"), "{}", w.map_origin);
+    assert_eq!(
+        w.map.patterns[&FeatureRole::PlatformCenter],
+        "PL{pose}_MITTE"
+    );
+    h.get_by_label("QIF");
+    drop_file(&mut h, &sim.path().join("plan.csv"));
+    let rows = wizard(&h).used_rows().expect("ready");
+    let want = simulated_positions(sim.path());
+    for ((id, _, pose), (wid, p)) in rows.iter().zip(&want) {
+        assert_eq!(id.to_string(), *wid);
+        for (k, want) in p.iter().enumerate() {
+            assert!((pose.position[k] - want).abs() < 1e-6, "pose {id} axis {k}");
+        }
+    }
+    click(&mut h, "Use as measurements");
+    let source = &h.state().wb.doc.calibration.as_ref().unwrap().source;
+    assert!(source.contains("features.qif"), "{source}");
+    assert!(error_texts(&h).is_empty(), "{:?}", error_texts(&h));
+}

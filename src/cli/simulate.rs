@@ -56,11 +56,11 @@ pub struct SimulateArgs {
     /// No clearance and no CMM noise.
     #[arg(long)]
     pub noise_free: bool,
-    /// Also write the probed features (features.csv, features.dmo with site labels and
+    /// Also write the probed features (features.csv, features.dmo and features.qif with site labels and
     /// labels.toml), with the robot on its side in machine coordinates, and plan.csv.
     #[arg(long, conflicts_with_all = TRACKER_FLAGS)]
     pub features: bool,
-    /// With --features: write the DMIS file in inches.
+    /// With --features: write the DMIS and QIF files in inches.
     #[arg(long, requires = "features")]
     pub inch: bool,
     /// Also write repeatability.csv: CYCLES repeated moves to home and to the first two
@@ -217,10 +217,12 @@ pub fn run(a: SimulateArgs) -> Result<()> {
         let probed = sf::probe(&data, &sf::ProbeSetup::default(), a.seed);
         let f = a.out_dir.join("features.csv");
         let d = a.out_dir.join("features.dmo");
+        let q = a.out_dir.join("features.qif");
         let l = a.out_dir.join("labels.toml");
         let p = a.out_dir.join("plan.csv");
         io::write_atomic(&f, io::features::features_to_csv(&probed).as_bytes())?;
         io::write_atomic(&d, sf::to_dmis(&probed, a.inch).as_bytes())?;
+        io::write_atomic(&q, sf::to_qif(&probed, a.inch).as_bytes())?;
         io::write_atomic(&l, sf::SITE_LABEL_MAP.as_bytes())?;
         let plan: Vec<(PoseId, [f64; LEGS])> = data
             .iter()
@@ -228,10 +230,11 @@ pub fn run(a: SimulateArgs) -> Result<()> {
             .collect();
         io::write_legs(&p, &plan)?;
         eprintln!(
-            "wrote {} probed features to {} and {} ({}), the label map {} and the plan {}",
+            "wrote {} probed features to {}, {} and {} ({}), the label map {} and the plan {}",
             probed.len(),
             f.display(),
             d.display(),
+            q.display(),
             if a.inch { "inch" } else { "mm" },
             l.display(),
             p.display()

@@ -202,3 +202,95 @@ pub fn to_dmis(features: &[Feature], inch: bool) -> String {
     s.push_str("ENDFIL\n");
     s
 }
+
+/// QIF 3 results (ISO 23952) of `features` in mm or inch, with the same site labels as
+/// [`to_dmis`]: one feature item and one actual per probed feature, so that the two exports
+/// of one run give the same frames. Numbers are written to round-trip.
+pub fn to_qif(features: &[Feature], inch: bool) -> String {
+    let scale = if inch { 1.0 / 25.4 } else { 1.0 };
+    let (unit, factor) = if inch {
+        ("inch", "0.0254")
+    } else {
+        ("mm", "0.001")
+    };
+    let mut counts: std::collections::HashMap<(String, Option<String>), usize> = Default::default();
+    let labels: Vec<String> = features
+        .iter()
+        .map(|f| {
+            let c = counts.entry((f.label.clone(), f.pose.clone())).or_default();
+            let label = site_label(f, *c);
+            *c += 1;
+            label
+        })
+        .collect();
+    let kind = |g: &Geometry| match g {
+        Geometry::Point(_) => "Point",
+        Geometry::Plane { .. } => "Plane",
+        Geometry::Circle { .. } => "Circle",
+    };
+    let v3 = |v: &Vector3<f64>| format!("{} {} {}", v.x, v.y, v.z);
+    let mut s = String::new();
+    let _ = writeln!(s, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>");
+    let _ = writeln!(
+        s,
+        "<QIFDocument xmlns=\"http://qifstandards.org/xsd/qif3\" versionQIF=\"3.0.0\" idMax=\"{}\">",
+        2 * features.len()
+    );
+    let _ = writeln!(
+        s,
+        "  <Header><Application><Name>hexcal {} (simulated CMM output)</Name></Application></Header>",
+        env!("CARGO_PKG_VERSION")
+    );
+    let _ = writeln!(
+        s,
+        "  <FileUnits><PrimaryUnits><LinearUnit><SIUnitName>meter</SIUnitName><UnitName>{unit}</UnitName><UnitConversion><Factor>{factor}</Factor></UnitConversion></LinearUnit></PrimaryUnits></FileUnits>"
+    );
+    s.push_str("  <Features>\n    <FeatureItems N=\"");
+    let _ = writeln!(s, "{}\">", features.len());
+    for (k, (f, label)) in features.iter().zip(&labels).enumerate() {
+        let kind = kind(&f.geometry);
+        let _ = writeln!(
+            s,
+            "      <{kind}FeatureItem id=\"{}\"><FeatureName>{}</FeatureName></{kind}FeatureItem>",
+            k + 1,
+            xml_escape(label)
+        );
+    }
+    s.push_str("    </FeatureItems>\n  </Features>\n");
+    s.push_str("  <MeasurementsResults><MeasurementResultsSet><MeasurementResults id=\"0\"><MeasuredFeatures>\n");
+    let _ = writeln!(s, "    <FeatureActuals N=\"{}\">", features.len());
+    for (k, f) in features.iter().enumerate() {
+        let kind = kind(&f.geometry);
+        let id = features.len() + k + 1;
+        let p = f.geometry.location() * scale;
+        let body = match &f.geometry {
+            Geometry::Point(_) => format!("<Location>{}</Location>", v3(&p)),
+            Geometry::Plane { normal, .. } => format!(
+                "<Location>{}</Location><Normal>{}</Normal>",
+                v3(&p),
+                v3(normal)
+            ),
+            Geometry::Circle {
+                normal, diameter, ..
+            } => format!(
+                "<Location>{}</Location><Normal>{}</Normal><Diameter>{}</Diameter>",
+                v3(&p),
+                v3(&normal.unwrap_or_else(Vector3::z)),
+                diameter.unwrap_or(4.0) * scale
+            ),
+        };
+        let _ = writeln!(
+            s,
+            "      <{kind}FeatureActual id=\"{id}\"><FeatureItemId>{}</FeatureItemId>{body}</{kind}FeatureActual>",
+            k + 1
+        );
+    }
+    s.push_str("    </FeatureActuals>\n  </MeasuredFeatures></MeasurementResults></MeasurementResultsSet></MeasurementsResults>\n</QIFDocument>\n");
+    s
+}
+
+fn xml_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}

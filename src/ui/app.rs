@@ -441,6 +441,14 @@ impl HexcalApp {
             return;
         }
         let name = path.to_string_lossy().to_ascii_lowercase();
+        // A CMM export dropped on the window opens the import wizard with it.
+        if [".qif", ".dmo", ".dms", ".dmi"]
+            .iter()
+            .any(|e| name.ends_with(e))
+        {
+            self.add_feature_files(&[path.to_path_buf()]);
+            return;
+        }
         let result = if name.ends_with(".json") {
             self.wb.load_session(path)
         } else if name.ends_with(".toml") {

@@ -151,7 +151,7 @@ impl Dialog {
             Dialog::AddFeatureFiles => (
                 "Add CMM feature files",
                 "CMM exports",
-                &["csv", "dmo", "dms", "dmi", "txt"],
+                &["csv", "dmo", "dms", "dmi", "txt", "qif"],
                 OpenMany,
             ),
             Dialog::OpenLabelMap => ("Open label map", "Label map", &["toml"], Open),
