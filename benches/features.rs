@@ -1,5 +1,6 @@
 //! Parsing and framing of CMM features: 100,000 features (16,666 poses of 6 features, and
-//! the base) as DMIS and as a features CSV, parsed and turned into frames.
+//! the base) as DMIS and as a features CSV, parsed and turned into frames; and QIF results
+//! files of about 33 and 100 MB read from disk as a stream, to show time linear in size.
 
 use std::path::Path;
 
@@ -7,7 +8,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use hexcal::cmm::assemble::{LabelMap, assemble};
 use hexcal::io::features::{features_to_csv, parse_dmis, parse_features_csv, parse_label_map};
 use hexcal::measurement::PoseId;
-use hexcal::sim::features::{ProbeSetup, SITE_LABEL_MAP, probe, to_dmis};
+use hexcal::sim::features::{ProbeSetup, SITE_LABEL_MAP, probe, to_dmis, to_qif};
 use hexcal::sim::{SimOptions, Simulator};
 
 fn bench(c: &mut Criterion) {
@@ -59,6 +60,29 @@ fn bench(c: &mut Criterion) {
     g.bench_function("frames_from_csv_features", |b| {
         b.iter(|| assemble(&csv_features, &LabelMap::default(), &ids).expect("frames"))
     });
+    g.finish();
+
+    // QIF in inches from disk: the 100,000 features above, and three times as many.
+    let more_targets = sim.sample_targets(50_000).expect("targets");
+    let more: Vec<_> = sim
+        .measure(&more_targets, 20_000)
+        .expect("measure")
+        .into_iter()
+        .map(|(m, _)| m)
+        .collect();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let mut g = c.benchmark_group("qif_read");
+    g.sample_size(10);
+    for (name, set) in [("100k_features", &data), ("300k_features", &more)] {
+        let features = probe(set, &ProbeSetup::default(), 1);
+        let path = dir.path().join(format!("{name}.qif"));
+        std::fs::write(&path, to_qif(&features, true)).expect("write");
+        let mb = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0) as f64 / 1e6;
+        eprintln!("qif bench: {name}: {} features, {mb:.1} MB", features.len());
+        g.bench_function(name, |b| {
+            b.iter(|| hexcal::io::features::read_features(&path).expect("reads"))
+        });
+    }
     g.finish();
 }
 
