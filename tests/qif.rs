@@ -203,3 +203,110 @@ fn the_fuzz_sample_reads() {
     assert!((diameter.unwrap() - 25.4).abs() < 1e-12, "inches");
     assert_eq!(file.skipped.len(), 1);
 }
+
+/// The numbers of every `<tag>` inside the file's feature actuals of the kinds read.
+fn actual_values(text: &str, tag: &str) -> Vec<[f64; 3]> {
+    let open = format!("<{tag}>");
+    let close = format!("</{tag}>");
+    let start = text.find("<FeatureActuals").unwrap();
+    let end = text.find("</FeatureActuals>").unwrap();
+    let mut out = Vec::new();
+    let mut rest = &text[start..end];
+    let mut kind = "";
+    while let Some(i) = rest.find('<') {
+        rest = &rest[i + 1..];
+        for k in [
+            "PlaneFeatureActual",
+            "CircleFeatureActual",
+            "PointFeatureActual",
+            "CylinderFeatureActual",
+            "LineFeatureActual",
+        ] {
+            if rest.starts_with(k) {
+                kind = k;
+            }
+        }
+        if rest.starts_with(&open[1..]) && kind != "LineFeatureActual" {
+            let v = &rest[open.len() - 1..rest.find(&close).unwrap()];
+            let n: Vec<f64> = v.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            out.push([n[0], n[1], n[2]]);
+        }
+    }
+    out
+}
+
+#[test]
+fn every_location_and_probed_point_of_the_file_is_read() {
+    let text = sample();
+    let file = parse_features(&text, Path::new("s.qif")).unwrap();
+    let read: Vec<[f64; 3]> = file
+        .features
+        .iter()
+        .map(|f| {
+            let p = f.geometry.location();
+            [p.x, p.y, p.z]
+        })
+        .collect();
+    let mut want = actual_values(&text, "Location");
+    want.extend(actual_values(&text, "AxisPoint"));
+    // Probed points of planes only (circles' points are not features of their own).
+    let planes: Vec<&str> = text.split("<PlaneFeatureActual").skip(1).collect();
+    for p in &planes {
+        let body = &p[..p.find("</PlaneFeatureActual>").unwrap()];
+        for chunk in body.split("<Point>").skip(1) {
+            let v = &chunk[..chunk.find("</Point>").unwrap()];
+            let n: Vec<f64> = v.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            want.push([n[0], n[1], n[2]]);
+        }
+    }
+    assert_eq!(want.len(), read.len(), "one feature per value in the file");
+    for w in &want {
+        assert!(
+            read.contains(w),
+            "{w:?} is in the file but was not read exactly"
+        );
+    }
+}
+
+#[test]
+fn the_command_line_prints_a_qif_file_and_names_a_bad_one() {
+    let exe = env!("CARGO_BIN_EXE_hexcal");
+    let out = std::process::Command::new(exe)
+        .args(["features", SAMPLE])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(stdout.lines().filter(|l| l.contains(",DATUMA,")).count(), 9);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("read 20 features") && stderr.contains("25 other statements skipped"),
+        "{stderr}"
+    );
+
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.qif");
+    std::fs::write(
+        &bad,
+        sample().replacen(
+            "<FeatureItemId>26</FeatureItemId>",
+            "<FeatureItemId>2600</FeatureItemId>",
+            1,
+        ),
+    )
+    .unwrap();
+    let out = std::process::Command::new(exe)
+        .arg("features")
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let errors: Vec<&str> = stderr.lines().filter(|l| l.starts_with("error:")).collect();
+    assert_eq!(errors.len(), 1, "{stderr}");
+    assert!(
+        errors[0].contains("bad.qif:1000:") && errors[0].contains("2600"),
+        "{stderr}"
+    );
+    assert!(out.stdout.is_empty(), "nothing printed before the error");
+}
