@@ -16,7 +16,8 @@ use super::common::print_stdout;
 
 #[derive(Args, Debug)]
 pub struct FramesArgs {
-    /// Features files (features CSV or DMIS); base features may be in any of them.
+    /// Features files (features CSV, DMIS, CALYPSO table or QIF); base features may be in any
+    /// of them.
     #[arg(long, required = true, num_args = 1..)]
     pub features: Vec<PathBuf>,
     /// Label map (TOML): role = "label pattern" with {pose} and *.

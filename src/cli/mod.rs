@@ -62,7 +62,8 @@ pub enum Command {
     Ik(ik::IkArgs),
     /// Simulate a robot with joint errors and a CMM experiment on it.
     Simulate(simulate::SimulateArgs),
-    /// Print the probed features of a CMM export (features CSV or DMIS) as a features CSV (mm).
+    /// Print the probed features of a CMM export (features CSV, DMIS, CALYPSO, QIF) as a
+    /// features CSV (mm).
     Features(features::FeaturesArgs),
     /// Build one platform frame per pose from probed features and write a measurement CSV.
     Frames(frames::FramesArgs),

@@ -55,7 +55,7 @@ pub fn data(
         if ui
             .button("Import CMM features…")
             .on_hover_text(
-                "Build the frames from probed features (DMIS, CALYPSO, features CSV) and a plan",
+                "Build the frames from probed features (DMIS, QIF, CALYPSO, features CSV) and a plan",
             )
             .clicked()
         {

@@ -81,7 +81,7 @@ pub fn panel(ui: &mut egui::Ui, w: &mut ImportWizard, requests: &mut Vec<Request
     ui.horizontal(|ui| {
         if ui
             .button("Add files…")
-            .on_hover_text("Features CSV, DMIS output (.dmo, .dms) or CALYPSO tables (_chr.txt); several at once")
+            .on_hover_text("Features CSV, DMIS output (.dmo, .dms), CALYPSO tables (_chr.txt) or QIF results (.qif); several at once")
             .clicked()
         {
             requests.push(Request::Dialog(Dialog::AddFeatureFiles));
