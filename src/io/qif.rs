@@ -144,14 +144,14 @@ fn qif_from_reader<R: BufRead>(input: R, path: &Path) -> Result<FeatureFile, Fil
     let mut stack: Vec<Vec<u8>> = Vec::new();
     let mut root_seen = false;
     let mut items: HashMap<String, String> = HashMap::new();
-    let mut item: Option<(String, Option<String>)> = None;
+    let mut item: OpenItem = None;
     let mut actual: Option<Actual> = None;
     let mut actuals: Vec<Actual> = Vec::new();
     let mut skipped: Vec<(usize, String)> = Vec::new();
     let mut leaf: Option<(Leaf, usize)> = None;
     let mut text = String::new();
-    let mut unit_name: Option<(String, usize)> = None;
-    let mut unit_factor: Option<(f64, usize)> = None;
+    let mut unit_name: UnitNameRead = None;
+    let mut unit_factor: UnitFactorRead = None;
     let err = |line: usize, m: String| FileError::new(path, m).at_line(line);
 
     loop {
@@ -243,27 +243,21 @@ fn qif_from_reader<R: BufRead>(input: R, path: &Path) -> Result<FeatureFile, Fil
                     stack.push(name);
                 }
             }
-            Event::Text(ref t) => {
-                if leaf.is_some() {
-                    let s = t
-                        .decode()
-                        .map_err(|e| err(at, format!("text that is not UTF-8 ({e})")))?;
-                    text.push_str(&s);
-                }
+            Event::Text(ref t) if leaf.is_some() => {
+                let s = t
+                    .decode()
+                    .map_err(|e| err(at, format!("text that is not UTF-8 ({e})")))?;
+                text.push_str(&s);
             }
-            Event::CData(ref t) => {
-                if leaf.is_some() {
-                    text.push_str(&String::from_utf8_lossy(t));
-                }
+            Event::CData(ref t) if leaf.is_some() => {
+                text.push_str(&String::from_utf8_lossy(t));
             }
-            Event::GeneralRef(ref r) => {
-                if leaf.is_some() {
-                    let name = String::from_utf8_lossy(r).into_owned();
-                    text.push_str(
-                        &resolve_entity(&name)
-                            .ok_or_else(|| err(at, format!("unknown entity '&{name};'")))?,
-                    );
-                }
+            Event::GeneralRef(ref r) if leaf.is_some() => {
+                let name = String::from_utf8_lossy(r).into_owned();
+                text.push_str(
+                    &resolve_entity(&name)
+                        .ok_or_else(|| err(at, format!("unknown entity '&{name};'")))?,
+                );
             }
             Event::End(ref e) => {
                 let name = e.local_name().as_ref().to_vec();
@@ -450,10 +444,17 @@ fn qif_from_reader<R: BufRead>(input: R, path: &Path) -> Result<FeatureFile, Fil
     })
 }
 
+/// A feature item being read: its id and, once read, its name.
+type OpenItem = Option<(String, Option<String>)>;
+/// The length unit's name as read, with its line.
+type UnitNameRead = Option<(String, usize)>;
+/// The length unit's conversion factor to metres as read, with its line.
+type UnitFactorRead = Option<(f64, usize)>;
+
 /// The end of an element: an item's name or an actual is complete.
 fn close(
     name: &[u8],
-    item: &mut Option<(String, Option<String>)>,
+    item: &mut OpenItem,
     actual: &mut Option<Actual>,
     actuals: &mut Vec<Actual>,
     items: &mut HashMap<String, String>,
@@ -476,8 +477,8 @@ fn finish_leaf(
     leaf: Leaf,
     at: usize,
     text: &str,
-    (item, actual): (&mut Option<(String, Option<String>)>, &mut Option<Actual>),
-    (unit_name, unit_factor): (&mut Option<(String, usize)>, &mut Option<(f64, usize)>),
+    (item, actual): (&mut OpenItem, &mut Option<Actual>),
+    (unit_name, unit_factor): (&mut UnitNameRead, &mut UnitFactorRead),
     path: &Path,
 ) -> Result<(), FileError> {
     let err = |m: String| FileError::new(path, m).at_line(at);
