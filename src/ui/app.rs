@@ -748,24 +748,32 @@ impl HexcalApp {
                 .request_repaint_after(std::time::Duration::from_millis(500));
         }
         let mut close = None;
+        let many = notes.len() > 1;
+        let show_messages = &mut self.show_messages;
         ui.horizontal(|ui| {
-            match notes.last() {
-                Some(n) => {
-                    let color = note_color(n);
-                    if ui.small_button("×").on_hover_text("Dismiss").clicked() {
-                        close = Some(n.id);
-                    }
-                    ui.add(egui::Label::new(egui::RichText::new(&n.text).color(color)).wrap());
+            // The count first, from the right, so that a long note is cut before it rather
+            // than running under it (the whole note is in the tooltip and in Messages).
+            ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
+                if many {
+                    ui.toggle_value(show_messages, format!("{} messages", notes.len()));
                 }
-                None => {
-                    ui.weak("Ready");
-                }
-            }
-            if notes.len() > 1 {
-                ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
-                    ui.toggle_value(&mut self.show_messages, format!("{} messages", notes.len()));
-                });
-            }
+                ui.with_layout(
+                    egui::Layout::left_to_right(egui::Align::Center),
+                    |ui| match notes.last() {
+                        Some(n) => {
+                            let color = note_color(n);
+                            if ui.small_button("×").on_hover_text("Dismiss").clicked() {
+                                close = Some(n.id);
+                            }
+                            let label = egui::Label::new(egui::RichText::new(&n.text).color(color));
+                            ui.add(label.truncate());
+                        }
+                        None => {
+                            ui.weak("Ready");
+                        }
+                    },
+                );
+            });
         });
         if self.show_messages && notes.len() > 1 {
             egui::Window::new("Messages")

@@ -439,13 +439,20 @@ impl Workbench {
                 );
                 let before = run.calibration.summary_before();
                 let after = run.calibration.summary_after();
+                let outliers = if id.outliers.is_empty() {
+                    String::new()
+                } else {
+                    format!(", {} outliers", id.outliers.len())
+                };
                 let mut notes = vec![(
                     format!(
-                        "Identification of {} finished in {} iterations: worst position error {:.1} µm before, {:.1} µm after",
+                        "Identification of {} finished in {} iterations: worst position error {:.1} µm before, {:.1} µm after (rms {:.1} → {:.1} µm){outliers}",
                         run.calibration.source,
                         id.iterations,
                         before.max_position_mm * 1e3,
-                        after.max_position_mm * 1e3
+                        after.max_position_mm * 1e3,
+                        before.rms_position_mm * 1e3,
+                        after.rms_position_mm * 1e3
                     ),
                     false,
                 )];
