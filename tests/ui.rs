@@ -369,7 +369,10 @@ fn identify_button_produces_the_results_table() {
         .find(|t| t.starts_with("Identification of ") && t.contains(" finished in "))
         .unwrap_or_else(|| panic!("no 'Identification finished' notification in {notes:?}"));
     assert!(
-        done.contains(&format!("{:.1} µm after", after.max_position_mm * 1e3)),
+        done.contains(&format!(
+            "after {:.1} µm worst",
+            after.max_position_mm * 1e3
+        )),
         "{done}"
     );
     assert!(

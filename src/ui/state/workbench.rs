@@ -446,12 +446,12 @@ impl Workbench {
                 };
                 let mut notes = vec![(
                     format!(
-                        "Identification of {} finished in {} iterations: worst position error {:.1} µm before, {:.1} µm after (rms {:.1} → {:.1} µm){outliers}",
+                        "Identification of {} finished in {} iterations: position error before {:.1} µm worst, {:.1} µm rms; after {:.1} µm worst, {:.1} µm rms{outliers}",
                         run.calibration.source,
                         id.iterations,
                         before.max_position_mm * 1e3,
-                        after.max_position_mm * 1e3,
                         before.rms_position_mm * 1e3,
+                        after.max_position_mm * 1e3,
                         after.rms_position_mm * 1e3
                     ),
                     false,
