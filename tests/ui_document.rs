@@ -9,8 +9,6 @@
 // The window and the renderer come with the `gui` feature.
 #![cfg(feature = "gui")]
 
-use std::path::{Path, PathBuf};
-
 use eframe::egui::Key;
 use egui_kittest::kittest::Queryable;
 use hexcal::ui::request::Dialog;
@@ -18,19 +16,9 @@ use hexcal::ui::state::document::{DEMO_MEASUREMENTS_NAME, DEMO_ROBOT_NAME};
 
 mod common;
 use common::ui::{
-    CTRL, H, click_tab, demo_app, error_texts, harness, wait_for_result, warning_texts,
+    CTRL, H, choose, click_tab, demo_app, error_texts, harness, jugglebot, wait_for_result,
+    warning_texts,
 };
-
-fn jugglebot(file: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/data/jugglebot")
-        .join(file)
-}
-
-fn choose(h: &mut H, dialog: Dialog, path: &Path) {
-    h.state_mut().dialog_chosen(dialog, &[path.to_path_buf()]);
-    h.run();
-}
 
 fn click(h: &mut H, label: &str) {
     h.get_by_label(label).click();

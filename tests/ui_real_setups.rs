@@ -6,25 +6,16 @@
 //! for by `HexcalApp::dialog_chosen`.
 #![cfg(feature = "gui")]
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use eframe::egui::Key;
 use egui_kittest::kittest::Queryable;
 use hexcal::ui::request::Dialog;
 
 mod common;
-use common::ui::{CTRL, H, click_tab, demo_app, error_texts, harness, wait_for_result};
-
-fn jugglebot(file: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/data/jugglebot")
-        .join(file)
-}
-
-fn choose(h: &mut H, dialog: Dialog, path: &Path) {
-    h.state_mut().dialog_chosen(dialog, &[path.to_path_buf()]);
-    h.run();
-}
+use common::ui::{
+    CTRL, H, choose, click_tab, demo_app, error_texts, harness, jugglebot, wait_for_result,
+};
 
 fn click(h: &mut H, label: &str) {
     h.get_by_label(label).click();

@@ -836,28 +836,13 @@ pub fn identify_with_progress(
     // Register the instruments to the nominal joints first: the "before" of such a set-up,
     // and a start from which the joints' corrections are small.
     let registered = if parts.registers() {
-        let mut problem = Problem::new(
+        let (robot, frames) = register(
             data,
-            options.method,
             &layout,
             (&start_robot, &start_frames),
             parts.base_frame,
-            options.fk,
-        );
-        let x0 = layout.solver_vector(&start_robot, &start_frames);
-        problem.set_weights(&x0, options)?;
-        let select = registration_basis(&layout);
-        let fit = levenberg_marquardt(
-            &mut problem,
-            x0,
-            Some(&select),
-            &scale,
-            threshold,
-            1.0,
             options,
-            &mut |_, _| true,
         )?;
-        let (robot, frames) = problem.model(&fit.x);
         start_robot = robot.clone();
         start_frames = frames.clone();
         Some(Registered { robot, frames })
@@ -1001,36 +986,43 @@ pub fn register_frames(
     };
     let layout = Layout::new(parts, crate::measurement::sessions(data), 0);
     let frames = first_frames(robot, data);
+    let options = IdentifyOptions {
+        method: Method::FkLoop,
+        ..*options
+    };
+    Ok(register(data, &layout, (robot, &frames), true, &options)?.1)
+}
+
+/// Fits only the frame and tool columns of `layout`, the joints and legs held: the
+/// registration of the instruments to a model.
+fn register(
+    data: &[Measurement],
+    layout: &Layout,
+    (robot, frames): (&Robot, &SessionFrames),
+    use_frames: bool,
+    options: &IdentifyOptions,
+) -> Result<(Robot, SessionFrames), CalibError> {
     let mut problem = Problem::new(
         data,
-        Method::FkLoop,
-        &layout,
-        (robot, &frames),
-        true,
+        options.method,
+        layout,
+        (robot, frames),
+        use_frames,
         options.fk,
     );
-    let x0 = layout.solver_vector(robot, &frames);
-    problem.set_weights(
-        &x0,
-        &IdentifyOptions {
-            method: Method::FkLoop,
-            ..*options
-        },
-    )?;
-    let select = registration_basis(&layout);
-    let scale = layout.solver_scale(robot);
-    let threshold = options.max_relative_std * machine_size(robot);
+    let x0 = layout.solver_vector(robot, frames);
+    problem.set_weights(&x0, options)?;
     let fit = levenberg_marquardt(
         &mut problem,
         x0,
-        Some(&select),
-        &scale,
-        threshold,
+        Some(&registration_basis(layout)),
+        &layout.solver_scale(robot),
+        options.max_relative_std * machine_size(robot),
         1.0,
         options,
         &mut |_, _| true,
     )?;
-    Ok(problem.model(&fit.x).1)
+    Ok(problem.model(&fit.x))
 }
 
 /// Columns selecting the frame and tool parameters: the registration fit moves only them.

@@ -10,7 +10,7 @@
 use nalgebra::Vector3;
 
 use super::identify::CalibError;
-use super::setup::{SessionFrames, target_pose};
+use super::setup::{SessionFrames, platform_from_measured, target_pose};
 use crate::measurement::{MeasuredKind, Measurement, PoseId};
 use crate::model::pose::rotation_angle_between;
 use crate::model::{FkFailure, Pose, Robot};
@@ -95,16 +95,7 @@ pub fn pose_errors_in(
             let predicted = target_pose(frame, &fk.pose, robot.tool.as_ref());
             let model_target = target_pose(None, &fk.pose, robot.tool.as_ref());
             let delta = m.measured.position - predicted.position;
-            let measured_in_base = match frame {
-                None => m.measured,
-                Some(f) => {
-                    let rt = f.rotation().transpose();
-                    Pose::from_position_rotation(
-                        rt * (m.measured.position - f.position),
-                        &(rt * m.measured.rotation()),
-                    )
-                }
-            };
+            let measured_in_base = platform_from_measured(frame, &m.measured, None);
             Ok(PoseError {
                 id: m.id.clone(),
                 position_mm: delta.norm(),

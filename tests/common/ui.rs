@@ -118,3 +118,16 @@ pub fn wait_for_result(h: &mut H) {
     }
     h.run();
 }
+
+/// A file of the real Jugglebot data in the shared data directory.
+pub fn jugglebot(file: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data/jugglebot")
+        .join(file)
+}
+
+/// What choosing `path` in `dialog` does, without the dialog.
+pub fn choose(h: &mut H, dialog: hexcal::ui::request::Dialog, path: &Path) {
+    h.state_mut().dialog_chosen(dialog, &[path.to_path_buf()]);
+    h.run();
+}
