@@ -12,7 +12,7 @@ use common::cli::{Sandbox, assert_one_error, assert_success, text};
 
 fn jugglebot(file: &str) -> String {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/data/jugglebot")
+        .join("tests/fixtures/jugglebot")
         .join(file)
         .display()
         .to_string()

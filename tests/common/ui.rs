@@ -119,10 +119,11 @@ pub fn wait_for_result(h: &mut H) {
     h.run();
 }
 
-/// A file of the real Jugglebot data in the shared data directory.
+/// A file of the real Jugglebot data (a copy of ../shared/data/jugglebot in the fixtures, so
+/// that a clone anywhere has it).
 pub fn jugglebot(file: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/data/jugglebot")
+        .join("tests/fixtures/jugglebot")
         .join(file)
 }
 
