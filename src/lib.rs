@@ -33,6 +33,8 @@ pub mod analysis;
 pub mod calib;
 pub mod cmm;
 pub mod io;
+pub mod ippdme;
+pub mod measure;
 pub mod measurement;
 pub mod model;
 #[cfg(feature = "gui")]

@@ -19,6 +19,7 @@ mod fk;
 mod frames;
 mod identify;
 mod ik;
+mod measure;
 mod plan;
 mod repeatability;
 mod report;
@@ -67,6 +68,7 @@ pub enum Command {
     Features(features::FeaturesArgs),
     /// Build one platform frame per pose from probed features and write a measurement CSV.
     Frames(frames::FramesArgs),
+    Measure(measure::MeasureArgs),
     /// ISO 9283 positional repeatability of repeated positions (points CSV).
     Repeatability(repeatability::RepeatabilityArgs),
     /// How the legs' clearance reaches the platform at a pose.
@@ -88,6 +90,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Simulate(a)) => simulate::run(a),
         Some(Command::Features(a)) => features::run(a),
         Some(Command::Frames(a)) => frames::run(a),
+        Some(Command::Measure(a)) => measure::run(a),
         Some(Command::Repeatability(a)) => repeatability::run(a),
         Some(Command::Clearance(a)) => clearance::run(a),
         Some(Command::Plan(a)) => plan::run(a),

@@ -10,6 +10,7 @@
 //! `base_from_platform = mcs_from_base⁻¹ · mcs_from_platform`.
 
 pub mod assemble;
+pub mod probing;
 pub mod roles;
 
 use nalgebra::{Matrix3, Matrix4, Vector3};

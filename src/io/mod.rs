@@ -9,6 +9,7 @@ pub mod analysis;
 mod atomic;
 pub mod csv_files;
 pub mod features;
+pub mod live;
 pub mod qif;
 pub mod report;
 pub mod robot_file;

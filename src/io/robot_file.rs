@@ -10,7 +10,7 @@ use nalgebra::Vector3;
 
 use super::FileError;
 use super::atomic::write_atomic;
-use super::text::{line_of_offset, read_text};
+use super::text::{key_line, line_of_offset, read_text};
 use crate::model::{LEGS, Pose, Robot, Tool};
 
 const KNOWN_KEYS: [&str; 12] = [
@@ -39,17 +39,6 @@ pub struct RobotDocument {
 pub fn read_robot(path: &Path) -> Result<RobotDocument, FileError> {
     let text = read_text(path, "a robot file (TOML)")?;
     parse_robot(&text, path)
-}
-
-/// Line of top-level key `key` in `text`: robot files are flat, so the key starts a line.
-fn key_line(text: &str, key: &str) -> Option<usize> {
-    text.lines()
-        .position(|l| {
-            let t = l.trim_start();
-            t.strip_prefix(key)
-                .is_some_and(|rest| rest.trim_start().starts_with('='))
-        })
-        .map(|i| i + 1)
 }
 
 /// Parses robot-file text; `path` is only used in messages.

@@ -139,6 +139,17 @@ pub fn text_from_bytes(path: &Path, bytes: Vec<u8>, what: &str) -> Result<String
     })
 }
 
+/// Line of top-level key `key` in `text`: flat TOML files (robot, set-up), so the key starts a line.
+pub(crate) fn key_line(text: &str, key: &str) -> Option<usize> {
+    text.lines()
+        .position(|l| {
+            let t = l.trim_start();
+            t.strip_prefix(key)
+                .is_some_and(|rest| rest.trim_start().starts_with('='))
+        })
+        .map(|i| i + 1)
+}
+
 /// 1-based line of byte offset `pos` in `text`.
 pub fn line_of_offset(text: &str, pos: usize) -> usize {
     1 + text.as_bytes()[..pos.min(text.len())]

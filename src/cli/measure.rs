@@ -1,0 +1,274 @@
+//! `hexcal measure`: a calibration measured live on a CMM over I++ DME (docs/FORMATS.md,
+//! "Live measurement"). A thin loop over `hexcal::measure`: the move before each pose (a
+//! command, or a prompt and Enter), one progress line per pose, and both files written after
+//! each pose, so an interrupted run keeps every pose it finished and `--resume` goes on.
+
+use std::io::BufRead as _;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use anyhow::{Context, Result, anyhow, bail};
+use clap::Args;
+
+use hexcal::cmm::probing::ProbeSetup;
+use hexcal::io;
+use hexcal::measure::record::{LiveRecord, RecordedPose};
+use hexcal::measure::{LiveEvent, LiveSession, PoseOutcome};
+use hexcal::measurement::PoseId;
+use hexcal::model::LEGS;
+
+use super::common::read_robot;
+
+#[derive(Args, Debug)]
+pub struct MeasureArgs {
+    /// Robot file: predicts where the platform is (nominal, or a calibrated robot).
+    #[arg(long)]
+    pub robot: PathBuf,
+    /// Plan CSV: pose and l1..l6 (or cmd_x..cmd_gamma), as for `frames`.
+    #[arg(long)]
+    pub plan: PathBuf,
+    /// The CMM's I++ DME server.
+    #[arg(long, value_name = "HOST:PORT")]
+    pub cmm: String,
+    /// Measurement CSV to write, pose by pose.
+    #[arg(long, value_name = "M.csv")]
+    pub out: PathBuf,
+    /// Features CSV to write beside it (the base with pose = base, then each pose's).
+    #[arg(long, value_name = "F.csv")]
+    pub features: Option<PathBuf>,
+    /// Probe set-up (TOML): where the robot stands and how the plates are probed.
+    #[arg(long, value_name = "S.toml")]
+    pub setup: Option<PathBuf>,
+    /// Tool to probe with (default: the first that EnumTools lists other than NoTool and
+    /// RefTool).
+    #[arg(long, value_name = "NAME")]
+    pub tool: Option<String>,
+    /// Run before each pose through `sh -c`, with {pose} and {l1} … {l6} replaced; without
+    /// it, a prompt asks you to move the robot and press Enter.
+    #[arg(long, value_name = "CMD")]
+    pub move_command: Option<String>,
+    /// Keep M and F and measure the poses of the plan not yet in M.
+    #[arg(long)]
+    pub resume: bool,
+    /// Longest wait for one command's reply (s).
+    #[arg(long, value_name = "SECONDS", default_value_t = 60.0)]
+    pub timeout: f64,
+}
+
+/// The move command with the pose and its legs filled in.
+fn move_line(template: &str, id: &PoseId, legs: &[f64; LEGS]) -> String {
+    let mut s = template.replace("{pose}", &id.to_string());
+    for (i, l) in legs.iter().enumerate() {
+        s = s.replace(&format!("{{l{}}}", i + 1), &format!("{l}"));
+    }
+    s
+}
+
+fn move_robot(a: &MeasureArgs, id: &PoseId, legs: &[f64; LEGS]) -> Result<()> {
+    match &a.move_command {
+        Some(template) => {
+            let line = move_line(template, id, legs);
+            let status = std::process::Command::new("sh")
+                .arg("-c")
+                .arg(&line)
+                .status()
+                .with_context(|| format!("pose {id}: cannot run the move command '{line}'"))?;
+            if !status.success() {
+                bail!(
+                    "pose {id}: the move command '{line}' failed ({status}); the poses measured so far are kept"
+                );
+            }
+        }
+        None => {
+            eprint!(
+                "move the robot to pose {id} (legs {} mm) and press Enter: ",
+                legs.map(|l| format!("{l:.3}")).join(", ")
+            );
+            let mut answer = String::new();
+            let n = std::io::stdin()
+                .lock()
+                .read_line(&mut answer)
+                .with_context(|| format!("pose {id}: reading Enter from the terminal"))?;
+            if n == 0 {
+                bail!(
+                    "pose {id}: standard input is closed; the poses measured so far are kept (give --move-command to move the robot by a command)"
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+pub fn run(a: MeasureArgs) -> Result<()> {
+    if !(a.timeout.is_finite() && a.timeout > 0.0) {
+        bail!(
+            "--timeout: expected a positive number of seconds, found {}",
+            a.timeout
+        );
+    }
+    let doc = read_robot(&a.robot)?;
+    let robot = doc.robot;
+    let plan = io::read_plan(&a.plan)?;
+    let setup = match &a.setup {
+        Some(p) => io::live::read_probe_setup(p)?,
+        None => ProbeSetup::default(),
+    };
+    // Nothing already saved is overwritten without --resume.
+    if !a.resume {
+        for p in std::iter::once(&a.out).chain(a.features.iter()) {
+            if p.exists() {
+                bail!(
+                    "{}: exists; --resume measures the poses it lacks, or choose another file",
+                    p.display()
+                );
+            }
+        }
+    }
+    let up = setup.mcs_from_base().fixed_view::<3, 1>(0, 2).into_owned();
+    let mut record = if a.resume {
+        LiveRecord::resume(&a.out, a.features.as_deref(), &robot, &up)?
+    } else {
+        LiveRecord::default()
+    };
+    let todo: Vec<(PoseId, [f64; LEGS])> = plan
+        .iter()
+        .map(|(id, c)| {
+            let legs = match c {
+                io::Commanded::Legs(l) => *l,
+                io::Commanded::Pose(p) => robot.commanded_legs(p),
+            };
+            (id.clone(), legs)
+        })
+        .filter(|(id, _)| !record.is_done(id))
+        .collect();
+    if a.resume {
+        eprintln!(
+            "resuming: {} of {} poses in {}, {} to measure{}",
+            record.poses.len(),
+            plan.len(),
+            a.out.display(),
+            todo.len(),
+            if record.base.is_some() {
+                ", the base from the features file"
+            } else {
+                ""
+            }
+        );
+    }
+    let comment = format!(
+        "Measured live by hexcal {} on {} (I++ DME)",
+        env!("CARGO_PKG_VERSION"),
+        a.cmm
+    );
+    let mut session = LiveSession::open(
+        &a.cmm,
+        a.tool.as_deref(),
+        setup,
+        Duration::from_secs_f64(a.timeout),
+    )?;
+    eprintln!("connected to {}", session.info.describe());
+    let outcome = measure_all(&a, &mut session, &mut record, &todo, &robot, &comment);
+    match outcome {
+        Ok(left_out) => {
+            session.close().context("ending the session")?;
+            eprintln!(
+                "measured {} of {} poses into {}",
+                record.poses.len(),
+                plan.len(),
+                a.out.display()
+            );
+            if !left_out.is_empty() {
+                bail!(
+                    "{} left out ({}); --resume measures them again",
+                    if left_out.len() == 1 {
+                        "1 pose was".to_string()
+                    } else {
+                        format!("{} poses were", left_out.len())
+                    },
+                    left_out.join("; ")
+                );
+            }
+            Ok(())
+        }
+        Err(e) => {
+            if let Some(live) = e.downcast_ref::<hexcal::measure::LiveError>() {
+                session.close_after(live);
+            } else {
+                let _ = session.close();
+            }
+            Err(e.context(format!(
+                "{} of {} poses measured and kept in {}",
+                record.poses.len(),
+                plan.len(),
+                a.out.display()
+            )))
+        }
+    }
+}
+
+fn measure_all(
+    a: &MeasureArgs,
+    session: &mut LiveSession,
+    record: &mut LiveRecord,
+    todo: &[(PoseId, [f64; LEGS])],
+    robot: &hexcal::model::Robot,
+    comment: &str,
+) -> Result<Vec<String>> {
+    let mut on_event = |e: &LiveEvent| {
+        if let LiveEvent::Retrying { stage, reason } = e {
+            eprintln!("{stage}: probing again: {reason}");
+        }
+    };
+    match record.base.clone() {
+        Some(base) => session.set_base(base),
+        None => {
+            let base = session.measure_base(&mut on_event)?;
+            eprintln!(
+                "base: plane flatness {:.1} µm, mcs_from_base origin {:.3}, {:.3}, {:.3} mm",
+                base.frame.plane.flatness_max_mm * 1e3,
+                base.frame.origin().x,
+                base.frame.origin().y,
+                base.frame.origin().z
+            );
+            record.base = Some(base.clone());
+            record.write(&a.out, a.features.as_deref(), comment)?;
+        }
+    }
+    let mut left_out = Vec::new();
+    let total = todo.len();
+    for (k, (id, legs)) in todo.iter().enumerate() {
+        move_robot(a, id, legs)?;
+        match session.measure_pose(id, legs, robot, &mut on_event)? {
+            PoseOutcome::Measured(p) => {
+                record.poses.push(RecordedPose::from(p.as_ref()));
+                record
+                    .write(&a.out, a.features.as_deref(), comment)
+                    .map_err(|e| anyhow!(e))
+                    .with_context(|| format!("pose {id}: writing the measured pose"))?;
+                eprintln!("pose {id} ({} of {total}): {}", k + 1, p.quality.describe());
+            }
+            PoseOutcome::LeftOut { id, reason } => {
+                eprintln!(
+                    "pose {id} ({} of {total}): left out after two probings: {reason}",
+                    k + 1
+                );
+                left_out.push(format!("pose {id}: {reason}"));
+            }
+        }
+    }
+    Ok(left_out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_move_command_gets_the_pose_and_round_trip_legs() {
+        let legs = [300.0, 0.1 + 0.2, 301.5, 302.0, 303.0, 304.0];
+        assert_eq!(
+            move_line("mv {pose} {l1},{l2},{l6}", &PoseId::parse("7"), &legs),
+            "mv 7 300,0.30000000000000004,304"
+        );
+    }
+}

@@ -1,0 +1,684 @@
+//! An I++ DME 1.4 client on a std TCP stream: one transaction at a time (spec 6.2.3: send,
+//! read lines until the transaction's `%`), tags that wrap from 99999 to 00001, event tags
+//! for the fast-queue commands, a deadline per transaction, the server's unsolicited `E0000`
+//! lines kept aside, and `AbortE()` from another thread through an [`AbortHandle`].
+//!
+//! Every failure is a [`ClientError`] that names the command line it happened on and, when
+//! the server said something, the server's words; the caller decides what to clear and end.
+
+use std::collections::VecDeque;
+use std::io::{Read, Write};
+use std::net::{TcpStream, ToSocketAddrs};
+use std::sync::atomic::{AtomicBool, AtomicU16, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use nalgebra::Vector3;
+
+use super::protocol::{
+    Command, DataItems, Item, MAX_LINE, Response, ResponseKind, ServerError, SyntaxError, Tag,
+    parse_response,
+};
+
+/// How many lines of the conversation the client keeps for messages and the window.
+const TRANSCRIPT_LINES: usize = 400;
+
+/// Why a command did not give its answer.
+#[derive(Debug, thiserror::Error)]
+pub enum ClientError {
+    #[error("cannot reach the CMM server at {addr}: {reason}")]
+    Connect { addr: String, reason: String },
+    #[error("{command}: no answer from the server within {seconds} s")]
+    Timeout { command: String, seconds: f64 },
+    #[error("{command}: the server closed the connection")]
+    Closed { command: String },
+    #[error("{command}: {source}")]
+    Io {
+        command: String,
+        source: std::io::Error,
+    },
+    #[error("{command}: the server sent a malformed line ({error}): {line}")]
+    Malformed {
+        command: String,
+        line: String,
+        error: SyntaxError,
+    },
+    #[error("{command}: the server sent a line of more than {MAX_LINE} characters")]
+    LineTooLong { command: String },
+    #[error("{command}: the server answered with another transaction's tag {got}: {line}")]
+    WrongTag {
+        command: String,
+        got: String,
+        line: String,
+    },
+    #[error("{command}: the server reports {error}")]
+    Server { command: String, error: ServerError },
+    #[error("{command}: the reply has no {key}: {line}")]
+    MissingData {
+        command: String,
+        key: String,
+        line: String,
+    },
+    #[error("{command}: aborted (AbortE)")]
+    Aborted { command: String },
+}
+
+impl ClientError {
+    /// The server's error, when the failure is one the server reported.
+    pub fn server_error(&self) -> Option<&ServerError> {
+        match self {
+            ClientError::Server { error, .. } => Some(error),
+            _ => None,
+        }
+    }
+
+    /// Whether the connection may still carry commands (to clear errors and end the
+    /// session); after a timeout, a drop or garbage on the line it may not.
+    pub fn connection_usable(&self) -> bool {
+        matches!(
+            self,
+            ClientError::Server { .. }
+                | ClientError::MissingData { .. }
+                | ClientError::Aborted { .. }
+        )
+    }
+}
+
+/// What a completed transaction returned.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Reply {
+    /// The data lines (`#`), in order.
+    pub data: Vec<Vec<Item>>,
+    /// Errors of severity 0 and 1: the transaction completed all the same.
+    pub warnings: Vec<ServerError>,
+}
+
+impl Reply {
+    /// Every item of every data line.
+    pub fn items(&self) -> impl Iterator<Item = &Item> {
+        self.data.iter().flatten()
+    }
+}
+
+struct Shared {
+    next_event: AtomicU16,
+    /// The tag of an `AbortE()` sent and not yet complete.
+    pending_abort: Mutex<Option<Tag>>,
+    abort_requested: AtomicBool,
+}
+
+impl Shared {
+    fn event_tag(&self) -> Tag {
+        // E0001..E9999, wrapping; E0000 is the server's.
+        let n = self
+            .next_event
+            .fetch_update(Ordering::SeqCst, Ordering::SeqCst, |n| {
+                Some(if n >= 9999 { 1 } else { n + 1 })
+            })
+            .unwrap_or(1);
+        Tag::Event(n)
+    }
+}
+
+/// Sends `AbortE()` from any thread while the client waits for a reply.
+#[derive(Clone)]
+pub struct AbortHandle {
+    writer: Arc<Mutex<TcpStream>>,
+    shared: Arc<Shared>,
+}
+
+impl AbortHandle {
+    /// Asks the server to stop all motion and pending transactions (spec 6.3.1.5). The
+    /// transaction in flight then fails with [`ClientError::Aborted`].
+    pub fn abort(&self) -> std::io::Result<()> {
+        self.shared.abort_requested.store(true, Ordering::SeqCst);
+        let tag = self.shared.event_tag();
+        if let Ok(mut pending) = self.shared.pending_abort.lock() {
+            *pending = Some(tag);
+        }
+        let line = format!("{} AbortE()\r\n", tag);
+        let mut w = self
+            .writer
+            .lock()
+            .map_err(|_| std::io::Error::other("the client's writer is poisoned"))?;
+        w.write_all(line.as_bytes())
+    }
+}
+
+/// One connection to an I++ DME server.
+pub struct Client {
+    reader: TcpStream,
+    writer: Arc<Mutex<TcpStream>>,
+    shared: Arc<Shared>,
+    buf: Vec<u8>,
+    next_tag: u32,
+    timeout: Duration,
+    unsolicited: Vec<ServerError>,
+    transcript: VecDeque<String>,
+}
+
+fn shorten(line: &str) -> String {
+    const MAX: usize = 200;
+    if line.len() <= MAX {
+        line.to_string()
+    } else {
+        let mut end = MAX;
+        while !line.is_char_boundary(end) {
+            end -= 1;
+        }
+        format!("{}… ({} characters)", &line[..end], line.len())
+    }
+}
+
+impl Client {
+    /// Connects to `host:port`; `timeout` bounds the connection and each transaction.
+    pub fn connect(addr: &str, timeout: Duration) -> Result<Client, ClientError> {
+        let fail = |reason: String| ClientError::Connect {
+            addr: addr.to_string(),
+            reason,
+        };
+        let addrs: Vec<_> = addr
+            .to_socket_addrs()
+            .map_err(|e| fail(format!("{e} (expected HOST:PORT, e.g. 127.0.0.1:1294)")))?
+            .collect();
+        let mut last = fail("the address resolves to nothing".into());
+        for a in addrs {
+            match TcpStream::connect_timeout(&a, timeout) {
+                Ok(stream) => {
+                    return Self::from_stream(stream, timeout).map_err(|e| fail(e.to_string()));
+                }
+                Err(e) => last = fail(match e.kind() {
+                    std::io::ErrorKind::ConnectionRefused => {
+                        "connection refused: no server listens there (is the CMM server running?)"
+                            .into()
+                    }
+                    std::io::ErrorKind::TimedOut | std::io::ErrorKind::WouldBlock => {
+                        format!("no answer within {} s", timeout.as_secs_f64())
+                    }
+                    _ => e.to_string(),
+                }),
+            }
+        }
+        Err(last)
+    }
+
+    /// A client over a connected stream.
+    pub fn from_stream(stream: TcpStream, timeout: Duration) -> std::io::Result<Client> {
+        // One small line each way per transaction: Nagle's delay would cost ~40 ms each.
+        stream.set_nodelay(true)?;
+        let writer = stream.try_clone()?;
+        Ok(Client {
+            reader: stream,
+            writer: Arc::new(Mutex::new(writer)),
+            shared: Arc::new(Shared {
+                next_event: AtomicU16::new(0),
+                pending_abort: Mutex::new(None),
+                abort_requested: AtomicBool::new(false),
+            }),
+            buf: Vec::with_capacity(4096),
+            next_tag: 0,
+            timeout,
+            unsolicited: Vec::new(),
+            transcript: VecDeque::new(),
+        })
+    }
+
+    pub fn set_timeout(&mut self, timeout: Duration) {
+        self.timeout = timeout;
+    }
+
+    pub fn timeout(&self) -> Duration {
+        self.timeout
+    }
+
+    pub fn abort_handle(&self) -> AbortHandle {
+        AbortHandle {
+            writer: Arc::clone(&self.writer),
+            shared: Arc::clone(&self.shared),
+        }
+    }
+
+    /// Whether `AbortE()` was sent since the last `ClearAllErrors()`.
+    pub fn abort_requested(&self) -> bool {
+        self.shared.abort_requested.load(Ordering::SeqCst)
+    }
+
+    /// The server's unsolicited errors (`E0000 ! …`) received so far.
+    pub fn unsolicited(&self) -> &[ServerError] {
+        &self.unsolicited
+    }
+
+    /// The last lines sent (`> `) and received (`< `).
+    pub fn transcript(&self) -> impl Iterator<Item = &str> {
+        self.transcript.iter().map(String::as_str)
+    }
+
+    fn note(&mut self, line: String) {
+        if self.transcript.len() == TRANSCRIPT_LINES {
+            self.transcript.pop_front();
+        }
+        self.transcript.push_back(line);
+    }
+
+    fn command_tag(&mut self) -> Tag {
+        self.next_tag = if self.next_tag >= 99_999 {
+            1
+        } else {
+            self.next_tag + 1
+        };
+        Tag::Command(self.next_tag)
+    }
+
+    /// Reads one line within the deadline.
+    fn read_line(&mut self, command: &str, deadline: Instant) -> Result<String, ClientError> {
+        loop {
+            if let Some(end) = self.buf.iter().position(|&b| b == b'\n') {
+                let mut line: Vec<u8> = self.buf.drain(..=end).collect();
+                line.pop();
+                // The spec's terminator is CR LF; a bare LF is tolerated.
+                if line.last() == Some(&b'\r') {
+                    line.pop();
+                }
+                let text = String::from_utf8_lossy(&line).into_owned();
+                self.note(format!("< {}", shorten(&text)));
+                return Ok(text);
+            }
+            if self.buf.len() > MAX_LINE + 2 {
+                return Err(ClientError::LineTooLong {
+                    command: command.to_string(),
+                });
+            }
+            let now = Instant::now();
+            if now >= deadline {
+                return Err(self.timeout_error(command));
+            }
+            self.reader
+                .set_read_timeout(Some(deadline - now))
+                .map_err(|source| ClientError::Io {
+                    command: command.to_string(),
+                    source,
+                })?;
+            let mut chunk = [0u8; 8192];
+            match self.reader.read(&mut chunk) {
+                Ok(0) => {
+                    return Err(ClientError::Closed {
+                        command: command.to_string(),
+                    });
+                }
+                Ok(n) => self.buf.extend_from_slice(&chunk[..n]),
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                    ) =>
+                {
+                    return Err(self.timeout_error(command));
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        std::io::ErrorKind::ConnectionReset
+                            | std::io::ErrorKind::ConnectionAborted
+                            | std::io::ErrorKind::BrokenPipe
+                    ) =>
+                {
+                    return Err(ClientError::Closed {
+                        command: command.to_string(),
+                    });
+                }
+                Err(source) => {
+                    return Err(ClientError::Io {
+                        command: command.to_string(),
+                        source,
+                    });
+                }
+            }
+        }
+    }
+
+    fn timeout_error(&self, command: &str) -> ClientError {
+        ClientError::Timeout {
+            command: command.to_string(),
+            seconds: self.timeout.as_secs_f64(),
+        }
+    }
+
+    fn read_response(&mut self, command: &str, deadline: Instant) -> Result<Response, ClientError> {
+        let line = self.read_line(command, deadline)?;
+        parse_response(&line).map_err(|error| ClientError::Malformed {
+            command: command.to_string(),
+            line: shorten(&line),
+            error,
+        })
+    }
+
+    /// Handles a line that is not the current transaction's; `Ok(true)` when it was the
+    /// completion of a pending `AbortE()`.
+    fn side_line(&mut self, r: Response, command: &str, line: &str) -> Result<bool, ClientError> {
+        let pending = self.shared.pending_abort.lock().ok().and_then(|p| *p);
+        match r.tag {
+            Tag::Unsolicited => {
+                if let ResponseKind::Error(e) = r.kind {
+                    self.unsolicited.push(e);
+                }
+                Ok(false)
+            }
+            t if Some(t) == pending => {
+                if r.kind == ResponseKind::Complete {
+                    if let Ok(mut p) = self.shared.pending_abort.lock() {
+                        *p = None;
+                    }
+                    return Ok(true);
+                }
+                Ok(false)
+            }
+            // Daemons (OnMoveReportE and the like) report with their event tags.
+            Tag::Event(_) => Ok(false),
+            t => Err(ClientError::WrongTag {
+                command: command.to_string(),
+                got: t.to_string(),
+                line: shorten(line),
+            }),
+        }
+    }
+
+    /// Sends one command and reads its transaction to the end. An error of severity 2 or
+    /// more fails it with [`ClientError::Server`]; lesser ones are warnings in the reply.
+    pub fn transact(&mut self, command: &Command) -> Result<Reply, ClientError> {
+        let tag = if command.is_event() {
+            self.shared.event_tag()
+        } else {
+            self.command_tag()
+        };
+        let line = command.line(tag);
+        let deadline = Instant::now() + self.timeout;
+        // After an AbortE the server takes nothing before its completion (spec 6.3.1.5).
+        if self
+            .shared
+            .pending_abort
+            .lock()
+            .ok()
+            .and_then(|p| *p)
+            .is_some()
+        {
+            self.finish_abort(&line, deadline)?;
+        }
+        if self.abort_requested() && command.name != "ClearAllErrors" {
+            return Err(ClientError::Aborted { command: line });
+        }
+        self.note(format!("> {}", shorten(&line)));
+        {
+            let mut w = self.writer.lock().map_err(|_| ClientError::Io {
+                command: line.clone(),
+                source: std::io::Error::other("the client's writer is poisoned"),
+            })?;
+            let mut bytes = line.clone().into_bytes();
+            bytes.extend_from_slice(b"\r\n");
+            w.write_all(&bytes).map_err(|source| match source.kind() {
+                std::io::ErrorKind::BrokenPipe
+                | std::io::ErrorKind::ConnectionReset
+                | std::io::ErrorKind::ConnectionAborted => ClientError::Closed {
+                    command: line.clone(),
+                },
+                _ => ClientError::Io {
+                    command: line.clone(),
+                    source,
+                },
+            })?;
+        }
+        let mut reply = Reply::default();
+        let mut failure: Option<ServerError> = None;
+        let mut acked = false;
+        loop {
+            let raw_len = self.unsolicited.len();
+            let r = self.read_response(&line, deadline)?;
+            if r.tag != tag {
+                let text = self.transcript.back().cloned().unwrap_or_default();
+                self.side_line(r, &line, &text)?;
+                // A refusal before the Ack (an illegal tag, two commands in one read) comes
+                // as an unsolicited error and no transaction follows.
+                if !acked && self.unsolicited.len() > raw_len {
+                    if let Some(e) = self.unsolicited.last().filter(|e| e.needs_clear()) {
+                        return Err(ClientError::Server {
+                            command: line,
+                            error: e.clone(),
+                        });
+                    }
+                }
+                continue;
+            }
+            match r.kind {
+                ResponseKind::Ack => acked = true,
+                ResponseKind::Data(items) => reply.data.push(items),
+                ResponseKind::Error(e) => {
+                    if e.needs_clear() {
+                        failure.get_or_insert(e);
+                    } else {
+                        reply.warnings.push(e);
+                    }
+                }
+                ResponseKind::Complete => break,
+            }
+        }
+        if self.abort_requested() && command.name != "ClearAllErrors" {
+            return Err(ClientError::Aborted { command: line });
+        }
+        match failure {
+            Some(error) => Err(ClientError::Server {
+                command: line,
+                error,
+            }),
+            None => Ok(reply),
+        }
+    }
+
+    /// Reads until the pending `AbortE()` is complete.
+    fn finish_abort(&mut self, command: &str, deadline: Instant) -> Result<(), ClientError> {
+        loop {
+            let r = self.read_response(command, deadline)?;
+            let text = self.transcript.back().cloned().unwrap_or_default();
+            // Lines of the aborted transaction may still arrive: they are over.
+            if matches!(r.tag, Tag::Command(_)) {
+                continue;
+            }
+            if self.side_line(r, command, &text)? {
+                return Ok(());
+            }
+        }
+    }
+
+    fn one_line<'a>(
+        &self,
+        reply: &'a Reply,
+        command: &str,
+        key: &str,
+    ) -> Result<&'a [Item], ClientError> {
+        reply
+            .data
+            .first()
+            .map(Vec::as_slice)
+            .ok_or_else(|| ClientError::MissingData {
+                command: command.to_string(),
+                key: format!("{key}(..)"),
+                line: "(no data line)".into(),
+            })
+    }
+
+    fn missing(&self, command: &str, key: &str, items: &[Item]) -> ClientError {
+        let line = items
+            .iter()
+            .map(Item::to_string)
+            .collect::<Vec<_>>()
+            .join(", ");
+        ClientError::MissingData {
+            command: command.to_string(),
+            key: format!("{key}(..)"),
+            line: shorten(&line),
+        }
+    }
+
+    fn last_command(&self) -> String {
+        self.transcript
+            .iter()
+            .rev()
+            .find_map(|l| l.strip_prefix("> "))
+            .unwrap_or("")
+            .to_string()
+    }
+
+    fn simple(&mut self, name: &str) -> Result<Reply, ClientError> {
+        self.transact(&Command::new(name))
+    }
+
+    pub fn start_session(&mut self) -> Result<(), ClientError> {
+        self.simple("StartSession").map(drop)
+    }
+
+    pub fn end_session(&mut self) -> Result<(), ClientError> {
+        self.simple("EndSession").map(drop)
+    }
+
+    /// `GetDMEVersion()`: the version string, as `DMEVersion("1.4")`.
+    pub fn dme_version(&mut self) -> Result<String, ClientError> {
+        let reply = self.simple("GetDMEVersion")?;
+        let cmd = self.last_command();
+        let items = self.one_line(&reply, &cmd, "DMEVersion")?;
+        items
+            .text("DMEVersion")
+            .map(str::to_string)
+            .ok_or_else(|| self.missing(&cmd, "DMEVersion", items))
+    }
+
+    /// `GetMachineClass()`: `CartCMM` or `CartCMMWithRotaryTable`.
+    pub fn machine_class(&mut self) -> Result<String, ClientError> {
+        let reply = self.simple("GetMachineClass")?;
+        let cmd = self.last_command();
+        let items = self.one_line(&reply, &cmd, "GetMachineClass")?;
+        items
+            .text("GetMachineClass")
+            .map(str::to_string)
+            .ok_or_else(|| self.missing(&cmd, "GetMachineClass", items))
+    }
+
+    pub fn home(&mut self) -> Result<(), ClientError> {
+        self.simple("Home").map(drop)
+    }
+
+    pub fn is_homed(&mut self) -> Result<bool, ClientError> {
+        let reply = self.simple("IsHomed")?;
+        let cmd = self.last_command();
+        let items = self.one_line(&reply, &cmd, "IsHomed")?;
+        items
+            .number("IsHomed")
+            .map(|x| x != 0.0)
+            .ok_or_else(|| self.missing(&cmd, "IsHomed", items))
+    }
+
+    /// `EnumTools()`: one name a data line.
+    pub fn enum_tools(&mut self) -> Result<Vec<String>, ClientError> {
+        let reply = self.simple("EnumTools")?;
+        Ok(reply
+            .data
+            .iter()
+            .filter_map(|items| items.first().and_then(Item::as_text).map(str::to_string))
+            .collect())
+    }
+
+    pub fn change_tool(&mut self, name: &str) -> Result<(), ClientError> {
+        self.transact(&Command::with("ChangeTool", vec![Item::Str(name.into())]))
+            .map(drop)
+    }
+
+    /// `OnPtMeasReport(key(), …)`.
+    pub fn on_pt_meas_report(&mut self, keys: &[&str]) -> Result<(), ClientError> {
+        let args = keys.iter().map(|k| Item::empty_call(k)).collect();
+        self.transact(&Command::with("OnPtMeasReport", args))
+            .map(drop)
+    }
+
+    /// `SetProp(path(value))`, e.g. `Tool.GoToPar.Speed`.
+    pub fn set_prop(&mut self, path: &str, value: f64) -> Result<(), ClientError> {
+        self.transact(&Command::with("SetProp", vec![Item::num_call(path, value)]))
+            .map(drop)
+    }
+
+    fn xyz(p: &Vector3<f64>) -> Vec<Item> {
+        vec![
+            Item::num_call("X", p.x),
+            Item::num_call("Y", p.y),
+            Item::num_call("Z", p.z),
+        ]
+    }
+
+    fn point_of(&self, reply: &Reply, cmd: &str) -> Result<Vector3<f64>, ClientError> {
+        let items: Vec<Item> = reply.items().cloned().collect();
+        let get = |k: &str| items.number(k).ok_or_else(|| self.missing(cmd, k, &items));
+        Ok(Vector3::new(get("X")?, get("Y")?, get("Z")?))
+    }
+
+    /// `PtMeas(X, Y, Z, IJK)`: the reported point (after `OnPtMeasReport(X(), Y(), Z(), …)`).
+    pub fn pt_meas(
+        &mut self,
+        target: &Vector3<f64>,
+        ijk: &Vector3<f64>,
+    ) -> Result<Vector3<f64>, ClientError> {
+        let mut args = Self::xyz(target);
+        args.push(Item::call(
+            "IJK",
+            vec![
+                Item::Number(ijk.x),
+                Item::Number(ijk.y),
+                Item::Number(ijk.z),
+            ],
+        ));
+        let reply = self.transact(&Command::with("PtMeas", args))?;
+        let cmd = self.last_command();
+        self.point_of(&reply, &cmd)
+    }
+
+    /// `GoTo(X, Y, Z)`.
+    pub fn goto(&mut self, target: &Vector3<f64>) -> Result<(), ClientError> {
+        self.transact(&Command::with("GoTo", Self::xyz(target)))
+            .map(drop)
+    }
+
+    /// `Get(X(), Y(), Z())`: the active tool's position.
+    pub fn position(&mut self) -> Result<Vector3<f64>, ClientError> {
+        let args = ["X", "Y", "Z"].map(Item::empty_call).to_vec();
+        let reply = self.transact(&Command::with("Get", args))?;
+        let cmd = self.last_command();
+        self.point_of(&reply, &cmd)
+    }
+
+    /// `GetErrStatusE()`: whether the server is in an error state.
+    pub fn err_status(&mut self) -> Result<bool, ClientError> {
+        let reply = self.simple("GetErrStatusE")?;
+        let cmd = self.last_command();
+        let items = self.one_line(&reply, &cmd, "ErrStatus")?;
+        items
+            .number("ErrStatus")
+            .map(|x| x != 0.0)
+            .ok_or_else(|| self.missing(&cmd, "ErrStatus", items))
+    }
+
+    /// `ClearAllErrors()`; also ends the client's own aborted state.
+    pub fn clear_all_errors(&mut self) -> Result<(), ClientError> {
+        let r = self.simple("ClearAllErrors").map(drop);
+        if r.is_ok() {
+            self.shared.abort_requested.store(false, Ordering::SeqCst);
+        }
+        r
+    }
+
+    /// Sends `AbortE()` and waits for its completion (for callers on this thread).
+    pub fn abort(&mut self) -> Result<(), ClientError> {
+        let handle = self.abort_handle();
+        handle.abort().map_err(|source| ClientError::Io {
+            command: "AbortE()".into(),
+            source,
+        })?;
+        let deadline = Instant::now() + self.timeout;
+        self.finish_abort("AbortE()", deadline)
+    }
+}
