@@ -6,6 +6,7 @@
 
 pub mod client;
 pub mod protocol;
+pub mod server;
 
 pub use client::{AbortHandle, Client, ClientError, Reply};
 pub use protocol::{Command, DataItems, Item, Response, ResponseKind, ServerError, Tag};

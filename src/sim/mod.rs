@@ -9,6 +9,7 @@
 //! [`tracker`] measures the same machine as a tracker or motion-capture system does: in
 //! each session's own frame, a target on the platform, with non-ideal legs and gross errors.
 
+pub mod cmm_world;
 pub mod features;
 pub mod tracker;
 
