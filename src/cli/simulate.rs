@@ -8,19 +8,29 @@
 //! quadratic errors, gross errors. Its truth.toml also holds each session's true frame and
 //! the gross poses, and gross.csv says how far each was thrown, so that an identification
 //! of every part can be judged. Without those options nothing written changes.
+//!
+//! `--serve-ippdme PORT` makes the same true robot a simulated CMM instead (FORMATS.md,
+//! "Live measurement"): truth.toml is written as without it, then an I++ DME 1.4 server
+//! (`ippdme::server`) answers on 127.0.0.1:PORT over `sim::cmm_world`, the plates standing
+//! where the true robot puts them for the legs in the `--robot-state` file, read at every
+//! `PtMeas`.
 
-use std::path::PathBuf;
+use std::net::TcpListener;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
+use hexcal::cmm::probing::ProbeSetup;
 use hexcal::io;
+use hexcal::ippdme::server::Server;
 use hexcal::measurement::MeasuredKind;
 use hexcal::measurement::{Measurement, PoseId};
 use hexcal::model::Tool;
 use hexcal::model::{LEGS, Pose};
+use hexcal::sim::cmm_world::CmmWorld;
 use hexcal::sim::tracker::{ToolChoice, TrackerExperiment, TrackerOptions};
-use hexcal::sim::{self, SimOptions};
+use hexcal::sim::{self, SimOptions, Simulator};
 
 use super::common::{parse_range, read_robot};
 
@@ -104,7 +114,42 @@ pub struct SimulateArgs {
     /// (rad). Default: the position noise over the platform joint radius.
     #[arg(long, value_name = "RAD")]
     pub angle_noise: Option<f64>,
+    /// Write truth.toml, then serve a simulated CMM over I++ DME 1.4 on 127.0.0.1:PORT
+    /// (0: a free port, printed) until killed: PtMeas touches the true plates where the
+    /// true robot stands for the legs in --robot-state, with the CMM noise.
+    #[arg(
+        long,
+        value_name = "PORT",
+        requires = "robot_state",
+        conflicts_with_all = SERVE_CONFLICTS
+    )]
+    pub serve_ippdme: Option<u16>,
+    /// With --serve-ippdme: the robot-state file, one line l1,l2,l3,l4,l5,l6 (mm) that a
+    /// move command writes, read at every PtMeas; home legs while it does not exist.
+    #[arg(long, value_name = "FILE", requires = "serve_ippdme")]
+    pub robot_state: Option<PathBuf>,
+    /// With --serve-ippdme: the probe set-up TOML (where the base stands in the machine,
+    /// the plates' holes and radii); the defaults without it.
+    #[arg(long, value_name = "S.toml", requires = "serve_ippdme")]
+    pub setup: Option<PathBuf>,
 }
+
+/// What --serve-ippdme leaves no room for: a tracker experiment, and the files of a CMM
+/// experiment besides truth.toml.
+const SERVE_CONFLICTS: [&str; 12] = [
+    "tracker",
+    "sessions",
+    "instrument_distance",
+    "tool",
+    "scale_error",
+    "quadratic_error",
+    "gross",
+    "gross_size",
+    "position_noise",
+    "angle_noise",
+    "features",
+    "repeatability",
+];
 
 /// The options that make a tracker experiment.
 const TRACKER_FLAGS: [&str; 10] = [
@@ -151,42 +196,22 @@ pub fn run(a: SimulateArgs) -> Result<()> {
     if a.noise_free {
         options = options.noise_free();
     }
+    if let Some(port) = a.serve_ippdme {
+        return serve_ippdme(&a, &doc, options, port);
+    }
     let exp = sim::simulate_experiment(&doc.robot, options, a.seed, a.poses, a.validation_poses)
         .with_context(|| format!("{}: simulation failed", a.robot.display()))?;
     std::fs::create_dir_all(&a.out_dir)
         .with_context(|| format!("{}: cannot create the directory", a.out_dir.display()))?;
-    let s = &exp.simulator;
-    let clearance: Vec<String> = s
-        .clearance
-        .iter()
-        .map(|c| format!("{:.2}", c * 1e3))
-        .collect();
-    let header = format!(
-        "Simulated by hexcal {} from {} with seed {}\n\
-         joint errors σ {} mm, leg offset errors σ {} mm, leg clearance δ {} µm, CMM noise σ {} mm\n\
-         units: mm and rad; l1..l6 are the commanded leg lengths, x..r33 the measured platform frame",
-        env!("CARGO_PKG_VERSION"),
-        a.robot.display(),
-        a.seed,
-        options.joint_error_mm,
-        options.offset_error_mm,
-        clearance.join(" / "),
-        options.cmm_position_mm,
-    );
+    let header = cmm_header(&a, &exp.simulator, &options);
     let m = a.out_dir.join("measurements.csv");
     let v = a.out_dir.join("validation.csv");
-    let t = a.out_dir.join("truth.toml");
     let rows = |set: &[(Measurement, Pose)]| -> Vec<(Measurement, Option<Pose>)> {
         set.iter().map(|(m, p)| (m.clone(), Some(*p))).collect()
     };
     io::write_measurements(&m, &rows(&exp.calibration), &header)?;
     io::write_measurements(&v, &rows(&exp.validation), &header)?;
-    let mut extra = doc.extra.clone();
-    extra.insert(
-        "simulated_leg_clearance_mm".into(),
-        toml::Value::Array(s.clearance.iter().map(|c| toml::Value::Float(*c)).collect()),
-    );
-    io::write_robot(&t, &s.truth, &extra, &header)?;
+    let t = write_truth(&a, &doc, &exp.simulator, &header)?;
     if let Some(cycles) = a.repeatability {
         if cycles < 3 {
             bail!("--repeatability: ISO 9283 needs at least 3 cycles, found {cycles}");
@@ -249,6 +274,101 @@ pub fn run(a: SimulateArgs) -> Result<()> {
         t.display()
     );
     Ok(())
+}
+
+/// The comment at the head of each file a CMM experiment writes.
+fn cmm_header(a: &SimulateArgs, s: &Simulator, options: &SimOptions) -> String {
+    let clearance: Vec<String> = s
+        .clearance
+        .iter()
+        .map(|c| format!("{:.2}", c * 1e3))
+        .collect();
+    format!(
+        "Simulated by hexcal {} from {} with seed {}\n\
+         joint errors σ {} mm, leg offset errors σ {} mm, leg clearance δ {} µm, CMM noise σ {} mm\n\
+         units: mm and rad; l1..l6 are the commanded leg lengths, x..r33 the measured platform frame",
+        env!("CARGO_PKG_VERSION"),
+        a.robot.display(),
+        a.seed,
+        options.joint_error_mm,
+        options.offset_error_mm,
+        clearance.join(" / "),
+        options.cmm_position_mm,
+    )
+}
+
+/// truth.toml: the true robot with the clearance it was simulated with.
+fn write_truth(
+    a: &SimulateArgs,
+    doc: &io::RobotDocument,
+    s: &Simulator,
+    header: &str,
+) -> Result<PathBuf> {
+    let t = a.out_dir.join("truth.toml");
+    let mut extra = doc.extra.clone();
+    extra.insert(
+        "simulated_leg_clearance_mm".into(),
+        toml::Value::Array(s.clearance.iter().map(|c| toml::Value::Float(*c)).collect()),
+    );
+    io::write_robot(&t, &s.truth, &extra, header)?;
+    Ok(t)
+}
+
+/// `--serve-ippdme`: truth.toml as without it (the true robot is drawn first, from the
+/// same seed and options), then the simulated CMM until the process is killed.
+fn serve_ippdme(
+    a: &SimulateArgs,
+    doc: &io::RobotDocument,
+    options: SimOptions,
+    port: u16,
+) -> Result<()> {
+    let Some(state) = a.robot_state.clone() else {
+        bail!("--serve-ippdme needs --robot-state FILE (the legs a move command writes)");
+    };
+    let setup = match &a.setup {
+        Some(p) => io::live::read_probe_setup(p)?,
+        None => ProbeSetup::default(),
+    };
+    // A state file that is there already must be readable now, not at the first PtMeas.
+    if state.exists() {
+        io::live::read_robot_state(&state)?;
+    }
+    let simulator = Simulator::new(&doc.robot, options, a.seed)
+        .with_context(|| format!("{}: simulation failed", a.robot.display()))?;
+    std::fs::create_dir_all(&a.out_dir)
+        .with_context(|| format!("{}: cannot create the directory", a.out_dir.display()))?;
+    let header = cmm_header(a, &simulator, &options);
+    let t = write_truth(a, doc, &simulator, &header)?;
+    let listener = TcpListener::bind(("127.0.0.1", port))
+        .with_context(|| format!("--serve-ippdme: cannot listen on 127.0.0.1:{port}"))?;
+    let addr = listener
+        .local_addr()
+        .context("--serve-ippdme: the listening socket has no address")?;
+    let world = CmmWorld::new(simulator, &setup, state_reader(state.clone()), a.seed);
+    eprintln!(
+        "simulated CMM listening on {addr} (I++ DME 1.4; robot state {}; true robot in {}); stop it with Ctrl-C",
+        state.display(),
+        t.display()
+    );
+    Server::new(world)
+        .serve(&listener)
+        .with_context(|| format!("--serve-ippdme: accepting on {addr} failed"))?;
+    Ok(())
+}
+
+/// The commanded legs from the robot-state file, read at each call: none while the file
+/// does not exist (the robot stands at home), the reader's message when it is bad.
+fn state_reader(
+    path: PathBuf,
+) -> impl FnMut() -> std::result::Result<Option<[f64; LEGS]>, String> + Send {
+    move || {
+        if !Path::new(&path).exists() {
+            return Ok(None);
+        }
+        io::live::read_robot_state(&path)
+            .map(Some)
+            .map_err(|e| e.to_string())
+    }
 }
 
 fn non_negative(flag: &str, v: f64) -> Result<f64> {

@@ -535,7 +535,7 @@ impl<M: Machine> Server<M> {
         match parse_command(&format!("00001{}", &text[5..])) {
             Err(e) => lines.push(ResponseKind::Error(error(
                 PROTOCOL_ERROR,
-                format!("{text} : {e}"),
+                format!("{e} : {text}"),
             ))),
             Ok((_, command)) => {
                 if matches!(tag, Tag::Event(_)) && !command.is_event() {
@@ -1110,6 +1110,11 @@ impl<M: Machine> Server<M> {
                     discarding = false;
                     continue;
                 }
+                if line.len() > MAX_LINE + usize::from(line.last() == Some(&b'\r')) {
+                    let responses = self.overlong(&line);
+                    self.send(&mut writer, &responses)?;
+                    continue;
+                }
                 let responses = if line.last() == Some(&b'\r') {
                     line.pop();
                     self.log_line("received", &printable(&line));
@@ -1129,19 +1134,8 @@ impl<M: Machine> Server<M> {
             if discarding {
                 buf.clear();
             } else if buf.len() > MAX_LINE + 1 {
-                let head = printable(&buf[..buf.len().min(60)]);
-                self.log_line(
-                    "received",
-                    &format!("{head}... (more than {MAX_LINE} characters)"),
-                );
-                // Severity 2, not the list's 0: the line is lost, and the client must hear
-                // that its command will get no answer.
-                let mut e = error(
-                    BUFFER_FULL,
-                    format!("{head}... : a line of more than {MAX_LINE} characters is dropped"),
-                );
-                e.severity = 2;
-                let responses = self.refuse(e);
+                // No LF within the limit: answered now, the rest skipped as it comes.
+                let responses = self.overlong(&buf);
                 self.send(&mut writer, &responses)?;
                 buf.clear();
                 discarding = true;
@@ -1154,6 +1148,23 @@ impl<M: Machine> Server<M> {
             };
             buf.extend_from_slice(&chunk[..n]);
         }
+    }
+
+    /// The answer to a line of more than [`MAX_LINE`] characters: dropped, and said so.
+    fn overlong(&mut self, bytes: &[u8]) -> Vec<Response> {
+        let head = printable(&bytes[..bytes.len().min(60)]);
+        self.log_line(
+            "received",
+            &format!("{head}... (more than {MAX_LINE} characters)"),
+        );
+        // Severity 2, not the list's 0: the command is lost, and the client must hear that
+        // it will get no answer.
+        let mut e = error(
+            BUFFER_FULL,
+            format!("a line of more than {MAX_LINE} characters is dropped : {head}..."),
+        );
+        e.severity = 2;
+        self.refuse(e)
     }
 
     /// Accepts clients one after another, forever (until accepting fails).

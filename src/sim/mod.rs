@@ -8,6 +8,8 @@
 //! then sees the true robot's forward kinematics of those legs with its own noise.
 //! [`tracker`] measures the same machine as a tracker or motion-capture system does: in
 //! each session's own frame, a target on the platform, with non-ideal legs and gross errors.
+//! [`cmm_world`] puts the true robot's plates on a CMM that is probed live, point by point
+//! (the machine of the simulated I++ DME server).
 
 pub mod cmm_world;
 pub mod features;
