@@ -32,10 +32,10 @@ pub enum ClientError {
     Timeout { command: String, seconds: f64 },
     #[error("{command}: the server closed the connection")]
     Closed { command: String },
-    #[error("{command}: {source}")]
+    #[error("{command}: {error}")]
     Io {
         command: String,
-        source: std::io::Error,
+        error: std::io::Error,
     },
     #[error("{command}: the server sent a malformed line ({error}): {line}")]
     Malformed {
@@ -110,12 +110,12 @@ struct Shared {
 impl Shared {
     fn event_tag(&self) -> Tag {
         // E0001..E9999, wrapping; E0000 is the server's.
-        let n = self
+        let step = |n: u16| if n >= 9999 { 1 } else { n + 1 };
+        let previous = self
             .next_event
-            .fetch_update(Ordering::SeqCst, Ordering::SeqCst, |n| {
-                Some(if n >= 9999 { 1 } else { n + 1 })
-            })
-            .unwrap_or(1);
+            .fetch_update(Ordering::SeqCst, Ordering::SeqCst, |n| Some(step(n)))
+            .unwrap_or(0);
+        let n = step(previous);
         Tag::Event(n)
     }
 }
@@ -294,9 +294,9 @@ impl Client {
             }
             self.reader
                 .set_read_timeout(Some(deadline - now))
-                .map_err(|source| ClientError::Io {
+                .map_err(|error| ClientError::Io {
                     command: command.to_string(),
-                    source,
+                    error,
                 })?;
             let mut chunk = [0u8; 8192];
             match self.reader.read(&mut chunk) {
@@ -327,10 +327,10 @@ impl Client {
                         command: command.to_string(),
                     });
                 }
-                Err(source) => {
+                Err(error) => {
                     return Err(ClientError::Io {
                         command: command.to_string(),
-                        source,
+                        error,
                     });
                 }
             }
@@ -411,11 +411,11 @@ impl Client {
         {
             let mut w = self.writer.lock().map_err(|_| ClientError::Io {
                 command: line.clone(),
-                source: std::io::Error::other("the client's writer is poisoned"),
+                error: std::io::Error::other("the client's writer is poisoned"),
             })?;
             let mut bytes = line.clone().into_bytes();
             bytes.extend_from_slice(b"\r\n");
-            w.write_all(&bytes).map_err(|source| match source.kind() {
+            w.write_all(&bytes).map_err(|error| match error.kind() {
                 std::io::ErrorKind::BrokenPipe
                 | std::io::ErrorKind::ConnectionReset
                 | std::io::ErrorKind::ConnectionAborted => ClientError::Closed {
@@ -423,7 +423,7 @@ impl Client {
                 },
                 _ => ClientError::Io {
                     command: line.clone(),
-                    source,
+                    error,
                 },
             })?;
         }
@@ -674,9 +674,9 @@ impl Client {
     /// Sends `AbortE()` and waits for its completion (for callers on this thread).
     pub fn abort(&mut self) -> Result<(), ClientError> {
         let handle = self.abort_handle();
-        handle.abort().map_err(|source| ClientError::Io {
+        handle.abort().map_err(|error| ClientError::Io {
             command: "AbortE()".into(),
-            source,
+            error,
         })?;
         let deadline = Instant::now() + self.timeout;
         self.finish_abort("AbortE()", deadline)

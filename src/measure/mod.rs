@@ -83,12 +83,10 @@ impl std::fmt::Display for Stage {
 /// Why a live measurement stopped.
 #[derive(Debug, thiserror::Error)]
 pub enum LiveError {
-    #[error("{stage}: {source}")]
-    Client {
-        stage: Stage,
-        #[source]
-        source: ClientError,
-    },
+    // The client's error is part of the message, not a source: the binary joins a chain
+    // of sources, and the window shows one string.
+    #[error("{stage}: {error}")]
+    Client { stage: Stage, error: ClientError },
     #[error("{stage}: {message}")]
     Measurement { stage: Stage, message: String },
     #[error("the server has no tool '{asked}'; it lists {}", tools.join(", "))]
@@ -96,14 +94,20 @@ pub enum LiveError {
     #[error("the server lists no probe (only {}): choose one with --tool", tools.join(", "))]
     NoProbe { tools: Vec<String> },
     #[error("the probe set-up: {0}")]
-    Setup(#[from] crate::cmm::probing::SetupError),
+    Setup(crate::cmm::probing::SetupError),
+}
+
+impl From<crate::cmm::probing::SetupError> for LiveError {
+    fn from(e: crate::cmm::probing::SetupError) -> Self {
+        LiveError::Setup(e)
+    }
 }
 
 impl LiveError {
-    fn client(stage: &Stage, source: ClientError) -> Self {
+    fn client(stage: &Stage, error: ClientError) -> Self {
         LiveError::Client {
             stage: stage.clone(),
-            source,
+            error,
         }
     }
 
@@ -112,7 +116,7 @@ impl LiveError {
         matches!(
             self,
             LiveError::Client {
-                source: ClientError::Aborted { .. },
+                error: ClientError::Aborted { .. },
                 ..
             }
         )
@@ -543,6 +547,14 @@ impl LiveSession {
         Ok(touched)
     }
 
+    /// `ClearAllErrors()`: leaves the server's error state (after an error reply or an
+    /// `AbortE()`) so that the session goes on, the base kept (the window's "Clear errors").
+    pub fn clear_errors(&mut self) -> Result<(), LiveError> {
+        self.client
+            .clear_all_errors()
+            .map_err(|e| LiveError::client(&Stage::Session, e))
+    }
+
     /// Ends the session (`EndSession()`), after `ClearAllErrors()` when the server is in
     /// its error state.
     pub fn close(mut self) -> Result<(), LiveError> {
@@ -565,7 +577,7 @@ impl LiveSession {
     /// server's errors and ends the session; a connection that is gone is left.
     pub fn close_after(&mut self, error: &LiveError) {
         let usable = match error {
-            LiveError::Client { source, .. } => source.connection_usable(),
+            LiveError::Client { error, .. } => error.connection_usable(),
             _ => true,
         };
         if usable {
