@@ -1,6 +1,6 @@
 //! The workbench: the document, the jog, the view, the background identification, the
-//! Analysis tab's state and the notifications, with the actions a user takes on them (new,
-//! open, import, close, identify, jog, save). No egui and no drawing: views call these and
+//! Analysis and Measure tabs' state and the notifications, with the actions a user takes on
+//! them (new, open, import, close, identify, jog, save, measure live). No egui and no drawing: views call these and
 //! tests drive them directly. Every action on a file logs one line to stderr; a failure is
 //! a [`WorkbenchError`] naming the file and line, and leaves what was loaded untouched.
 
@@ -17,6 +17,7 @@ use super::document::{Document, RobotEntry};
 use super::error::WorkbenchError;
 use super::jobs::Job;
 use super::jog::{JogModel, JogState};
+use super::measure::{MeasurePoll, MeasureState, Note, PlannedPose, Prediction};
 use super::session::{SESSION_FORMAT, Session};
 use super::settings::IdentifySettings;
 use super::view::{FitTarget, OverlayPose, ViewState, default_magnification};
@@ -101,6 +102,9 @@ pub struct Workbench {
     pub notes: Notifications,
     /// The Analysis tab: repeatability, clearance, maps, planning.
     pub analysis: AnalysisState,
+    /// The Measure tab: a live measurement over I++ DME. Its session outlives the document
+    /// (File > New keeps the connection); its poses go into the calibration set.
+    pub measure: MeasureState,
 }
 
 impl Workbench {
@@ -127,6 +131,7 @@ impl Workbench {
             settings: IdentifySettings::default(),
             job: None,
             notes: Notifications::default(),
+            measure: MeasureState::default(),
         };
         wb.measurements_changed();
         wb
@@ -184,10 +189,12 @@ impl Workbench {
         };
         let generation = self.doc.generation + 1;
         let notes = std::mem::take(&mut self.notes);
+        let measure = std::mem::take(&mut self.measure);
         let camera = self.view.camera;
         *self = Self::with_document(doc);
         self.doc.generation = generation;
         self.notes = notes;
+        self.measure = measure;
         self.view.camera = camera;
         self.notes.info(match kind {
             NewDocument::DemoRobot => "New document with the demo robot: import measurements next",
@@ -201,9 +208,11 @@ impl Workbench {
         self.stop_identify();
         let generation = self.doc.generation + 1;
         let notes = std::mem::take(&mut self.notes);
+        let measure = std::mem::take(&mut self.measure);
         *self = Self::demo();
         self.doc.generation = generation;
         self.notes = notes;
+        self.measure = measure;
         self.notes
             .info("Opened the demo: the SSPM robot with 13 calibration and 20 validation poses");
         eprintln!("opened the demo");
@@ -246,6 +255,13 @@ impl Workbench {
     }
 
     fn measurements_changed(&mut self) {
+        self.rescale_errors();
+        self.jog.model = JogModel::Nominal;
+        self.view.fit = Some(FitTarget::Scene);
+    }
+
+    /// The magnification for the calibration set's errors, and no selection.
+    fn rescale_errors(&mut self) {
         let largest = self
             .doc
             .calibration_fitted()
@@ -255,8 +271,6 @@ impl Workbench {
         }
         self.view.selected = None;
         self.view.hovered = None;
-        self.jog.model = JogModel::Nominal;
-        self.view.fit = Some(FitTarget::Scene);
     }
 
     /// Imports a measurement CSV as the calibration set; on failure nothing changes.
@@ -522,6 +536,171 @@ impl Workbench {
             }
         }
         Ok(())
+    }
+
+    // ---- live measurement ---------------------------------------------------------------
+
+    /// The model that predicts where the platform is: the calibrated one once identified,
+    /// else the nominal robot.
+    pub fn live_model(&self) -> Option<Prediction> {
+        if let Some(run) = &self.doc.result {
+            return Some(Prediction {
+                robot: run.robot().clone(),
+                name: format!("the calibrated model (from {})", run.calibration.source),
+            });
+        }
+        self.doc.robot.as_ref().map(|r| Prediction {
+            robot: r.robot().clone(),
+            name: format!("the nominal robot '{}' ({})", r.robot().name, r.source),
+        })
+    }
+
+    /// The model of the measurement under way, else the one that would start it.
+    fn measuring_model(&self) -> Result<Prediction, WorkbenchError> {
+        self.measure
+            .prediction
+            .clone()
+            .or_else(|| self.live_model())
+            .ok_or_else(|| {
+                WorkbenchError::needs(
+                    "open a robot first (File > Open robot…): it predicts where the platform is",
+                )
+            })
+    }
+
+    /// Probes the base; the model that predicts the poses is fixed from here on.
+    pub fn start_measure_base(
+        &mut self,
+        wake: impl Fn() + Send + Sync + 'static,
+    ) -> Result<(), WorkbenchError> {
+        let model = self.live_model().ok_or_else(|| {
+            WorkbenchError::needs(
+                "open a robot first (File > Open robot…): it predicts where the platform is",
+            )
+        })?;
+        self.measure.measure_base(wake)?;
+        self.measure.prediction = Some(model);
+        Ok(())
+    }
+
+    /// Probes the plan's next pose (the robot must stand there). The jogged model goes to
+    /// its commanded legs, so the 3D view shows the robot where it is probed.
+    pub fn start_measure_pose(
+        &mut self,
+        wake: impl Fn() + Send + Sync + 'static,
+    ) -> Result<(), WorkbenchError> {
+        if self.measure.prediction.is_none() {
+            self.measure.prediction = Some(self.measuring_model()?);
+        }
+        let legs = self.measure.next_pose().map(|p| p.legs);
+        self.measure.measure_next(wake)?;
+        if let Some(legs) = legs {
+            self.jog_legs(legs);
+        }
+        Ok(())
+    }
+
+    /// Takes the plan to measure from a plan CSV (legs, or commanded poses made legs by the
+    /// prediction model).
+    pub fn load_measure_plan(&mut self, path: &Path) -> Result<(), WorkbenchError> {
+        let rows = io::read_plan(path)?;
+        let model = self.measuring_model()?;
+        let plan = rows
+            .into_iter()
+            .map(|(id, c)| PlannedPose {
+                id,
+                legs: match c {
+                    io::Commanded::Legs(l) => l,
+                    io::Commanded::Pose(p) => model.robot.commanded_legs(&p),
+                },
+            })
+            .collect();
+        self.measure.set_plan(plan, path.display().to_string())
+    }
+
+    /// Takes the Analysis planner's poses (ids 1…N, as its exports number them) as the
+    /// plan, their legs from the prediction model.
+    pub fn measure_plan_from_planner(&mut self) -> Result<(), WorkbenchError> {
+        let model = self.measuring_model()?;
+        let targets = self
+            .analysis
+            .plan
+            .as_ref()
+            .map(|p| p.targets.clone())
+            .ok_or_else(|| WorkbenchError::needs("plan the poses first (Analysis tab)"))?;
+        let n = targets.len();
+        let plan = targets
+            .iter()
+            .enumerate()
+            .map(|(i, t)| PlannedPose {
+                id: crate::measurement::PoseId::from(i + 1),
+                legs: model.robot.commanded_legs(t),
+            })
+            .collect();
+        self.measure
+            .set_plan(plan, format!("the Analysis planner ({n} poses)"))
+    }
+
+    /// Where the prediction model puts the platform at the next pose: the ghost in 3D.
+    pub fn measure_ghost(&self) -> Option<Pose> {
+        let legs = self.measure.next_pose()?.legs;
+        let model = self.measuring_model().ok()?;
+        let fk = model.robot.forward_kinematics_commanded(&legs);
+        fk.converged.then_some(fk.pose)
+    }
+
+    /// Takes the Measure tab's news (call each frame); measured poses go into the
+    /// calibration set.
+    pub fn poll_measure(&mut self) {
+        let polled = self.measure.poll();
+        self.apply_measure(polled);
+    }
+
+    /// Waits for the Measure tab's running step and takes its news (tests, scripts).
+    pub fn wait_measure(&mut self) {
+        let polled = self.measure.wait();
+        self.apply_measure(polled);
+    }
+
+    fn apply_measure(&mut self, polled: MeasurePoll) {
+        for n in polled.notes {
+            match n {
+                Note::Info(t) => self.notes.info(t),
+                Note::Warning(t) => self.notes.warning(t),
+                Note::Error(t) => self.notes.error(t),
+            }
+        }
+        if polled.poses_changed
+            && let Err(e) = self.put_live_poses()
+        {
+            self.notes.report(&e);
+        }
+    }
+
+    /// Makes the poses measured live the calibration set (all of them, as one set, read
+    /// against the robot as an import is). On failure they stay in the Measure tab.
+    pub fn put_live_poses(&mut self) -> Result<(), WorkbenchError> {
+        let Some((text, name)) = self.measure.measurement_csv() else {
+            return Err(WorkbenchError::needs("no pose is measured yet"));
+        };
+        self.stop_identify();
+        let warnings = self.doc.import(SetRole::Calibration, text, name.clone())?;
+        for w in warnings {
+            eprintln!("warning: {w}");
+        }
+        eprintln!("calibration set: {name}");
+        // As after an import, but the camera stays where the user put it: a pose arrives
+        // every few seconds.
+        self.rescale_errors();
+        Ok(())
+    }
+
+    /// Whether the calibration set is the one measured live now.
+    pub fn live_poses_in_document(&self) -> bool {
+        self.doc
+            .calibration
+            .as_ref()
+            .is_some_and(|s| s.source == self.measure.set_name())
     }
 
     // ---- jogging ------------------------------------------------------------------------
@@ -815,9 +994,11 @@ impl Workbench {
         self.stop_identify();
         let generation = self.doc.generation + 1;
         let notes = std::mem::take(&mut self.notes);
+        let measure = std::mem::take(&mut self.measure);
         *self = Self::with_document(doc);
         self.doc.generation = generation;
         self.notes = notes;
+        self.measure = measure;
         for note in kept_aside {
             self.notes.warning(note);
         }

@@ -1,0 +1,1036 @@
+//! The Measure tab's state: a calibration measured live on a CMM over I++ DME (issue 15,
+//! part 4; FORMATS.md, "Live measurement"), with no drawing in it. The server's address, the
+//! probe, the probe set-up, the plan (a file or the Analysis planner's) and the model that
+//! predicts where the platform is; then the base, and the plan pose by pose. Every network
+//! step (connect, base, pose, clear, end) is a [`Job`] on a helper thread that takes the
+//! [`LiveSession`] with it and hands it back with the outcome, so the UI never waits on the
+//! network; the points the probe touches come back over a channel while a plate is probed,
+//! for the 3D view; Abort sends `AbortE()` from the UI thread through the session's
+//! [`AbortHandle`] while the job waits on the server. What is measured is kept in a
+//! [`LiveRecord`]; the workbench puts its poses into the document's calibration set as each
+//! one arrives (`Workbench::poll_measure`), so the recovery file keeps them.
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::sync::mpsc::{Receiver, channel};
+use std::time::Duration;
+
+use nalgebra::{Matrix4, Point3, Vector3};
+
+use crate::cmm::Role;
+use crate::cmm::probing::ProbeSetup;
+use crate::io::{self, Commanded};
+use crate::ippdme::{AbortHandle, ServerError};
+use crate::measure::record::{LiveRecord, RecordedPose};
+use crate::measure::{
+    BaseMeasurement, LiveError, LiveEvent, LiveSession, PoseOutcome, ServerInfo, Stage,
+};
+use crate::measurement::PoseId;
+use crate::model::{LEGS, Pose, Robot};
+
+use super::error::WorkbenchError;
+use super::jobs::{Job, Progress};
+
+/// The I++ DME port on this machine: where `hexcal simulate --serve-ippdme 1294` listens.
+pub const DEFAULT_ADDRESS: &str = "127.0.0.1:1294";
+/// The longest wait for one command's reply, as `hexcal measure --timeout` defaults it.
+pub const DEFAULT_TIMEOUT_S: f64 = 60.0;
+/// How many of the conversation's last lines the panel keeps.
+const TRANSCRIPT_LINES: usize = 60;
+
+/// One pose of the plan: its id and the legs commanded for it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlannedPose {
+    pub id: PoseId,
+    pub legs: [f64; LEGS],
+}
+
+/// What became of a pose, as the panel lists it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PoseResult {
+    /// Its quality line ([`crate::measure::PoseQuality::describe`]).
+    Measured(String),
+    /// Probed twice and disagreeing with the prediction both times: why.
+    LeftOut(String),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct PoseLine {
+    pub id: PoseId,
+    pub result: PoseResult,
+}
+
+/// Why the last step failed, as the panel shows it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Failure {
+    /// The whole message: the stage, the command and the server's words.
+    pub text: String,
+    /// The server's error (code, severity and text), when it answered with one.
+    pub server: Option<ServerError>,
+    /// The session still carries commands: `ClearAllErrors()` can be sent.
+    pub usable: bool,
+    /// The user aborted it (`AbortE()`).
+    pub aborted: bool,
+}
+
+impl Failure {
+    fn of(e: &LiveError) -> Self {
+        let (server, usable) = match e {
+            LiveError::Client { error, .. } => {
+                (error.server_error().cloned(), error.connection_usable())
+            }
+            // Refusals and checks of ours: the server is as it was.
+            _ => (None, true),
+        };
+        Failure {
+            text: e.to_string(),
+            server,
+            usable,
+            aborted: e.is_abort(),
+        }
+    }
+
+    /// A failure on this side (the move command): the server knows nothing of it.
+    fn local(text: String) -> Self {
+        Failure {
+            text,
+            server: None,
+            usable: true,
+            aborted: false,
+        }
+    }
+
+    /// Whether the server refuses everything but `ClearAllErrors()` now (an error of
+    /// severity 2 or more, or an `AbortE()`; spec 8.1, 6.3.1.5).
+    pub fn needs_clear(&self) -> bool {
+        self.usable && (self.aborted || self.server.as_ref().is_some_and(ServerError::needs_clear))
+    }
+}
+
+/// A point the probe touched (machine coordinates), of the base or of a pose's platform.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TouchedPoint {
+    pub stage: Stage,
+    pub role: Role,
+    pub mcs: Vector3<f64>,
+}
+
+/// The model that predicts where the platform is for the commanded legs, and its name.
+#[derive(Debug, Clone)]
+pub struct Prediction {
+    pub robot: Robot,
+    pub name: String,
+}
+
+/// What a job is doing.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Activity {
+    Connecting(String),
+    ChangingTool(String),
+    Base,
+    Pose(PoseId),
+    Moving(PoseId),
+    Clearing,
+    Disconnecting,
+}
+
+impl Activity {
+    fn describe(&self) -> String {
+        match self {
+            Activity::Connecting(a) => format!("connecting to {a}"),
+            Activity::ChangingTool(t) => format!("changing the probe to {t}"),
+            Activity::Base => "measuring the base".into(),
+            Activity::Pose(id) => format!("measuring pose {id}"),
+            Activity::Moving(id) => format!("moving the robot to pose {id}"),
+            Activity::Clearing => "clearing the server's errors".into(),
+            Activity::Disconnecting => "ending the session".into(),
+        }
+    }
+
+    /// Whether the job waits on the probe, so that `AbortE()` stops it.
+    fn probing(&self) -> bool {
+        matches!(self, Activity::Base | Activity::Pose(_))
+    }
+}
+
+/// What a finished step brought.
+enum Done {
+    Connected,
+    Base(BaseMeasurement),
+    Pose { index: usize, outcome: PoseOutcome },
+    Moved(PoseId),
+    Cleared,
+    Closed,
+}
+
+/// Where the session is after a job.
+enum SessionBack {
+    /// The job did not take it (a move command).
+    Untouched,
+    Back(Box<LiveSession>),
+    /// Closed, never opened, or a connection that no longer carries commands.
+    Gone,
+}
+
+struct Finished {
+    session: SessionBack,
+    /// The conversation's last lines, taken while the session was still at hand.
+    transcript: Vec<String>,
+    outcome: Result<Done, Failure>,
+}
+
+/// A message for the status bar.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Note {
+    Info(String),
+    Warning(String),
+    Error(String),
+}
+
+/// What [`MeasureState::poll`] brought this frame.
+#[derive(Debug, Default)]
+pub struct MeasurePoll {
+    pub notes: Vec<Note>,
+    /// A pose was measured: the document's calibration set is to follow the record.
+    pub poses_changed: bool,
+}
+
+/// The Measure tab's state.
+pub struct MeasureState {
+    /// `host:port` of the I++ DME server.
+    pub address: String,
+    pub timeout_s: f64,
+    /// The probe asked for (`None`: the first the server lists that can measure).
+    pub tool: Option<String>,
+    pub setup: ProbeSetup,
+    /// Where the set-up came from ("defaults" or the file).
+    pub setup_source: String,
+    pub plan: Vec<PlannedPose>,
+    pub plan_source: Option<String>,
+    /// The plan's index of the pose to measure next.
+    pub next: usize,
+    /// Run through `sh -c` to move the robot, `{pose}` and `{l1}` … `{l6}` filled in;
+    /// empty for none (the user moves the robot).
+    pub move_command: String,
+    /// The model that predicts the platform, fixed when the base is measured so that a
+    /// run cleared by the poses arriving does not change it half-way.
+    pub prediction: Option<Prediction>,
+    /// What the server said of itself; `Some` while a session is open.
+    pub info: Option<ServerInfo>,
+    /// The base and the poses measured.
+    pub record: LiveRecord,
+    /// The address the record was measured through.
+    record_address: Option<String>,
+    /// Each pose done, in the order done (one line per pose, the last result).
+    pub lines: Vec<PoseLine>,
+    /// The base's points and the last pose's, as they arrive.
+    pub touched: Vec<TouchedPoint>,
+    pub failure: Option<Failure>,
+    pub transcript: Vec<String>,
+    /// Whether the tab is on screen (then the 3D view shows the points and the ghost).
+    pub visible: bool,
+    /// Bumped whenever what the 3D view shows of it changes.
+    pub generation: u64,
+    session: Option<LiveSession>,
+    abort: Option<AbortHandle>,
+    job: Option<(Activity, Job<Finished>)>,
+    events: Option<Receiver<LiveEvent>>,
+}
+
+impl Default for MeasureState {
+    fn default() -> Self {
+        Self {
+            address: DEFAULT_ADDRESS.into(),
+            timeout_s: DEFAULT_TIMEOUT_S,
+            tool: None,
+            setup: ProbeSetup::default(),
+            setup_source: "defaults".into(),
+            plan: Vec::new(),
+            plan_source: None,
+            next: 0,
+            move_command: String::new(),
+            prediction: None,
+            info: None,
+            record: LiveRecord::default(),
+            record_address: None,
+            lines: Vec::new(),
+            touched: Vec::new(),
+            failure: None,
+            transcript: Vec::new(),
+            visible: false,
+            generation: 0,
+            session: None,
+            abort: None,
+            job: None,
+            events: None,
+        }
+    }
+}
+
+/// The move command with the pose and its legs filled in (round-trip digits), as `hexcal
+/// measure --move-command` fills it.
+pub fn move_line(template: &str, id: &PoseId, legs: &[f64; LEGS]) -> String {
+    let mut s = template.replace("{pose}", &id.to_string());
+    for (i, l) in legs.iter().enumerate() {
+        s = s.replace(&format!("{{l{}}}", i + 1), &format!("{l}"));
+    }
+    s
+}
+
+/// Runs a move command to its end, or kills it when the job is cancelled (Abort).
+fn run_move_command(line: &str, p: &Progress) -> Result<(), Failure> {
+    let mut child = Command::new("sh")
+        .arg("-c")
+        .arg(line)
+        .stdin(Stdio::null())
+        .spawn()
+        .map_err(|e| Failure::local(format!("cannot run the move command '{line}': {e}")))?;
+    loop {
+        match child.try_wait() {
+            Ok(Some(status)) if status.success() => return Ok(()),
+            Ok(Some(status)) => {
+                return Err(Failure::local(format!(
+                    "the move command '{line}' failed ({status}); the poses measured so far are kept"
+                )));
+            }
+            Ok(None) if p.cancelled() => {
+                let _ = child.kill();
+                let _ = child.wait();
+                return Err(Failure::local(format!(
+                    "the move command '{line}' was stopped (Abort)"
+                )));
+            }
+            // A child's exit cannot be waited on together with the cancel flag: look at
+            // both every few milliseconds (on the helper thread, never the UI's).
+            Ok(None) => std::thread::sleep(Duration::from_millis(10)),
+            Err(e) => {
+                return Err(Failure::local(format!(
+                    "the move command '{line}': cannot wait for it: {e}"
+                )));
+            }
+        }
+    }
+}
+
+fn last_lines(session: &LiveSession) -> Vec<String> {
+    let all = session.transcript();
+    let from = all.len().saturating_sub(TRANSCRIPT_LINES);
+    all[from..].to_vec()
+}
+
+impl MeasureState {
+    /// Whether a session is open (possibly out on a job's thread).
+    pub fn connected(&self) -> bool {
+        self.info.is_some()
+    }
+
+    pub fn busy(&self) -> bool {
+        self.job.is_some()
+    }
+
+    pub fn activity(&self) -> Option<&Activity> {
+        self.job.as_ref().map(|(a, _)| a)
+    }
+
+    /// The running job's progress (0 to 1, when known) and its line for the status bar.
+    pub fn progress(&self) -> Option<(Option<f32>, String)> {
+        self.job.as_ref().map(|(_, j)| {
+            let status = j.status();
+            let text = if status.is_empty() {
+                j.what.clone()
+            } else {
+                format!("{}: {status}", j.what)
+            };
+            (j.fraction(), text)
+        })
+    }
+
+    pub fn next_pose(&self) -> Option<&PlannedPose> {
+        self.plan.get(self.next)
+    }
+
+    /// Whether the step needs the server's errors cleared first.
+    pub fn needs_clear(&self) -> bool {
+        self.failure.as_ref().is_some_and(Failure::needs_clear) && self.connected()
+    }
+
+    /// The name of the calibration set the measured poses make.
+    pub fn set_name(&self) -> String {
+        let address = self.record_address.as_deref().unwrap_or(&self.address);
+        let n = self.record.poses.len();
+        // The count is part of the name so that a result computed on fewer poses is never
+        // taken for one of the set as it is now.
+        format!(
+            "measured live on {address} (I++ DME), {n} pose{}",
+            if n == 1 { "" } else { "s" }
+        )
+    }
+
+    /// The measured poses as a measurement CSV (commanded legs and measured frames) and the
+    /// set's name; `None` before the first pose.
+    pub fn measurement_csv(&self) -> Option<(String, String)> {
+        if self.record.poses.is_empty() {
+            return None;
+        }
+        let rows: Vec<(PoseId, Commanded, Pose)> = self
+            .record
+            .poses
+            .iter()
+            .map(|p| (p.id.clone(), Commanded::Legs(p.commanded_legs), p.measured))
+            .collect();
+        let comment = format!(
+            "Measured live by hexcal {} on {} (I++ DME)",
+            env!("CARGO_PKG_VERSION"),
+            self.record_address.as_deref().unwrap_or(&self.address)
+        );
+        Some((io::measured_plan_csv(&rows, &comment), self.set_name()))
+    }
+
+    /// `mcs_from_base`: the measured one once the base is measured, else where the set-up
+    /// says the robot stands.
+    pub fn mcs_from_base(&self) -> Matrix4<f64> {
+        match &self.record.base {
+            Some(b) => b.frame.mcs_from_plate,
+            None => self.setup.mcs_from_base(),
+        }
+    }
+
+    /// The touched points in the base frame (the 3D view's world), each with whether it is
+    /// on the platform.
+    pub fn touched_in_base(&self) -> Vec<(Vector3<f64>, bool)> {
+        let Some(base_from_mcs) = self.mcs_from_base().try_inverse() else {
+            return Vec::new();
+        };
+        self.touched
+            .iter()
+            .map(|t| {
+                let p = base_from_mcs.transform_point(&Point3::from(t.mcs));
+                (p.coords, !t.role.is_base())
+            })
+            .collect()
+    }
+
+    /// The move command for the next pose, when there is a command and a pose.
+    pub fn next_move_line(&self) -> Option<String> {
+        let template = self.move_command.trim();
+        let pose = self.next_pose()?;
+        (!template.is_empty()).then(|| move_line(template, &pose.id, &pose.legs))
+    }
+
+    fn idle(&self) -> Result<(), WorkbenchError> {
+        match &self.job {
+            Some((a, _)) => Err(WorkbenchError::needs(format!(
+                "wait until {} is done, or abort it",
+                a.describe()
+            ))),
+            None => Ok(()),
+        }
+    }
+
+    fn timeout(&self) -> Result<Duration, WorkbenchError> {
+        if self.timeout_s.is_finite() && self.timeout_s > 0.0 {
+            Ok(Duration::from_secs_f64(self.timeout_s))
+        } else {
+            Err(WorkbenchError::needs(format!(
+                "the timeout must be a positive number of seconds, not {}",
+                self.timeout_s
+            )))
+        }
+    }
+
+    fn ready_to_probe(&self) -> Result<(), WorkbenchError> {
+        self.idle()?;
+        if !self.connected() {
+            return Err(WorkbenchError::needs(
+                "connect to the CMM's I++ DME server first",
+            ));
+        }
+        if self.needs_clear() {
+            return Err(WorkbenchError::needs(
+                "the server is in its error state: clear the errors first (ClearAllErrors)",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Takes a plan; the next pose is its first not yet measured.
+    pub fn set_plan(
+        &mut self,
+        plan: Vec<PlannedPose>,
+        source: String,
+    ) -> Result<(), WorkbenchError> {
+        self.idle()?;
+        if plan.is_empty() {
+            return Err(WorkbenchError::needs(format!(
+                "{source}: the plan has no poses"
+            )));
+        }
+        eprintln!("measure plan: {} poses from {source}", plan.len());
+        self.plan = plan;
+        self.plan_source = Some(source);
+        self.next = self.first_to_do(0);
+        self.generation += 1;
+        Ok(())
+    }
+
+    /// The first pose from `from` on (or, past the end, from the start) not yet measured;
+    /// the plan's length when every pose is.
+    fn first_to_do(&self, from: usize) -> usize {
+        let todo = |k: &usize| !self.record.is_done(&self.plan[*k].id);
+        (from..self.plan.len())
+            .find(todo)
+            .or_else(|| (0..from.min(self.plan.len())).find(todo))
+            .unwrap_or(self.plan.len())
+    }
+
+    /// Chooses the pose to measure next (to measure a left-out one again, say).
+    pub fn choose_next(&mut self, index: usize) {
+        if index < self.plan.len() && self.job.is_none() {
+            self.next = index;
+            self.generation += 1;
+        }
+    }
+
+    /// Reads a probe set-up file; on failure the current set-up stays.
+    pub fn load_setup(&mut self, path: &Path) -> Result<(), WorkbenchError> {
+        self.idle()?;
+        let setup = io::live::read_probe_setup(path)?;
+        self.set_setup(setup, path.display().to_string());
+        Ok(())
+    }
+
+    pub fn default_setup(&mut self) -> Result<(), WorkbenchError> {
+        self.idle()?;
+        self.set_setup(ProbeSetup::default(), "defaults".into());
+        Ok(())
+    }
+
+    fn set_setup(&mut self, setup: ProbeSetup, source: String) {
+        eprintln!("probe set-up from {source}");
+        self.setup = setup;
+        self.setup_source = source;
+        // An open session probes with the new set-up from its next plate on.
+        if let Some(s) = &mut self.session {
+            s.setup = setup;
+        }
+        self.generation += 1;
+    }
+
+    /// Connects and opens the session on a helper thread. A base measured through the same
+    /// address before (the connection was lost) is kept; another address starts a new run.
+    pub fn connect(
+        &mut self,
+        wake: impl Fn() + Send + Sync + 'static,
+    ) -> Result<(), WorkbenchError> {
+        self.idle()?;
+        if self.connected() {
+            return Err(WorkbenchError::needs("a session is open: disconnect first"));
+        }
+        let address = self.address.trim().to_string();
+        if address.is_empty() {
+            return Err(WorkbenchError::needs(
+                "give the server's address as host:port, e.g. 127.0.0.1:1294",
+            ));
+        }
+        let timeout = self.timeout()?;
+        if self.record_address.as_deref() != Some(address.as_str()) {
+            self.new_run();
+            // A probe named by another server may not exist on this one.
+            self.tool = None;
+        }
+        let base = self.record.base.clone();
+        let (tool, setup) = (self.tool.clone(), self.setup);
+        let activity = Activity::Connecting(address.clone());
+        let job = Job::spawn(activity.describe(), 0, wake, move |p| {
+            match LiveSession::open(&address, tool.as_deref(), setup, timeout) {
+                Ok(mut s) => {
+                    if p.cancelled() {
+                        // Aborted while it connected: end the session it opened.
+                        let _ = s.close();
+                        return Err(WorkbenchError::Cancelled {
+                            what: format!("connecting to {address}"),
+                        });
+                    }
+                    if let Some(b) = base {
+                        s.set_base(b);
+                    }
+                    Ok(Finished {
+                        transcript: last_lines(&s),
+                        session: SessionBack::Back(Box::new(s)),
+                        outcome: Ok(Done::Connected),
+                    })
+                }
+                Err(e) => Ok(Finished {
+                    session: SessionBack::Gone,
+                    transcript: Vec::new(),
+                    outcome: Err(Failure::of(&e)),
+                }),
+            }
+        });
+        self.record_address = Some(self.address.trim().to_string());
+        self.job = Some((activity, job));
+        Ok(())
+    }
+
+    /// Forgets the base and the poses of the run before (the document keeps its set).
+    fn new_run(&mut self) {
+        self.record = LiveRecord::default();
+        self.record_address = None;
+        self.prediction = None;
+        self.lines.clear();
+        self.touched.clear();
+        self.next = self.first_to_do(0);
+        self.generation += 1;
+    }
+
+    /// Probes with another tool. The session has no `ChangeTool` of its own after it is
+    /// open: it is ended and opened again with the tool, the base kept.
+    pub fn change_tool(
+        &mut self,
+        tool: String,
+        wake: impl Fn() + Send + Sync + 'static,
+    ) -> Result<(), WorkbenchError> {
+        self.ready_to_probe()?;
+        let timeout = self.timeout()?;
+        let Some(session) = self.session.take() else {
+            return Err(WorkbenchError::needs("connect first"));
+        };
+        let address = session.info.address.clone();
+        let setup = self.setup;
+        let activity = Activity::ChangingTool(tool.clone());
+        let job = Job::spawn(activity.describe(), 0, wake, move |_| {
+            let base = session.base().cloned();
+            let _ = session.close();
+            Ok(
+                match LiveSession::open(&address, Some(&tool), setup, timeout) {
+                    Ok(mut s) => {
+                        if let Some(b) = base {
+                            s.set_base(b);
+                        }
+                        Finished {
+                            transcript: last_lines(&s),
+                            session: SessionBack::Back(Box::new(s)),
+                            outcome: Ok(Done::Connected),
+                        }
+                    }
+                    Err(e) => Finished {
+                        session: SessionBack::Gone,
+                        transcript: Vec::new(),
+                        outcome: Err(Failure::of(&e)),
+                    },
+                },
+            )
+        });
+        self.tool = None;
+        self.job = Some((activity, job));
+        Ok(())
+    }
+
+    /// Runs `work` on the session on a helper thread, its events sent back over a channel
+    /// (and counted as the job's progress).
+    fn spawn_on_session(
+        &mut self,
+        activity: Activity,
+        total: usize,
+        wake: impl Fn() + Send + Sync + 'static,
+        work: impl FnOnce(&mut LiveSession, &mut dyn FnMut(&LiveEvent)) -> Result<Done, LiveError>
+        + Send
+        + 'static,
+    ) -> Result<(), WorkbenchError> {
+        let Some(mut session) = self.session.take() else {
+            return Err(WorkbenchError::needs("connect first"));
+        };
+        let (tx, rx) = channel();
+        self.events = Some(rx);
+        let job = Job::spawn(activity.describe(), total, wake, move |p| {
+            let mut on_event = |e: &LiveEvent| {
+                // The event first, then the progress, whose report wakes the UI.
+                let _ = tx.send(e.clone());
+                if let LiveEvent::Touched { index, of, .. } = e {
+                    p.status(format!("point {index} of {of}"));
+                    p.set(*index);
+                }
+            };
+            let outcome = work(&mut session, &mut on_event).map_err(|e| Failure::of(&e));
+            let transcript = last_lines(&session);
+            let session = match &outcome {
+                Err(f) if !f.usable => SessionBack::Gone,
+                _ => SessionBack::Back(Box::new(session)),
+            };
+            Ok(Finished {
+                session,
+                transcript,
+                outcome,
+            })
+        });
+        self.job = Some((activity, job));
+        Ok(())
+    }
+
+    fn points_per_plate(&self) -> usize {
+        self.setup.points_per_plane + 2 * self.setup.points_per_circle
+    }
+
+    /// Probes the base plate where the set-up puts it; its frame is `mcs_from_base` from
+    /// then on. The workbench fixes the prediction model with it.
+    pub fn measure_base(
+        &mut self,
+        wake: impl Fn() + Send + Sync + 'static,
+    ) -> Result<(), WorkbenchError> {
+        self.ready_to_probe()?;
+        self.touched.clear();
+        self.generation += 1;
+        let total = self.points_per_plate();
+        self.spawn_on_session(Activity::Base, total, wake, |s, on_event| {
+            s.measure_base(on_event).map(|b| Done::Base(b.clone()))
+        })
+    }
+
+    /// Probes the next pose of the plan where the prediction model puts the platform for its
+    /// commanded legs (the robot must be there).
+    pub fn measure_next(
+        &mut self,
+        wake: impl Fn() + Send + Sync + 'static,
+    ) -> Result<(), WorkbenchError> {
+        self.ready_to_probe()?;
+        let Some(pose) = self.next_pose().cloned() else {
+            return Err(WorkbenchError::needs(if self.plan.is_empty() {
+                "choose a plan first (a file, or the Analysis planner's poses)"
+            } else {
+                "every pose of the plan is measured"
+            }));
+        };
+        if self.record.base.is_none() {
+            return Err(WorkbenchError::needs("measure the base first"));
+        }
+        let Some(prediction) = self.prediction.clone() else {
+            return Err(WorkbenchError::needs(
+                "open a robot first: it predicts where the platform is",
+            ));
+        };
+        let index = self.next;
+        self.touched.retain(|t| t.stage == Stage::Base);
+        self.generation += 1;
+        let total = self.points_per_plate();
+        self.spawn_on_session(
+            Activity::Pose(pose.id.clone()),
+            total,
+            wake,
+            move |s, on_event| {
+                s.measure_pose(&pose.id, &pose.legs, &prediction.robot, on_event)
+                    .map(|outcome| Done::Pose { index, outcome })
+            },
+        )
+    }
+
+    /// Runs the move command for the next pose on a helper thread (Abort kills it).
+    pub fn run_move(
+        &mut self,
+        wake: impl Fn() + Send + Sync + 'static,
+    ) -> Result<(), WorkbenchError> {
+        self.idle()?;
+        let Some(pose) = self.next_pose().cloned() else {
+            return Err(WorkbenchError::needs(
+                "no pose to move to: choose a plan first",
+            ));
+        };
+        let Some(line) = self.next_move_line() else {
+            return Err(WorkbenchError::needs(
+                "give a move command first ({pose} and {l1} … {l6} are filled in)",
+            ));
+        };
+        let activity = Activity::Moving(pose.id.clone());
+        let job = Job::spawn(activity.describe(), 0, wake, move |p| {
+            eprintln!("pose {}: running the move command '{line}'", pose.id);
+            let outcome = run_move_command(&line, p).map(|()| Done::Moved(pose.id));
+            Ok(Finished {
+                session: SessionBack::Untouched,
+                transcript: Vec::new(),
+                outcome,
+            })
+        });
+        self.job = Some((activity, job));
+        Ok(())
+    }
+
+    /// `ClearAllErrors()`: the session goes on after a server error or an abort.
+    pub fn clear_errors(
+        &mut self,
+        wake: impl Fn() + Send + Sync + 'static,
+    ) -> Result<(), WorkbenchError> {
+        self.idle()?;
+        self.spawn_on_session(Activity::Clearing, 0, wake, |s, _| {
+            s.clear_errors().map(|()| Done::Cleared)
+        })
+    }
+
+    /// Ends the session (`ClearAllErrors()` first when the server is in its error state,
+    /// then `EndSession()`). What was measured stays.
+    pub fn disconnect(
+        &mut self,
+        wake: impl Fn() + Send + Sync + 'static,
+    ) -> Result<(), WorkbenchError> {
+        self.idle()?;
+        let Some(session) = self.session.take() else {
+            return Err(WorkbenchError::needs("no session is open"));
+        };
+        let job = Job::spawn(Activity::Disconnecting.describe(), 0, wake, move |_| {
+            let transcript = last_lines(&session);
+            Ok(Finished {
+                session: SessionBack::Gone,
+                transcript,
+                outcome: session
+                    .close()
+                    .map(|()| Done::Closed)
+                    .map_err(|e| Failure::of(&e)),
+            })
+        });
+        self.job = Some((Activity::Disconnecting, job));
+        Ok(())
+    }
+
+    /// Stops what runs: `AbortE()` to the server while a plate is probed, a kill of the
+    /// move command, or a connection given up once the server answers. Returns what was
+    /// done, for the status bar.
+    pub fn abort(&mut self) -> Option<String> {
+        let (activity, job) = self.job.as_ref()?;
+        job.cancel();
+        if activity.probing() {
+            let handle = self.abort.as_ref()?;
+            return Some(match handle.abort() {
+                Ok(()) => format!("Sent AbortE() while {}", activity.describe()),
+                Err(e) => format!("Could not send AbortE(): {e}"),
+            });
+        }
+        Some(format!("Stopping {}", activity.describe()))
+    }
+
+    /// Takes the events and, once there is one, the job's result. Call each frame.
+    pub fn poll(&mut self) -> MeasurePoll {
+        let mut out = MeasurePoll::default();
+        self.drain_events(&mut out);
+        let Some(result) = self.job.as_ref().and_then(|(_, j)| j.poll()) else {
+            return out;
+        };
+        if let Some((activity, _)) = self.job.take() {
+            self.finish(activity, result, &mut out);
+        }
+        out
+    }
+
+    /// Waits for the running job and takes its result (tests and scripted runs).
+    pub fn wait(&mut self) -> MeasurePoll {
+        let mut out = MeasurePoll::default();
+        if let Some((activity, job)) = self.job.take() {
+            let result = job.wait();
+            self.finish(activity, result, &mut out);
+        }
+        out
+    }
+
+    fn drain_events(&mut self, out: &mut MeasurePoll) {
+        let Some(rx) = &self.events else { return };
+        for e in rx.try_iter() {
+            match e {
+                LiveEvent::Touched {
+                    stage, role, point, ..
+                } => {
+                    self.touched.push(TouchedPoint {
+                        stage,
+                        role,
+                        mcs: point,
+                    });
+                    self.generation += 1;
+                }
+                LiveEvent::Retrying { stage, reason } => {
+                    let text = format!("{stage}: probing again: {reason}");
+                    eprintln!("{text}");
+                    out.notes.push(Note::Warning(text));
+                }
+            }
+        }
+    }
+
+    fn finish(
+        &mut self,
+        activity: Activity,
+        result: Result<Finished, WorkbenchError>,
+        out: &mut MeasurePoll,
+    ) {
+        // Every event was sent before the result: take the last ones.
+        self.drain_events(out);
+        self.events = None;
+        self.generation += 1;
+        let finished = match result {
+            Ok(f) => f,
+            Err(e) => {
+                // A connection given up, or a worker that stopped with the session.
+                if !matches!(activity, Activity::Moving(_)) {
+                    self.drop_session();
+                }
+                let text = e.to_string();
+                eprintln!("{text}");
+                out.notes.push(if e.is_cancelled() {
+                    Note::Info(capitalised(&text))
+                } else {
+                    Note::Error(text)
+                });
+                return;
+            }
+        };
+        match finished.session {
+            SessionBack::Untouched => {}
+            SessionBack::Back(s) => {
+                self.info = Some(s.info.clone());
+                self.abort = Some(s.abort_handle());
+                self.session = Some(*s);
+            }
+            SessionBack::Gone => self.drop_session(),
+        }
+        if !finished.transcript.is_empty() {
+            self.transcript = finished.transcript;
+        }
+        match finished.outcome {
+            Ok(done) => {
+                if !matches!(done, Done::Moved(_)) {
+                    self.failure = None;
+                }
+                self.done(done, out);
+            }
+            Err(mut f) => {
+                if !self.connected() {
+                    f.usable = false;
+                }
+                eprintln!("{}: {}", activity.describe(), f.text);
+                out.notes.push(if f.aborted {
+                    Note::Info(capitalised(&f.text))
+                } else {
+                    Note::Error(capitalised(&f.text))
+                });
+                self.failure = Some(f);
+            }
+        }
+    }
+
+    fn drop_session(&mut self) {
+        self.session = None;
+        self.info = None;
+        self.abort = None;
+    }
+
+    fn done(&mut self, done: Done, out: &mut MeasurePoll) {
+        let mut note = |text: String| {
+            eprintln!("{text}");
+            out.notes.push(Note::Info(text));
+        };
+        match done {
+            Done::Connected => {
+                if let Some(info) = &self.info {
+                    self.tool = Some(info.tool.clone());
+                    note(format!("Connected to {}", info.describe()));
+                }
+            }
+            Done::Base(base) => {
+                let o = base.frame.origin();
+                note(format!(
+                    "Base: plane flatness {:.1} µm, mcs_from_base origin {:.3}, {:.3}, {:.3} mm",
+                    base.frame.plane.flatness_max_mm * 1e3,
+                    o.x,
+                    o.y,
+                    o.z
+                ));
+                self.record.base = Some(base);
+            }
+            Done::Pose { index, outcome } => {
+                match outcome {
+                    PoseOutcome::Measured(p) => {
+                        let line = p.quality.describe();
+                        note(format!("Pose {}: {line}", p.id));
+                        let recorded = RecordedPose::from(p.as_ref());
+                        match self.record.poses.iter_mut().find(|r| r.id == recorded.id) {
+                            Some(r) => *r = recorded,
+                            None => self.record.poses.push(recorded),
+                        }
+                        self.set_line(p.id.clone(), PoseResult::Measured(line));
+                        out.poses_changed = true;
+                    }
+                    PoseOutcome::LeftOut { id, reason } => {
+                        let text = format!("Pose {id} left out after two probings: {reason}");
+                        eprintln!("{text}");
+                        out.notes.push(Note::Warning(text));
+                        self.set_line(id, PoseResult::LeftOut(reason));
+                    }
+                }
+                self.next = self.first_to_do(index + 1);
+            }
+            Done::Moved(id) => note(format!("Moved the robot to pose {id}")),
+            Done::Cleared => note("Cleared the server's errors (ClearAllErrors)".into()),
+            Done::Closed => note("Ended the session".into()),
+        }
+    }
+
+    fn set_line(&mut self, id: PoseId, result: PoseResult) {
+        self.lines.retain(|l| l.id != id);
+        self.lines.push(PoseLine { id, result });
+    }
+}
+
+fn capitalised(s: &str) -> String {
+    let mut c = s.chars();
+    c.next()
+        .map(|f| f.to_uppercase().chain(c).collect())
+        .unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_move_command_gets_the_pose_and_round_trip_legs() {
+        let legs = [300.0, 0.1 + 0.2, 301.5, 302.0, 303.0, 304.0];
+        assert_eq!(
+            move_line("mv {pose} {l1},{l2},{l6}", &PoseId::parse("7"), &legs),
+            "mv 7 300,0.30000000000000004,304"
+        );
+    }
+
+    #[test]
+    fn nothing_starts_without_a_session_or_a_plan() {
+        let mut m = MeasureState::default();
+        assert!(m.measure_base(|| {}).is_err());
+        assert!(m.measure_next(|| {}).is_err());
+        assert!(m.run_move(|| {}).is_err());
+        assert!(m.set_plan(Vec::new(), "empty.csv".into()).is_err());
+        m.timeout_s = -1.0;
+        assert!(m.connect(|| {}).is_err());
+        assert!(!m.busy());
+        assert!(m.abort().is_none());
+    }
+
+    #[test]
+    fn the_next_pose_skips_those_measured_and_wraps_around() {
+        let mut m = MeasureState::default();
+        let plan: Vec<PlannedPose> = (1..=4)
+            .map(|i| PlannedPose {
+                id: PoseId::from(i),
+                legs: [300.0; LEGS],
+            })
+            .collect();
+        for id in [1, 3] {
+            m.record.poses.push(RecordedPose {
+                id: PoseId::from(id),
+                commanded_legs: [300.0; LEGS],
+                measured: Pose::new(0.0, 0.0, 100.0, 0.0, 0.0, 0.0),
+                features: Vec::new(),
+            });
+        }
+        m.set_plan(plan, "p.csv".into()).unwrap();
+        assert_eq!(m.next, 1, "pose 2");
+        assert_eq!(m.first_to_do(2), 3, "pose 4");
+        assert_eq!(m.first_to_do(4), 1, "back to pose 2");
+        let (csv, name) = m.measurement_csv().unwrap();
+        assert!(name.ends_with("2 poses"), "{name}");
+        assert_eq!(csv.lines().filter(|l| !l.starts_with('#')).count(), 3);
+    }
+}
