@@ -344,6 +344,8 @@ impl HexcalApp {
                 self.tab = Tab::Identify;
             }),
             Dialog::ImportValidation => self.wb.import_validation(&path),
+            Dialog::MeasurePlan => self.wb.load_measure_plan(&path),
+            Dialog::OpenProbeSetup => self.wb.measure.load_setup(&path),
             Dialog::SaveCalibrated => self.wb.save_calibrated(&path),
             Dialog::ExportJson => self.wb.export_json(&path),
             Dialog::ExportLegsTargets => {
@@ -725,6 +727,7 @@ impl HexcalApp {
     /// The status bar under the 3D view: the newest message, and all of them on demand.
     fn status_bar(&mut self, ui: &mut egui::Ui) {
         let now = ui.input(|i| i.time);
+        let measuring = self.wb.measure.progress();
         let notes = &mut self.wb.notes.items;
         for n in notes.iter() {
             if !self.note_times.iter().any(|(id, _)| *id == n.id) {
@@ -756,6 +759,15 @@ impl HexcalApp {
             ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
                 if many {
                     ui.toggle_value(show_messages, format!("{} messages", notes.len()));
+                }
+                // A live measurement's step, whichever tab is on show.
+                if let Some((fraction, text)) = measuring {
+                    ui.add(
+                        egui::ProgressBar::new(fraction.unwrap_or(0.0))
+                            .desired_width(260.0)
+                            .animate(fraction.is_none())
+                            .text(text),
+                    );
                 }
                 ui.with_layout(
                     egui::Layout::left_to_right(egui::Align::Center),
@@ -849,7 +861,9 @@ impl HexcalApp {
                 self.wb.notes.info(text);
             }
         }
+        self.wb.poll_measure();
         self.wb.analysis.visible = self.tab == Tab::Analysis && self.import.is_none();
+        self.wb.measure.visible = self.tab == Tab::Measure && self.import.is_none();
         self.poll_dialog();
         self.dropped_files(&ctx);
         let mut requests = Vec::new();
@@ -878,6 +892,7 @@ impl HexcalApp {
                     ui.selectable_value(&mut self.tab, Tab::Data, "Data");
                     ui.selectable_value(&mut self.tab, Tab::Identify, "Identify");
                     ui.selectable_value(&mut self.tab, Tab::Analysis, "Analysis");
+                    ui.selectable_value(&mut self.tab, Tab::Measure, "Measure");
                 });
                 ui.separator();
                 egui::ScrollArea::vertical().show(ui, |ui| match self.tab {
@@ -904,6 +919,7 @@ impl HexcalApp {
                             ui.label("Open a robot to analyse it (File > Open robot…).");
                         }
                     },
+                    Tab::Measure => views::measure::panel(ui, &mut self.wb, &mut requests),
                 });
             });
         egui::Panel::bottom("status")
@@ -938,7 +954,11 @@ impl HexcalApp {
                 self.open_dialog(Dialog::SaveScreenshot);
             }
         }
-        if self.wb.job.is_some() || self.dialog.is_some() || self.wb.analysis.busy() {
+        if self.wb.job.is_some()
+            || self.dialog.is_some()
+            || self.wb.analysis.busy()
+            || self.wb.measure.busy()
+        {
             ctx.request_repaint_after(std::time::Duration::from_millis(50));
         }
     }

@@ -86,6 +86,9 @@ pub enum Dialog {
     ExportPlanLegs,
     WriteReport,
     ExportTable,
+    /// The Measure tab's plan and probe set-up.
+    MeasurePlan,
+    OpenProbeSetup,
 }
 
 /// Whether a dialog picks one file, several, or a file to write (with its default name).
@@ -203,6 +206,13 @@ impl Dialog {
                 &["csv"],
                 Save("correction-table.csv"),
             ),
+            Dialog::MeasurePlan => (
+                "Plan to measure (pose, l1..l6 or cmd_x..cmd_gamma)",
+                "Plan CSV",
+                &["csv"],
+                Open,
+            ),
+            Dialog::OpenProbeSetup => ("Open probe set-up", "Probe set-up", &["toml"], Open),
         };
         DialogSpec {
             title,

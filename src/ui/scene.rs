@@ -395,6 +395,18 @@ pub fn add_ghost_platforms(s: &mut Scene, robot: &Robot, poses: &[Pose]) {
     }
 }
 
+/// The points a live measurement's probe touched, in the base frame: the base plate's in
+/// the import preview's blue, the platform's in its orange, drawn as they arrive.
+pub fn add_touched_points(s: &mut Scene, points: &[(nalgebra::Vector3<f64>, bool)], size: f32) {
+    let base = srgb(110, 170, 255, 1.0);
+    let platform = srgb(235, 170, 70, 1.0);
+    let r = size * 0.008;
+    for (p, on_platform) in points {
+        let c = if *on_platform { platform } else { base };
+        s.markers.push(Instance::sphere(v3(p), r, c));
+    }
+}
+
 /// The import wizard's preview: features and frames in machine coordinates (MCS).
 pub struct McsSceneInput<'a> {
     pub features: &'a [Feature],

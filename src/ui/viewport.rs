@@ -172,7 +172,7 @@ pub fn show(ui: &mut egui::Ui, wb: &mut Workbench, gpu: bool, requests: &mut Vec
 }
 
 /// A number that changes whenever what the 3D scene shows changes (not the camera): the
-/// document, the jog, the display choices, the selection and the Analysis tab's overlays.
+/// document, the jog, the display choices, the selection, the Analysis and Measure tabs' overlays.
 fn scene_key(wb: &Workbench) -> u64 {
     let mut h = std::collections::hash_map::DefaultHasher::new();
     wb.doc.generation.hash(&mut h);
@@ -197,6 +197,7 @@ fn scene_key(wb: &Workbench) -> u64 {
         a.inputs_generation,
     )
         .hash(&mut h);
+    (wb.measure.visible, wb.measure.generation).hash(&mut h);
     h.finish()
 }
 
@@ -242,6 +243,14 @@ fn world_scene(
             && let Some(p) = &a.plan
         {
             super::scene::add_ghost_platforms(&mut scene, robot, &p.targets);
+        }
+    }
+    if wb.measure.visible {
+        // The probed points as they arrive, and the platform where the next pose should be.
+        let points = wb.measure.touched_in_base();
+        super::scene::add_touched_points(&mut scene, &points, robot_size(robot));
+        if let Some(ghost) = wb.measure_ghost() {
+            super::scene::add_ghost_platforms(&mut scene, robot, &[ghost]);
         }
     }
     scene

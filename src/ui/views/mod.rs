@@ -7,6 +7,7 @@ pub mod data;
 pub mod identify;
 pub mod import;
 pub mod jog;
+pub mod measure;
 
 use eframe::egui;
 
@@ -18,6 +19,7 @@ pub enum Tab {
     Data,
     Identify,
     Analysis,
+    Measure,
 }
 
 /// A button with its shortcut shown beside it and in its tooltip.
