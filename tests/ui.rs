@@ -24,6 +24,10 @@ use hexcal::ui::views::Tab;
 mod common;
 use common::ui::{CTRL, H, click_tab, demo_app, drop_file, error_texts, harness, wait_for_result};
 
+/// The Measure tab against the simulated CMM (tests/ui/measure.rs).
+#[path = "ui/measure.rs"]
+mod measure;
+
 /// Clicks the `index`-th button labelled `label` (in tree order, i.e. top to bottom).
 fn click_nth(h: &mut H, label: &str, index: usize) {
     let count = h.query_all_by_label(label).count();
@@ -560,7 +564,7 @@ fn every_input_widget_has_an_accessible_name() {
     let mut h = harness(demo_app());
     h.state_mut().wb.identify_blocking().unwrap();
     let mut unnamed = Vec::new();
-    for tab in [Tab::Jog, Tab::Data, Tab::Identify] {
+    for tab in [Tab::Jog, Tab::Data, Tab::Identify, Tab::Measure] {
         h.state_mut().set_tab(tab);
         h.run();
         for w in h.unnamed_widgets() {
