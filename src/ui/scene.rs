@@ -400,7 +400,7 @@ pub fn add_ghost_platforms(s: &mut Scene, robot: &Robot, poses: &[Pose]) {
 pub fn add_touched_points(s: &mut Scene, points: &[(nalgebra::Vector3<f64>, bool)], size: f32) {
     let base = srgb(110, 170, 255, 1.0);
     let platform = srgb(235, 170, 70, 1.0);
-    let r = size * 0.008;
+    let r = size * 0.012;
     for (p, on_platform) in points {
         let c = if *on_platform { platform } else { base };
         s.markers.push(Instance::sphere(v3(p), r, c));

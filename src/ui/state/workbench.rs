@@ -551,7 +551,7 @@ impl Workbench {
         }
         self.doc.robot.as_ref().map(|r| Prediction {
             robot: r.robot().clone(),
-            name: format!("the nominal robot '{}' ({})", r.robot().name, r.source),
+            name: format!("the nominal robot '{}' of {}", r.robot().name, r.source),
         })
     }
 

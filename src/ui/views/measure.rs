@@ -197,10 +197,18 @@ fn steps(
     match &next {
         Some(p) => {
             ui.strong(format!("Next: pose {} ({} of {n})", p.id, k + 1));
-            ui.monospace(format!(
-                "legs {} mm",
-                p.legs.map(|l| format!("{l:.3}")).join("  ")
-            ));
+            ui.label("Commanded legs (mm):");
+            // One column per leg: a line of six lengths wraps in the side panel.
+            egui::Grid::new("measure-next-legs").show(ui, |ui| {
+                for i in 1..=p.legs.len() {
+                    ui.weak(format!("l{i}"));
+                }
+                ui.end_row();
+                for l in p.legs {
+                    ui.label(format!("{l:.3}"));
+                }
+                ui.end_row();
+            });
         }
         None if n > 0 => {
             ui.label("Every pose of the plan is measured.");
@@ -336,6 +344,14 @@ fn results(
             }
         }
     });
+    if (1..crate::calib::MIN_POSES).contains(&measured) {
+        ui.weak(format!(
+            "Identify runs on them from {} poses on.",
+            crate::calib::MIN_POSES
+        ));
+    } else if measured > 0 && wb.live_poses_in_document() {
+        ui.weak("Identify (Ctrl+R) runs on the poses measured so far.");
+    }
     egui::Grid::new("measure-results")
         .num_columns(2)
         .striped(true)
