@@ -391,7 +391,7 @@ pub fn fit_circle(
         .ok_or(PlateError::DegenerateCircle { role: role.name() })?;
     let (mut cx, mut cy) = (-0.5 * sol.x, -0.5 * sol.y);
     let r2 = cx * cx + cy * cy - sol.z;
-    if !(r2 > 0.0) {
+    if r2.is_nan() || r2 <= 0.0 {
         return Err(PlateError::DegenerateCircle { role: role.name() });
     }
     let mut r = r2.sqrt();
@@ -555,14 +555,20 @@ mod tests {
 
     #[test]
     fn bad_set_ups_name_their_key() {
-        let mut s = ProbeSetup::default();
-        s.points_per_plane = 2;
+        let s = ProbeSetup {
+            points_per_plane: 2,
+            ..Default::default()
+        };
         assert_eq!(s.validate().unwrap_err().key, "points_per_plane");
-        let mut s = ProbeSetup::default();
-        s.platform_points_radius_mm = 25.0;
+        let s = ProbeSetup {
+            platform_points_radius_mm: 25.0,
+            ..Default::default()
+        };
         assert_eq!(s.validate().unwrap_err().key, "platform_points_radius_mm");
-        let mut s = ProbeSetup::default();
-        s.hole_depth_mm = -1.0;
+        let s = ProbeSetup {
+            hole_depth_mm: -1.0,
+            ..Default::default()
+        };
         assert_eq!(s.validate().unwrap_err().key, "hole_depth_mm");
     }
 
