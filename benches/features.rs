@@ -8,7 +8,8 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use hexcal::cmm::assemble::{LabelMap, assemble};
 use hexcal::io::features::{features_to_csv, parse_dmis, parse_features_csv, parse_label_map};
 use hexcal::measurement::PoseId;
-use hexcal::sim::features::{ProbeSetup, SITE_LABEL_MAP, probe, to_dmis, to_qif};
+use hexcal::cmm::probing::ProbeSetup;
+use hexcal::sim::features::{SITE_LABEL_MAP, probe, to_dmis, to_qif};
 use hexcal::sim::{SimOptions, Simulator};
 
 fn bench(c: &mut Criterion) {
@@ -23,7 +24,7 @@ fn bench(c: &mut Criterion) {
         .into_iter()
         .map(|(m, _)| m)
         .collect();
-    let features = probe(&data, &ProbeSetup::default(), 1);
+    let features = probe(&data, &ProbeSetup::default());
     let ids: Vec<PoseId> = data.iter().map(|m| m.id.clone()).collect();
     let dmis = to_dmis(&features, true);
     let csv = features_to_csv(&features);
@@ -74,7 +75,7 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("qif_read");
     g.sample_size(10);
     for (name, set) in [("100k_features", &data), ("300k_features", &more)] {
-        let features = probe(set, &ProbeSetup::default(), 1);
+        let features = probe(set, &ProbeSetup::default());
         let path = dir.path().join(format!("{name}.qif"));
         std::fs::write(&path, to_qif(&features, true)).expect("write");
         let mb = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0) as f64 / 1e6;

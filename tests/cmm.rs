@@ -8,7 +8,8 @@ use hexcal::cmm::assemble::{AssembleError, LabelMap, assemble};
 use hexcal::cmm::{Feature, Geometry};
 use hexcal::io::features::{features_to_csv, parse_features, parse_label_map};
 use hexcal::measurement::{Measurement, PoseId};
-use hexcal::sim::features::{ProbeSetup, SITE_LABEL_MAP, probe, to_dmis};
+use hexcal::cmm::probing::ProbeSetup;
+use hexcal::sim::features::{SITE_LABEL_MAP, probe, to_dmis};
 use hexcal::sim::{SimOptions, simulate_experiment};
 
 fn experiment() -> (hexcal::model::Robot, Vec<Measurement>) {
@@ -27,7 +28,7 @@ fn ids(data: &[Measurement]) -> Vec<PoseId> {
 #[test]
 fn frames_from_features_equal_the_simulated_poses_in_mm_and_inch() {
     let (_, data) = experiment();
-    let features = probe(&data, &ProbeSetup::default(), 1);
+    let features = probe(&data, &ProbeSetup::default());
     let csv = parse_features(&features_to_csv(&features), Path::new("f.csv")).unwrap();
     let site = parse_label_map(SITE_LABEL_MAP, Path::new("labels.toml")).unwrap();
     let from_csv = assemble(&csv.features, &LabelMap::default(), &ids(&data)).unwrap();
@@ -55,7 +56,7 @@ fn frames_from_features_equal_the_simulated_poses_in_mm_and_inch() {
 #[test]
 fn identification_runs_on_frames_built_from_features() {
     let (robot, data) = experiment();
-    let features = probe(&data, &ProbeSetup::default(), 1);
+    let features = probe(&data, &ProbeSetup::default());
     let frames = assemble(&features, &LabelMap::default(), &ids(&data)).unwrap();
     let rebuilt: Vec<Measurement> = data
         .iter()
@@ -83,7 +84,7 @@ fn without(features: &[Feature], label: &str, pose: &str) -> Vec<Feature> {
 fn a_missing_role_names_the_pose_and_the_role() {
     let (_, data) = experiment();
     let features = without(
-        &probe(&data, &ProbeSetup::default(), 1),
+        &probe(&data, &ProbeSetup::default()),
         "platform_marker",
         "5",
     );
@@ -98,7 +99,7 @@ fn a_missing_role_names_the_pose_and_the_role() {
 #[test]
 fn plan_and_features_must_cover_the_same_poses() {
     let (_, data) = experiment();
-    let features = probe(&data, &ProbeSetup::default(), 1);
+    let features = probe(&data, &ProbeSetup::default());
     let mut plan = ids(&data);
     plan.push(PoseId::Number(99));
     let e = assemble(&features, &LabelMap::default(), &plan).unwrap_err();
@@ -114,7 +115,7 @@ fn plan_and_features_must_cover_the_same_poses() {
 #[test]
 fn duplicate_hole_labels_are_refused() {
     let (_, data) = experiment();
-    let mut features = probe(&data, &ProbeSetup::default(), 1);
+    let mut features = probe(&data, &ProbeSetup::default());
     let dup = features
         .iter()
         .find(|f| f.label == "platform_center" && f.pose.as_deref() == Some("2"))
@@ -132,7 +133,7 @@ fn duplicate_hole_labels_are_refused() {
 #[test]
 fn a_hole_off_its_plane_and_a_degenerate_plane_are_refused() {
     let (_, data) = experiment();
-    let mut features = probe(&data, &ProbeSetup::default(), 1);
+    let mut features = probe(&data, &ProbeSetup::default());
     for f in features.iter_mut() {
         if f.label == "platform_center"
             && f.pose.as_deref() == Some("4")
@@ -149,7 +150,7 @@ fn a_hole_off_its_plane_and_a_degenerate_plane_are_refused() {
         "{e}"
     );
 
-    let mut features = probe(&data, &ProbeSetup::default(), 1);
+    let mut features = probe(&data, &ProbeSetup::default());
     let first = features
         .iter()
         .find(|f| f.label == "base_plane")

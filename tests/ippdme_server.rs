@@ -657,3 +657,51 @@ fn simulate_serve_ippdme_names_a_bad_setup_or_state_file() {
         .unwrap();
     assert!(!out.status.success());
 }
+
+#[test]
+fn the_probe_parks_after_each_plate_and_its_approach_fits_the_holes() {
+    use hexcal::measure::{LiveSession, PoseOutcome};
+    let c = cmm(SimOptions::default());
+    let setup = ProbeSetup {
+        park_mm: Some(Vector3::new(0.0, -100.0, 400.0)),
+        ..ProbeSetup::default()
+    };
+    let mut session = LiveSession::open(&c.server.address(), None, setup, TIMEOUT).unwrap();
+    session.measure_base(&mut |_| {}).unwrap();
+    let nominal = sspm();
+    let legs = nominal.commanded_legs(&Pose::new(4.0, -3.0, 104.0, 0.03, -0.02, 0.08));
+    *c.legs.lock().unwrap() = Ok(Some(legs));
+    let outcome = session
+        .measure_pose(&hexcal::measurement::PoseId::parse("1"), &legs, &nominal, &mut |_| {})
+        .unwrap();
+    assert!(matches!(outcome, PoseOutcome::Measured(_)));
+    session.close().unwrap();
+
+    let received: Vec<String> = c
+        .log
+        .lines()
+        .into_iter()
+        .filter_map(|l| l.strip_prefix("received: ").map(|s| s[6..].to_string()))
+        .collect();
+    // Half the room between the tip (0 here) and the wall of a 10 mm hole, set before the
+    // first touch, in and out alike.
+    let first_touch = received.iter().position(|l| l.starts_with("PtMeas")).unwrap();
+    for prop in ["Approach", "Retract"] {
+        let at = received
+            .iter()
+            .position(|l| *l == format!("SetProp(Tool.PtMeasPar.{prop}(2.5))"))
+            .unwrap_or_else(|| panic!("no {prop}: {received:#?}"));
+        assert!(at < first_touch);
+    }
+    // The park point after the base and after the pose; from there the next plate starts
+    // at a safe point above its face, not with a touch.
+    let park = "GoTo(X(0), Y(-100), Z(400))";
+    let parks: Vec<usize> = (0..received.len())
+        .filter(|&i| received[i] == park)
+        .collect();
+    assert_eq!(parks.len(), 2, "{received:#?}");
+    let last_touch = received.iter().rposition(|l| l.starts_with("PtMeas")).unwrap();
+    assert!(parks[1] > last_touch);
+    assert!(received[parks[0] - 1].starts_with("GoTo"));
+    assert!(received[parks[0] + 1].starts_with("GoTo"));
+}

@@ -12,6 +12,7 @@ use clap::Args;
 
 use hexcal::cmm::probing::ProbeSetup;
 use hexcal::io;
+use hexcal::measure::moves::{move_line, run_move_command};
 use hexcal::measure::record::{LiveRecord, RecordedPose};
 use hexcal::measure::{LiveEvent, LiveSession, PoseOutcome};
 use hexcal::measurement::PoseId;
@@ -55,29 +56,11 @@ pub struct MeasureArgs {
     pub timeout: f64,
 }
 
-/// The move command with the pose and its legs filled in.
-fn move_line(template: &str, id: &PoseId, legs: &[f64; LEGS]) -> String {
-    let mut s = template.replace("{pose}", &id.to_string());
-    for (i, l) in legs.iter().enumerate() {
-        s = s.replace(&format!("{{l{}}}", i + 1), &format!("{l}"));
-    }
-    s
-}
-
 fn move_robot(a: &MeasureArgs, id: &PoseId, legs: &[f64; LEGS]) -> Result<()> {
     match &a.move_command {
         Some(template) => {
             let line = move_line(template, id, legs);
-            let status = std::process::Command::new("sh")
-                .arg("-c")
-                .arg(&line)
-                .status()
-                .with_context(|| format!("pose {id}: cannot run the move command '{line}'"))?;
-            if !status.success() {
-                bail!(
-                    "pose {id}: the move command '{line}' failed ({status}); the poses measured so far are kept"
-                );
-            }
+            run_move_command(&line, &|| false).map_err(|e| anyhow!("pose {id}: {e}"))?;
         }
         None => {
             eprint!(
@@ -257,18 +240,4 @@ fn measure_all(
         }
     }
     Ok(left_out)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_move_command_gets_the_pose_and_round_trip_legs() {
-        let legs = [300.0, 0.1 + 0.2, 301.5, 302.0, 303.0, 304.0];
-        assert_eq!(
-            move_line("mv {pose} {l1},{l2},{l6}", &PoseId::parse("7"), &legs),
-            "mv 7 300,0.30000000000000004,304"
-        );
-    }
 }

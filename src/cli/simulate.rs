@@ -239,7 +239,7 @@ pub fn run(a: SimulateArgs) -> Result<()> {
     if a.features {
         use hexcal::sim::features as sf;
         let data = exp.calibration_measurements();
-        let probed = sf::probe(&data, &sf::ProbeSetup::default(), a.seed);
+        let probed = sf::probe(&data, &ProbeSetup::default());
         let f = a.out_dir.join("features.csv");
         let d = a.out_dir.join("features.dmo");
         let q = a.out_dir.join("features.qif");

@@ -43,6 +43,13 @@ pub struct ProbeSetup {
     /// Accelerations for the same (mm/s²).
     pub move_accel_mm_s2: Option<f64>,
     pub probe_accel_mm_s2: Option<f64>,
+    /// How far from a target each touch starts and retracts to along IJK
+    /// (`Tool.PtMeasPar.Approach` and `.Retract`, mm). A server's own default (NIST's is 10 mm)
+    /// would start a touch in a 10 mm hole on its far wall; see [`ProbeSetup::approach`].
+    pub approach_mm: Option<f64>,
+    /// A point in machine coordinates (mm) the probe goes to after each plate, so it stands
+    /// clear while the robot moves; without it the probe waits `clearance_mm` above the last hole.
+    pub park_mm: Option<Vector3<f64>>,
 }
 
 /// A hole whose measured diameter differs from the nominal one by more than this fraction
@@ -67,6 +74,8 @@ impl Default for ProbeSetup {
             probe_speed_mm_s: None,
             move_accel_mm_s2: None,
             probe_accel_mm_s2: None,
+            approach_mm: None,
+            park_mm: None,
         }
     }
 }
@@ -83,6 +92,14 @@ impl ProbeSetup {
     /// `mcs_from_base` as a matrix.
     pub fn mcs_from_base(&self) -> Matrix4<f64> {
         homogeneous(&self.base_pose.rotation(), &self.base_pose.position)
+    }
+
+    /// The approach and retract distance sent to the server (mm): `approach_mm`, or half the
+    /// room between the tip and a hole's wall, so a touch in a hole starts and ends on the
+    /// near side of its axis.
+    pub fn approach(&self) -> f64 {
+        self.approach_mm
+            .unwrap_or((self.hole_diameter_mm / 2.0 - self.tip_radius_mm) / 2.0)
     }
 
     /// Checks what would make a program impossible or unsafe.
@@ -128,6 +145,23 @@ impl ProbeSetup {
             if let Some(v) = v.filter(|v| !(v.is_finite() && *v > 0.0)) {
                 return err(key, format!("expected a positive number, found {v}"));
             }
+        }
+        if let Some(a) = self.approach_mm {
+            let room = self.hole_diameter_mm / 2.0 - self.tip_radius_mm;
+            if !(a.is_finite() && a > 0.0 && a < room) {
+                return err(
+                    "approach_mm",
+                    format!(
+                        "expected a length above 0 and below {room} mm (the hole's radius less the tip's), found {a}"
+                    ),
+                );
+            }
+        }
+        if let Some(p) = self.park_mm.filter(|p| !p.iter().all(|x| x.is_finite())) {
+            return err(
+                "park_mm",
+                format!("expected a point [x, y, z] in mm, found {p:?}"),
+            );
         }
         if self.points_per_plane < 3 {
             return err(

@@ -59,6 +59,20 @@ pub fn parse_probe_setup(text: &str, path: &Path) -> Result<ProbeSetup, FileErro
                 }
                 s.base_pose = Pose::from_array(p);
             }
+            "park_mm" => {
+                let arr = v.as_array().filter(|a| a.len() == 3).ok_or_else(|| {
+                    err(
+                        k,
+                        "expected [x, y, z] (mm): where the probe waits while the robot moves"
+                            .into(),
+                    )
+                })?;
+                let mut p = nalgebra::Vector3::zeros();
+                for (i, x) in arr.iter().enumerate() {
+                    p[i] = number(k, x)?;
+                }
+                s.park_mm = Some(p);
+            }
             "points_per_plane" | "points_per_circle" => {
                 let n = v
                     .as_integer()
@@ -83,13 +97,14 @@ pub fn parse_probe_setup(text: &str, path: &Path) -> Result<ProbeSetup, FileErro
                     "clearance_mm" => &mut s.clearance_mm,
                     "tip_radius_mm" => &mut s.tip_radius_mm,
                     "move_speed_mm_s" | "probe_speed_mm_s" | "move_accel_mm_s2"
-                    | "probe_accel_mm_s2" => {
+                    | "probe_accel_mm_s2" | "approach_mm" => {
                         let x = number(k, v)?;
                         *match k {
                             "move_speed_mm_s" => &mut s.move_speed_mm_s,
                             "probe_speed_mm_s" => &mut s.probe_speed_mm_s,
                             "move_accel_mm_s2" => &mut s.move_accel_mm_s2,
-                            _ => &mut s.probe_accel_mm_s2,
+                            "probe_accel_mm_s2" => &mut s.probe_accel_mm_s2,
+                            _ => &mut s.approach_mm,
                         } = Some(x);
                         continue;
                     }
@@ -109,7 +124,7 @@ pub fn parse_probe_setup(text: &str, path: &Path) -> Result<ProbeSetup, FileErro
 }
 
 /// The keys of a probe set-up, in the order FORMATS.md lists them.
-pub const SETUP_KEYS: [&str; 15] = [
+pub const SETUP_KEYS: [&str; 17] = [
     "base_pose",
     "base_points_radius_mm",
     "platform_points_radius_mm",
@@ -125,6 +140,8 @@ pub const SETUP_KEYS: [&str; 15] = [
     "probe_speed_mm_s",
     "move_accel_mm_s2",
     "probe_accel_mm_s2",
+    "approach_mm",
+    "park_mm",
 ];
 
 /// Reads the robot-state file: one line `l1,l2,l3,l4,l5,l6` (mm).
@@ -195,6 +212,18 @@ mod tests {
         assert!(e.to_string().contains("at least 3"), "{e}");
         let e = parse_probe_setup("base_pose = [1, 2]", p).unwrap_err();
         assert!(e.to_string().contains("machine_from_base"), "{e}");
+
+        let s = parse_probe_setup("approach_mm = 1.5\npark_mm = [0, -100, 400.5]", p).unwrap();
+        assert_eq!(s.approach(), 1.5);
+        assert_eq!(s.park_mm, Some(nalgebra::Vector3::new(0.0, -100.0, 400.5)));
+        // Half the room between a 3 mm tip and the wall of a 10 mm hole.
+        let nist = parse_probe_setup("tip_radius_mm = 3", p).unwrap();
+        assert_eq!(nist.approach(), 1.0);
+        let e = parse_probe_setup("tip_radius_mm = 3\napproach_mm = 2", p).unwrap_err();
+        assert_eq!(e.line, Some(2));
+        assert!(e.to_string().contains("below 2 mm"), "{e}");
+        let e = parse_probe_setup("park_mm = [1, 2]", p).unwrap_err();
+        assert!(e.to_string().contains("[x, y, z]"), "{e}");
     }
 
     #[test]

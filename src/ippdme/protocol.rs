@@ -151,7 +151,7 @@ impl fmt::Display for Item {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Item::Number(x) => f.write_str(&format_number(*x)),
-            Item::Str(s) => write!(f, "\"{s}\""),
+            Item::Str(s) => write!(f, "\"{}\"", wire_text(s)),
             Item::Name(s) => f.write_str(s),
             Item::Call { name, args } => {
                 write!(f, "{name}(")?;
@@ -165,6 +165,20 @@ impl fmt::Display for Item {
             }
         }
     }
+}
+
+/// A text as a string item may carry it on the wire (spec 6.1.1: printable ASCII, no `"`
+/// inside): a quote becomes `'`, "µ" becomes "u" so "µm" still reads, and any other character
+/// outside printable ASCII becomes `?`, so a message of ours never makes the line unreadable.
+pub fn wire_text(s: &str) -> String {
+    s.chars()
+        .map(|c| match c {
+            '"' => '\'',
+            'µ' | 'μ' => 'u',
+            ' '..='~' => c,
+            _ => '?',
+        })
+        .collect()
 }
 
 fn write_list(f: &mut fmt::Formatter<'_>, items: &[Item]) -> fmt::Result {
@@ -288,8 +302,8 @@ impl fmt::Display for Response {
                 self.tag,
                 e.severity,
                 e.code,
-                e.location.replace('"', "'"),
-                e.text.replace('"', "'")
+                wire_text(&e.location),
+                wire_text(&e.text)
             ),
         }
     }
@@ -657,6 +671,27 @@ impl<'a> Parser<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_server_line_stays_printable_ascii_whatever_its_text() {
+        let r = Response {
+            tag: Tag::Command(4),
+            kind: ResponseKind::Error(ServerError {
+                severity: 2,
+                code: 1006,
+                location: "PtMeas \"X\"".into(),
+                text: "surface not found 12 µm off, 5° tilted".into(),
+            }),
+        };
+        let line = r.to_string();
+        assert!(line.chars().all(|c| (' '..='~').contains(&c)), "{line}");
+        let back = parse_response(&line).unwrap();
+        let ResponseKind::Error(e) = back.kind else {
+            panic!("{line}")
+        };
+        assert_eq!(e.text, "surface not found 12 um off, 5? tilted");
+        assert_eq!(e.location, "PtMeas 'X'");
+    }
 
     #[test]
     fn tags_round_trip_and_refuse_what_the_spec_refuses() {

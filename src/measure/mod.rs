@@ -8,6 +8,7 @@
 //! Front ends (`hexcal measure`, the window's Measure panel) own the files and the moves;
 //! this module owns the order of commands, the checks and the wording of what went wrong.
 
+pub mod moves;
 pub mod record;
 
 use std::time::Duration;
@@ -327,6 +328,10 @@ impl LiveSession {
                 c.set_prop(path, v).map_err(err)?;
             }
         }
+        // Always: a server's own approach may not fit the holes (see `ProbeSetup::approach`).
+        for path in ["Tool.PtMeasPar.Approach", "Tool.PtMeasPar.Retract"] {
+            c.set_prop(path, s.approach()).map_err(err)?;
+        }
         Ok(())
     }
 
@@ -543,6 +548,9 @@ impl LiveSession {
                 c.goto(&program.hole_bottoms[k - 1])?;
                 c.goto(&program.safe_points[k])?;
             }
+        }
+        if let Some(park) = &self.setup.park_mm {
+            c.goto(park)?;
         }
         Ok(touched)
     }

@@ -4,64 +4,23 @@
 
 use std::fmt::Write as _;
 
-use nalgebra::{Matrix4, Rotation3, Vector3, Vector4};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, Normal};
+use nalgebra::{Matrix4, Vector3, Vector4};
 
+use crate::cmm::probing::ProbeSetup;
 use crate::cmm::{Feature, Geometry, Role};
 use crate::measurement::Measurement;
-
-/// Where the robot stands in the machine and how the plates are probed.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ProbeSetup {
-    /// `mcs_from_base`: the robot lies on its side on an L-shaped fixture.
-    pub mcs_from_base: Matrix4<f64>,
-    /// Radius of the probed points on the base and platform plates (mm).
-    pub base_points_radius_mm: f64,
-    pub platform_points_radius_mm: f64,
-    /// Distance of the marker hole from the centre hole on each plate (mm).
-    pub base_marker_mm: f64,
-    pub platform_marker_mm: f64,
-    /// Probing noise per coordinate, standard deviation (mm).
-    pub noise_mm: f64,
-}
-
-impl Default for ProbeSetup {
-    fn default() -> Self {
-        let r = Rotation3::from_euler_angles(std::f64::consts::FRAC_PI_2, 0.0, 0.35);
-        let mut m = Matrix4::identity();
-        m.fixed_view_mut::<3, 3>(0, 0).copy_from(r.matrix());
-        m.fixed_view_mut::<3, 1>(0, 3)
-            .copy_from(&Vector3::new(420.0, 310.0, 180.0));
-        Self {
-            mcs_from_base: m,
-            base_points_radius_mm: 70.0,
-            platform_points_radius_mm: 35.0,
-            base_marker_mm: 50.0,
-            platform_marker_mm: 25.0,
-            noise_mm: 0.0,
-        }
-    }
-}
 
 fn transform(m: &Matrix4<f64>, p: Vector3<f64>) -> Vector3<f64> {
     (m * Vector4::new(p.x, p.y, p.z, 1.0)).xyz()
 }
 
 /// Features of the base (once, `pose` = None) and of every measurement's platform, labelled
-/// with the role names (the features CSV convention).
-pub fn probe(data: &[Measurement], setup: &ProbeSetup, seed: u64) -> Vec<Feature> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let noise = Normal::new(0.0, setup.noise_mm.max(0.0)).ok();
-    let mut jitter = move || {
-        Vector3::from_fn(|_, _| match &noise {
-            Some(n) if setup.noise_mm > 0.0 => n.sample(&mut rng),
-            _ => 0.0,
-        })
-    };
+/// with the role names (the features CSV convention), as the CMM program of `setup` would
+/// report them: the same plates, radii and holes that `hexcal measure` probes live. The
+/// features are exact; the measurements carry the CMM's noise already.
+pub fn probe(data: &[Measurement], setup: &ProbeSetup) -> Vec<Feature> {
     let mut out = Vec::new();
-    let mut plate = |out: &mut Vec<Feature>,
+    let plate = |out: &mut Vec<Feature>,
                      mcs_from_plate: &Matrix4<f64>,
                      pose: Option<String>,
                      roles: [Role; 3],
@@ -76,7 +35,7 @@ pub fn probe(data: &[Measurement], setup: &ProbeSetup, seed: u64) -> Vec<Feature
             out.push(Feature {
                 label: roles[0].name().into(),
                 pose: pose.clone(),
-                geometry: Geometry::Point(p + jitter()),
+                geometry: Geometry::Point(p),
                 source: "simulated".into(),
             });
         }
@@ -89,17 +48,18 @@ pub fn probe(data: &[Measurement], setup: &ProbeSetup, seed: u64) -> Vec<Feature
                 label: role.name().into(),
                 pose: pose.clone(),
                 geometry: Geometry::Circle {
-                    center: transform(mcs_from_plate, at) + jitter(),
+                    center: transform(mcs_from_plate, at),
                     normal: Some(axis),
-                    diameter: Some(4.0),
+                    diameter: Some(setup.hole_diameter_mm),
                 },
                 source: "simulated".into(),
             });
         }
     };
+    let mcs_from_base = setup.mcs_from_base();
     plate(
         &mut out,
-        &setup.mcs_from_base,
+        &mcs_from_base,
         None,
         [Role::BasePlane, Role::BaseCenter, Role::BaseMarker],
         setup.base_points_radius_mm,
@@ -113,7 +73,7 @@ pub fn probe(data: &[Measurement], setup: &ProbeSetup, seed: u64) -> Vec<Feature
             .copy_from(&m.measured.position);
         plate(
             &mut out,
-            &(setup.mcs_from_base * bp),
+            &(mcs_from_base * bp),
             Some(m.id.to_string()),
             [
                 Role::PlatformPlane,

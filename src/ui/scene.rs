@@ -838,7 +838,8 @@ mod tests {
     #[test]
     fn the_machine_preview_marks_flagged_and_selected_poses() {
         use crate::cmm::assemble::{LabelMap, assemble};
-        use crate::sim::features::{ProbeSetup, probe};
+        use crate::cmm::probing::ProbeSetup;
+        use crate::sim::features::probe;
         let r = sspm();
         let data = crate::io::parse_measurements(
             super::super::state::document::DEMO_MEASUREMENTS,
@@ -847,7 +848,7 @@ mod tests {
         )
         .unwrap()
         .measurements;
-        let features = probe(&data, &ProbeSetup::default(), 1);
+        let features = probe(&data, &ProbeSetup::default());
         let map = LabelMap::default();
         let ids: Vec<PoseId> = data.iter().map(|m| m.id.clone()).collect();
         let poses = assemble(&features, &map, &ids).unwrap();

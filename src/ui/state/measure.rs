@@ -11,7 +11,6 @@
 //! one arrives (`Workbench::poll_measure`), so the recovery file keeps them.
 
 use std::path::Path;
-use std::process::{Command, Stdio};
 use std::sync::mpsc::{Receiver, channel};
 use std::time::Duration;
 
@@ -21,6 +20,7 @@ use crate::cmm::Role;
 use crate::cmm::probing::ProbeSetup;
 use crate::io::{self, Commanded};
 use crate::ippdme::{AbortHandle, ServerError};
+use crate::measure::moves::{self, move_line};
 use crate::measure::record::{LiveRecord, RecordedPose};
 use crate::measure::{
     BaseMeasurement, LiveError, LiveEvent, LiveSession, PoseOutcome, ServerInfo, Stage,
@@ -267,49 +267,9 @@ impl Default for MeasureState {
     }
 }
 
-/// The move command with the pose and its legs filled in (round-trip digits), as `hexcal
-/// measure --move-command` fills it.
-pub fn move_line(template: &str, id: &PoseId, legs: &[f64; LEGS]) -> String {
-    let mut s = template.replace("{pose}", &id.to_string());
-    for (i, l) in legs.iter().enumerate() {
-        s = s.replace(&format!("{{l{}}}", i + 1), &format!("{l}"));
-    }
-    s
-}
-
 /// Runs a move command to its end, or kills it when the job is cancelled (Abort).
 fn run_move_command(line: &str, p: &Progress) -> Result<(), Failure> {
-    let mut child = Command::new("sh")
-        .arg("-c")
-        .arg(line)
-        .stdin(Stdio::null())
-        .spawn()
-        .map_err(|e| Failure::local(format!("cannot run the move command '{line}': {e}")))?;
-    loop {
-        match child.try_wait() {
-            Ok(Some(status)) if status.success() => return Ok(()),
-            Ok(Some(status)) => {
-                return Err(Failure::local(format!(
-                    "the move command '{line}' failed ({status}); the poses measured so far are kept"
-                )));
-            }
-            Ok(None) if p.cancelled() => {
-                let _ = child.kill();
-                let _ = child.wait();
-                return Err(Failure::local(format!(
-                    "the move command '{line}' was stopped (Abort)"
-                )));
-            }
-            // A child's exit cannot be waited on together with the cancel flag: look at
-            // both every few milliseconds (on the helper thread, never the UI's).
-            Ok(None) => std::thread::sleep(Duration::from_millis(10)),
-            Err(e) => {
-                return Err(Failure::local(format!(
-                    "the move command '{line}': cannot wait for it: {e}"
-                )));
-            }
-        }
-    }
+    moves::run_move_command(line, &|| p.cancelled()).map_err(|e| Failure::local(e.to_string()))
 }
 
 fn last_lines(session: &LiveSession) -> Vec<String> {
@@ -985,15 +945,6 @@ fn capitalised(s: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_move_command_gets_the_pose_and_round_trip_legs() {
-        let legs = [300.0, 0.1 + 0.2, 301.5, 302.0, 303.0, 304.0];
-        assert_eq!(
-            move_line("mv {pose} {l1},{l2},{l6}", &PoseId::parse("7"), &legs),
-            "mv 7 300,0.30000000000000004,304"
-        );
-    }
 
     #[test]
     fn nothing_starts_without_a_session_or_a_plan() {
