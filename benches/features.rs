@@ -6,9 +6,9 @@ use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use hexcal::cmm::assemble::{LabelMap, assemble};
+use hexcal::cmm::probing::ProbeSetup;
 use hexcal::io::features::{features_to_csv, parse_dmis, parse_features_csv, parse_label_map};
 use hexcal::measurement::PoseId;
-use hexcal::cmm::probing::ProbeSetup;
 use hexcal::sim::features::{SITE_LABEL_MAP, probe, to_dmis, to_qif};
 use hexcal::sim::{SimOptions, Simulator};
 

@@ -5,10 +5,10 @@
 use std::path::Path;
 
 use hexcal::cmm::assemble::{AssembleError, LabelMap, assemble};
+use hexcal::cmm::probing::ProbeSetup;
 use hexcal::cmm::{Feature, Geometry};
 use hexcal::io::features::{features_to_csv, parse_features, parse_label_map};
 use hexcal::measurement::{Measurement, PoseId};
-use hexcal::cmm::probing::ProbeSetup;
 use hexcal::sim::features::{SITE_LABEL_MAP, probe, to_dmis};
 use hexcal::sim::{SimOptions, simulate_experiment};
 

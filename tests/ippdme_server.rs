@@ -672,7 +672,12 @@ fn the_probe_parks_after_each_plate_and_its_approach_fits_the_holes() {
     let legs = nominal.commanded_legs(&Pose::new(4.0, -3.0, 104.0, 0.03, -0.02, 0.08));
     *c.legs.lock().unwrap() = Ok(Some(legs));
     let outcome = session
-        .measure_pose(&hexcal::measurement::PoseId::parse("1"), &legs, &nominal, &mut |_| {})
+        .measure_pose(
+            &hexcal::measurement::PoseId::parse("1"),
+            &legs,
+            &nominal,
+            &mut |_| {},
+        )
         .unwrap();
     assert!(matches!(outcome, PoseOutcome::Measured(_)));
     session.close().unwrap();
@@ -685,7 +690,10 @@ fn the_probe_parks_after_each_plate_and_its_approach_fits_the_holes() {
         .collect();
     // Half the room between the tip (0 here) and the wall of a 10 mm hole, set before the
     // first touch, in and out alike.
-    let first_touch = received.iter().position(|l| l.starts_with("PtMeas")).unwrap();
+    let first_touch = received
+        .iter()
+        .position(|l| l.starts_with("PtMeas"))
+        .unwrap();
     for prop in ["Approach", "Retract"] {
         let at = received
             .iter()
@@ -700,7 +708,10 @@ fn the_probe_parks_after_each_plate_and_its_approach_fits_the_holes() {
         .filter(|&i| received[i] == park)
         .collect();
     assert_eq!(parks.len(), 2, "{received:#?}");
-    let last_touch = received.iter().rposition(|l| l.starts_with("PtMeas")).unwrap();
+    let last_touch = received
+        .iter()
+        .rposition(|l| l.starts_with("PtMeas"))
+        .unwrap();
     assert!(parks[1] > last_touch);
     assert!(received[parks[0] - 1].starts_with("GoTo"));
     assert!(received[parks[0] + 1].starts_with("GoTo"));

@@ -21,11 +21,11 @@ fn transform(m: &Matrix4<f64>, p: Vector3<f64>) -> Vector3<f64> {
 pub fn probe(data: &[Measurement], setup: &ProbeSetup) -> Vec<Feature> {
     let mut out = Vec::new();
     let plate = |out: &mut Vec<Feature>,
-                     mcs_from_plate: &Matrix4<f64>,
-                     pose: Option<String>,
-                     roles: [Role; 3],
-                     radius: f64,
-                     marker: f64| {
+                 mcs_from_plate: &Matrix4<f64>,
+                 pose: Option<String>,
+                 roles: [Role; 3],
+                 radius: f64,
+                 marker: f64| {
         for k in 0..4 {
             let a = std::f64::consts::TAU * (k as f64 + 0.125) / 4.0;
             let p = transform(

@@ -1099,6 +1099,7 @@ impl eframe::App for HexcalApp {
     }
 
     fn on_exit(&mut self) {
+        self.wb.measure.end_on_exit();
         // A clean exit: nothing to recover next time.
         if let Some(r) = &mut self.recovery {
             r.clear();

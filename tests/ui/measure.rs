@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 use eframe::egui::{Key, accesskit::Role};
 use egui_kittest::kittest::{By, Queryable};
 use hexcal::cmm::probing::ProbeSetup;
-use hexcal::ippdme::server::{RunningServer, spawn};
+use hexcal::ippdme::server::{MemoryLog, RunningServer, Server, spawn_server};
 use hexcal::measure::Stage;
 use hexcal::measurement::PoseId;
 use hexcal::model::LEGS;
@@ -30,6 +30,7 @@ use crate::common::ui::{CTRL, H, choose, click_tab, demo_app, harness};
 /// abort lands in the middle of a pose.
 struct Cmm {
     server: RunningServer<CmmWorld>,
+    log: MemoryLog,
     state: PathBuf,
     _dir: tempfile::TempDir,
 }
@@ -54,8 +55,10 @@ fn cmm(delay_ms: u64, volume: Option<Volume>) -> Cmm {
     if let Some(v) = volume {
         world = world.with_volume(v);
     }
+    let log = MemoryLog::new();
     Cmm {
-        server: spawn(world).unwrap(),
+        server: spawn_server(Server::new(world).with_log(Box::new(log.clone()))).unwrap(),
+        log,
         state,
         _dir: dir,
     }
@@ -80,6 +83,13 @@ fn plan(cmm: &Cmm, n: usize) -> PathBuf {
     let path = cmm.state.with_file_name("plan.csv");
     hexcal::io::write_legs(&path, &rows).unwrap();
     path
+}
+
+/// The id of pose `index` of the plans above (the demo's poses).
+fn plan_id(index: usize) -> PoseId {
+    Workbench::demo().doc.calibration_fitted().unwrap().data[index]
+        .id
+        .clone()
 }
 
 /// The demo workbench pointed at `cmm`, connected, with the plan of `n` poses.
@@ -275,6 +285,61 @@ fn a_server_error_is_shown_with_its_code_and_cleared() {
     wb.wait_measure();
     assert!(wb.measure.failure.is_none());
     assert!(wb.measure.connected());
+}
+
+#[test]
+fn a_window_restored_after_a_crash_goes_on_with_the_poses_it_had() {
+    let cmm = cmm(0, None);
+    let mut wb = connected(&cmm, 4);
+    measure_base(&mut wb);
+    move_and_measure(&mut wb);
+    move_and_measure(&mut wb);
+    let first_two = wb.doc.calibration_fitted().unwrap().data.clone();
+    // The crash: only the recovery file's session is left.
+    let session = wb.session();
+    drop(wb);
+    let mut wb = Workbench::demo();
+    wb.apply_session(session, std::path::Path::new("recovery.toml"))
+        .unwrap();
+    let source = wb.live_set_to_continue().unwrap().to_string();
+    assert!(source.ends_with("2 poses"), "{source}");
+    wb.measure.move_command = cmm.move_command();
+    wb.load_measure_plan(&plan(&cmm, 4)).unwrap();
+    wb.continue_live_set().unwrap();
+    assert!(wb.live_set_to_continue().is_none());
+    assert_eq!(wb.measure.address, cmm.server.address());
+    assert_eq!(wb.measure.next_pose().unwrap().id, plan_id(2));
+    wb.measure.connect(|| {}).unwrap();
+    wb.wait_measure();
+    measure_base(&mut wb);
+    move_and_measure(&mut wb);
+    move_and_measure(&mut wb);
+    assert!(wb.measure.next_pose().is_none(), "every pose is measured");
+    let all = &wb.doc.calibration_fitted().unwrap().data;
+    assert_eq!(all.len(), 4);
+    // The poses from before the crash are kept (through the CSV once more: to the last
+    // digit but one).
+    for (a, b) in all[..2].iter().zip(&first_two) {
+        assert_eq!((&a.id, a.commanded_legs), (&b.id, b.commanded_legs));
+        assert!((a.measured.position - b.measured.position).norm() < 1e-12);
+        assert!((a.measured.angles - b.measured.angles).norm() < 1e-12);
+    }
+    assert!(wb.live_poses_in_document());
+}
+
+#[test]
+fn closing_the_window_ends_the_session() {
+    let cmm = cmm(0, None);
+    let mut wb = connected(&cmm, 1);
+    measure_base(&mut wb);
+    wb.measure.end_on_exit();
+    assert!(!wb.measure.connected());
+    let last = cmm.log.lines();
+    assert!(
+        last.iter()
+            .any(|l| l.starts_with("received: ") && l.ends_with("EndSession()")),
+        "{last:#?}"
+    );
 }
 
 #[test]

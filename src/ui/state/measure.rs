@@ -25,7 +25,7 @@ use crate::measure::record::{LiveRecord, RecordedPose};
 use crate::measure::{
     BaseMeasurement, LiveError, LiveEvent, LiveSession, PoseOutcome, ServerInfo, Stage,
 };
-use crate::measurement::PoseId;
+use crate::measurement::{Measurement, PoseId};
 use crate::model::{LEGS, Pose, Robot};
 
 use super::error::WorkbenchError;
@@ -272,6 +272,19 @@ fn run_move_command(line: &str, p: &Progress) -> Result<(), Failure> {
     moves::run_move_command(line, &|| p.cancelled()).map_err(|e| Failure::local(e.to_string()))
 }
 
+/// The name of a live set is `measured live on ADDRESS (I++ DME), N poses`.
+const LIVE_SET_PREFIX: &str = "measured live on ";
+const LIVE_SET_SUFFIX: &str = " (I++ DME)";
+
+/// The address in a live set's name; `None` for any other set.
+pub fn live_set_address(source: &str) -> Option<&str> {
+    let rest = source.strip_prefix(LIVE_SET_PREFIX)?;
+    Some(&rest[..rest.find(LIVE_SET_SUFFIX)?])
+}
+
+/// How long a closing window waits for the server to end the session.
+pub const EXIT_WAIT: Duration = Duration::from_secs(2);
+
 fn last_lines(session: &LiveSession) -> Vec<String> {
     let all = session.transcript();
     let from = all.len().saturating_sub(TRANSCRIPT_LINES);
@@ -321,9 +334,39 @@ impl MeasureState {
         // The count is part of the name so that a result computed on fewer poses is never
         // taken for one of the set as it is now.
         format!(
-            "measured live on {address} (I++ DME), {n} pose{}",
+            "{LIVE_SET_PREFIX}{address}{LIVE_SET_SUFFIX}, {n} pose{}",
             if n == 1 { "" } else { "s" }
         )
+    }
+
+    /// Takes back the poses of a set measured live before (restored from the recovery file
+    /// after a crash, say), so the run goes on from the first pose it lacks and every pose
+    /// measured from now on joins them. Their features are not in the set; the base is
+    /// measured again. `false` when `source` names no live set or a run has poses already.
+    pub fn continue_set(&mut self, source: &str, data: &[Measurement]) -> bool {
+        let Some(address) = live_set_address(source) else {
+            return false;
+        };
+        if self.job.is_some() || !self.record.poses.is_empty() || data.is_empty() {
+            return false;
+        }
+        self.record.poses = data
+            .iter()
+            .map(|m| RecordedPose {
+                id: m.id.clone(),
+                commanded_legs: m.commanded_legs,
+                measured: m.measured,
+                features: Vec::new(),
+            })
+            .collect();
+        self.record_address = Some(address.to_string());
+        self.address = address.to_string();
+        if !self.plan.is_empty() {
+            self.next = self.first_to_do(0);
+        }
+        self.generation += 1;
+        eprintln!("continuing {source}");
+        true
     }
 
     /// The measured poses as a measurement CSV (commanded legs and measured frames) and the
@@ -747,6 +790,26 @@ impl MeasureState {
         });
         self.job = Some((Activity::Disconnecting, job));
         Ok(())
+    }
+
+    /// When the window closes: stops what runs (`AbortE()`), and ends an idle session
+    /// (`EndSession()`) so the CMM is left ready for its next client. A silent server gets
+    /// [`EXIT_WAIT`], not the session's timeout, so it cannot hold the window open.
+    pub fn end_on_exit(&mut self) {
+        if self.job.is_some() {
+            self.abort();
+        }
+        let Some(session) = self.session.take() else {
+            return;
+        };
+        self.drop_session();
+        let (done, ended) = channel();
+        std::thread::spawn(move || {
+            let _ = done.send(session.close());
+        });
+        if let Ok(Err(e)) = ended.recv_timeout(EXIT_WAIT) {
+            eprintln!("ending the CMM session: {e}");
+        }
     }
 
     /// Stops what runs: `AbortE()` to the server while a plate is probed, a kill of the

@@ -695,6 +695,38 @@ impl Workbench {
         Ok(())
     }
 
+    /// The calibration set's name when it was measured live but is not the run's now (it
+    /// came back from the recovery file after a crash): the Measure tab offers to go on
+    /// with it.
+    pub fn live_set_to_continue(&self) -> Option<&str> {
+        let set = self.doc.calibration.as_ref()?;
+        (self.measure.record.poses.is_empty()
+            && set.fitted().is_some()
+            && crate::ui::state::measure::live_set_address(&set.source).is_some())
+        .then_some(set.source.as_str())
+    }
+
+    /// Goes on with the live set in the document: its poses count as measured, the next
+    /// pose is the first it lacks, and new poses join it.
+    pub fn continue_live_set(&mut self) -> Result<(), WorkbenchError> {
+        let Some(set) = self.doc.calibration.as_ref() else {
+            return Err(WorkbenchError::needs("no calibration set to go on with"));
+        };
+        let Some(fitted) = set.fitted() else {
+            return Err(WorkbenchError::needs(
+                "the calibration set does not fit the robot",
+            ));
+        };
+        if !self.measure.continue_set(&set.source, &fitted.data) {
+            return Err(WorkbenchError::needs(format!(
+                "'{}' is not a set measured live, or a run is under way",
+                set.source
+            )));
+        }
+        // Its name now carries the same count: the document's set is the run's.
+        self.put_live_poses()
+    }
+
     /// Whether the calibration set is the one measured live now.
     pub fn live_poses_in_document(&self) -> bool {
         self.doc

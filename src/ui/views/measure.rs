@@ -328,6 +328,20 @@ fn results(
     wb: &mut Workbench,
     act: &mut impl FnMut(Result<(), WorkbenchError>),
 ) {
+    if let Some(source) = wb.live_set_to_continue().map(str::to_string) {
+        ui.horizontal_wrapped(|ui| {
+            ui.label(format!("The calibration set is '{source}'."));
+            if ui
+                .button("Go on with it")
+                .on_hover_text(
+                    "Its poses count as measured and the next pose is the first it lacks; measure the base again first",
+                )
+                .clicked()
+            {
+                act(wb.continue_live_set());
+            }
+        });
+    }
     let m = &wb.measure;
     let measured = m.record.poses.len();
     ui.horizontal(|ui| {
