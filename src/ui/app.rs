@@ -861,7 +861,8 @@ impl HexcalApp {
                 self.wb.notes.info(text);
             }
         }
-        self.wb.poll_measure();
+        let waker = ctx.clone();
+        self.wb.poll_measure(move || waker.request_repaint());
         self.wb.analysis.visible = self.tab == Tab::Analysis && self.import.is_none();
         self.wb.measure.visible = self.tab == Tab::Measure && self.import.is_none();
         self.poll_dialog();

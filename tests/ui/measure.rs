@@ -221,7 +221,7 @@ fn an_abort_stops_a_pose_and_clearing_the_errors_lets_the_run_go_on() {
     {
         assert!(Instant::now() < deadline, "no platform point arrived");
         assert!(wb.measure.busy(), "the pose ended before the abort");
-        wb.poll_measure();
+        wb.poll_measure(|| {});
         std::thread::sleep(Duration::from_millis(5));
     }
     let note = wb.measure.abort().unwrap();
@@ -325,6 +325,28 @@ fn a_window_restored_after_a_crash_goes_on_with_the_poses_it_had() {
         assert!((a.measured.angles - b.measured.angles).norm() < 1e-12);
     }
     assert!(wb.live_poses_in_document());
+}
+
+#[test]
+fn measure_the_rest_moves_and_measures_every_pose_left() {
+    let cmm = cmm(0, None);
+    let mut wb = connected(&cmm, 5);
+    measure_base(&mut wb);
+    move_and_measure(&mut wb);
+    assert_eq!(wb.measure.poses_to_do(), 4);
+    wb.measure.measure_rest(|| {}).unwrap();
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while wb.measure.busy() {
+        assert!(Instant::now() < deadline, "the rest did not finish");
+        wb.wait_measure();
+    }
+    assert!(!wb.measure.measuring_rest);
+    assert_eq!(wb.measure.poses_to_do(), 0);
+    assert!(wb.measure.failure.is_none(), "{:?}", wb.measure.failure);
+    assert_eq!(wb.doc.calibration_fitted().unwrap().data.len(), 5);
+    assert!(wb.live_poses_in_document());
+    // Nothing left: it does not start again.
+    assert!(wb.measure.measure_rest(|| {}).is_err());
 }
 
 #[test]

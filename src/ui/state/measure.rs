@@ -193,6 +193,15 @@ pub struct MeasurePoll {
     pub notes: Vec<Note>,
     /// A pose was measured: the document's calibration set is to follow the record.
     pub poses_changed: bool,
+    /// What "Measure the rest" does next, once this news is taken.
+    pub step: Option<Step>,
+}
+
+/// A step of "Measure the rest": move to the next pose, or measure where the robot is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Step {
+    Move,
+    Measure,
 }
 
 /// The Measure tab's state.
@@ -232,6 +241,9 @@ pub struct MeasureState {
     /// Bumped whenever what the 3D view shows of it changes.
     pub generation: u64,
     session: Option<LiveSession>,
+    /// "Measure the rest" is under way: each finished move is followed by its measurement,
+    /// each measured pose by the move to the next, until the plan is done or a step fails.
+    pub measuring_rest: bool,
     abort: Option<AbortHandle>,
     job: Option<(Activity, Job<Finished>)>,
     events: Option<Receiver<LiveEvent>>,
@@ -260,6 +272,7 @@ impl Default for MeasureState {
             visible: false,
             generation: 0,
             session: None,
+            measuring_rest: false,
             abort: None,
             job: None,
             events: None,
@@ -316,6 +329,14 @@ impl MeasureState {
             };
             (j.fraction(), text)
         })
+    }
+
+    /// The plan's poses not measured yet.
+    pub fn poses_to_do(&self) -> usize {
+        self.plan
+            .iter()
+            .filter(|p| !self.record.is_done(&p.id))
+            .count()
     }
 
     pub fn next_pose(&self) -> Option<&PlannedPose> {
@@ -726,6 +747,21 @@ impl MeasureState {
         )
     }
 
+    /// "Measure the rest": moves to the next pose and measures it, then the next, until every
+    /// pose of the plan is measured, a step fails or Abort is pressed.
+    pub fn measure_rest(
+        &mut self,
+        wake: impl Fn() + Send + Sync + 'static,
+    ) -> Result<(), WorkbenchError> {
+        self.ready_to_probe()?;
+        if self.record.base.is_none() {
+            return Err(WorkbenchError::needs("measure the base first"));
+        }
+        self.run_move(wake)?;
+        self.measuring_rest = true;
+        Ok(())
+    }
+
     /// Runs the move command for the next pose on a helper thread (Abort kills it).
     pub fn run_move(
         &mut self,
@@ -887,6 +923,7 @@ impl MeasureState {
         let finished = match result {
             Ok(f) => f,
             Err(e) => {
+                self.measuring_rest = false;
                 // A connection given up, or a worker that stopped with the session.
                 if !matches!(activity, Activity::Moving(_)) {
                     self.drop_session();
@@ -918,9 +955,26 @@ impl MeasureState {
                 if !matches!(done, Done::Moved(_)) {
                     self.failure = None;
                 }
+                let step = match &done {
+                    Done::Moved(_) => Some(Step::Measure),
+                    Done::Pose { .. } => Some(Step::Move),
+                    _ => None,
+                };
                 self.done(done, out);
+                if self.measuring_rest {
+                    out.step = step.filter(|s| *s == Step::Measure || self.next_pose().is_some());
+                    if out.step.is_none() {
+                        self.measuring_rest = false;
+                        let n = self.record.poses.len();
+                        out.notes.push(Note::Info(format!(
+                            "Measured the rest of the plan: {n} pose{} in all",
+                            if n == 1 { "" } else { "s" }
+                        )));
+                    }
+                }
             }
             Err(mut f) => {
+                self.measuring_rest = false;
                 if !self.connected() {
                     f.usable = false;
                 }

@@ -17,7 +17,7 @@ use super::document::{Document, RobotEntry};
 use super::error::WorkbenchError;
 use super::jobs::Job;
 use super::jog::{JogModel, JogState};
-use super::measure::{MeasurePoll, MeasureState, Note, PlannedPose, Prediction};
+use super::measure::{MeasurePoll, MeasureState, Note, PlannedPose, Prediction, Step};
 use super::session::{SESSION_FORMAT, Session};
 use super::settings::IdentifySettings;
 use super::view::{FitTarget, OverlayPose, ViewState, default_magnification};
@@ -628,7 +628,6 @@ impl Workbench {
             .as_ref()
             .map(|p| p.targets.clone())
             .ok_or_else(|| WorkbenchError::needs("plan the poses first (Analysis tab)"))?;
-        let n = targets.len();
         let plan = targets
             .iter()
             .enumerate()
@@ -637,8 +636,7 @@ impl Workbench {
                 legs: model.robot.commanded_legs(t),
             })
             .collect();
-        self.measure
-            .set_plan(plan, format!("the Analysis planner ({n} poses)"))
+        self.measure.set_plan(plan, "the Analysis planner".into())
     }
 
     /// Where the prediction model puts the platform at the next pose: the ghost in 3D.
@@ -651,18 +649,19 @@ impl Workbench {
 
     /// Takes the Measure tab's news (call each frame); measured poses go into the
     /// calibration set.
-    pub fn poll_measure(&mut self) {
+    pub fn poll_measure(&mut self, wake: impl Fn() + Send + Sync + 'static) {
         let polled = self.measure.poll();
-        self.apply_measure(polled);
+        self.apply_measure(polled, wake);
     }
 
-    /// Waits for the Measure tab's running step and takes its news (tests, scripts).
+    /// Waits for the Measure tab's running step and takes its news (tests, scripts); a
+    /// "Measure the rest" goes on to its next step.
     pub fn wait_measure(&mut self) {
         let polled = self.measure.wait();
-        self.apply_measure(polled);
+        self.apply_measure(polled, || {});
     }
 
-    fn apply_measure(&mut self, polled: MeasurePoll) {
+    fn apply_measure(&mut self, polled: MeasurePoll, wake: impl Fn() + Send + Sync + 'static) {
         for n in polled.notes {
             match n {
                 Note::Info(t) => self.notes.info(t),
@@ -673,6 +672,15 @@ impl Workbench {
         if polled.poses_changed
             && let Err(e) = self.put_live_poses()
         {
+            self.notes.report(&e);
+        }
+        let next = match polled.step {
+            Some(Step::Move) => self.measure.run_move(wake),
+            Some(Step::Measure) => self.start_measure_pose(wake),
+            None => Ok(()),
+        };
+        if let Err(e) = next {
+            self.measure.measuring_rest = false;
             self.notes.report(&e);
         }
     }

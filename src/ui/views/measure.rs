@@ -268,6 +268,20 @@ fn steps(
             act(wb.start_measure_pose(wake.clone()));
         }
     });
+    if has_move {
+        let left = wb.measure.poses_to_do();
+        if ui
+            .add_enabled(
+                can_probe && has_base && left > 0,
+                egui::Button::new(format!("Measure the rest ({left} pose{})", plural(left))),
+            )
+            .on_hover_text("Move and measure each pose still to do, one after the other, until the plan is done, a pose fails or Abort is pressed")
+            .on_disabled_hover_text("Connect, measure the base and choose a plan first")
+            .clicked()
+        {
+            act(wb.measure.measure_rest(wake.clone()));
+        }
+    }
     if let Some((fraction, text)) = wb.measure.progress() {
         ui.horizontal(|ui| {
             match fraction {
@@ -345,7 +359,7 @@ fn results(
     let m = &wb.measure;
     let measured = m.record.poses.len();
     ui.horizontal(|ui| {
-        ui.label(format!("{measured} poses measured"));
+        ui.label(format!("{measured} pose{} measured", plural(measured)));
         if measured > 0 {
             if wb.live_poses_in_document() {
                 ui.weak("(the calibration set)");
@@ -393,4 +407,8 @@ fn results(
                 }
             });
     }
+}
+
+fn plural(n: usize) -> &'static str {
+    if n == 1 { "" } else { "s" }
 }
