@@ -99,6 +99,17 @@ impl MeasuredKind {
 /// The session key of a file without a `session` column (FORMATS.md).
 pub const DEFAULT_SESSION: &str = "default";
 
+/// The names of `n` instrument placements as the simulator writes them and the planner
+/// plans them: one is [`DEFAULT_SESSION`] (a file needs no `session` column then), more are
+/// `session-1` … `session-n`.
+pub fn numbered_sessions(n: usize) -> Vec<String> {
+    if n <= 1 {
+        vec![DEFAULT_SESSION.to_string()]
+    } else {
+        (1..=n).map(|s| format!("session-{s}")).collect()
+    }
+}
+
 /// One measured pose: what the robot was told and where the CMM found its platform.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Measurement {

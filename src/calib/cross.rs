@@ -3,7 +3,9 @@
 //! file order) is in fold `i mod K`, and each fold is predicted by the model identified
 //! without it, so a user with no separate validation file still learns the real accuracy.
 
-use super::identify::{CalibError, Identification, IdentifyOptions, identify, register_frames};
+use super::identify::{
+    CalibError, Identification, IdentifyOptions, identify_with_progress, register_frames,
+};
 use super::metrics::{ErrorSummary, PoseError, pose_errors_in, summarize};
 use super::setup::SessionFrames;
 use crate::measurement::{Measurement, sessions};
@@ -88,35 +90,77 @@ pub fn cross_validate(
     folds: usize,
     progress: &mut dyn FnMut(usize, usize) -> bool,
 ) -> Result<CrossValidation, CalibError> {
-    if folds < 2 || folds > data.len() {
-        return Err(CalibError::Folds {
-            folds,
-            poses: data.len(),
-        });
-    }
-    let mut errors: Vec<Option<PoseError>> = vec![None; data.len()];
-    let mut notes = Vec::new();
+    check_folds(folds, data.len())?;
+    let mut held_out = Vec::with_capacity(folds);
     for fold in 0..folds {
         if !progress(fold, folds) {
             return Err(CalibError::Cancelled);
         }
-        let (train, test): (Vec<_>, Vec<_>) = data
-            .iter()
-            .enumerate()
-            .partition(|(i, _)| i % folds != fold);
-        let train: Vec<Measurement> = train.into_iter().map(|(_, m)| m.clone()).collect();
-        let test_rows: Vec<usize> = test.iter().map(|(i, _)| *i).collect();
-        let test: Vec<Measurement> = test.into_iter().map(|(_, m)| m.clone()).collect();
-        let id = identify(start, &train, options)?;
-        let (e, n) = errors_after(&id, &test, options, &format!("fold {}", fold + 1))?;
-        notes.extend(n);
-        for (i, e) in test_rows.into_iter().zip(e) {
+        held_out.push(hold_out(start, data, options, folds, fold, &mut |_, _| {
+            true
+        })?);
+    }
+    Ok(assemble(folds, data.len(), held_out))
+}
+
+/// Refuses a fold count the data cannot be split into.
+pub(crate) fn check_folds(folds: usize, poses: usize) -> Result<(), CalibError> {
+    if folds < 2 || folds > poses {
+        return Err(CalibError::Folds { folds, poses });
+    }
+    Ok(())
+}
+
+/// One fold's held-out predictions: the rows of the data in the fold (file order) and their
+/// errors under the model identified without them.
+#[derive(Debug, Clone)]
+pub(crate) struct HeldOut {
+    pub rows: Vec<usize>,
+    pub errors: Vec<PoseError>,
+    pub notes: Vec<String>,
+}
+
+/// Fold `fold` of `folds` (the rows `i` with `i mod folds == fold`), predicted by the model
+/// identified from the other rows; `progress` as [`identify_with_progress`]'s. Each fold is
+/// independent of the others, so that the model choice can run them side by side and still
+/// get exactly what [`cross_validate`] gets.
+pub(crate) fn hold_out(
+    start: &Robot,
+    data: &[Measurement],
+    options: &IdentifyOptions,
+    folds: usize,
+    fold: usize,
+    progress: &mut dyn FnMut(usize, f64) -> bool,
+) -> Result<HeldOut, CalibError> {
+    let (train, test): (Vec<_>, Vec<_>) = data
+        .iter()
+        .enumerate()
+        .partition(|(i, _)| i % folds != fold);
+    let train: Vec<Measurement> = train.into_iter().map(|(_, m)| m.clone()).collect();
+    let rows: Vec<usize> = test.iter().map(|(i, _)| *i).collect();
+    let test: Vec<Measurement> = test.into_iter().map(|(_, m)| m.clone()).collect();
+    let id = identify_with_progress(start, &train, options, progress)?;
+    let (errors, notes) = errors_after(&id, &test, options, &format!("fold {}", fold + 1))?;
+    Ok(HeldOut {
+        rows,
+        errors,
+        notes,
+    })
+}
+
+/// The cross-validation of `poses` poses from its folds, in fold order.
+pub(crate) fn assemble(folds: usize, poses: usize, held_out: Vec<HeldOut>) -> CrossValidation {
+    let mut errors: Vec<Option<PoseError>> = vec![None; poses];
+    let mut notes = Vec::new();
+    for h in held_out {
+        notes.extend(h.notes);
+        for (i, e) in h.rows.into_iter().zip(h.errors) {
             errors[i] = Some(e);
         }
     }
-    Ok(CrossValidation {
+    CrossValidation {
         folds,
         errors: errors.into_iter().flatten().collect(),
         notes,
-    })
+    }
 }

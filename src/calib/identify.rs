@@ -194,6 +194,19 @@ pub enum CalibError {
         "cross-validation needs between 2 and the number of poses ({poses}) folds, found {folds}"
     )]
     Folds { folds: usize, poses: usize },
+    #[error(
+        "the nominal robot misses the measurements by {rms_mm:.0} mm rms, more than the machine's size ({size_mm:.0} mm): they are in an instrument's own frame, which only a model with base-frame can fit"
+    )]
+    NotInBaseFrame { rms_mm: f64, size_mm: f64 },
+    #[error(
+        "choosing the model by {folds}-fold cross-validation leaves {train} of the {poses} poses to fit each fold, fewer than the {needed} the paper's model needs: measure more poses, or name the model parts"
+    )]
+    TooFewToChoose {
+        folds: usize,
+        poses: usize,
+        train: usize,
+        needed: usize,
+    },
 }
 
 impl CalibError {
@@ -336,7 +349,7 @@ fn pose_residual(measured: &Pose, model: &Pose) -> Vector6<f64> {
 }
 
 /// The measured data with its model: residuals and Jacobian over a [`Layout`], whitened.
-struct Problem<'a> {
+pub(crate) struct Problem<'a> {
     data: &'a [Measurement],
     method: Method,
     layout: &'a Layout,
@@ -366,7 +379,7 @@ struct PoseRows {
 }
 
 impl<'a> Problem<'a> {
-    fn new(
+    pub(crate) fn new(
         data: &'a [Measurement],
         method: Method,
         layout: &'a Layout,
@@ -449,7 +462,7 @@ impl<'a> Problem<'a> {
         }
     }
 
-    fn evaluate(
+    pub(crate) fn evaluate(
         &mut self,
         x: &DVector<f64>,
         jacobian: bool,
@@ -672,7 +685,7 @@ impl<'a> Problem<'a> {
     }
 
     /// Per-pose whitening at the model `x`, from the noise model (FORMATS.md: a priori).
-    fn set_weights(
+    pub(crate) fn set_weights(
         &mut self,
         x: &DVector<f64>,
         options: &IdentifyOptions,
@@ -779,6 +792,12 @@ fn instrument_to_platform(
     Some(g)
 }
 
+/// The fewest poses that determine `free` parameters with `rows` residual rows each (and
+/// never fewer than the paper's [`MIN_POSES`]).
+pub fn poses_needed(free: usize, rows: usize) -> usize {
+    free.div_ceil(rows).max(MIN_POSES)
+}
+
 /// Identifies `start`'s parameters from `data`, reporting `(iteration, cost)` to `progress`
 /// after each accepted step; `progress` returning `false` cancels.
 pub fn identify_with_progress(
@@ -798,19 +817,18 @@ pub fn identify_with_progress(
         return Err(CalibError::PointsNeedFkLoop);
     }
     let parts = options.parts;
-    let tool_len = if parts.tool { kind.rows() } else { 0 };
-    let layout = Layout::new(parts, crate::measurement::sessions(data), tool_len);
+    let layout = Layout::for_data(parts, data);
     let basis = layout.gauge_free_basis(start);
     let free = basis.as_ref().map_or(layout.len(), |b| b.ncols());
     let rows_per_pose = kind.rows();
-    let needed = free.div_ceil(rows_per_pose);
-    if data.len() < needed.max(MIN_POSES) {
+    let needed = poses_needed(free, rows_per_pose);
+    if data.len() < needed {
         return Err(if parts.is_joints_only() && kind == MeasuredKind::Frame {
             CalibError::too_few(data.len())
         } else {
             CalibError::TooFewPoses {
                 found: data.len(),
-                needed: needed.max(MIN_POSES),
+                needed,
                 rows: rows_per_pose,
                 parameters: free,
             }
@@ -1147,7 +1165,7 @@ fn inlier_variance_factor(problem: &Problem<'_>, fit: &LmFit, weights: &[f64]) -
 
 /// `A D B`: the Jacobian in the solver's coordinates (scaled, gauge-free); `A` itself when
 /// both are trivial, so that the paper's case is computed as it always was.
-fn solver_jacobian(
+pub(crate) fn solver_jacobian(
     a: DMatrix<f64>,
     scale: &DVector<f64>,
     basis: Option<&DMatrix<f64>>,

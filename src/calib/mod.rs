@@ -2,6 +2,7 @@
 //! or the inverse-kinematics residual (Sec. 1.3, Eq. 13–14), and the error measures that
 //! compare a model with measurements. Pure nalgebra f64; no I/O.
 
+pub mod choice;
 pub mod cross;
 pub mod error_model;
 pub mod fit;
@@ -11,6 +12,7 @@ pub mod params;
 pub mod run;
 pub mod setup;
 
+pub use choice::{CandidateScore, ModelChoice, ModelRequest, choose_model};
 pub use cross::{CrossValidation, cross_validate};
 pub use fit::{NotFit, check_fit};
 pub use identify::{

@@ -7,6 +7,7 @@
 
 use std::time::Instant;
 
+use super::choice::ModelChoice;
 use super::cross::{CrossValidation, cross_validate, errors_after, errors_under};
 use super::identify::{CalibError, Identification, IdentifyOptions, identify_with_progress};
 use super::metrics::{ErrorSummary, PoseError, pose_errors, summarize};
@@ -72,6 +73,8 @@ pub struct CalibrationRun {
     pub notes: Vec<String>,
     /// The options the run was made with, so that a late validation set is treated alike.
     pub options: IdentifyOptions,
+    /// How the parts were chosen, with `--model auto` ([`Self::run_with_choice`]).
+    pub model_choice: Option<ModelChoice>,
     pub elapsed_ms: f64,
 }
 
@@ -86,21 +89,73 @@ impl CalibrationRun {
         options: &IdentifyOptions,
         progress: &mut dyn FnMut(usize, f64) -> bool,
     ) -> Result<Self, RunError> {
+        Self::finish(
+            nominal,
+            robot_source,
+            calibration,
+            validation,
+            options,
+            progress,
+            None,
+        )
+    }
+
+    /// The run that goes on with the parts `choice` chose ([`choose_model`](super::choose_model),
+    /// `--model auto`), exactly as if they had been given with `--cross-validate K`: the
+    /// choice's fit and folds of those parts are taken over, not computed again, and the
+    /// choice is kept for the table and the sentence. `options` as given to the choice.
+    pub fn run_with_choice(
+        nominal: &Robot,
+        robot_source: &str,
+        calibration: NamedData<'_>,
+        validation: Option<NamedData<'_>>,
+        options: &IdentifyOptions,
+        mut choice: ModelChoice,
+        progress: &mut dyn FnMut(usize, f64) -> bool,
+    ) -> Result<Self, RunError> {
+        let options = choice.options(options);
+        let fit = choice.take_fit();
+        let mut run = Self::finish(
+            nominal,
+            robot_source,
+            calibration,
+            validation,
+            &options,
+            progress,
+            fit,
+        )?;
+        run.model_choice = Some(choice);
+        Ok(run)
+    }
+
+    fn finish(
+        nominal: &Robot,
+        robot_source: &str,
+        calibration: NamedData<'_>,
+        validation: Option<NamedData<'_>>,
+        options: &IdentifyOptions,
+        progress: &mut dyn FnMut(usize, f64) -> bool,
+        fitted: Option<(Identification, CrossValidation)>,
+    ) -> Result<Self, RunError> {
         let started = Instant::now();
         let fail = |set: NamedData<'_>, which: &'static str| {
             let set = set.source.to_string();
             move |error| RunError::Evaluate { set, which, error }
         };
-        let identification =
-            identify_with_progress(nominal, calibration.measurements, options, progress).map_err(
-                |error| match error {
-                    CalibError::Cancelled => RunError::Cancelled,
-                    error => RunError::Identify {
-                        set: calibration.source.to_string(),
-                        error,
-                    },
-                },
-            )?;
+        let (identification, folded) = match fitted {
+            Some((id, cv)) => (id, Some(cv)),
+            None => (
+                identify_with_progress(nominal, calibration.measurements, options, progress)
+                    .map_err(|error| match error {
+                        CalibError::Cancelled => RunError::Cancelled,
+                        error => RunError::Identify {
+                            set: calibration.source.to_string(),
+                            error,
+                        },
+                    })?,
+                None,
+            ),
+        };
         let mut notes = Vec::new();
         // "Before" is the nominal model, with the instruments registered to it when the
         // model has frames or a tool (FORMATS.md).
@@ -142,9 +197,13 @@ impl CalibrationRun {
         // Before and after each note the same frame fitted alone: say it once.
         let mut seen = std::collections::HashSet::new();
         notes.retain(|n| seen.insert(n.clone()));
-        let cross_validation = match options.folds {
-            None => None,
-            Some(k) => {
+        let cross_validation = match (options.folds, folded) {
+            (_, Some(cv)) => {
+                notes.extend(cv.notes.iter().cloned());
+                Some(cv)
+            }
+            (None, None) => None,
+            (Some(k), None) => {
                 let cv = cross_validate(
                     nominal,
                     calibration.measurements,
@@ -175,6 +234,7 @@ impl CalibrationRun {
             cross_validation,
             notes,
             options: *options,
+            model_choice: None,
             elapsed_ms: started.elapsed().as_secs_f64() * 1e3,
         })
     }

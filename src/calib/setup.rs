@@ -305,6 +305,14 @@ impl Layout {
         }
     }
 
+    /// The layout identification fits for `parts` on `data`: a frame for each session of the
+    /// data, and a tool of 3 numbers for point measurements, 6 for frames.
+    pub fn for_data(parts: ModelParts, data: &[Measurement]) -> Self {
+        let kind = data.first().map_or(MeasuredKind::Frame, |m| m.kind);
+        let tool_len = if parts.tool { kind.rows() } else { 0 };
+        Self::new(parts, crate::measurement::sessions(data), tool_len)
+    }
+
     /// The paper's 42 alone.
     pub fn joints_only() -> Self {
         Self::new(ModelParts::default(), vec![], 0)
@@ -513,6 +521,13 @@ impl Layout {
             rigid(&nominal.platform_joints, platform_joint_index);
         }
         out
+    }
+
+    /// The parameters a fit can determine: the columns less the gauge directions (as many
+    /// as [`Self::gauge_free_basis`] has columns), the count the solver works in.
+    pub fn free_len(&self, nominal: &Robot) -> usize {
+        self.gauge_free_basis(nominal)
+            .map_or(self.len(), |b| b.ncols())
     }
 
     /// An orthonormal basis (columns) of the parameter space without the gauge directions,

@@ -10,6 +10,16 @@ use super::atomic::write_atomic;
 use crate::analysis::clearance::{ClearanceAtPose, MonteCarlo};
 use crate::analysis::plan::{DesignQuality, Plan};
 use crate::analysis::repeatability::Repeatability;
+use crate::calib::setup::Unit;
+
+fn unit_name(u: Unit) -> &'static str {
+    match u {
+        Unit::Mm => "mm",
+        Unit::Rad => "rad",
+        Unit::Ratio => "1",
+        Unit::PerMm => "1/mm",
+    }
+}
 
 /// Writes any of these documents atomically, pretty-printed.
 pub fn write_json(path: &Path, value: &impl Serialize) -> Result<(), FileError> {
@@ -113,6 +123,10 @@ pub struct DesignJson {
     pub predicted_rms_position_mm: f64,
     pub max_std_dev_mm: f64,
     pub std_dev_mm: Vec<f64>,
+    /// The σ of the parameters after the 42 (named by the plan's `setup.part_names`), each
+    /// in its unit (`setup.part_units`); absent for the paper's set-up.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub parts_std_dev: Vec<f64>,
 }
 
 impl From<&DesignQuality> for DesignJson {
@@ -124,6 +138,7 @@ impl From<&DesignQuality> for DesignJson {
             predicted_rms_position_mm: q.rms_position_mm,
             max_std_dev_mm: q.std_dev.iter().copied().fold(0.0, f64::max),
             std_dev_mm: q.std_dev.clone(),
+            parts_std_dev: q.parts_std_dev.clone(),
         }
     }
 }
@@ -136,6 +151,29 @@ pub struct PlanJson {
     pub planned: DesignJson,
     pub random: DesignJson,
     pub targets: Vec<[f64; 6]>,
+    /// What the plan was made for, when it is not the paper's set-up.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub setup: Option<PlanSetupJson>,
+    /// Each target's session, when there are several.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sessions: Option<Vec<String>>,
+}
+
+/// A plan's instrument, sessions, model and tool.
+#[derive(Debug, Serialize)]
+pub struct PlanSetupJson {
+    pub instrument: &'static str,
+    pub sessions: usize,
+    pub model: Vec<&'static str>,
+    /// The target on the platform (mm, and rad for a frame); null at the platform's origin.
+    pub tool: Option<Vec<f64>>,
+    pub noise_mm: f64,
+    /// Parameters in the model, and how many of them the gauge takes.
+    pub parameters: usize,
+    pub gauge: usize,
+    /// Names and units of the parameters after the 42 (`parts_std_dev`).
+    pub part_names: Vec<String>,
+    pub part_units: Vec<&'static str>,
 }
 
 impl PlanJson {
@@ -147,6 +185,21 @@ impl PlanJson {
             planned: (&p.quality).into(),
             random: (&p.random_quality).into(),
             targets: p.targets.iter().map(|t| t.to_array()).collect(),
+            setup: (!p.setup.is_paper()).then(|| {
+                let after = crate::calib::PARAMETERS..p.layout.len();
+                PlanSetupJson {
+                    instrument: p.setup.instrument.name(),
+                    sessions: p.setup.sessions,
+                    model: p.setup.parts.names(),
+                    tool: p.setup.tool.map(|t| t.to_vec()),
+                    noise_mm: p.noise.cmm_position_mm,
+                    parameters: p.layout.len(),
+                    gauge: p.gauge,
+                    part_names: after.clone().map(|k| p.layout.name(k)).collect(),
+                    part_units: after.map(|k| unit_name(p.layout.unit(k))).collect(),
+                }
+            }),
+            sessions: (p.setup.sessions > 1).then(|| p.sessions.clone()),
         }
     }
 }

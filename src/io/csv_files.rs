@@ -477,6 +477,31 @@ pub fn write_targets(path: &Path, targets: &[(PoseId, Pose)]) -> Result<(), File
     write_atomic(path, s.as_bytes())
 }
 
+/// Writes a targets CSV with the instrument's session of each target last
+/// (`pose,x,y,z,alpha,beta,gamma,session`, FORMATS.md `hexcal plan`); readers of targets
+/// ignore the column, so the file serves them as it is.
+pub fn write_session_targets(
+    path: &Path,
+    targets: &[(PoseId, Pose, String)],
+) -> Result<(), FileError> {
+    if let Some((id, _, session)) = targets
+        .iter()
+        .find(|(_, _, s)| s.is_empty() || s.contains([',', '"', '\n', '\r']))
+    {
+        return Err(FileError::new(
+            path,
+            format!(
+                "pose {id}: the session name '{session}' cannot be a CSV cell (empty, or with a comma, quote or line break)"
+            ),
+        ));
+    }
+    let mut s = String::from("pose,x,y,z,alpha,beta,gamma,session\n");
+    for (id, p, session) in targets {
+        let _ = writeln!(s, "{id},{},{session}", join(&p.to_array()));
+    }
+    write_atomic(path, s.as_bytes())
+}
+
 /// Writes a legs CSV of commanded lengths.
 pub fn write_legs(path: &Path, legs: &[(PoseId, [f64; LEGS])]) -> Result<(), FileError> {
     let mut s = String::from("pose,l1,l2,l3,l4,l5,l6\n");

@@ -22,7 +22,8 @@ pub use atomic::write_atomic;
 pub use csv_files::{
     Commanded, MeasurementFile, PointRow, measured_plan_csv, parse_measurements, parse_points,
     read_legs, read_measurements, read_plan, read_points, read_targets, write_correction_table,
-    write_legs, write_measured_plan, write_measurements, write_points, write_poses, write_targets,
+    write_legs, write_measured_plan, write_measurements, write_points, write_poses,
+    write_session_targets, write_targets,
 };
 pub use robot_file::{RobotDocument, parse_robot, read_robot, robot_to_toml, write_robot};
 pub use text::read_text;

@@ -9,7 +9,8 @@ use serde::Serialize;
 use super::FileError;
 use super::atomic::write_atomic;
 use crate::calib::{
-    CalibrationRun, ErrorSummary, Identification, PARAMETERS, ParameterSet, PoseError, SetErrors,
+    CalibrationRun, ErrorSummary, Identification, ModelChoice, PARAMETERS, ParameterSet, PoseError,
+    SetErrors,
 };
 use crate::model::LEGS;
 
@@ -73,6 +74,9 @@ pub struct IdentifyJson {
     pub validation_per_pose: Option<PerPoseJson>,
     /// The model parts fitted (FORMATS.md, "Identification of real set-ups").
     pub model: Vec<String>,
+    /// How `--model auto` chose the parts (FORMATS.md, "Model choice").
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub model_selection: Option<ModelSelectionJson>,
     pub outliers: Vec<OutlierJson>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cross_validation: Option<CrossValidationJson>,
@@ -147,6 +151,65 @@ pub struct OutlierJson {
     pub standardized_residual: f64,
 }
 
+/// `"model_selection"` (FORMATS.md, "Model choice").
+#[derive(Debug, Serialize)]
+pub struct ModelSelectionJson {
+    pub rule: &'static str,
+    pub folds: usize,
+    pub chosen: Vec<String>,
+    pub candidates: Vec<CandidateJson>,
+    /// Extension: with `--robust`, the poses no candidate's figures count (outliers).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub excluded_poses: Vec<String>,
+}
+
+/// One candidate of the model choice; the figures are `null` and `error` says why when it
+/// could not be fitted.
+#[derive(Debug, Serialize)]
+pub struct CandidateJson {
+    pub model: Vec<String>,
+    pub parameters: usize,
+    pub fit_rms_position_mm: Option<f64>,
+    pub cv_rms_position_mm: Option<f64>,
+    pub cv_standard_error_mm: Option<f64>,
+    /// Extension: each fold's held-out position rms.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fold_rms_position_mm: Option<Vec<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+}
+
+fn names(parts: crate::calib::ModelParts) -> Vec<String> {
+    parts.names().iter().map(|s| s.to_string()).collect()
+}
+
+impl From<&ModelChoice> for ModelSelectionJson {
+    fn from(c: &ModelChoice) -> Self {
+        Self {
+            rule: crate::calib::choice::RULE,
+            folds: c.folds,
+            chosen: names(c.parts()),
+            candidates: c
+                .candidates
+                .iter()
+                .map(|k| {
+                    let s = k.scores();
+                    CandidateJson {
+                        model: names(k.parts),
+                        parameters: k.parameters,
+                        fit_rms_position_mm: s.map(|s| s.fit_rms_position_mm),
+                        cv_rms_position_mm: s.map(|s| s.cv_rms_position_mm),
+                        cv_standard_error_mm: s.map(|s| s.cv_standard_error_mm),
+                        fold_rms_position_mm: s.map(|s| s.fold_rms_position_mm.clone()),
+                        error: k.outcome.as_ref().err().map(|e| e.to_string()),
+                    }
+                })
+                .collect(),
+            excluded_poses: c.excluded.iter().map(|p| p.to_string()).collect(),
+        }
+    }
+}
+
 #[derive(Debug, Serialize)]
 pub struct CrossValidationJson {
     pub folds: usize,
@@ -203,13 +266,8 @@ impl IdentifyJson {
                 .collect(),
             per_pose: per_pose(&calibration),
             validation_per_pose: validation.as_ref().map(per_pose),
-            model: id
-                .layout
-                .parts
-                .names()
-                .iter()
-                .map(|s| s.to_string())
-                .collect(),
+            model: names(id.layout.parts),
+            model_selection: None,
             outliers: id
                 .outliers
                 .iter()
@@ -243,6 +301,7 @@ impl IdentifyJson {
             folds: cv.folds,
             errors: cv.summary(),
         });
+        doc.model_selection = run.model_choice.as_ref().map(Into::into);
         doc.notes = run.notes.clone();
         doc
     }

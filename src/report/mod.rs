@@ -14,8 +14,8 @@ use crate::analysis::clearance::{ClearanceAtPose, ClearanceMap, Slice};
 use crate::analysis::plan::Plan;
 use crate::analysis::repeatability::Repeatability;
 use crate::calib::{
-    CalibrationRun, CrossValidation, Identification, IdentifyOptions, PARAMETERS, PoseError,
-    params, summarize,
+    CalibrationRun, CrossValidation, Identification, IdentifyOptions, ModelChoice, PARAMETERS,
+    PoseError, params, summarize,
 };
 use crate::model::{LEGS, Robot};
 
@@ -47,6 +47,8 @@ pub struct RunDetails<'a> {
     pub options: &'a IdentifyOptions,
     pub cross_validation: Option<&'a CrossValidation>,
     pub notes: &'a [String],
+    /// How `--model auto` chose the parts, when it did.
+    pub model_choice: Option<&'a ModelChoice>,
 }
 
 impl<'a> RunDetails<'a> {
@@ -55,6 +57,7 @@ impl<'a> RunDetails<'a> {
             options: &run.options,
             cross_validation: run.cross_validation.as_ref(),
             notes: &run.notes,
+            model_choice: run.model_choice.as_ref(),
         }
     }
 }

@@ -3,7 +3,7 @@
 //! means, the noise model the fit was weighted with, what the extra parameters came to in
 //! the units people read them in (scale in %, quadratic in ppm/mm, frames and tool in mm
 //! and degrees), the poses the noise model does not explain, what the data could not
-//! determine, cross-validation and the run's notes. Shown only when the run did more than
+//! determine, cross-validation, how `--model auto` chose the parts, and the run's notes. Shown only when the run did more than
 //! the paper's plain fit, so that the paper's reports stay as they were.
 
 use std::fmt::Write as _;
@@ -11,7 +11,7 @@ use std::fmt::Write as _;
 use super::{RunDetails, svg::esc, table, um};
 use crate::calib::identify::{HUBER_K, OUTLIER_LIMIT};
 use crate::calib::setup::{PART_NAMES, Param, Unit};
-use crate::calib::{Identification, PoseError, summarize};
+use crate::calib::{Identification, ModelChoice, PoseError, summarize};
 use crate::model::{LEGS, Robot, Tool};
 
 /// A leg scale this many standard deviations from its nominal value is flagged.
@@ -125,6 +125,9 @@ pub(super) fn section(
     let layout = &id.layout;
     let parts = layout.parts;
     s.push_str("<h2 id=\"model\">Model</h2>");
+    if let Some(choice) = run.model_choice {
+        model_choice(s, choice);
+    }
 
     // What was fitted, and why each part is there.
     let fitted = parts.names();
@@ -317,6 +320,44 @@ pub(super) fn section(
         }
         s.push_str("</ul>");
     }
+}
+
+/// How `--model auto` chose the parts: the library's sentence and table of candidates, the
+/// chosen row highlighted, the figures and the reason for a candidate that could not be
+/// fitted as the command line prints them.
+fn model_choice(s: &mut String, choice: &ModelChoice) {
+    let table = choice.table();
+    let _ = write!(
+        s,
+        "<h3>Model choice</h3><p>The parts were chosen by --model auto: each candidate fitted to every pose and cross-validated in {} folds (the pose in row i, counted from 0, in fold i mod {}); its score is the mean of the folds' held-out position rms, its standard error their sample standard deviation over √{}; the candidate chosen is the one with the fewest parameters whose score is within one standard error of the lowest.{}</p><p><b>{}</b></p>",
+        choice.folds,
+        choice.folds,
+        choice.folds,
+        if choice.excluded.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " Left out of every figure as outliers of the robust fit: pose{} {}.",
+                if choice.excluded.len() == 1 { "" } else { "s" },
+                esc(&choice
+                    .excluded
+                    .iter()
+                    .map(ToString::to_string)
+                    .collect::<Vec<_>>()
+                    .join(", "))
+            )
+        },
+        esc(&choice.sentence())
+    );
+    let head: Vec<&str> = table.head.iter().map(String::as_str).collect();
+    let last = head.len().saturating_sub(1);
+    let rows: Vec<(bool, Vec<String>)> = table
+        .rows
+        .iter()
+        .enumerate()
+        .map(|(i, r)| (i == table.chosen, r.clone()))
+        .collect();
+    styled_table(s, &head, &rows, &[0, last]);
 }
 
 /// Per leg: scale and quadratic term with σ, and the length error they make at the ends of

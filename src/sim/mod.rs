@@ -119,6 +119,8 @@ pub enum SimError {
     TooManyGross { gross: usize, poses: usize },
     #[error("a point target has no orientation: give the tool as x, y, z (or measure frames)")]
     FrameToolOnPoint,
+    #[error("session '{session}' is not one of the experiment's ({known})")]
+    UnknownSession { session: String, known: String },
 }
 
 fn gaussian(rng: &mut ChaCha8Rng, sigma: f64) -> f64 {

@@ -20,7 +20,7 @@ use rand_chacha::ChaCha8Rng;
 use super::{SimError, SimOptions, Simulator, gaussian};
 use crate::calib::params::{PARAMETERS, to_vector, with_vector};
 use crate::calib::setup::{Layout, ModelParts, SessionFrames, platform_from_measured, target_pose};
-use crate::measurement::{DEFAULT_SESSION, MeasuredKind, Measurement, PoseId};
+use crate::measurement::{MeasuredKind, Measurement, PoseId};
 use crate::model::{LEGS, Pose, Robot, Tool};
 
 /// The target on the platform the instrument sees.
@@ -118,6 +118,32 @@ impl TrackerExperiment {
         session_names(self.options.sessions)
     }
 
+    /// Measures `targets` on this experiment's machine, each in its session (one of
+    /// [`Self::sessions`]), as the calibration poses were measured (the nominal controller,
+    /// clearance, the instrument's noise; no gross errors), with ids from `first_id`: how a
+    /// set of poses chosen elsewhere, a plan, is measured on the same truth.
+    pub fn measure_targets(
+        &mut self,
+        targets: &[(Pose, String)],
+        first_id: usize,
+    ) -> Result<Vec<(Measurement, Pose)>, SimError> {
+        let names = self.sessions();
+        if let Some((_, s)) = targets.iter().find(|(_, s)| !names.contains(s)) {
+            return Err(SimError::UnknownSession {
+                session: s.clone(),
+                known: names.join(", "),
+            });
+        }
+        let (poses, sessions): (Vec<Pose>, Vec<String>) = targets.iter().cloned().unzip();
+        let options = self.options;
+        Run {
+            simulator: &mut self.simulator,
+            frames: &self.frames,
+            options: &options,
+        }
+        .measure(&poses, &sessions, first_id)
+    }
+
     /// The position error (mm), as the instrument of `session` sees it, of the platform's
     /// target when the true robot is driven, with the clearance errors `clearance[k]`, by
     /// the legs `model` (and its `frames`) commands to show the target where it would be
@@ -153,11 +179,7 @@ impl TrackerExperiment {
 }
 
 fn session_names(sessions: usize) -> Vec<String> {
-    if sessions <= 1 {
-        vec![DEFAULT_SESSION.to_string()]
-    } else {
-        (1..=sessions).map(|s| format!("session-{s}")).collect()
-    }
+    crate::measurement::numbered_sessions(sessions)
 }
 
 /// `robot` with the rigid motion of its base joints and of its platform joints (relative to
@@ -311,11 +333,10 @@ pub fn simulate_tracker_experiment(
     let mut run = Run {
         simulator: &mut simulator,
         frames: &frames,
-        names: &names,
         options: &options,
     };
-    let mut calibration = run.measure(&targets, 1)?;
-    let validation = run.measure(&vtargets, poses + 1)?;
+    let mut calibration = run.measure(&targets, &in_blocks(&names, poses), 1)?;
+    let validation = run.measure(&vtargets, &in_blocks(&names, validation), poses + 1)?;
     let mut gross = Vec::with_capacity(chosen.len());
     for (k, offset) in chosen.into_iter().zip(offsets) {
         let m = &mut calibration[k].0;
@@ -339,32 +360,40 @@ pub fn simulate_tracker_experiment(
     })
 }
 
+/// The session of each of `n` poses measured session after session in equal blocks (the
+/// instrument moved once between them).
+fn in_blocks(names: &[String], n: usize) -> Vec<String> {
+    (0..n)
+        .map(|k| names[(k * names.len()) / n.max(1)].clone())
+        .collect()
+}
+
 /// The measuring of one experiment: the machine, where the instrument stood, and how.
 struct Run<'a> {
     simulator: &'a mut Simulator,
     frames: &'a SessionFrames,
-    names: &'a [String],
     options: &'a TrackerOptions,
 }
 
 impl Run<'_> {
     /// Drives the true robot to each target with the nominal controller and measures its
-    /// target in the session's frame, with the instrument's noise.
+    /// target in its session's frame (`sessions[k]` for `targets[k]`), with the
+    /// instrument's noise.
     fn measure(
         &mut self,
         targets: &[Pose],
+        sessions: &[String],
         first_id: usize,
     ) -> Result<Vec<(Measurement, Pose)>, SimError> {
         let n = targets.len();
         let mut out = Vec::with_capacity(n);
-        for (k, target) in targets.iter().enumerate() {
+        for (k, (target, session)) in targets.iter().zip(sessions).enumerate() {
             let s = &mut *self.simulator;
             let commanded = s.nominal.commanded_legs(target);
             let clearance = s.draw_clearance();
             let platform = s
                 .reach(&commanded, &clearance, target)
                 .ok_or(SimError::ForwardKinematics { pose: first_id + k })?;
-            let session = &self.names[(k * self.names.len()) / n.max(1)];
             let seen = target_pose(self.frames.get(session), &platform, s.truth.tool.as_ref());
             let o = self.options.sim;
             let dp = Vector3::from_fn(|_, _| gaussian(&mut s.rng, o.cmm_position_mm));

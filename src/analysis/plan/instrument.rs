@@ -1,0 +1,644 @@
+//! Planning for any instrument (FORMATS.md, "Planning for any instrument"): a CMM in the
+//! base frame, a tracker seeing a point, or an instrument measuring a frame, each in its own
+//! frame per session, with the model parts to be identified and the target's place on the
+//! platform.
+//!
+//! A candidate's rows are the identification's own: `calib::identify`'s residual rows of a
+//! measurement at that pose (fk-loop, whitened by the same noise model), scaled to the
+//! solver's coordinates (each parameter's effect in mm) and multiplied by the basis of the
+//! complement of the gauge (`Layout::gauge_free_basis`), exactly as the solver sees them. So
+//! the information the design maximises is the one identification will have, with the
+//! rigid motions the frames and the tool absorb removed as identification removes them.
+//!
+//! Sessions get the poses in turn (pose k in session k mod N). The instruments' frames are
+//! not known before they are measured; they do not matter either: a frame rotates the
+//! residual and its own columns by one rotation, which the noise (the same on every axis)
+//! and `log det` do not see, so every session is planned at the identity frame. A
+//! candidate's rows then differ between sessions only in where its six frame columns sit,
+//! so they are kept once, split into the columns of all other parameters (already in the
+//! gauge-free basis) and the frame's six, which the session's rows of the basis map.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use nalgebra::{DMatrix, DVector, Vector3};
+use rayon::prelude::*;
+
+use super::{AnalysisError, DesignQuality, Plan, PlanOptions, candidates};
+use crate::calib::PARAMETERS;
+use crate::calib::identify::{
+    IdentifyOptions, MIN_POSES, Method, NoiseModel, Problem, solver_jacobian,
+};
+use crate::calib::setup::{Layout, ModelParts, SessionFrames, target_pose};
+use crate::measurement::{MeasuredKind, Measurement, PoseId, numbered_sessions};
+use crate::model::{FkOptions, Pose, Robot, Tool};
+
+/// What measures the calibration poses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Instrument {
+    /// A CMM probing the platform: its frame in the base frame (the paper's set-up).
+    #[default]
+    Cmm,
+    /// A laser tracker or anything that sees one point on the platform, in its own frame.
+    Points,
+    /// Motion capture of a rigid body or anything that measures a frame, in its own frame.
+    Frames,
+}
+
+impl Instrument {
+    pub const ALL: [Instrument; 3] = [Instrument::Cmm, Instrument::Points, Instrument::Frames];
+
+    /// The name `--instrument` takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Instrument::Cmm => "cmm",
+            Instrument::Points => "points",
+            Instrument::Frames => "frames",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|i| i.name() == s)
+    }
+
+    /// A line for the window's chooser.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Instrument::Cmm => "CMM: platform frames in the base frame (the paper's set-up)",
+            Instrument::Points => "points (laser tracker) in the instrument's own frame",
+            Instrument::Frames => "frames (motion capture) in the instrument's own frame",
+        }
+    }
+
+    /// What one measurement gives: a point (3 rows) or a frame (6).
+    pub fn kind(self) -> MeasuredKind {
+        match self {
+            Instrument::Points => MeasuredKind::Point,
+            Instrument::Cmm | Instrument::Frames => MeasuredKind::Frame,
+        }
+    }
+
+    /// Whether it measures in a frame of its own, one per session (then sessions and the
+    /// `base-frame` part apply).
+    pub fn has_own_frame(self) -> bool {
+        self != Instrument::Cmm
+    }
+
+    /// Its σ per axis when none is given (mm): the paper's CMM, or a tracker's few µm.
+    pub fn default_noise_mm(self) -> f64 {
+        match self {
+            Instrument::Cmm => 0.0006,
+            Instrument::Points | Instrument::Frames => 0.005,
+        }
+    }
+
+    /// The parts identified when none are given: the joints, and for an instrument in its
+    /// own frame that frame and the target's place, which nobody knows to a µm.
+    pub fn default_parts(self) -> ModelParts {
+        match self {
+            Instrument::Cmm => ModelParts::default(),
+            Instrument::Points | Instrument::Frames => ModelParts {
+                base_frame: true,
+                tool: true,
+                ..ModelParts::default()
+            },
+        }
+    }
+}
+
+/// The noise model of a plan for `instrument` with position noise `sigma_mm` per axis (the
+/// legs' clearance as identification assumes it). The orientation noise is the position
+/// noise over a plate's size: the paper's 40 mm plate for a CMM (so the default is
+/// `NoiseModel::default()` itself), the platform joint radius otherwise, as the simulator's
+/// tracker assumes.
+pub fn instrument_noise(instrument: Instrument, sigma_mm: f64, robot: &Robot) -> NoiseModel {
+    let plate = match instrument {
+        Instrument::Cmm => 40.0,
+        Instrument::Points | Instrument::Frames => {
+            let r = robot.platform_radius();
+            if r > 0.0 { r } else { 40.0 }
+        }
+    };
+    NoiseModel {
+        cmm_position_mm: sigma_mm,
+        cmm_angle_rad: sigma_mm / plate,
+        ..NoiseModel::default()
+    }
+}
+
+/// The measurement set-up a plan is made for; the default is the paper's.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanSetup {
+    pub instrument: Instrument,
+    /// Placements of the instrument, each with its own frame; pose k is measured in session
+    /// k mod N.
+    pub sessions: usize,
+    /// The parts to be identified.
+    pub parts: ModelParts,
+    /// The measured target on the platform (platform frame); `None` is the platform frame's
+    /// origin. A point instrument uses only its position.
+    pub tool: Option<Tool>,
+}
+
+impl Default for PlanSetup {
+    fn default() -> Self {
+        Self::for_instrument(Instrument::Cmm)
+    }
+}
+
+impl PlanSetup {
+    /// One session, the instrument's default parts, the target at the platform's origin.
+    pub fn for_instrument(instrument: Instrument) -> Self {
+        Self {
+            instrument,
+            sessions: 1,
+            parts: instrument.default_parts(),
+            tool: None,
+        }
+    }
+
+    /// Whether this is the paper's set-up, planned by the 42-parameter code as it always
+    /// was.
+    pub fn is_paper(&self) -> bool {
+        self.instrument == Instrument::Cmm
+            && self.sessions == 1
+            && self.parts.is_joints_only()
+            && self.tool.is_none()
+    }
+
+    /// The sessions' names (`default` for one).
+    pub fn session_names(&self) -> Vec<String> {
+        numbered_sessions(self.sessions)
+    }
+
+    /// The parameter vector identification will fit for this set-up.
+    pub fn layout(&self) -> Layout {
+        let kind = self.instrument.kind();
+        let tool_len = if self.parts.tool { kind.rows() } else { 0 };
+        Layout::new(self.parts, self.session_names(), tool_len)
+    }
+
+    /// Refuses what the instrument cannot do.
+    pub fn check(&self) -> Result<(), AnalysisError> {
+        if self.sessions == 0 {
+            return Err(AnalysisError::Plan(
+                "a plan needs at least one session (one placement of the instrument)".into(),
+            ));
+        }
+        if !self.instrument.has_own_frame() && self.sessions > 1 {
+            return Err(AnalysisError::Plan(format!(
+                "{} sessions were asked for, but a CMM measures in the base frame: sessions are for an instrument with its own frame (points or frames)",
+                self.sessions
+            )));
+        }
+        if !self.instrument.has_own_frame() && self.parts.base_frame {
+            return Err(AnalysisError::Plan(
+                "the model part base-frame needs an instrument with its own frame (points or frames): a CMM measures in the base frame".into(),
+            ));
+        }
+        if let Some(t) = self.tool
+            && !t.is_finite()
+        {
+            return Err(AnalysisError::Plan(
+                "the tool must be finite numbers (mm, rad)".into(),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The tool as the measurements see it: a point for a point instrument, a frame
+    /// otherwise; zero when the part is fitted and none is given (identify starts there).
+    fn tool_for_kind(&self) -> Option<Tool> {
+        let kind = self.instrument.kind();
+        let tool = match (self.tool, self.parts.tool) {
+            (Some(t), _) => t,
+            (None, true) => Tool::Point(Vector3::zeros()),
+            (None, false) => return None,
+        };
+        Some(match (kind, tool) {
+            (MeasuredKind::Point, t) => Tool::Point(t.position()),
+            (MeasuredKind::Frame, Tool::Point(p)) => Tool::Frame(Pose {
+                position: p,
+                angles: Vector3::zeros(),
+            }),
+            (MeasuredKind::Frame, t) => t,
+        })
+    }
+}
+
+/// One candidate's rows in the solver's coordinates (see the module's doc): `common` the
+/// columns of every parameter but the session frame's, already in the gauge-free basis
+/// (d × free), and `frame` the frame's six columns (d × 6) when frames are fitted.
+struct Block {
+    pose: Pose,
+    common: DMatrix<f64>,
+    frame: Option<DMatrix<f64>>,
+}
+
+/// The identification problem of a set-up, asked for one pose at a time.
+struct Rows {
+    layout: Layout,
+    /// The nominal robot with the tool the measurements see.
+    robot: Robot,
+    frames: SessionFrames,
+    session: String,
+    kind: MeasuredKind,
+    x0: DVector<f64>,
+    scale: DVector<f64>,
+    basis: DMatrix<f64>,
+    /// Per session, the rows of the basis at its frame's columns (6 × free).
+    session_basis: Vec<DMatrix<f64>>,
+    identify: IdentifyOptions,
+}
+
+impl Rows {
+    fn new(robot: &Robot, setup: &PlanSetup, noise: NoiseModel) -> Self {
+        let layout = setup.layout();
+        let mut model = robot.clone();
+        model.tool = setup.tool_for_kind();
+        let frames = if setup.parts.base_frame {
+            SessionFrames {
+                frames: layout
+                    .sessions
+                    .iter()
+                    .map(|s| (s.clone(), Pose::default()))
+                    .collect(),
+            }
+        } else {
+            SessionFrames::none()
+        };
+        let n = layout.len();
+        // Gauge and scale from the robot as given, as identify takes them from its start.
+        let basis = layout
+            .gauge_free_basis(robot)
+            .unwrap_or_else(|| DMatrix::identity(n, n));
+        let scale = layout.solver_scale(robot);
+        let session_basis = (0..layout.sessions.len())
+            .filter_map(|s| layout.frame_index(s))
+            .map(|k| basis.rows(k, 6).into_owned())
+            .collect();
+        let x0 = layout.solver_vector(&model, &frames);
+        Self {
+            session: setup.session_names()[0].clone(),
+            kind: setup.instrument.kind(),
+            identify: IdentifyOptions {
+                noise,
+                parts: setup.parts,
+                ..IdentifyOptions::default()
+            },
+            layout,
+            robot: model,
+            frames,
+            x0,
+            scale,
+            basis,
+            session_basis,
+        }
+    }
+
+    /// Parameters the design has to determine: the layout less the gauge.
+    fn free(&self) -> usize {
+        self.basis.ncols()
+    }
+
+    /// The identification's rows of a measurement of `pose` in the first session, whitened
+    /// when `weighted` (else as the model predicts the target), scaled to the solver's
+    /// coordinates. `None` where identification could not use the pose.
+    fn block(&self, pose: &Pose, weighted: bool) -> Option<Block> {
+        let frame = self.frames.get(&self.session);
+        let measured = target_pose(frame, pose, self.robot.tool.as_ref());
+        let mut m = Measurement::frame(
+            PoseId::from(1),
+            self.robot.commanded_legs(pose),
+            measured,
+            0,
+        );
+        m.kind = self.kind;
+        m.session = self.session.clone();
+        let data = [m];
+        let mut problem = Problem::new(
+            &data,
+            Method::FkLoop,
+            &self.layout,
+            (&self.robot, &self.frames),
+            self.layout.parts.base_frame,
+            FkOptions::default(),
+        );
+        if weighted {
+            problem.set_weights(&self.x0, &self.identify).ok()?;
+        }
+        let (_, a) = problem.evaluate(&self.x0, true).ok()?;
+        let mut a = solver_jacobian(a?, &self.scale, None);
+        if !a.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        let frame = self.layout.frame_index(0).map(|k| {
+            let f = a.columns(k, 6).into_owned();
+            a.columns_mut(k, 6).fill(0.0);
+            f
+        });
+        Some(Block {
+            pose: *pose,
+            common: a * &self.basis,
+            frame,
+        })
+    }
+
+    /// The rows of `b` measured in session `s` (d × free).
+    fn at(&self, b: &Block, s: usize) -> DMatrix<f64> {
+        match (&b.frame, self.session_basis.get(s)) {
+            (Some(f), Some(bs)) => &b.common + f * bs,
+            _ => b.common.clone(),
+        }
+    }
+}
+
+fn information(rows: &[DMatrix<f64>], free: usize) -> DMatrix<f64> {
+    let mut f = DMatrix::zeros(free, free);
+    for a in rows {
+        f += a.transpose() * a;
+    }
+    f
+}
+
+fn log_det(f: &DMatrix<f64>) -> f64 {
+    match f.clone().cholesky() {
+        Some(c) => 2.0 * c.l().diagonal().iter().map(|d| d.ln()).sum::<f64>(),
+        None => f64::NEG_INFINITY,
+    }
+}
+
+/// `log det(I + a F⁻¹ aᵀ)` with `l` the Cholesky factor of `F`: what adding `a` gains.
+fn gain(l: &DMatrix<f64>, a: &DMatrix<f64>) -> f64 {
+    let Some(b) = l.solve_lower_triangular(&a.transpose()) else {
+        return f64::NEG_INFINITY;
+    };
+    let g = DMatrix::identity(a.nrows(), a.nrows()) + b.transpose() * b;
+    match g.cholesky() {
+        Some(c) => 2.0 * c.l().diagonal().iter().map(|d| d.ln()).sum::<f64>(),
+        None => f64::NEG_INFINITY,
+    }
+}
+
+/// The quality of the design `rows` (solver coordinates), its compensated error predicted
+/// from the position rows `check` (unweighted, solver coordinates) of other poses.
+fn quality(g: &Rows, rows: &[DMatrix<f64>], check: &[DMatrix<f64>]) -> DesignQuality {
+    let free = g.free();
+    let f = information(rows, free);
+    let stacked_rows: usize = rows.iter().map(|a| a.nrows()).sum();
+    let mut stacked = DMatrix::zeros(stacked_rows, free);
+    let mut off = 0;
+    for a in rows {
+        stacked.view_mut((off, 0), (a.nrows(), free)).copy_from(a);
+        off += a.nrows();
+    }
+    let mut sv: Vec<f64> = stacked.singular_values().iter().copied().collect();
+    sv.sort_by(|a, b| b.total_cmp(a));
+    let (smax, smin) = (
+        sv.first().copied().unwrap_or(0.0),
+        sv.last().copied().unwrap_or(0.0),
+    );
+    let cov = f.clone().try_inverse();
+    let n = g.layout.len();
+    // The parameters' covariance is D B F⁻¹ Bᵀ D (the solver's step is D B z).
+    let variances: Vec<f64> = match &cov {
+        Some(c) => {
+            let bc = &g.basis * c;
+            (0..n)
+                .map(|k| {
+                    let v = bc.row(k).dot(&g.basis.row(k)) * g.scale[k] * g.scale[k];
+                    v.max(0.0)
+                })
+                .collect()
+        }
+        None => vec![f64::INFINITY; n],
+    };
+    let sd: Vec<f64> = variances.iter().map(|v| v.sqrt()).collect();
+    let (mut worst, mut ss) = (0.0f64, 0.0);
+    if let Some(c) = &cov {
+        for p in check {
+            let var = (p * c * p.transpose()).trace().max(0.0);
+            worst = worst.max(var.sqrt());
+            ss += var;
+        }
+    }
+    DesignQuality {
+        log_det: log_det(&f),
+        std_dev: sd[..PARAMETERS].to_vec(),
+        parts_std_dev: sd[PARAMETERS..].to_vec(),
+        noise_amplification: if smax > 0.0 { smin * smin / smax } else { 0.0 },
+        singular_values: sv,
+        worst_position_mm: if cov.is_some() { worst } else { f64::INFINITY },
+        rms_position_mm: if cov.is_some() && !check.is_empty() {
+            (ss / check.len() as f64).sqrt()
+        } else {
+            f64::INFINITY
+        },
+    }
+}
+
+/// Fewest poses for `setup` with `free` parameters to determine: as many rows as free
+/// parameters and the paper's minimum; with frames fitted, also enough in each session to
+/// fix its frame (3 points, or 1 frame), which is the larger only for many sessions.
+/// Returns that count and whether the sessions set it.
+pub fn poses_needed(setup: &PlanSetup, free: usize) -> (usize, bool) {
+    let kind = setup.instrument.kind();
+    let per_session = match (setup.parts.base_frame, kind) {
+        (false, _) => 0,
+        (true, MeasuredKind::Point) => 3,
+        (true, MeasuredKind::Frame) => 1,
+    };
+    let rows = free.div_ceil(kind.rows()).max(MIN_POSES);
+    let sessions = per_session * setup.sessions;
+    (rows.max(sessions), sessions > rows)
+}
+
+/// [`super::plan`] for any set-up (the paper's too, though `plan` keeps its own code for
+/// it).
+pub(super) fn plan_for_setup(
+    robot: &Robot,
+    options: &PlanOptions,
+    cancel: &AtomicBool,
+    progress: &(dyn Fn(usize, f64) + Sync),
+) -> Result<Plan, AnalysisError> {
+    let setup = options.setup;
+    setup.check()?;
+    let n = options.poses;
+    super::check_counts(options)?;
+    let g = Rows::new(robot, &setup, options.noise);
+    let free = g.free();
+    let (needed, by_sessions) = poses_needed(&setup, free);
+    if n < needed {
+        let kind = setup.instrument.kind();
+        let what = if kind == MeasuredKind::Point {
+            "point"
+        } else {
+            "frame"
+        };
+        return Err(AnalysisError::Plan(if by_sessions {
+            format!(
+                "{n} poses over {} sessions leave a session fewer than the {} {what}s that fix its frame: plan at least {needed}",
+                setup.sessions,
+                needed / setup.sessions
+            )
+        } else {
+            format!(
+                "{n} poses give {} equations ({} per {what}) for the {free} parameters of {} that the measurements determine ({} more are in the gauge): plan at least {needed}",
+                n * kind.rows(),
+                kind.rows(),
+                setup.parts.names().join(","),
+                g.layout.len() - free,
+            )
+        }));
+    }
+    let poses = candidates(robot, &options.region, options.candidates, options.seed)?;
+    let blocks: Vec<Block> = poses.par_iter().filter_map(|p| g.block(p, true)).collect();
+    if blocks.len() < n {
+        return Err(super::too_few_candidates(n, blocks.len(), options));
+    }
+    let sessions = setup.sessions;
+    // The check poses are measured in the sessions in turn too; their position rows are
+    // the target as the identified model predicts it in that session's frame.
+    let check_blocks: Vec<Block> = candidates(
+        robot,
+        &options.region,
+        options.check_poses,
+        options.seed.wrapping_add(0x5eed),
+    )?
+    .par_iter()
+    .filter_map(|p| g.block(p, false))
+    .collect();
+    let check: Vec<DMatrix<f64>> = check_blocks
+        .iter()
+        .enumerate()
+        .map(|(k, b)| g.at(b, k % sessions).rows(0, 3).into_owned())
+        .collect();
+    let rows_of = |design: &[usize]| -> Vec<DMatrix<f64>> {
+        design
+            .iter()
+            .enumerate()
+            .map(|(k, &i)| g.at(&blocks[i], k % sessions))
+            .collect()
+    };
+    // The random design: the first n candidates, which are in random order.
+    let mut design: Vec<usize> = (0..n).collect();
+    let random_quality = quality(&g, &rows_of(&design), &check);
+    let mut history = vec![random_quality.log_det];
+    let mut exchanges = 0;
+    for sweep in 0..options.max_sweeps {
+        let mut changed = false;
+        for slot in 0..n {
+            if cancel.load(Ordering::Relaxed) {
+                return Err(AnalysisError::Cancelled);
+            }
+            let others: Vec<DMatrix<f64>> = design
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| *k != slot)
+                .map(|(k, &i)| g.at(&blocks[i], k % sessions))
+                .collect();
+            let mut f = information(&others, free);
+            // Keeps a design that is rank-deficient without one of its poses factorable.
+            let t = f.trace() / free as f64;
+            for k in 0..free {
+                f[(k, k)] += 1e-9 * t.max(1e-300);
+            }
+            let Some(chol) = f.cholesky() else { continue };
+            let l = chol.l();
+            let s = slot % sessions;
+            let current = gain(&l, &g.at(&blocks[design[slot]], s));
+            let (best, best_gain) = blocks
+                .par_iter()
+                .enumerate()
+                .filter(|(i, _)| !design.contains(i))
+                .map(|(i, b)| (i, gain(&l, &g.at(b, s))))
+                .reduce(
+                    || (usize::MAX, f64::NEG_INFINITY),
+                    |a, b| {
+                        if b.1 > a.1 || (b.1 == a.1 && b.0 < a.0) {
+                            b
+                        } else {
+                            a
+                        }
+                    },
+                );
+            if best != usize::MAX && best_gain > current + 1e-9 {
+                design[slot] = best;
+                exchanges += 1;
+                changed = true;
+            }
+        }
+        let ld = log_det(&information(&rows_of(&design), free));
+        history.push(ld);
+        progress(sweep + 1, ld);
+        if !changed {
+            break;
+        }
+    }
+    let quality = quality(&g, &rows_of(&design), &check);
+    let names = setup.session_names();
+    Ok(Plan {
+        targets: design.iter().map(|&i| blocks[i].pose).collect(),
+        quality,
+        random_targets: (0..n).map(|i| blocks[i].pose).collect(),
+        random_quality,
+        history,
+        exchanges,
+        candidates: blocks.len(),
+        sessions: (0..n).map(|k| names[k % sessions].clone()).collect(),
+        gauge: g.layout.len() - free,
+        layout: g.layout.clone(),
+        setup,
+        noise: options.noise,
+    })
+}
+
+/// Parameters after the 42 shown together (a table row, a bar group), with the unit they are
+/// shown in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PartGroup {
+    pub name: &'static str,
+    pub unit: &'static str,
+    /// Shown units per unit of the parameter (1000 µm per mm).
+    pub per_unit: f64,
+    /// Indices into [`DesignQuality::parts_std_dev`].
+    pub columns: Vec<usize>,
+}
+
+impl PartGroup {
+    /// The largest σ of the group in its shown unit.
+    pub fn max(&self, q: &DesignQuality) -> f64 {
+        self.columns
+            .iter()
+            .filter_map(|&c| q.parts_std_dev.get(c))
+            .fold(0.0f64, |m, v| m.max(*v))
+            * self.per_unit
+    }
+}
+
+/// The groups of `layout`'s parameters after the 42: leg scales (ppm), quadratic terms
+/// (ppm/mm), the session frames' positions (µm) and rotations (µrad), the tool's likewise.
+pub fn part_groups(layout: &Layout) -> Vec<PartGroup> {
+    use crate::calib::setup::Param;
+    let mut groups: Vec<PartGroup> = Vec::new();
+    for (c, p) in layout.params().iter().skip(PARAMETERS).enumerate() {
+        let (name, unit, per_unit) = match p {
+            Param::Joint(_) => continue,
+            Param::Scale(_) => ("leg scale", "ppm", 1e6),
+            Param::Quadratic(_) => ("leg quadratic", "ppm/mm", 1e6),
+            Param::Frame(_, k) if *k < 3 => ("session frames, position", "µm", 1e3),
+            Param::Frame(..) => ("session frames, rotation", "µrad", 1e6),
+            Param::Tool(k) if *k < 3 => ("tool, position", "µm", 1e3),
+            Param::Tool(_) => ("tool, rotation", "µrad", 1e6),
+        };
+        match groups.iter_mut().find(|g| g.name == name) {
+            Some(g) => g.columns.push(c),
+            None => groups.push(PartGroup {
+                name,
+                unit,
+                per_unit,
+                columns: vec![c],
+            }),
+        }
+    }
+    groups
+}
