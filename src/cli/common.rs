@@ -7,7 +7,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 
-use hexcal::calib::{CalibrationRun, IdentifyOptions, NamedData};
+use hexcal::calib::{CalibrationRun, IdentifyOptions, NamedData, choice};
 use hexcal::io::{self, RobotDocument};
 use hexcal::measurement::Measurement;
 use hexcal::model::Robot;
@@ -66,8 +66,9 @@ pub fn parse_range(flag: &str, s: &str) -> Result<(f64, f64)> {
 }
 
 /// One calibration run from the files' poses, as every front end makes it: `validation`
-/// is the validation file's name and poses. Nothing cancels a command-line run but the
-/// user's Ctrl+C.
+/// is the validation file's name and poses; with `choose` (`--model auto`) the parts are
+/// chosen first by cross-validation with `options.folds` folds. Nothing cancels a
+/// command-line run but the user's Ctrl+C.
 pub fn calibrate(
     robot: &Robot,
     robot_path: &Path,
@@ -75,20 +76,47 @@ pub fn calibrate(
     data: &[Measurement],
     validation: Option<&(String, Vec<Measurement>)>,
     options: &IdentifyOptions,
+    choose: bool,
 ) -> Result<CalibrationRun> {
     let measurements = measurements_path.display().to_string();
-    Ok(CalibrationRun::run(
+    let calibration = NamedData {
+        source: &measurements,
+        measurements: data,
+    };
+    let validation = validation.map(|(source, v)| NamedData {
+        source,
+        measurements: v,
+    });
+    if !choose {
+        return Ok(CalibrationRun::run(
+            robot,
+            &robot_path.display().to_string(),
+            calibration,
+            validation,
+            options,
+            &mut |_, _| true,
+        )?);
+    }
+    let folds = options.folds.unwrap_or(choice::DEFAULT_FOLDS);
+    let started = std::time::Instant::now();
+    let candidates = choice::candidates(data).len();
+    eprintln!(
+        "choosing the model: {candidates} candidates, each fitted to all poses and in {folds} folds"
+    );
+    let chosen = choice::choose_model(robot, data, options, folds, &mut |_, _| true)
+        .map_err(|e| anyhow::anyhow!("{measurements}: {e}"))?;
+    eprintln!(
+        "model chosen in {:.1} s: {}",
+        started.elapsed().as_secs_f64(),
+        chosen.parts().names().join(", ")
+    );
+    Ok(CalibrationRun::run_with_choice(
         robot,
         &robot_path.display().to_string(),
-        NamedData {
-            source: &measurements,
-            measurements: data,
-        },
-        validation.map(|(source, v)| NamedData {
-            source,
-            measurements: v,
-        }),
+        calibration,
+        validation,
         options,
+        chosen,
         &mut |_, _| true,
     )?)
 }

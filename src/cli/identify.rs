@@ -66,6 +66,7 @@ pub fn run(a: IdentifyArgs) -> Result<()> {
         &data,
         validation.as_ref(),
         &options,
+        a.identification.chooses_model()?,
     )?;
     eprintln!(
         "identification finished in {} iterations ({:.1} ms)",
@@ -201,6 +202,9 @@ fn identification_summary(nominal: &Robot, run: &CalibrationRun) -> String {
 fn extended_summary(out: &mut String, nominal: &Robot, run: &CalibrationRun) {
     let id = &run.identification;
     let layout = &id.layout;
+    if let Some(choice) = &run.model_choice {
+        model_choice(out, choice);
+    }
     if !layout.parts.is_joints_only() || run.options.robust {
         let _ = writeln!(out);
         let _ = writeln!(
@@ -323,6 +327,41 @@ fn extended_summary(out: &mut String, nominal: &Robot, run: &CalibrationRun) {
     for n in &run.notes {
         let _ = writeln!(out, "note: {n}");
     }
+}
+
+/// The candidates of `--model auto` and the sentence on the choice: the model's name left,
+/// figures right, each column as wide as its widest cell.
+fn model_choice(out: &mut String, choice: &calib::ModelChoice) {
+    let table = choice.table();
+    let _ = writeln!(out);
+    let _ = writeln!(
+        out,
+        "model choice (--model auto, {} folds): the fewest parameters within one standard error of the lowest cross-validated rms",
+        choice.folds
+    );
+    let cells = std::iter::once(&table.head).chain(&table.rows);
+    let width: Vec<usize> = (0..table.head.len())
+        .map(|k| {
+            cells
+                .clone()
+                .map(|r| r.get(k).map_or(0, |c| c.chars().count()))
+                .max()
+                .unwrap_or(0)
+        })
+        .collect();
+    for row in std::iter::once(&table.head).chain(&table.rows) {
+        let mut line = String::new();
+        for (k, cell) in row.iter().enumerate() {
+            let w = width[k];
+            match k {
+                0 => line.push_str(&format!("{cell:<w$}")),
+                _ if k + 1 == row.len() => line.push_str(&format!("  {cell}")),
+                _ => line.push_str(&format!("  {cell:>w$}")),
+            }
+        }
+        let _ = writeln!(out, "{}", line.trim_end());
+    }
+    let _ = writeln!(out, "{}", choice.sentence());
 }
 
 /// An angle cell in mrad, blank for a point measurement (FORMATS.md).

@@ -1,15 +1,17 @@
 //! The identification options every subcommand that identifies takes (`identify`,
 //! `report`): the method, the weighting, the noise model, the model parts, `--robust` and
-//! `--cross-validate` (FORMATS.md, "Identification of real set-ups"). A leaf like `common`,
-//! so that the subcommands share one parser and one set of defaults without depending on
-//! each other, and a report is computed with exactly the options `identify` would use.
+//! `--cross-validate` (FORMATS.md, "Identification of real set-ups"), `--model auto` among
+//! them. A leaf like `common`, so that the subcommands share one parser and one set of
+//! defaults without depending on each other, and a report is computed with exactly the
+//! options `identify` would use.
 
 use std::path::Path;
 
 use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
 
-use hexcal::calib::{IdentifyOptions, Method, ModelParts, Weighting};
+use hexcal::calib::choice;
+use hexcal::calib::{IdentifyOptions, Method, ModelParts, ModelRequest, Weighting};
 use hexcal::model::Robot;
 
 #[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
@@ -47,13 +49,16 @@ pub struct IdentificationArgs {
     /// position noise over the platform joint radius.
     #[arg(long, value_name = "RAD")]
     pub angle_noise: Option<f64>,
-    /// Model parts to identify: joints[,scale][,quadratic][,base-frame][,tool].
+    /// Model parts to identify: joints[,scale][,quadratic][,base-frame][,tool], or auto
+    /// (chosen by cross-validation: the fewest parameters within one standard error of the
+    /// best).
     #[arg(long, default_value = "joints", value_name = "PARTS")]
     pub model: String,
     /// Down-weight poses the noise model cannot explain (Huber, k = 2, re-weighted).
     #[arg(long)]
     pub robust: bool,
-    /// K-fold cross-validation by pose: each fold predicted by the model fitted without it.
+    /// K-fold cross-validation by pose: each fold predicted by the model fitted without it
+    /// (default 5 with --model auto).
     #[arg(long, value_name = "K")]
     pub cross_validate: Option<usize>,
 }
@@ -100,8 +105,12 @@ impl IdentificationArgs {
             }
             options.noise.cmm_angle_rad = rad;
         }
-        options.parts =
-            ModelParts::parse(&self.model).map_err(|e| anyhow::anyhow!("--model: {e}"))?;
+        // With auto the parts are the choice's (`calib::choose_model`); the joints stand in
+        // until then.
+        options.parts = match self.model_request()? {
+            ModelRequest::Parts(parts) => parts,
+            ModelRequest::Auto => ModelParts::default(),
+        };
         options.robust = self.robust;
         if let Some(k) = self.cross_validate {
             if k < 2 || k > poses {
@@ -111,7 +120,26 @@ impl IdentificationArgs {
                 );
             }
             options.folds = Some(k);
+        } else if self.chooses_model()? {
+            let k = choice::default_folds(poses);
+            if k < 2 {
+                bail!(
+                    "--model auto: cross-validation needs at least 2 poses, and {} has {poses}",
+                    measurements.display()
+                );
+            }
+            options.folds = Some(k);
         }
         Ok(options)
+    }
+
+    /// What `--model` asks for.
+    pub fn model_request(&self) -> Result<ModelRequest> {
+        ModelRequest::parse(&self.model).map_err(|e| anyhow::anyhow!("--model: {e}"))
+    }
+
+    /// Whether `--model auto` asks for the parts to be chosen.
+    pub fn chooses_model(&self) -> Result<bool> {
+        Ok(self.model_request()? == ModelRequest::Auto)
     }
 }

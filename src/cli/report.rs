@@ -73,6 +73,7 @@ pub fn run(a: ReportArgs) -> Result<()> {
         &data,
         validation.as_ref(),
         &options,
+        a.identification.chooses_model()?,
     )?;
     if let Some(w) = run.validation_warning() {
         eprintln!("warning: {w}");
