@@ -1,19 +1,26 @@
 //! `hexcal plan`: calibration poses chosen D-optimally from random candidates inside the
 //! leg limits, written as targets (and legs), with the predicted quality of the design next
 //! to a random one of the same size so the gain of planning is visible.
+//!
+//! `--instrument`, `--sessions`, `--model`, `--tool` and `--noise` plan for any instrument
+//! (FORMATS.md, "Planning for any instrument"); without them the plan is the paper's CMM
+//! set-up and everything written is as it always was.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 
-use hexcal::analysis::plan::{PlanOptions, plan};
+use hexcal::analysis::plan::{
+    Instrument, Plan, PlanOptions, PlanSetup, instrument_noise, part_groups, plan,
+};
+use hexcal::calib::ModelParts;
 use hexcal::io::analysis::{PlanJson, write_json};
 use hexcal::io::{self};
 use hexcal::measurement::PoseId;
-use hexcal::model::{LEGS, Pose};
+use hexcal::model::{LEGS, Pose, Robot, Tool};
 
 use super::common::{print_stdout, read_robot};
 
@@ -28,7 +35,8 @@ pub struct PlanArgs {
     /// Random seed of the candidate poses.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Targets CSV to write (pose,x,y,z,alpha,beta,gamma).
+    /// Targets CSV to write (pose,x,y,z,alpha,beta,gamma, and session with --sessions 2 or
+    /// more).
     #[arg(long)]
     pub out: PathBuf,
     /// Also write the commanded legs of the targets (pose,l1..l6) for the robot's controller.
@@ -40,30 +48,125 @@ pub struct PlanArgs {
     /// Write the plan and its predicted quality as JSON.
     #[arg(long, value_name = "OUT.json")]
     pub json: Option<PathBuf>,
+    /// What measures the poses: cmm (platform frames in the base frame, the paper's set-up),
+    /// points (a laser tracker's reflector) or frames (motion capture), the last two each
+    /// in the instrument's own frame.
+    #[arg(long, default_value = "cmm", value_name = "cmm|points|frames", value_parser = parse_instrument)]
+    pub instrument: Instrument,
+    /// Placements of the instrument, each with its own frame (points or frames only); pose
+    /// k is measured in session k mod N. Default 1.
+    #[arg(long, value_name = "N")]
+    pub sessions: Option<usize>,
+    /// The parts to be identified, as identify's --model: joints[,scale][,quadratic]
+    /// [,base-frame][,tool]. Default joints, and joints,base-frame,tool for points and
+    /// frames.
+    #[arg(long, value_name = "PARTS")]
+    pub model: Option<String>,
+    /// Where the measured target sits on the platform, x,y,z (mm; for frames also
+    /// x,y,z,alpha,beta,gamma with rad). Default: the robot file's tool for points and
+    /// frames, else the platform frame's origin.
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
+    pub tool: Option<String>,
+    /// The instrument's noise, σ per axis (mm). Default 0.0006 for cmm, 0.005 otherwise.
+    #[arg(long, value_name = "MM", allow_hyphen_values = true)]
+    pub noise: Option<f64>,
 }
 
-pub fn run(a: PlanArgs) -> Result<()> {
-    let doc = read_robot(&a.robot)?;
-    let robot = doc.robot;
-    let options = PlanOptions {
-        poses: a.poses,
-        candidates: a.candidates,
-        seed: a.seed,
-        ..PlanOptions::default()
+fn parse_instrument(s: &str) -> Result<Instrument, String> {
+    Instrument::parse(s).ok_or_else(|| format!("expected cmm, points or frames, found '{s}'"))
+}
+
+/// `--tool`: three numbers, or six for an instrument that measures frames.
+fn parse_tool(s: &str, instrument: Instrument) -> Result<Tool> {
+    let mut v = Vec::new();
+    for (k, p) in s.split(',').map(str::trim).enumerate() {
+        match p.parse::<f64>() {
+            Ok(x) if x.is_finite() => v.push(x),
+            _ => bail!(
+                "--tool: value {} ('{p}') is not a finite number; expected x,y,z (mm)",
+                k + 1
+            ),
+        }
+    }
+    match v.len() {
+        3 => Ok(Tool::Point(nalgebra::Vector3::new(v[0], v[1], v[2]))),
+        6 if instrument == Instrument::Frames => {
+            Ok(Tool::Frame(Pose::from_array(std::array::from_fn(|i| v[i]))))
+        }
+        6 => bail!(
+            "--tool: six numbers give a frame, which only --instrument frames measures; expected x,y,z (mm), found '{s}'"
+        ),
+        n => bail!("--tool: expected x,y,z (mm), found {n} numbers in '{s}'"),
+    }
+}
+
+/// The set-up the flags describe, checked flag by flag.
+fn setup_from(a: &PlanArgs, robot: &Robot) -> Result<PlanSetup> {
+    let instrument = a.instrument;
+    let own_frame = instrument.has_own_frame();
+    let sessions = match a.sessions {
+        None => 1,
+        Some(_) if !own_frame => bail!(
+            "--sessions: a CMM measures in the base frame; sessions are for --instrument points or frames"
+        ),
+        Some(0) => bail!("--sessions: at least 1 (one placement of the instrument)"),
+        Some(n) => n,
     };
-    let started = std::time::Instant::now();
-    let p = plan(&robot, &options, &AtomicBool::new(false), &|sweep, ld| {
-        eprintln!("sweep {sweep}: log det {ld:.3}");
+    let parts = match &a.model {
+        None => instrument.default_parts(),
+        Some(s) => ModelParts::parse(s).map_err(|e| anyhow::anyhow!("--model: {e}"))?,
+    };
+    if parts.base_frame && !own_frame {
+        bail!(
+            "--model: base-frame needs --instrument points or frames (a CMM measures in the base frame)"
+        );
+    }
+    let tool = match &a.tool {
+        Some(s) => Some(parse_tool(s, instrument)?),
+        // The paper's CMM measures the platform frame itself, whatever the robot file says.
+        None if own_frame => robot.tool,
+        None => None,
+    };
+    Ok(PlanSetup {
+        instrument,
+        sessions,
+        parts,
+        tool,
     })
-    .with_context(|| format!("{}: planning {} poses", a.robot.display(), a.poses))?;
-    eprintln!(
-        "planned {} poses from {} candidates in {:.2} s ({} exchanges)",
-        p.targets.len(),
-        p.candidates,
-        started.elapsed().as_secs_f64(),
-        p.exchanges
-    );
+}
+
+/// The table of the design's quality, as it always was, and for any other set-up a line on
+/// the set-up before it and the other parts' σ after it.
+fn summary(p: &Plan, check_poses: usize) -> String {
     let mut out = String::new();
+    let paper = p.setup.is_paper();
+    if !paper {
+        let s = &p.setup;
+        let tool = match s.tool {
+            None => "the platform's origin".to_string(),
+            Some(t) => format!(
+                "{} (mm{})",
+                t.to_vec()
+                    .iter()
+                    .map(|v| format!("{v}"))
+                    .collect::<Vec<_>>()
+                    .join(","),
+                if t.to_vec().len() == 6 { ", rad" } else { "" }
+            ),
+        };
+        let _ = writeln!(
+            out,
+            "instrument {}, {} session{}{}, model {}: {} parameters, {} of them in the gauge; noise σ {} µm per axis; target at {tool}",
+            s.instrument.name(),
+            s.sessions,
+            if s.sessions == 1 { "" } else { "s" },
+            if s.sessions > 1 { " in turn" } else { "" },
+            s.parts.names().join(","),
+            p.layout.len(),
+            p.gauge,
+            p.noise.cmm_position_mm * 1e3,
+        );
+    }
     let max = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
     let _ = writeln!(
         out,
@@ -81,14 +184,85 @@ pub fn run(a: PlanArgs) -> Result<()> {
             q.rms_position_mm * 1e3
         );
     }
-    print_stdout(&out);
+    if paper {
+        return out;
+    }
+    let groups = part_groups(&p.layout);
+    if !groups.is_empty() {
+        let _ = writeln!(
+            out,
+            "{:<34}{:>12}{:>12}",
+            "max σ of the other parts", "planned", "random"
+        );
+        for g in &groups {
+            let _ = writeln!(
+                out,
+                "{:<34}{:>12.3}{:>12.3}",
+                format!("{} ({})", g.name, g.unit),
+                g.max(&p.quality),
+                g.max(&p.random_quality)
+            );
+        }
+    }
+    let _ = writeln!(
+        out,
+        "max σ: of the 42 joint parameters; pred.: 1σ of the target's position as the identified model predicts it {}, over {check_poses} other poses",
+        if p.setup.parts.base_frame {
+            "in the session's frame"
+        } else {
+            "in the base frame"
+        }
+    );
+    out
+}
+
+pub fn run(a: PlanArgs) -> Result<()> {
+    let doc = read_robot(&a.robot)?;
+    let robot = doc.robot;
+    let setup = setup_from(&a, &robot)?;
+    let noise_mm = a.noise.unwrap_or_else(|| a.instrument.default_noise_mm());
+    if !(noise_mm.is_finite() && noise_mm > 0.0) {
+        bail!(
+            "--noise: the instrument's σ per axis must be a positive number of mm, found {noise_mm}"
+        );
+    }
+    let options = PlanOptions {
+        poses: a.poses,
+        candidates: a.candidates,
+        seed: a.seed,
+        noise: instrument_noise(a.instrument, noise_mm, &robot),
+        setup,
+        ..PlanOptions::default()
+    };
+    let started = std::time::Instant::now();
+    let p = plan(&robot, &options, &AtomicBool::new(false), &|sweep, ld| {
+        eprintln!("sweep {sweep}: log det {ld:.3}");
+    })
+    .with_context(|| format!("{}: planning {} poses", a.robot.display(), a.poses))?;
+    eprintln!(
+        "planned {} poses from {} candidates in {:.2} s ({} exchanges)",
+        p.targets.len(),
+        p.candidates,
+        started.elapsed().as_secs_f64(),
+        p.exchanges
+    );
+    print_stdout(&summary(&p, options.check_poses));
     let targets: Vec<(PoseId, Pose)> = p
         .targets
         .iter()
         .enumerate()
         .map(|(i, t)| (PoseId::from(i + 1), *t))
         .collect();
-    io::write_targets(&a.out, &targets)?;
+    if setup.sessions > 1 {
+        let rows: Vec<(PoseId, Pose, String)> = targets
+            .iter()
+            .zip(&p.sessions)
+            .map(|((id, t), s)| (id.clone(), *t, s.clone()))
+            .collect();
+        io::write_session_targets(&a.out, &rows)?;
+    } else {
+        io::write_targets(&a.out, &targets)?;
+    }
     eprintln!("wrote {} targets to {}", targets.len(), a.out.display());
     if let Some(path) = &a.legs_out {
         let legs: Vec<(PoseId, [f64; LEGS])> = targets
