@@ -189,3 +189,252 @@ fn bad_model_parts_and_folds_are_refused() {
     );
     assert!(!s.exists("x.json"));
 }
+
+fn asset(rel: &str) -> String {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join(rel)
+        .display()
+        .to_string()
+}
+
+/// The lines of `identify`'s summary without the model choice's block (the blank line, the
+/// title, the table and the sentence), and the block.
+fn without_choice(stdout: &str) -> (String, String) {
+    let lines: Vec<&str> = stdout.lines().collect();
+    let first = lines
+        .iter()
+        .position(|l| l.starts_with("model choice (--model auto"))
+        .expect("the model choice's title");
+    let last = first
+        + lines[first..]
+            .iter()
+            .position(|l| l.starts_with("Chose "))
+            .expect("the sentence on the choice");
+    assert!(lines[first - 1].is_empty());
+    let rest: Vec<&str> = lines[..first - 1]
+        .iter()
+        .chain(&lines[last + 1..])
+        .copied()
+        .collect();
+    (rest.join("\n"), lines[first..=last].join("\n"))
+}
+
+/// `--model auto` (FORMATS.md, "Model choice") on the real Jugglebot: the leg scale and the
+/// quadratic term are chosen, and the run goes on exactly as `--model
+/// joints,scale,quadratic --cross-validate 5`: the same held-out error, the same JSON but for
+/// `model_selection`, the same summary but for the choice's table.
+#[test]
+fn model_auto_chooses_the_jugglebots_leg_terms() {
+    let s = Sandbox::new();
+    let (robot, data) = (jugglebot("robot.toml"), jugglebot("measurements.csv"));
+    let run = |model: &[&str], json: &str| {
+        let mut args = vec![
+            "identify",
+            "--robot",
+            &robot,
+            "--measurements",
+            &data,
+            "--cmm-noise",
+            "0.3",
+            "--json",
+            json,
+        ];
+        args.extend_from_slice(model);
+        let out = s.run(&args);
+        assert_success(&out);
+        let j: Value = serde_json::from_str(&s.read_string(json)).unwrap();
+        (text(&out.stdout), j)
+    };
+    let (auto_out, mut auto) = run(&["--model", "auto"], "auto.json");
+    let (given_out, given) = run(
+        &["--model", "joints,scale,quadratic", "--cross-validate", "5"],
+        "given.json",
+    );
+    let selection = auto
+        .as_object_mut()
+        .unwrap()
+        .remove("model_selection")
+        .expect("model_selection");
+    assert_eq!(
+        auto["cross_validation"], given["cross_validation"],
+        "the held-out error is the one the chosen parts give"
+    );
+    assert_eq!(auto, given);
+    assert!(given.get("model_selection").is_none());
+    let (rest, block) = without_choice(&auto_out);
+    assert_eq!(rest, given_out.trim_end_matches('\n'));
+    assert!(!given_out.contains("model choice"));
+
+    assert_eq!(selection["rule"], "cv-one-standard-error");
+    assert_eq!(selection["folds"], 5);
+    assert_eq!(
+        selection["chosen"],
+        serde_json::json!(["joints", "scale", "quadratic"])
+    );
+    let candidates = selection["candidates"].as_array().unwrap();
+    let count: Vec<u64> = candidates
+        .iter()
+        .map(|c| c["parameters"].as_u64().unwrap())
+        .collect();
+    assert_eq!(count, [42, 48, 54]);
+    let score = |c: &Value, key: &str| c[key].as_f64().unwrap();
+    for c in candidates {
+        assert!(score(c, "cv_rms_position_mm") > score(c, "fit_rms_position_mm"));
+        assert!(score(c, "cv_standard_error_mm") > 0.0);
+    }
+    // The paper's 42 leave 1.9 mm on held-out poses, the leg terms the motion capture's noise.
+    assert!(score(&candidates[0], "cv_rms_position_mm") > 1.5);
+    let chosen = &candidates[2];
+    assert!(score(chosen, "cv_rms_position_mm") < 0.75);
+    assert!(
+        score(&candidates[1], "cv_rms_position_mm")
+            > score(chosen, "cv_rms_position_mm") + score(chosen, "cv_standard_error_mm")
+    );
+    assert!(block.contains("parameters"), "{block}");
+    assert!(block.contains("(mm)"), "the unit is labelled: {block}");
+    assert!(
+        block.contains("Chose joints,scale,quadratic (54 parameters)"),
+        "{block}"
+    );
+    assert_eq!(block.matches("Chose").count(), 1, "one sentence: {block}");
+
+    // The report shows the same table and sentence.
+    let out = s.run(&[
+        "report",
+        "--robot",
+        &robot,
+        "--measurements",
+        &data,
+        "--cmm-noise",
+        "0.3",
+        "--model",
+        "auto",
+        "--out",
+        "r.html",
+    ]);
+    assert_success(&out);
+    let html = s.read_string("r.html");
+    let sentence = block.lines().last().unwrap();
+    assert!(html.contains("<h3>Model choice</h3>"));
+    assert!(html.contains(sentence), "{sentence}");
+    assert!(html.contains("cross-validated rms ± standard error (mm)"));
+}
+
+/// The tracker demo (its README): `--model auto --robust` keeps the two sessions' frames and
+/// the tool, finds the leg scale and quadratic errors the truth has, and leaves the three
+/// gross poses out of every candidate's figures.
+#[test]
+fn model_auto_keeps_the_trackers_frames_and_tool_and_finds_the_legs() {
+    let s = Sandbox::new();
+    let demo = |f: &str| asset(&format!("assets/datasets/tracker-demo/{f}"));
+    let out = s.run(&[
+        "identify",
+        "--robot",
+        &asset("assets/robots/sspm.toml"),
+        "--measurements",
+        &demo("measurements.csv"),
+        "--validate",
+        &demo("validation.csv"),
+        "--model",
+        "auto",
+        "--robust",
+        "--cmm-noise",
+        "0.002",
+        "--json",
+        "t.json",
+    ]);
+    assert_success(&out);
+    let j: Value = serde_json::from_str(&s.read_string("t.json")).unwrap();
+    let selection = &j["model_selection"];
+    assert_eq!(
+        selection["chosen"],
+        serde_json::json!(["joints", "scale", "quadratic", "base-frame", "tool"])
+    );
+    assert_eq!(j["model"], selection["chosen"]);
+    assert_eq!(
+        selection["excluded_poses"],
+        serde_json::json!(["3", "50", "57"])
+    );
+    let candidates = selection["candidates"].as_array().unwrap();
+    assert_eq!(candidates.len(), 12);
+    for c in candidates {
+        let frames = c["model"]
+            .as_array()
+            .unwrap()
+            .contains(&Value::from("base-frame"));
+        // Two tracker placements 2 m away: nothing but their frames can fit them.
+        assert_eq!(c["cv_rms_position_mm"].is_null(), !frames, "{c}");
+        if !frames {
+            assert!(c["error"].as_str().unwrap().contains("base-frame"), "{c}");
+        }
+    }
+    let truth = hexcal::io::read_robot(std::path::Path::new(&demo("truth.toml")))
+        .unwrap()
+        .robot;
+    for (key, true_values) in [
+        ("leg_scale", truth.leg_scale),
+        ("leg_quadratic", truth.leg_quadratic),
+    ] {
+        for i in 0..6 {
+            let v = j["parameters"][key][i].as_f64().unwrap();
+            let sigma = j["std_dev"][key][i].as_f64().unwrap();
+            assert!(
+                (v - true_values[i]).abs() < 3.0 * sigma,
+                "{key}[{i}]: {v} ± {sigma}, truth {}",
+                true_values[i]
+            );
+        }
+    }
+    let validation = j["validation_after"]["rms_position_mm"].as_f64().unwrap();
+    assert!(validation < 0.0095, "validation {validation} mm rms");
+    let stdout = text(&out.stdout);
+    assert!(stdout.contains("(µm)"), "{stdout}");
+    assert!(
+        stdout.contains("Chose joints,scale,quadratic,base-frame,tool (57 parameters)"),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn model_auto_on_too_few_poses_is_refused() {
+    let s = Sandbox::new();
+    let csv = std::fs::read_to_string(jugglebot("measurements.csv")).unwrap();
+    let few: Vec<&str> = csv
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .take(9)
+        .collect();
+    s.write("few.csv", few.join("\n") + "\n");
+    let out = s.run(&[
+        "identify",
+        "--robot",
+        &jugglebot("robot.toml"),
+        "--measurements",
+        "few.csv",
+        "--model",
+        "auto",
+        "--json",
+        "x.json",
+    ]);
+    assert_one_error(
+        &out,
+        &[
+            "loaded robot",
+            "imported",
+            "identification started",
+            "choosing the model",
+        ],
+        &["few.csv", "5-fold", "6 of the 8 poses", "7"],
+    );
+    assert!(!s.exists("x.json"));
+    let out = s.run(&[
+        "identify",
+        "--robot",
+        &jugglebot("robot.toml"),
+        "--measurements",
+        "few.csv",
+        "--model",
+        "joints,auto",
+    ]);
+    assert_one_error(&out, &["loaded robot", "imported"], &["--model", "or auto"]);
+}

@@ -1114,3 +1114,117 @@ fn simulate_writes_a_tracker_experiment_and_keeps_the_cmm_one() {
         );
     }
 }
+
+/// `--model auto` (FORMATS.md, "Model choice") on a CMM's frames of a machine whose only
+/// errors are the paper's (joints and leg offsets, no leg scale): the leg terms fit noise,
+/// which the folds see, so the paper's 42 are kept, and the run that goes on with them is
+/// the plain run, its validation and its held-out figures the same numbers.
+#[test]
+fn model_auto_keeps_the_papers_model_when_the_legs_are_ideal() {
+    let nominal = sspm();
+    let exp =
+        hexcal::sim::simulate_experiment(&nominal, SimOptions::default(), 21, 60, 30).unwrap();
+    assert!(exp.simulator.truth.leg_scale.iter().all(|s| *s == 0.0));
+    let (cal, val) = (
+        exp.calibration_measurements(),
+        exp.validation_measurements(),
+    );
+    let options = IdentifyOptions::default();
+    let mut reports = Vec::new();
+    let choice = calib::choose_model(&nominal, &cal, &options, 5, &mut |done, total| {
+        reports.push((done, total));
+        true
+    })
+    .unwrap();
+    assert_eq!(reports.first(), Some(&(0, 18)));
+    assert_eq!(reports.last(), Some(&(18, 18)));
+    for c in &choice.candidates {
+        let s = c.scores().unwrap();
+        eprintln!(
+            "{:<24} {} parameters: fit {:.3} µm, cross-validated {:.3} ± {:.3} µm",
+            c.name(),
+            c.parameters,
+            s.fit_rms_position_mm * 1e3,
+            s.cv_rms_position_mm * 1e3,
+            s.cv_standard_error_mm * 1e3
+        );
+        assert_eq!(s.fold_rms_position_mm.len(), 5);
+    }
+    let names: Vec<String> = choice.candidates.iter().map(|c| c.name()).collect();
+    assert_eq!(names, ["joints", "joints,scale", "joints,scale,quadratic"]);
+    assert_eq!(choice.parts(), ModelParts::default());
+    assert!(choice.excluded.is_empty());
+    let sentence = choice.sentence();
+    assert!(
+        sentence.starts_with("Chose joints (42 parameters)"),
+        "{sentence}"
+    );
+    assert!(sentence.contains(" µm"), "{sentence}");
+
+    let named = |source, measurements| calib::NamedData {
+        source,
+        measurements,
+    };
+    let auto = calib::CalibrationRun::run_with_choice(
+        &nominal,
+        "sspm.toml",
+        named("cal", &cal),
+        Some(named("val", &val)),
+        &options,
+        choice,
+        &mut |_, _| true,
+    )
+    .unwrap();
+    let plain = calib::CalibrationRun::run(
+        &nominal,
+        "sspm.toml",
+        named("cal", &cal),
+        Some(named("val", &val)),
+        &IdentifyOptions {
+            folds: Some(5),
+            ..options
+        },
+        &mut |_, _| true,
+    )
+    .unwrap();
+    let validation = |r: &calib::CalibrationRun| {
+        r.validation
+            .as_ref()
+            .unwrap()
+            .summary_after()
+            .rms_position_mm
+    };
+    eprintln!(
+        "validation after: auto {:.3} µm, plain {:.3} µm",
+        validation(&auto) * 1e3,
+        validation(&plain) * 1e3
+    );
+    assert!(validation(&auto) <= validation(&plain));
+    assert_eq!(auto.cross_validation, plain.cross_validation);
+    assert_eq!(auto.summary_rows(), plain.summary_rows());
+    assert_eq!(auto.options.parts, ModelParts::default());
+    assert!(auto.model_choice.is_some() && plain.model_choice.is_none());
+}
+
+/// Cancelling the model choice is its own error, whichever fit is running.
+#[test]
+fn model_auto_can_be_cancelled() {
+    let nominal = sspm();
+    let exp = hexcal::sim::simulate_experiment(&nominal, SimOptions::default(), 4, 20, 0).unwrap();
+    let data = exp.calibration_measurements();
+    for stop in [0, 1, 7] {
+        let mut seen = 0;
+        let r = calib::choose_model(
+            &nominal,
+            &data,
+            &IdentifyOptions::default(),
+            4,
+            &mut |done, _| {
+                seen = done;
+                done < stop
+            },
+        );
+        assert!(matches!(r, Err(calib::CalibError::Cancelled)), "{r:?}");
+        assert_eq!(seen, stop);
+    }
+}

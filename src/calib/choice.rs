@@ -402,9 +402,10 @@ struct Tally<'p> {
 }
 
 impl Tally<'_> {
+    /// Counts `n` fits that need not run, and reports.
     fn skip(&mut self, n: usize) {
         self.done += n;
-        if !(self.progress)(self.done, self.total) {
+        if !self.cancelled() && !(self.progress)(self.done, self.total) {
             self.cancel.store(true, Ordering::Relaxed);
         }
     }
@@ -514,6 +515,9 @@ pub fn choose_model(
         cancel: AtomicBool::new(false),
     };
     tally.skip(0);
+    if tally.cancelled() {
+        return Err(CalibError::Cancelled);
+    }
 
     // The full fits first: a candidate that cannot be fitted to all poses is not fittable,
     // and its folds need not be tried.
