@@ -19,10 +19,10 @@ use nalgebra::Vector3;
 use quick_xml::Reader;
 use quick_xml::events::Event;
 
-use super::FileError;
-use super::features::{FeatureFile, FeatureFormat};
-use super::text::open_text;
+use super::file::{FeatureFile, FeatureFormat};
 use crate::cmm::{Feature, Geometry};
+use crate::io::FileError;
+use crate::io::text::open_text;
 
 const WHAT: &str = "a QIF results file (XML)";
 
