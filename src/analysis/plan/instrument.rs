@@ -20,210 +20,21 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 
-use super::{AnalysisError, DesignQuality, Plan, PlanOptions, candidates};
+use super::design::{
+    DesignQuality, Plan, PlanOptions, candidates, check_counts, too_few_candidates,
+};
+use super::setup::PlanSetup;
+use crate::analysis::AnalysisError;
 use crate::calib::PARAMETERS;
 use crate::calib::identify::{
     IdentifyOptions, MIN_POSES, Method, NoiseModel, Problem, solver_jacobian,
 };
-use crate::calib::setup::{Layout, ModelParts, SessionFrames, target_pose};
-use crate::measurement::{MeasuredKind, Measurement, PoseId, numbered_sessions};
-use crate::model::{FkOptions, Pose, Robot, Tool};
-
-/// What measures the calibration poses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Instrument {
-    /// A CMM probing the platform: its frame in the base frame (the paper's set-up).
-    #[default]
-    Cmm,
-    /// A laser tracker or anything that sees one point on the platform, in its own frame.
-    Points,
-    /// Motion capture of a rigid body or anything that measures a frame, in its own frame.
-    Frames,
-}
-
-impl Instrument {
-    pub const ALL: [Instrument; 3] = [Instrument::Cmm, Instrument::Points, Instrument::Frames];
-
-    /// The name `--instrument` takes.
-    pub fn name(self) -> &'static str {
-        match self {
-            Instrument::Cmm => "cmm",
-            Instrument::Points => "points",
-            Instrument::Frames => "frames",
-        }
-    }
-
-    pub fn parse(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|i| i.name() == s)
-    }
-
-    /// A line for the window's chooser.
-    pub fn describe(self) -> &'static str {
-        match self {
-            Instrument::Cmm => "CMM: platform frames in the base frame (the paper's set-up)",
-            Instrument::Points => "points (laser tracker) in the instrument's own frame",
-            Instrument::Frames => "frames (motion capture) in the instrument's own frame",
-        }
-    }
-
-    /// What one measurement gives: a point (3 rows) or a frame (6).
-    pub fn kind(self) -> MeasuredKind {
-        match self {
-            Instrument::Points => MeasuredKind::Point,
-            Instrument::Cmm | Instrument::Frames => MeasuredKind::Frame,
-        }
-    }
-
-    /// Whether it measures in a frame of its own, one per session (then sessions and the
-    /// `base-frame` part apply).
-    pub fn has_own_frame(self) -> bool {
-        self != Instrument::Cmm
-    }
-
-    /// Its σ per axis when none is given (mm): the paper's CMM, or a tracker's few µm.
-    pub fn default_noise_mm(self) -> f64 {
-        match self {
-            Instrument::Cmm => 0.0006,
-            Instrument::Points | Instrument::Frames => 0.005,
-        }
-    }
-
-    /// The parts identified when none are given: the joints, and for an instrument in its
-    /// own frame that frame and the target's place, which nobody knows to a µm.
-    pub fn default_parts(self) -> ModelParts {
-        match self {
-            Instrument::Cmm => ModelParts::default(),
-            Instrument::Points | Instrument::Frames => ModelParts {
-                base_frame: true,
-                tool: true,
-                ..ModelParts::default()
-            },
-        }
-    }
-}
-
-/// The noise model of a plan for `instrument` with position noise `sigma_mm` per axis (the
-/// legs' clearance as identification assumes it). The orientation noise is the position
-/// noise over a plate's size: the paper's 40 mm plate for a CMM (so the default is
-/// `NoiseModel::default()` itself), the platform joint radius otherwise, as the simulator's
-/// tracker assumes.
-pub fn instrument_noise(instrument: Instrument, sigma_mm: f64, robot: &Robot) -> NoiseModel {
-    let plate = match instrument {
-        Instrument::Cmm => 40.0,
-        Instrument::Points | Instrument::Frames => {
-            let r = robot.platform_radius();
-            if r > 0.0 { r } else { 40.0 }
-        }
-    };
-    NoiseModel {
-        cmm_position_mm: sigma_mm,
-        cmm_angle_rad: sigma_mm / plate,
-        ..NoiseModel::default()
-    }
-}
-
-/// The measurement set-up a plan is made for; the default is the paper's.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PlanSetup {
-    pub instrument: Instrument,
-    /// Placements of the instrument, each with its own frame; pose k is measured in session
-    /// k mod N.
-    pub sessions: usize,
-    /// The parts to be identified.
-    pub parts: ModelParts,
-    /// The measured target on the platform (platform frame); `None` is the platform frame's
-    /// origin. A point instrument uses only its position.
-    pub tool: Option<Tool>,
-}
-
-impl Default for PlanSetup {
-    fn default() -> Self {
-        Self::for_instrument(Instrument::Cmm)
-    }
-}
-
-impl PlanSetup {
-    /// One session, the instrument's default parts, the target at the platform's origin.
-    pub fn for_instrument(instrument: Instrument) -> Self {
-        Self {
-            instrument,
-            sessions: 1,
-            parts: instrument.default_parts(),
-            tool: None,
-        }
-    }
-
-    /// Whether this is the paper's set-up, planned by the 42-parameter code as it always
-    /// was.
-    pub fn is_paper(&self) -> bool {
-        self.instrument == Instrument::Cmm
-            && self.sessions == 1
-            && self.parts.is_joints_only()
-            && self.tool.is_none()
-    }
-
-    /// The sessions' names (`default` for one).
-    pub fn session_names(&self) -> Vec<String> {
-        numbered_sessions(self.sessions)
-    }
-
-    /// The parameter vector identification will fit for this set-up.
-    pub fn layout(&self) -> Layout {
-        let kind = self.instrument.kind();
-        let tool_len = if self.parts.tool { kind.rows() } else { 0 };
-        Layout::new(self.parts, self.session_names(), tool_len)
-    }
-
-    /// Refuses what the instrument cannot do.
-    pub fn check(&self) -> Result<(), AnalysisError> {
-        if self.sessions == 0 {
-            return Err(AnalysisError::Plan(
-                "a plan needs at least one session (one placement of the instrument)".into(),
-            ));
-        }
-        if !self.instrument.has_own_frame() && self.sessions > 1 {
-            return Err(AnalysisError::Plan(format!(
-                "{} sessions were asked for, but a CMM measures in the base frame: sessions are for an instrument with its own frame (points or frames)",
-                self.sessions
-            )));
-        }
-        if !self.instrument.has_own_frame() && self.parts.base_frame {
-            return Err(AnalysisError::Plan(
-                "the model part base-frame needs an instrument with its own frame (points or frames): a CMM measures in the base frame".into(),
-            ));
-        }
-        if let Some(t) = self.tool
-            && !t.is_finite()
-        {
-            return Err(AnalysisError::Plan(
-                "the tool must be finite numbers (mm, rad)".into(),
-            ));
-        }
-        Ok(())
-    }
-
-    /// The tool as the measurements see it: a point for a point instrument, a frame
-    /// otherwise; zero when the part is fitted and none is given (identify starts there).
-    fn tool_for_kind(&self) -> Option<Tool> {
-        let kind = self.instrument.kind();
-        let tool = match (self.tool, self.parts.tool) {
-            (Some(t), _) => t,
-            (None, true) => Tool::Point(Vector3::zeros()),
-            (None, false) => return None,
-        };
-        Some(match (kind, tool) {
-            (MeasuredKind::Point, t) => Tool::Point(t.position()),
-            (MeasuredKind::Frame, Tool::Point(p)) => Tool::Frame(Pose {
-                position: p,
-                angles: Vector3::zeros(),
-            }),
-            (MeasuredKind::Frame, t) => t,
-        })
-    }
-}
+use crate::calib::setup::{Layout, SessionFrames, target_pose};
+use crate::measurement::{MeasuredKind, Measurement, PoseId};
+use crate::model::{FkOptions, Pose, Robot};
 
 /// One candidate's rows in the solver's coordinates (see the module's doc): `common` the
 /// columns of every parameter but the session frame's, already in the gauge-free basis
@@ -452,8 +263,8 @@ pub fn poses_needed(setup: &PlanSetup, free: usize) -> (usize, bool) {
     (rows.max(sessions), sessions > rows)
 }
 
-/// [`super::plan`] for any set-up (the paper's too, though `plan` keeps its own code for
-/// it).
+/// [`super::plan`] for any set-up (the paper's too, though `plan` gives that to
+/// `paper::plan_paper`).
 pub(super) fn plan_for_setup(
     robot: &Robot,
     options: &PlanOptions,
@@ -463,7 +274,7 @@ pub(super) fn plan_for_setup(
     let setup = options.setup;
     setup.check()?;
     let n = options.poses;
-    super::check_counts(options)?;
+    check_counts(options)?;
     let g = Rows::new(robot, &setup, options.noise);
     let free = g.free();
     let (needed, by_sessions) = poses_needed(&setup, free);
@@ -493,7 +304,7 @@ pub(super) fn plan_for_setup(
     let poses = candidates(robot, &options.region, options.candidates, options.seed)?;
     let blocks: Vec<Block> = poses.par_iter().filter_map(|p| g.block(p, true)).collect();
     if blocks.len() < n {
-        return Err(super::too_few_candidates(n, blocks.len(), options));
+        return Err(too_few_candidates(n, blocks.len(), options));
     }
     let sessions = setup.sessions;
     // The check poses are measured in the sessions in turn too; their position rows are
@@ -590,55 +401,4 @@ pub(super) fn plan_for_setup(
         setup,
         noise: options.noise,
     })
-}
-
-/// Parameters after the 42 shown together (a table row, a bar group), with the unit they are
-/// shown in.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PartGroup {
-    pub name: &'static str,
-    pub unit: &'static str,
-    /// Shown units per unit of the parameter (1000 µm per mm).
-    pub per_unit: f64,
-    /// Indices into [`DesignQuality::parts_std_dev`].
-    pub columns: Vec<usize>,
-}
-
-impl PartGroup {
-    /// The largest σ of the group in its shown unit.
-    pub fn max(&self, q: &DesignQuality) -> f64 {
-        self.columns
-            .iter()
-            .filter_map(|&c| q.parts_std_dev.get(c))
-            .fold(0.0f64, |m, v| m.max(*v))
-            * self.per_unit
-    }
-}
-
-/// The groups of `layout`'s parameters after the 42: leg scales (ppm), quadratic terms
-/// (ppm/mm), the session frames' positions (µm) and rotations (µrad), the tool's likewise.
-pub fn part_groups(layout: &Layout) -> Vec<PartGroup> {
-    use crate::calib::setup::Param;
-    let mut groups: Vec<PartGroup> = Vec::new();
-    for (c, p) in layout.params().iter().skip(PARAMETERS).enumerate() {
-        let (name, unit, per_unit) = match p {
-            Param::Joint(_) => continue,
-            Param::Scale(_) => ("leg scale", "ppm", 1e6),
-            Param::Quadratic(_) => ("leg quadratic", "ppm/mm", 1e6),
-            Param::Frame(_, k) if *k < 3 => ("session frames, position", "µm", 1e3),
-            Param::Frame(..) => ("session frames, rotation", "µrad", 1e6),
-            Param::Tool(k) if *k < 3 => ("tool, position", "µm", 1e3),
-            Param::Tool(_) => ("tool, rotation", "µrad", 1e6),
-        };
-        match groups.iter_mut().find(|g| g.name == name) {
-            Some(g) => g.columns.push(c),
-            None => groups.push(PartGroup {
-                name,
-                unit,
-                per_unit,
-                columns: vec![c],
-            }),
-        }
-    }
-    groups
 }

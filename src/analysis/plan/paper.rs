@@ -1,0 +1,205 @@
+//! The paper's set-up, a CMM in the base frame measuring the platform frame, planned on the
+//! 42 parameters with fixed-size matrices: each candidate contributes the six whitened rows
+//! `A_c` of the fk-loop identification (`calib::whitened_sensitivity`), 6 × 42. This is the
+//! code plans were always made with, kept apart from the general one so that the paper's
+//! plans stay what they were to the last digit.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use nalgebra::{DMatrix, SMatrix};
+use rayon::prelude::*;
+
+use super::design::{
+    DesignQuality, Plan, PlanOptions, candidates, check_counts, too_few_candidates,
+};
+use crate::analysis::AnalysisError;
+use crate::calib::PARAMETERS;
+use crate::calib::error_model::{ParameterMatrix, pose_sensitivity};
+use crate::calib::identify::{euler_to_rotation_rows, whitened_sensitivity};
+use crate::calib::setup::Layout;
+use crate::measurement::DEFAULT_SESSION;
+use crate::model::{Pose, Robot};
+
+type Information = SMatrix<f64, PARAMETERS, PARAMETERS>;
+
+fn information(rows: &[&ParameterMatrix]) -> Information {
+    let mut f = Information::zeros();
+    for a in rows {
+        f += a.transpose() * *a;
+    }
+    f
+}
+
+/// `log det` of a symmetric positive definite matrix; `-inf` when it is not.
+fn log_det(f: &Information) -> f64 {
+    match f.cholesky() {
+        Some(c) => 2.0 * c.l().diagonal().iter().map(|d| d.ln()).sum::<f64>(),
+        None => f64::NEG_INFINITY,
+    }
+}
+
+/// What adding `a` to a design with information `f` (Cholesky factor `l`) gains:
+/// `log det(I + a F⁻¹ aᵀ)`.
+fn gain(l: &SMatrix<f64, PARAMETERS, PARAMETERS>, a: &ParameterMatrix) -> f64 {
+    let Some(b) = l.solve_lower_triangular(&a.transpose()) else {
+        return f64::NEG_INFINITY;
+    };
+    let g = nalgebra::Matrix6::identity() + b.transpose() * b;
+    match g.cholesky() {
+        Some(c) => 2.0 * c.l().diagonal().iter().map(|d| d.ln()).sum::<f64>(),
+        None => f64::NEG_INFINITY,
+    }
+}
+
+/// The quality of the design `rows` (whitened), predicted on `check` poses of `robot`.
+pub fn quality(robot: &Robot, rows: &[&ParameterMatrix], check: &[Pose]) -> DesignQuality {
+    let f = information(rows);
+    let mut stacked = DMatrix::zeros(6 * rows.len(), PARAMETERS);
+    for (j, a) in rows.iter().enumerate() {
+        stacked.view_mut((6 * j, 0), (6, PARAMETERS)).copy_from(*a);
+    }
+    let mut sv: Vec<f64> = stacked.singular_values().iter().copied().collect();
+    sv.sort_by(|a, b| b.total_cmp(a));
+    let (smax, smin) = (
+        sv.first().copied().unwrap_or(0.0),
+        sv.last().copied().unwrap_or(0.0),
+    );
+    let cov = f.try_inverse();
+    let std_dev = match &cov {
+        Some(c) => (0..PARAMETERS).map(|k| c[(k, k)].max(0.0).sqrt()).collect(),
+        None => vec![f64::INFINITY; PARAMETERS],
+    };
+    let (mut worst, mut ss, mut n) = (0.0f64, 0.0, 0usize);
+    if let Some(c) = &cov {
+        for p in check {
+            let Some(g) = pose_sensitivity(robot, p) else {
+                continue;
+            };
+            let a = euler_to_rotation_rows(p) * g;
+            let pos = a.fixed_rows::<3>(0);
+            let var = (pos * c * pos.transpose()).trace().max(0.0);
+            worst = worst.max(var.sqrt());
+            ss += var;
+            n += 1;
+        }
+    }
+    DesignQuality {
+        log_det: log_det(&f),
+        std_dev,
+        parts_std_dev: Vec::new(),
+        noise_amplification: if smax > 0.0 { smin * smin / smax } else { 0.0 },
+        singular_values: sv,
+        worst_position_mm: if cov.is_some() { worst } else { f64::INFINITY },
+        rms_position_mm: if n > 0 {
+            (ss / n as f64).sqrt()
+        } else {
+            f64::INFINITY
+        },
+    }
+}
+
+/// Plans the paper's set-up (see the module's doc).
+pub(super) fn plan_paper(
+    robot: &Robot,
+    options: &PlanOptions,
+    cancel: &AtomicBool,
+    progress: &(dyn Fn(usize, f64) + Sync),
+) -> Result<Plan, AnalysisError> {
+    let n = options.poses;
+    check_counts(options)?;
+    if n.saturating_mul(6) < PARAMETERS {
+        return Err(AnalysisError::Plan(format!(
+            "{n} poses give {} equations for the {PARAMETERS} parameters: plan at least 7",
+            n * 6
+        )));
+    }
+    let poses = candidates(robot, &options.region, options.candidates, options.seed)?;
+    let rows: Vec<(Pose, ParameterMatrix)> = poses
+        .par_iter()
+        .filter_map(|p| whitened_sensitivity(robot, p, &options.noise).map(|a| (*p, a)))
+        .collect();
+    if rows.len() < n {
+        return Err(too_few_candidates(n, rows.len(), options));
+    }
+    let check = candidates(
+        robot,
+        &options.region,
+        options.check_poses,
+        options.seed.wrapping_add(0x5eed),
+    )?;
+    // The random design: the first n candidates, which are in random order.
+    let mut design: Vec<usize> = (0..n).collect();
+    let random_rows: Vec<&ParameterMatrix> = design.iter().map(|&i| &rows[i].1).collect();
+    let random_quality = quality(robot, &random_rows, &check);
+    let ridge = |f: &mut Information| {
+        // Keeps a design that is rank-deficient without one of its poses factorable.
+        let t = f.trace() / PARAMETERS as f64;
+        for k in 0..PARAMETERS {
+            f[(k, k)] += 1e-9 * t.max(1e-300);
+        }
+    };
+    let mut history = vec![random_quality.log_det];
+    let mut exchanges = 0;
+    for sweep in 0..options.max_sweeps {
+        let mut changed = false;
+        for slot in 0..n {
+            if cancel.load(Ordering::Relaxed) {
+                return Err(AnalysisError::Cancelled);
+            }
+            let others: Vec<&ParameterMatrix> = design
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| *k != slot)
+                .map(|(_, &i)| &rows[i].1)
+                .collect();
+            let mut f = information(&others);
+            ridge(&mut f);
+            let Some(chol) = f.cholesky() else { continue };
+            let l = chol.l();
+            let current = gain(&l, &rows[design[slot]].1);
+            let (best, best_gain) = rows
+                .par_iter()
+                .enumerate()
+                .filter(|(i, _)| !design.contains(i))
+                .map(|(i, (_, a))| (i, gain(&l, a)))
+                .reduce(
+                    || (usize::MAX, f64::NEG_INFINITY),
+                    |a, b| {
+                        if b.1 > a.1 || (b.1 == a.1 && b.0 < a.0) {
+                            b
+                        } else {
+                            a
+                        }
+                    },
+                );
+            if best != usize::MAX && best_gain > current + 1e-9 {
+                design[slot] = best;
+                exchanges += 1;
+                changed = true;
+            }
+        }
+        let chosen: Vec<&ParameterMatrix> = design.iter().map(|&i| &rows[i].1).collect();
+        let ld = log_det(&information(&chosen));
+        history.push(ld);
+        progress(sweep + 1, ld);
+        if !changed {
+            break;
+        }
+    }
+    let chosen: Vec<&ParameterMatrix> = design.iter().map(|&i| &rows[i].1).collect();
+    let quality = quality(robot, &chosen, &check);
+    Ok(Plan {
+        targets: design.iter().map(|&i| rows[i].0).collect(),
+        quality,
+        random_targets: (0..n).map(|i| rows[i].0).collect(),
+        random_quality,
+        history,
+        exchanges,
+        candidates: rows.len(),
+        sessions: vec![DEFAULT_SESSION.to_string(); n],
+        layout: Layout::joints_only(),
+        gauge: 0,
+        setup: options.setup,
+        noise: options.noise,
+    })
+}
