@@ -234,6 +234,12 @@ impl ModelChoice {
         }
     }
 
+    /// The table's unit, for a front end that draws the same figures: (factor from mm, name).
+    pub fn display_unit(&self) -> (f64, &'static str) {
+        let (f, _, unit) = self.unit();
+        (f, unit)
+    }
+
     fn length(&self, mm: f64) -> String {
         let (f, d, _) = self.unit();
         format!("{:.d$}", mm * f)
@@ -363,6 +369,9 @@ impl ModelChoice {
 
 /// A full fit and the errors it leaves on every pose.
 type Full = (Identification, Vec<PoseError>);
+
+/// A full fit, its errors and its cross-validation.
+type Fitted = (Identification, Vec<PoseError>, CrossValidation);
 
 fn full_fit(
     start: &Robot,
@@ -557,7 +566,7 @@ pub fn choose_model(
 
     // Per candidate: the full fit and its cross-validation, or the first error.
     let mut held = jobs.iter().map(|(c, _)| *c).zip(held).peekable();
-    let fitted: Vec<Result<(Identification, Vec<PoseError>, CrossValidation), CalibError>> = fitted
+    let fitted: Vec<Result<Fitted, CalibError>> = fitted
         .into_iter()
         .enumerate()
         .map(|(c, full)| {
