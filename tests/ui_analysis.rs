@@ -520,6 +520,132 @@ fn plan_poses_gives_13_targets_inside_the_stroke_and_exports_them() {
     }
 }
 
+/// The planner's choices beyond the paper's CMM, made as a user makes them: a tracker's
+/// points in two sessions, leg scales added to the default parts, the reflector's place and
+/// the tracker's noise; the plan is the library's for that set-up, its sessions alternate,
+/// and the results name the instrument and show the other parts' σ with their units.
+#[test]
+fn the_planner_plans_for_a_tracker_in_two_sessions() {
+    use hexcal::analysis::plan::{Instrument, PlanOptions, PlanSetup, instrument_noise, plan};
+    use hexcal::model::Tool;
+    let mut h = analysis_tab();
+    let robot = robot(&h);
+    let combo = || By::new().role(Role::ComboBox).label("instrument");
+    scroll_into_view(&mut h, combo);
+    h.get(combo()).click();
+    settle(&mut h);
+    h.get(By::new().role(Role::Button).label("points (laser tracker)"))
+        .click();
+    settle(&mut h);
+    let setup = analysis(&h).plan_options.setup;
+    assert_eq!(setup.instrument, Instrument::Points);
+    assert!(setup.parts.base_frame && setup.parts.tool && !setup.parts.scale);
+    assert_eq!(
+        analysis(&h).plan_noise_mm,
+        0.005,
+        "the tracker's default noise"
+    );
+    type_after(&mut h, "sessions", "2");
+    let scale = || By::new().role(Role::CheckBox).label("scale");
+    scroll_into_view(&mut h, scale);
+    h.get(scale()).click();
+    settle(&mut h);
+    // The tool's y and z are the only "y" and "z" fields on the tab.
+    for (axis, v) in [("tool x", "30"), ("y", "-20"), ("z", "15")] {
+        type_after(&mut h, axis, v);
+    }
+    type_after(&mut h, "noise σ", "4");
+    type_after(&mut h, "poses", "20");
+    type_after(&mut h, "candidates", "300");
+    let a = analysis(&h);
+    assert_eq!(a.plan_tool_mm, [30.0, -20.0, 15.0]);
+    assert!((a.plan_noise_mm - 0.004).abs() < 1e-15);
+    let run = a.plan_run_options(&robot);
+    let want_setup = PlanSetup {
+        instrument: Instrument::Points,
+        sessions: 2,
+        parts: hexcal::calib::ModelParts {
+            scale: true,
+            base_frame: true,
+            tool: true,
+            ..Default::default()
+        },
+        tool: Some(Tool::Point(nalgebra::Vector3::new(30.0, -20.0, 15.0))),
+    };
+    assert_eq!(run.setup, want_setup);
+    assert_eq!(
+        run.noise,
+        instrument_noise(Instrument::Points, a.plan_noise_mm, &robot)
+    );
+
+    click_button(&mut h, "Plan poses");
+    wait_for(
+        &mut h,
+        "planning",
+        |a| a.plan.is_some(),
+        |a| a.plan_job.is_some(),
+    );
+    h.run();
+    let p = analysis(&h).plan.clone().expect("a plan");
+    let direct = plan(
+        &robot,
+        &PlanOptions {
+            poses: 20,
+            candidates: 300,
+            ..run
+        },
+        &std::sync::atomic::AtomicBool::new(false),
+        &|_, _| {},
+    )
+    .unwrap();
+    assert_eq!(
+        p.targets, direct.targets,
+        "the library's plan for the set-up"
+    );
+    for (k, s) in p.sessions.iter().enumerate() {
+        assert_eq!(s, &format!("session-{}", k % 2 + 1));
+    }
+    assert!(has_label_containing(
+        &h,
+        "points, 2 sessions, model joints,scale,base-frame,tool: 63 parameters, 12 in the gauge; noise σ 4.00 µm; target at 30.0, -20.0, 15.0 mm"
+    ));
+    for row in [
+        "leg scale (ppm)",
+        "session frames, position (µm)",
+        "session frames, rotation (µrad)",
+        "tool, position (µm)",
+    ] {
+        assert!(has_label(&h, row), "a row {row:?}");
+    }
+    let ppm = hexcal::analysis::plan::part_groups(&p.layout)[0].max(&p.quality);
+    assert!(
+        has_label(&h, &format!("{ppm:.2}")),
+        "the scales' σ {ppm:.2} ppm"
+    );
+
+    // Exported as `hexcal plan` writes it: each target's session last.
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("targets.csv");
+    analysis(&h).export_plan_targets(&csv).unwrap();
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("pose,x,y,z,alpha,beta,gamma,session"));
+    assert!(lines.next().is_some_and(|l| l.ends_with(",session-1")));
+    assert!(lines.next().is_some_and(|l| l.ends_with(",session-2")));
+    assert_eq!(hexcal::io::read_targets(&csv).unwrap().len(), 20);
+
+    // Back to the CMM: the paper's set-up again, sessions and the frame off.
+    h.get(combo()).click();
+    settle(&mut h);
+    h.get(By::new().role(Role::Button).label("CMM (base frame)"))
+        .click();
+    settle(&mut h);
+    let a = analysis(&h);
+    assert_eq!(a.plan_options.setup, PlanSetup::default());
+    assert_eq!(a.plan_noise_mm, 0.0006);
+    assert!(a.plan_run_options(&robot).setup.is_paper());
+}
+
 // ---- 5. Monte Carlo ------------------------------------------------------------------------
 
 #[test]

@@ -1,9 +1,11 @@
 //! The Analysis tab's state: the paper's Sec. 4 for the loaded robot. A repeatability run
 //! (ISO 9283) of an imported points file; the clearance model (per-leg backlash and joint
 //! clearance) and a Monte Carlo draw at the jog pose; worst-case maps over a slice of the
-//! workspace; calibration pose planning. Maps, Monte Carlo and planning run as [`Job`]s off
-//! the UI thread with progress and cancel; the numbers are those of `hexcal repeatability`,
-//! `hexcal clearance` and `hexcal plan`. No egui here: `views::analysis` draws it.
+//! workspace; calibration pose planning for any instrument (the CMM, a tracker's points,
+//! frames; sessions, model parts, the target's place, the instrument's noise). Maps, Monte
+//! Carlo and planning run as [`Job`]s off the UI thread with progress and cancel; the numbers
+//! are those of `hexcal repeatability`, `hexcal clearance` and `hexcal plan`. No egui here:
+//! `views::analysis` draws it.
 
 use std::path::Path;
 use std::sync::atomic::Ordering;
@@ -12,7 +14,7 @@ use crate::analysis::clearance::{
     ClearanceAtPose, ClearanceMap, ClearanceModel, MapValue, MonteCarlo, Slice, clearance_at,
     clearance_map, monte_carlo,
 };
-use crate::analysis::plan::{Plan, PlanOptions, plan};
+use crate::analysis::plan::{Instrument, Plan, PlanOptions, PlanSetup, instrument_noise, plan};
 use crate::analysis::repeatability::{Repeatability, repeatability_by_pose};
 use crate::io;
 use crate::measurement::PoseId;
@@ -89,7 +91,15 @@ pub struct AnalysisState {
     pub inputs_generation: u64,
     /// Bumped when a new map arrives, so a view can keep its image until then.
     pub map_generation: u64,
+    /// The plan's settings; `plan_options.setup` holds the instrument, its sessions and the
+    /// model parts, while the tool and the noise are the two fields below, made into the
+    /// setup and the noise model when planning starts.
     pub plan_options: PlanOptions,
+    /// Where the measured target sits on the platform (mm, platform frame); all zero is the
+    /// platform frame's origin.
+    pub plan_tool_mm: [f64; 3],
+    /// The instrument's σ per axis (mm).
+    pub plan_noise_mm: f64,
     pub plan_job: Option<Job<Plan>>,
     pub plan: Option<Plan>,
     pub show_plan: bool,
@@ -123,6 +133,8 @@ impl AnalysisState {
             inputs_generation: 0,
             results_generation: 0,
             plan_options: PlanOptions::default(),
+            plan_tool_mm: [0.0; 3],
+            plan_noise_mm: Instrument::Cmm.default_noise_mm(),
             plan_job: None,
             plan: None,
             show_plan: true,
@@ -230,11 +242,38 @@ impl AnalysisState {
         ));
     }
 
+    /// Plans for another instrument: its default parts and noise, one session, and the
+    /// target where `robot`'s file puts it for an instrument in its own frame (as `hexcal
+    /// plan` does), else at the platform's origin.
+    pub fn set_plan_instrument(&mut self, instrument: Instrument, robot: Option<&Robot>) {
+        let setup = &mut self.plan_options.setup;
+        if setup.instrument == instrument {
+            return;
+        }
+        *setup = PlanSetup::for_instrument(instrument);
+        self.plan_noise_mm = instrument.default_noise_mm();
+        self.plan_tool_mm = match robot.and_then(|r| r.tool) {
+            Some(t) if instrument.has_own_frame() => t.position().into(),
+            _ => [0.0; 3],
+        };
+    }
+
+    /// The settings a plan starts with: the setup with the tool, and the instrument's noise.
+    pub fn plan_run_options(&self, robot: &Robot) -> PlanOptions {
+        let mut options = self.plan_options;
+        let [x, y, z] = self.plan_tool_mm;
+        options.setup.tool = (self.plan_tool_mm != [0.0; 3])
+            .then(|| crate::model::Tool::Point(nalgebra::Vector3::new(x, y, z)));
+        options.noise = instrument_noise(options.setup.instrument, self.plan_noise_mm, robot);
+        options
+    }
+
     pub fn start_plan(&mut self, robot: &Robot, wake: impl Fn() + Send + Sync + 'static) {
         if self.plan_job.is_some() {
             return;
         }
-        let (robot, options) = (robot.clone(), self.plan_options);
+        let options = self.plan_run_options(robot);
+        let robot = robot.clone();
         self.plan_job = Some(Job::spawn(
             format!(
                 "planning {} poses from {} candidates",
@@ -307,18 +346,22 @@ impl AnalysisState {
         self.mc_job.is_some() || self.map_job.is_some() || self.plan_job.is_some()
     }
 
-    /// Writes the planned targets (targets CSV).
+    /// Writes the planned targets (targets CSV, with each target's session when the plan
+    /// has several, as `hexcal plan` writes them).
     pub fn export_plan_targets(&self, path: &Path) -> Result<(), WorkbenchError> {
         let p = self
             .plan
             .as_ref()
             .ok_or_else(|| WorkbenchError::needs("plan the poses first"))?;
-        let rows: Vec<(PoseId, Pose)> = p
-            .targets
-            .iter()
-            .enumerate()
-            .map(|(i, t)| (PoseId::from(i + 1), *t))
-            .collect();
+        let ids = (1..).map(PoseId::from);
+        if p.setup.sessions > 1 {
+            let rows: Vec<(PoseId, Pose, String)> = ids
+                .zip(p.targets.iter().zip(&p.sessions))
+                .map(|(id, (t, s))| (id, *t, s.clone()))
+                .collect();
+            return Ok(io::write_session_targets(path, &rows)?);
+        }
+        let rows: Vec<(PoseId, Pose)> = ids.zip(p.targets.iter().copied()).collect();
         Ok(io::write_targets(path, &rows)?)
     }
 
