@@ -4,6 +4,8 @@
 //! failure on CI), whose machine has no part: each point is the target moved by the 3 mm
 //! tip along IJK, so every frame is the predicted one moved 3 mm along the platform's z.
 
+mod common;
+
 use std::io::Read as _;
 use std::net::TcpListener;
 use std::path::{Path, PathBuf};
@@ -74,11 +76,10 @@ fn nist_server() -> Option<PathBuf> {
                 .status()
                 .is_ok_and(|s| s.success());
             if !have_gxx {
-                assert!(
-                    std::env::var_os("CI").is_none(),
-                    "CI has no g++ to build NIST's I++ DME server (.ci/run installs it)"
+                common::skip::skip(
+                    "the tests against NIST's I++ DME server",
+                    "there is no g++ to build it (.ci/run installs it)",
                 );
-                eprintln!("SKIPPED: no g++ to build NIST's I++ DME server");
                 return None;
             }
             let status = Command::new("sh")

@@ -4,13 +4,15 @@
 //! instanced point cloud, the demo scene against a committed reference image, and the
 //! window's blit of that image into linear and sRGB targets.
 //!
-//! Adapter policy ([`gpu_or_skip`]): without a GPU adapter the rendering tests print
-//! `skipped: <reason>` and pass, except when the `CI` environment variable is set, where a
-//! missing adapter fails them. Set `HEXCAL_UPDATE_REFERENCE=1` to rewrite the reference
+//! Adapter policy ([`gpu_or_skip`], the one rule of `common::skip`): without a GPU adapter
+//! the rendering tests print `SKIPPED …` and pass, except under CI, where a missing adapter
+//! fails them. Set `HEXCAL_UPDATE_REFERENCE=1` to rewrite the reference
 //! image after an intended change of the look. On a failed check the rendered image is
 //! written to `target/render-test-output/`.
 // The window and the renderer come with the `gui` feature.
 #![cfg(feature = "gui")]
+
+mod common;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -115,23 +117,10 @@ fn every_shader_file_on_disk_is_listed_in_shaders() {
 
 // ---- helpers --------------------------------------------------------------------------
 
-/// The adapter policy of every GPU test: the device, or `None` (after printing
-/// `skipped: <reason>`) when there is none; but in CI (`CI` set, and not `false` or `0`) a
-/// missing adapter fails the test.
+/// The adapter policy of every GPU test (`common::skip`): the device, or `None` when there
+/// is none (a failure under CI).
 fn gpu_or_skip<T, E: std::fmt::Display>(made: Result<T, E>) -> Option<T> {
-    match made {
-        Ok(gpu) => Some(gpu),
-        Err(e) => {
-            let ci = std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "false" && v != "0");
-            if ci {
-                panic!("CI is set, so the rendering tests need a GPU adapter: {e}");
-            }
-            // Straight to the terminal: the harness hides a passing test's output.
-            use std::io::Write as _;
-            let _ = writeln!(std::io::stderr(), "SKIPPED rendering test: {e}");
-            None
-        }
-    }
+    common::skip::or_skip("the rendering tests (no GPU adapter)", made)
 }
 
 fn headless() -> Option<Headless> {

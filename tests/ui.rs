@@ -221,7 +221,8 @@ fn jog_refuses_a_move_out_of_the_stroke() {
 fn a_bad_measurement_file_is_reported_and_the_old_data_kept() {
     let dir = tempfile::tempdir().unwrap();
     let (text, line) = demo_csv_with(1, "x", "NaN");
-    let path = dir.path().join("bad.csv");
+    // Named as the window names a file, from where the tests started.
+    let path = hexcal::ui::state::paths::from_start(&dir.path().join("bad.csv"));
     std::fs::write(&path, text).unwrap();
 
     let mut h = harness(demo_app());
@@ -294,7 +295,10 @@ fn a_bad_robot_file_is_reported_and_the_old_robot_kept() {
     let errors = error_texts(&h);
     assert_eq!(errors.len(), 1, "{errors:?}");
     let err = &errors[0];
-    assert!(err.starts_with(&format!("{}:", path.display())), "{err}");
+    // Dropped with its absolute path, named from where the window started.
+    let shown = hexcal::ui::state::paths::from_start(&path);
+    assert!(shown.is_relative(), "{}", shown.display());
+    assert!(err.starts_with(&format!("{}:", shown.display())), "{err}");
     assert!(err.contains("base_joints"), "{err}");
     assert!(err.contains("expected 6 joints"), "{err}");
     assert!(err.contains("found 5"), "{err}");

@@ -208,9 +208,15 @@ fn roles_are_typed_or_chosen_per_label_family_and_saved_as_a_map() {
     assert_eq!(saved, wizard(&h).map);
     let theirs = hexcal::io::features::read_label_map(&sim.path().join("labels.toml")).unwrap();
     assert_eq!(saved, theirs);
-    // A map dropped on the window while the wizard is open is a label map.
+    // A map dropped on the window while the wizard is open is a label map,
+    // named, as every dropped file is, from where the window started.
     drop_file(&mut h, &path);
-    assert_eq!(wizard(&h).map_origin, path.display().to_string());
+    assert_eq!(
+        wizard(&h).map_origin,
+        hexcal::ui::state::paths::from_start(&path)
+            .display()
+            .to_string()
+    );
 }
 
 /// The features CSV with one platform plane point of `pose` moved by `dy` mm in y (the

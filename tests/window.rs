@@ -5,6 +5,8 @@
 // The window and the renderer come with the `gui` feature.
 #![cfg(feature = "gui")]
 
+mod common;
+
 use std::process::Command;
 
 fn display_available() -> Result<(), String> {
@@ -14,25 +16,15 @@ fn display_available() -> Result<(), String> {
     }
 }
 
-/// Whether there is a display to open windows on; says so on the terminal when there is
-/// not (and fails under CI, which must run these tests).
+/// Whether there is a display to open windows on (`common::skip`: a failure under CI).
 fn display_or_skip() -> bool {
     match display_available() {
         Ok(()) => true,
         Err(why) => {
-            if std::env::var_os("CI").is_some() {
-                panic!("CI must run the window test: {why}");
-            }
-            skipped(&why);
+            common::skip::skip("the window test", &why);
             false
         }
     }
-}
-
-/// Says on the terminal, not in the captured test output, that a test did not run.
-fn skipped(why: &str) {
-    use std::io::Write as _;
-    let _ = writeln!(std::io::stderr(), "SKIPPED window test: {why}");
 }
 
 #[test]

@@ -15,6 +15,7 @@ use super::colors::{CAUTION, WARN};
 use super::request::{Dialog, DialogKind, NewDocument, Request, SetRole};
 use super::shortcuts as sc;
 use super::state::import::ImportWizard;
+use super::state::paths;
 use super::state::session::{RecentFiles, Recovery, Session};
 use super::state::view::FitTarget;
 use super::state::{Workbench, WorkbenchError};
@@ -148,7 +149,18 @@ impl HexcalApp {
     }
 
     /// The app without a window (UI tests): the demo, or the files of `launch`.
-    pub fn from_launch(launch: LaunchOptions, gpu: bool) -> Self {
+    pub fn from_launch(mut launch: LaunchOptions, gpu: bool) -> Self {
+        // Files are named from where hexcal was started, however they were given.
+        for p in launch
+            .robot
+            .iter_mut()
+            .chain(launch.measurements.iter_mut())
+            .chain(launch.import_features.iter_mut())
+            .chain(launch.import_labels.iter_mut())
+            .chain(launch.import_plan.iter_mut())
+        {
+            *p = paths::from_start(p);
+        }
         // The user's own files start from an empty document, not from the demo's data.
         let mut wb = if launch.robot.is_some() || launch.measurements.is_some() {
             let mut wb = Workbench::with_document(super::state::Document::demo_robot());
@@ -301,7 +313,8 @@ impl HexcalApp {
             self.pending_screenshot_save = None;
             return;
         };
-        self.dialog_chosen(dialog, &paths);
+        let chosen: Vec<PathBuf> = paths.iter().map(|p| paths::from_start(p)).collect();
+        self.dialog_chosen(dialog, &chosen);
     }
 
     /// Acts on the files chosen in a dialog (tests call this in place of the dialog).
@@ -468,7 +481,7 @@ impl HexcalApp {
     pub fn handle_request(&mut self, ctx: &egui::Context, r: Request) {
         match r {
             Request::Dialog(d) => self.open_dialog(d),
-            Request::OpenPath(p) => self.open_path(&p),
+            Request::OpenPath(p) => self.open_path(&paths::from_start(&p)),
             Request::New(kind) => {
                 self.import = None;
                 self.wb.new_document(kind);
@@ -482,6 +495,12 @@ impl HexcalApp {
             }
             Request::Close(role) => self.wb.close(role),
             Request::Identify => self.start_identify(ctx),
+            Request::ChooseModel => {
+                let waker = ctx.clone();
+                if let Err(e) = self.wb.start_choose_model(move || waker.request_repaint()) {
+                    self.wb.notes.report(&e);
+                }
+            }
             Request::CancelIdentify => {
                 if let Some(j) = &self.wb.job {
                     j.cancel();
@@ -662,7 +681,10 @@ impl HexcalApp {
                     ui.separator();
                     ui.menu_button("Recent files", |ui| {
                         for p in &self.recent.files {
-                            if ui.button(p.display().to_string()).clicked() {
+                            if ui
+                                .button(paths::from_start(p).display().to_string())
+                                .clicked()
+                            {
                                 requests.push(Request::OpenPath(p.clone()));
                             }
                         }
@@ -845,7 +867,7 @@ impl HexcalApp {
                 .collect()
         });
         for p in dropped {
-            self.open_path(&p);
+            self.open_path(&paths::from_start(&p));
         }
     }
 
@@ -854,6 +876,11 @@ impl HexcalApp {
         let ctx = ui.ctx().clone();
         self.frames += 1;
         self.wb.poll_identify();
+        self.wb.poll_model_check();
+        if self.wb.model_check.is_some() {
+            // Its worker has no waker: look again soon, so the hint shows when it is done.
+            ctx.request_repaint_after(std::time::Duration::from_millis(250));
+        }
         for (text, error) in self.wb.analysis.poll() {
             if error {
                 self.wb.notes.error(text);

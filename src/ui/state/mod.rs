@@ -10,6 +10,7 @@ pub mod import;
 pub mod jobs;
 pub mod jog;
 pub mod measure;
+pub mod paths;
 pub mod session;
 pub mod settings;
 pub mod view;

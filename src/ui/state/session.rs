@@ -87,8 +87,10 @@ pub struct RecentFiles {
 }
 
 impl RecentFiles {
+    /// Kept absolute, so the list still names the files when hexcal starts elsewhere; shown
+    /// through `paths::from_start`.
     pub fn add(&mut self, path: &Path) {
-        let p = path.to_path_buf();
+        let p = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
         self.files.retain(|f| f != &p);
         self.files.insert(0, p);
         self.files.truncate(10);

@@ -138,7 +138,7 @@ pub fn data(
             );
             if ui
                 .link(name)
-                .on_hover_text(p.display().to_string())
+                .on_hover_text(crate::ui::state::paths::from_start(p).display().to_string())
                 .clicked()
             {
                 requests.push(Request::OpenPath(p.clone()));
