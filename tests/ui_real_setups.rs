@@ -156,3 +156,69 @@ fn a_tracker_experiment_is_registered_and_its_gross_poses_marked() {
     assert!(h.query_by_label("4 !").is_none());
     assert!(error_texts(&h).is_empty(), "{:?}", error_texts(&h));
 }
+
+/// Issue 16: a new user with the Jugglebot files reaches the motion capture's noise from the
+/// window without knowing which parts to tick: a plain run leaves the comparison's hint with
+/// a button, and "Choose from the data" ticks the parts, identifies, and shows the table
+/// with the chosen row and the sentence.
+#[test]
+fn the_window_chooses_the_jugglebots_model_parts_from_the_data() {
+    let mut h = harness(demo_app());
+    choose(&mut h, Dialog::OpenRobot, &jugglebot("robot.toml"));
+    choose(
+        &mut h,
+        Dialog::ImportMeasurements,
+        &jugglebot("measurements.csv"),
+    );
+    click_tab(&mut h, "Identify");
+
+    // A plain run: the residuals are far beyond the noise model, so the comparison runs
+    // behind the result (waited for with it) and says which parts explain them.
+    identify(&mut h);
+    let hint = h.state().wb.model_hint.clone().expect("a hint");
+    let parts = hint.parts();
+    assert!(
+        parts.scale && parts.quadratic && !parts.base_frame,
+        "{parts:?}"
+    );
+    assert!(
+        h.query_by_label_contains("The held-out poses support other model parts")
+            .is_some()
+    );
+
+    // "Choose from the data" does the comparison and the run in one job.
+    h.get_by_label("Choose from the data").click();
+    h.step();
+    wait_for_result(&mut h);
+    let wb = &h.state().wb;
+    let run = wb.doc.result.clone().unwrap();
+    let choice = run
+        .model_choice
+        .as_ref()
+        .expect("the run carries its choice");
+    assert_eq!(choice.parts(), parts);
+    assert_eq!(wb.settings.parts, parts, "the chosen parts are ticked");
+    assert!(wb.model_hint.is_none() && wb.model_check.is_none());
+    // The run goes on with the chosen parts and the choice's folds: 0.6 mm held out, as
+    // `--model joints,scale,quadratic --cross-validate 5` gives.
+    let held_out = run
+        .cross_validation
+        .as_ref()
+        .unwrap()
+        .summary()
+        .rms_position_mm;
+    assert!((0.55..0.70).contains(&held_out), "{held_out} mm");
+    let table = choice.table();
+    assert!(h.query_by_label("Model choice").is_some());
+    // The sentence in the tab and in the status bar.
+    assert_eq!(h.query_all_by_label(&choice.sentence()).count(), 2);
+    for row in &table.rows {
+        assert!(
+            h.query_all_by_label(&row[2]).next().is_some(),
+            "the fit rms of {}",
+            row[0]
+        );
+    }
+    assert!(h.query_by_label("chosen (lowest)").is_some());
+    assert!(error_texts(&h).is_empty(), "{:?}", error_texts(&h));
+}

@@ -44,6 +44,8 @@ pub enum Request {
     OpenDemo,
     Close(SetRole),
     Identify,
+    /// "Choose from the data": compare the model parts by cross-validation, then identify.
+    ChooseModel,
     CancelIdentify,
     /// Open the CMM features import wizard.
     ImportFeatures,

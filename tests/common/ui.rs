@@ -96,13 +96,14 @@ pub fn warning_texts(h: &H) -> Vec<String> {
         .collect()
 }
 
-/// Steps the harness until identification has finished (no job running and a result),
-/// failing at once when none is running and no result is there, and after a timeout.
+/// Steps the harness until identification has finished (no job running and a result), and
+/// the model comparison a plain run may start behind it, failing at once when none is
+/// running and no result is there, and after a timeout.
 pub fn wait_for_result(h: &mut H) {
     let deadline = Instant::now() + Duration::from_secs(20);
     loop {
         let wb = &h.state().wb;
-        if wb.job.is_none() && wb.doc.result.is_some() {
+        if wb.job.is_none() && wb.doc.result.is_some() && wb.model_check.is_none() {
             break;
         }
         if wb.job.is_none() && wb.doc.result.is_none() {

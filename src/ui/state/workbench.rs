@@ -6,7 +6,8 @@
 
 use std::path::Path;
 
-use crate::calib::{self, CalibrationRun, Method};
+use crate::calib::choice::{ModelChoice, choose_model};
+use crate::calib::{self, CalibError, CalibrationRun, Method};
 use crate::io;
 use crate::measurement::{MeasuredKind, Measurement};
 use crate::model::{FkOptions, LEGS, Pose, Robot};
@@ -99,6 +100,11 @@ pub struct Workbench {
     pub settings: IdentifySettings,
     /// Identification running in the background.
     pub job: Option<Job<CalibrationRun>>,
+    /// After a plain run that its noise model cannot explain: the model comparison, run in
+    /// the background to tell whether a part explains the residuals.
+    pub model_check: Option<Job<ModelChoice>>,
+    /// What that comparison found, for the result it was run on.
+    pub model_hint: Option<ModelChoice>,
     pub notes: Notifications,
     /// The Analysis tab: repeatability, clearance, maps, planning.
     pub analysis: AnalysisState,
@@ -130,6 +136,8 @@ impl Workbench {
             method: Method::FkLoop,
             settings: IdentifySettings::default(),
             job: None,
+            model_check: None,
+            model_hint: None,
             notes: Notifications::default(),
             measure: MeasureState::default(),
         };
@@ -175,6 +183,14 @@ impl Workbench {
             j.cancel();
             eprintln!("identification stopped: its inputs changed");
         }
+        self.stop_model_check();
+    }
+
+    fn stop_model_check(&mut self) {
+        if let Some(j) = self.model_check.take() {
+            j.cancel();
+        }
+        self.model_hint = None;
     }
 
     // ---- the document ---------------------------------------------------------------
@@ -380,6 +396,23 @@ impl Workbench {
         &mut self,
         wake: impl Fn() + Send + Sync + 'static,
     ) -> Result<(), WorkbenchError> {
+        self.start_identify_with(wake, false)
+    }
+
+    /// "Choose from the data" (`--model auto`): the candidates compared by cross-validation
+    /// (FORMATS.md, "Model choice"), then the run with the chosen parts, as one job.
+    pub fn start_choose_model(
+        &mut self,
+        wake: impl Fn() + Send + Sync + 'static,
+    ) -> Result<(), WorkbenchError> {
+        self.start_identify_with(wake, true)
+    }
+
+    fn start_identify_with(
+        &mut self,
+        wake: impl Fn() + Send + Sync + 'static,
+        choose: bool,
+    ) -> Result<(), WorkbenchError> {
         if self.job.is_some() {
             return Err(WorkbenchError::needs("identification is already running"));
         }
@@ -405,11 +438,21 @@ impl Workbench {
         self.settings.validate().map_err(WorkbenchError::needs)?;
         let options = self.settings.options(self.method, &nominal);
         let what = format!(
-            "identification of {} poses from {}, method {}",
+            "{} of {} poses from {}, method {}",
+            if choose {
+                "model choice and identification"
+            } else {
+                "identification"
+            },
             cal.1.len(),
             cal.0,
             self.method.name()
         );
+        let folds = self
+            .settings
+            .folds()
+            .unwrap_or_else(|| calib::choice::default_folds(cal.1.len()));
+        self.stop_model_check();
         self.job = Some(Job::spawn(what, 0, wake, move |p| {
             fn named((s, m): &(String, Vec<Measurement>)) -> calib::NamedData<'_> {
                 calib::NamedData {
@@ -417,20 +460,115 @@ impl Workbench {
                     measurements: m,
                 }
             }
-            Ok(CalibrationRun::run(
+            let mut iterations = |i: usize, c: f64| {
+                p.set(i);
+                p.status(format!("iteration {i}, cost {c:.4e}"));
+                !p.cancelled()
+            };
+            if !choose {
+                return Ok(CalibrationRun::run(
+                    &nominal,
+                    &robot_source,
+                    named(&cal),
+                    val.as_ref().map(named),
+                    &options,
+                    &mut iterations,
+                )?);
+            }
+            let choice = choose_model(&nominal, &cal.1, &options, folds, &mut |done, total| {
+                p.status(format!("comparing the model parts: fit {done} of {total}"));
+                !p.cancelled()
+            })
+            .map_err(|e| choice_failed(format!("{} (model choice)", cal.0), e))?;
+            Ok(CalibrationRun::run_with_choice(
                 &nominal,
                 &robot_source,
                 named(&cal),
                 val.as_ref().map(named),
                 &options,
-                &mut |i, c| {
-                    p.set(i);
-                    p.status(format!("iteration {i}, cost {c:.4e}"));
-                    !p.cancelled()
-                },
+                choice,
+                &mut iterations,
             )?)
         }));
         Ok(())
+    }
+
+    /// The comparison after a plain run whose residuals are well beyond its noise model
+    /// (variance factor above [`UNEXPLAINED_VARIANCE`]): in the background, so the result
+    /// shows at once and the hint follows when the folds are done.
+    fn start_model_check(&mut self, run: &CalibrationRun) {
+        if run.model_choice.is_some() || run.identification.variance_factor <= UNEXPLAINED_VARIANCE
+        {
+            return;
+        }
+        let Ok((robot, calibration, _)) = self.doc.identification_inputs() else {
+            return;
+        };
+        let nominal = robot.robot().clone();
+        let data = calibration.measurements.to_vec();
+        let folds = run
+            .options
+            .folds
+            .unwrap_or_else(|| calib::choice::default_folds(data.len()));
+        let options = run.options;
+        let what = format!("comparing the model parts on {}", calibration.source);
+        self.model_check = Some(Job::spawn(
+            what,
+            0,
+            || {},
+            move |p| {
+                Ok(
+                    choose_model(&nominal, &data, &options, folds, &mut |done, _| {
+                        p.set(done);
+                        !p.cancelled()
+                    })
+                    .map_err(|e| choice_failed("model check".into(), e))?,
+                )
+            },
+        ));
+    }
+
+    /// Takes the background comparison's result: the hint stands when it chose other parts
+    /// than the result's.
+    pub fn poll_model_check(&mut self) -> bool {
+        let Some(outcome) = self.model_check.as_ref().and_then(Job::poll) else {
+            return false;
+        };
+        self.model_check = None;
+        self.finish_model_check(outcome);
+        true
+    }
+
+    fn finish_model_check(&mut self, outcome: Result<ModelChoice, WorkbenchError>) {
+        match outcome {
+            Ok(choice) => {
+                let used = self.doc.result.as_ref().map(|r| r.options.parts);
+                if used.is_some_and(|u| u != choice.parts()) {
+                    eprintln!("model check: {}", choice.sentence());
+                    self.model_hint = Some(choice);
+                }
+            }
+            Err(e) => eprintln!("model check stopped: {e}"),
+        }
+    }
+
+    /// Waits for the background comparison and takes its result (tests, scripts).
+    pub fn wait_model_check(&mut self) {
+        if let Some(job) = self.model_check.take() {
+            let outcome = job.wait();
+            self.finish_model_check(outcome);
+        }
+    }
+
+    /// The hint's parts ticked, and identification again with them.
+    pub fn take_model_hint(&mut self) -> bool {
+        match self.model_hint.take() {
+            Some(choice) => {
+                self.settings.parts = choice.parts();
+                true
+            }
+            None => false,
+        }
     }
 
     /// Takes the background identification's result; true when it just finished.
@@ -482,6 +620,12 @@ impl Workbench {
                 if let Some(w) = run.validation_warning() {
                     notes.push((capitalised(&w), true));
                 }
+                if let Some(choice) = &run.model_choice {
+                    // The choice ticks its parts, as if the user had.
+                    self.settings.parts = choice.parts();
+                    notes.push((choice.sentence(), false));
+                }
+                self.start_model_check(&run);
                 let registered = run.identification.registered.is_some();
                 let largest = run
                     .calibration
@@ -507,6 +651,7 @@ impl Workbench {
                         }
                     }
                 } else {
+                    self.stop_model_check();
                     self.notes.info(
                         "Identification finished on data that is no longer loaded: result dropped",
                     );
@@ -1057,5 +1202,16 @@ impl Workbench {
             self.identify_blocking()?;
         }
         Ok(())
+    }
+}
+
+/// A run's residuals this many times the variance its noise model predicts are what no
+/// noise explains: the model comparison may find the part that does.
+pub const UNEXPLAINED_VARIANCE: f64 = 4.0;
+
+fn choice_failed(set: String, error: CalibError) -> calib::RunError {
+    match error {
+        CalibError::Cancelled => calib::RunError::Cancelled,
+        error => calib::RunError::Identify { set, error },
     }
 }

@@ -49,6 +49,17 @@ pub fn identify(ui: &mut egui::Ui, wb: &mut Workbench, requests: &mut Vec<Reques
         if button.clicked() {
             requests.push(Request::Identify);
         }
+        let mut choose = ui
+            .add_enabled(can_run, egui::Button::new("Choose from the data"))
+            .on_hover_text(
+                "Compare the model parts the data could use by cross-validation, tick the ones the held-out poses support (the fewest within one standard error of the best), and identify with them",
+            );
+        if let Some(b) = &blocker {
+            choose = choose.on_disabled_hover_text(b.to_string());
+        }
+        if choose.clicked() {
+            requests.push(Request::ChooseModel);
+        }
         if let Some(job) = &wb.job {
             ui.spinner();
             ui.label(format!(
@@ -103,6 +114,7 @@ pub fn identify(ui: &mut egui::Ui, wb: &mut Workbench, requests: &mut Vec<Reques
     for c in &id.undetermined {
         ui.colored_label(CAUTION, format!("undetermined: {}", c.describe()));
     }
+    model_hint(ui, wb, &mut *requests);
     outliers(ui, wb, &mut *requests);
     if let Some(r) = &wb.doc.result {
         for n in &r.notes {
@@ -110,6 +122,10 @@ pub fn identify(ui: &mut egui::Ui, wb: &mut Workbench, requests: &mut Vec<Reques
         }
     }
     let Some(r) = &wb.doc.result else { return };
+    if let Some(choice) = &r.model_choice {
+        ui.separator();
+        model_choice(ui, choice);
+    }
     ui.separator();
     if let Some(robot) = wb.robot() {
         // The parts a real machine needs come first: they are what the user chose to fit.
@@ -197,6 +213,120 @@ fn model_settings(ui: &mut egui::Ui, wb: &mut Workbench) {
             });
     });
 }
+
+/// When the comparison run after a plain identification chose other parts: one line on it
+/// and a button to identify with them.
+fn model_hint(ui: &mut egui::Ui, wb: &mut Workbench, requests: &mut Vec<Request>) {
+    if wb.model_check.is_some() {
+        ui.horizontal(|ui| {
+            ui.spinner();
+            ui.small("the residuals are beyond the noise model: comparing the model parts…");
+        });
+        return;
+    }
+    let Some(choice) = &wb.model_hint else { return };
+    ui.colored_label(
+        CAUTION,
+        format!(
+            "The held-out poses support other model parts. {}",
+            choice.sentence()
+        ),
+    );
+    if ui
+        .button(format!(
+            "Identify with {}",
+            choice.candidates[choice.chosen].name()
+        ))
+        .clicked()
+        && wb.take_model_hint()
+    {
+        requests.push(Request::Identify);
+    }
+}
+
+/// How `--model auto` chose the parts: the sentence, the candidates' table with the chosen
+/// row marked, and their cross-validated rms as bars (± one standard error).
+fn model_choice(ui: &mut egui::Ui, choice: &crate::calib::ModelChoice) {
+    ui.label(egui::RichText::new("Model choice").strong());
+    ui.label(choice.sentence());
+    let table = choice.table();
+    egui::Grid::new("model-choice")
+        .striped(true)
+        .num_columns(table.head.len())
+        .show(ui, |ui| {
+            for h in &table.head {
+                ui.strong(h.as_str());
+            }
+            ui.end_row();
+            for (i, row) in table.rows.iter().enumerate() {
+                for cell in row {
+                    if i == table.chosen {
+                        ui.label(egui::RichText::new(cell.as_str()).strong().color(CHOSEN));
+                    } else {
+                        ui.monospace(cell.as_str());
+                    }
+                }
+                ui.end_row();
+            }
+        });
+    let (scale, unit) = choice.display_unit();
+    let bars: Vec<egui_plot::Bar> = choice
+        .candidates
+        .iter()
+        .enumerate()
+        .filter_map(|(i, c)| {
+            let s = c.scores()?;
+            Some(
+                egui_plot::Bar::new(i as f64, s.cv_rms_position_mm * scale)
+                    .width(0.6)
+                    .name(c.name())
+                    .fill(if i == choice.chosen {
+                        CHOSEN
+                    } else {
+                        egui::Color32::GRAY
+                    }),
+            )
+        })
+        .collect();
+    // One short line per candidate: a plot line cannot be broken by NaN.
+    let whiskers: Vec<[[f64; 2]; 2]> = choice
+        .candidates
+        .iter()
+        .enumerate()
+        .filter_map(|(i, c)| c.scores().map(|s| (i, s)))
+        .map(|(i, s)| {
+            let (m, e) = (s.cv_rms_position_mm * scale, s.cv_standard_error_mm * scale);
+            [[i as f64, m - e], [i as f64, m + e]]
+        })
+        .collect();
+    let names: Vec<String> = choice.candidates.iter().map(|c| c.name()).collect();
+    egui_plot::Plot::new("model-choice-bars")
+        .height(140.0)
+        .allow_scroll(false)
+        .allow_drag(false)
+        .allow_zoom(false)
+        .y_axis_label(format!("cross-validated rms ({unit})"))
+        .x_axis_formatter(move |m, _| {
+            let i = m.value.round();
+            if (m.value - i).abs() < 1e-6 && i >= 0.0 {
+                names.get(i as usize).cloned().unwrap_or_default()
+            } else {
+                String::new()
+            }
+        })
+        .show(ui, |p| {
+            p.bar_chart(egui_plot::BarChart::new("cross-validated rms", bars));
+            for w in whiskers {
+                p.line(
+                    egui_plot::Line::new("± one standard error", w.to_vec())
+                        .color(egui::Color32::WHITE),
+                );
+            }
+        });
+}
+
+/// The chosen candidate, in the table and the bars.
+const CHOSEN: egui::Color32 = egui::Color32::from_rgb(110, 200, 120);
 
 /// The poses the noise model cannot explain, and what to do about them.
 fn outliers(ui: &mut egui::Ui, wb: &mut Workbench, requests: &mut Vec<Request>) {
