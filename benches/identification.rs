@@ -14,6 +14,10 @@
 //!   with every part of the model (`ModelParts::ALL`, fk-loop): the cost of a real set-up
 //!   next to the 1,000-pose fk-loop one above.
 //!
+//! - `choose_model_tracker/1000`: `--model auto` on the same 1,000 tracker points
+//!   (`calib::choose_model`): all 12 candidates, each fitted to all points and in 5 folds (72
+//!   identifications, side by side on rayon's threads).
+//!
 //! Before timing, each problem is solved once and its iteration count and final error are
 //! printed (stderr), so a change in the number of solver steps is not mistaken for a change
 //! in the cost per step.
@@ -27,8 +31,8 @@ use criterion::{
     BenchmarkId, Criterion, SamplingMode, Throughput, criterion_group, criterion_main,
 };
 use hexcal::calib::{
-    IdentifyOptions, Method, ModelParts, NoiseModel, identify, pose_errors, pose_errors_in,
-    summarize,
+    IdentifyOptions, Method, ModelParts, NoiseModel, choose_model, identify, pose_errors,
+    pose_errors_in, summarize,
 };
 use hexcal::measurement::Measurement;
 use hexcal::model::Robot;
@@ -115,11 +119,9 @@ fn bench_scaling(c: &mut Criterion) {
 /// The tracker's noise (mm per axis) in the simulated experiment and in the noise model.
 const TRACKER_NOISE_MM: f64 = 0.002;
 
-fn bench_tracker(c: &mut Criterion) {
-    let robot = hexcal::io::read_robot(&asset("assets/robots/sspm.toml"))
-        .unwrap_or_else(|e| panic!("{e}"))
-        .robot;
-    let n = 1000;
+/// `n` points of the tracker experiment (two sessions, a random tool, leg scale and
+/// quadratic errors, 2 µm noise) and the options identifying every part with that noise.
+fn tracker_problem(robot: &Robot, n: usize) -> (Vec<Measurement>, IdentifyOptions) {
     let tracker = TrackerOptions {
         sim: SimOptions {
             cmm_position_mm: TRACKER_NOISE_MM,
@@ -131,7 +133,7 @@ fn bench_tracker(c: &mut Criterion) {
         quadratic_error: 2e-5,
         ..Default::default()
     };
-    let data = simulate_tracker_experiment(&robot, tracker, SEED, n, 0)
+    let data = simulate_tracker_experiment(robot, tracker, SEED, n, 0)
         .unwrap_or_else(|e| panic!("{e}"))
         .calibration_measurements();
     let options = IdentifyOptions {
@@ -142,6 +144,15 @@ fn bench_tracker(c: &mut Criterion) {
         },
         ..Default::default()
     };
+    (data, options)
+}
+
+fn bench_tracker(c: &mut Criterion) {
+    let robot = hexcal::io::read_robot(&asset("assets/robots/sspm.toml"))
+        .unwrap_or_else(|e| panic!("{e}"))
+        .robot;
+    let n = 1000;
+    let (data, options) = tracker_problem(&robot, n);
     let id = identify(&robot, &data, &options).unwrap_or_else(|e| panic!("tracker: {e}"));
     let after = pose_errors_in(&id.robot, &id.frames, &data)
         .map(|e| summarize(&e).rms_position_mm * 1000.0)
@@ -169,5 +180,62 @@ fn bench_tracker(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_demo, bench_scaling, bench_tracker);
+fn bench_choice(c: &mut Criterion) {
+    let robot = hexcal::io::read_robot(&asset("assets/robots/sspm.toml"))
+        .unwrap_or_else(|e| panic!("{e}"))
+        .robot;
+    let n = 1000;
+    let (data, options) = tracker_problem(&robot, n);
+    let folds = hexcal::calib::choice::DEFAULT_FOLDS;
+    let started = std::time::Instant::now();
+    let choice = choose_model(&robot, &data, &options, folds, &mut |_, _| true)
+        .unwrap_or_else(|e| panic!("model choice: {e}"));
+    eprintln!(
+        "model choice check: {} points, {} candidates × (1 + {folds}) fits in {:.2} s, chose {} ({} parameters)",
+        data.len(),
+        choice.candidates.len(),
+        started.elapsed().as_secs_f64(),
+        choice.candidates[choice.chosen].name(),
+        choice.candidates[choice.chosen].parameters,
+    );
+    for k in &choice.candidates {
+        match k.scores() {
+            Some(s) => eprintln!(
+                "  {:<40} {:>3} parameters  fit {:.2} µm  cross-validated {:.2} ± {:.2} µm",
+                k.name(),
+                k.parameters,
+                s.fit_rms_position_mm * 1e3,
+                s.cv_rms_position_mm * 1e3,
+                s.cv_standard_error_mm * 1e3
+            ),
+            None => eprintln!(
+                "  {:<40} {:>3} parameters  not fittable",
+                k.name(),
+                k.parameters
+            ),
+        }
+    }
+
+    let mut group = c.benchmark_group("choose_model_tracker");
+    group
+        .sample_size(10)
+        .sampling_mode(SamplingMode::Flat)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(20));
+    group.throughput(Throughput::Elements(n as u64));
+    group.bench_with_input(BenchmarkId::from_parameter(n), &data, |b, data| {
+        b.iter(|| {
+            choose_model(&robot, data, &options, folds, &mut |_, _| true).expect("model choice")
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(
+    benches,
+    bench_demo,
+    bench_scaling,
+    bench_tracker,
+    bench_choice
+);
 criterion_main!(benches);
