@@ -15,8 +15,9 @@
 //!   next to the 1,000-pose fk-loop one above.
 //!
 //! - `choose_model_tracker/1000`: `--model auto` on the same 1,000 tracker points
-//!   (`calib::choose_model`): all 12 candidates, each fitted to all points and in 5 folds (72
-//!   identifications, side by side on rayon's threads).
+//!   (`calib::choose_model`): all 12 candidates, each fitted to all points and in 5 folds,
+//!   side by side on rayon's threads. The 6 without `base-frame` are refused before any fit
+//!   (the nominal robot misses the trackers' points by 2 m), so 36 identifications are timed.
 //!
 //! Before timing, each problem is solved once and its iteration count and final error are
 //! printed (stderr), so a change in the number of solver steps is not mistaken for a change
