@@ -1,7 +1,7 @@
 //! Planning for any instrument (FORMATS.md, "Planning for any instrument"): a CMM in the
-//! base frame, a tracker seeing a point, or an instrument measuring a frame, each in its own
-//! frame per session, with the model parts to be identified and the target's place on the
-//! platform.
+//! base frame, or a tracker seeing a point or an instrument measuring a frame, either of
+//! these in its own frame per session, with the model parts to be identified and the
+//! target's place on the platform.
 //!
 //! A candidate's rows are the identification's own: `calib::identify`'s residual rows of a
 //! measurement at that pose (fk-loop, whitened by the same noise model), scaled to the
