@@ -26,29 +26,11 @@ const BIN: &str = "main";
 /// Cycles in today's code, each a strongly connected component of the graph with the
 /// reason it is tolerated. A component found must lie inside one of these; one not found
 /// any more must be taken off the list.
-const KNOWN_CYCLES: &[(&[&str], &str)] = &[
-    (
-        &[
-            "io",
-            "io::atomic",
-            "io::csv_files",
-            "io::robot_file",
-            "io::text",
-        ],
-        "io/mod.rs defines FileError, which its children return, and re-exports the children's \
-         readers and writers; FileError in a leaf of its own (io/error.rs, re-exported) ends it",
-    ),
-    (
-        &["render", "render::gpu"],
-        "render/mod.rs holds SHADERS, which gpu.rs compiles, and re-exports gpu's Renderer; \
-         SHADERS in a leaf of its own ends it",
-    ),
-    (
-        &["report", "report::model"],
-        "report/mod.rs calls the Model section in model.rs, which uses report/mod.rs's RunDetails, \
+const KNOWN_CYCLES: &[(&[&str], &str)] = &[(
+    &["report", "report::model"],
+    "report/mod.rs calls the Model section in model.rs, which uses report/mod.rs's RunDetails, \
          table and um; those helpers in a leaf of their own end it",
-    ),
-];
+)];
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

@@ -121,7 +121,7 @@ pub struct Renderer {
 }
 
 fn shader(device: &wgpu::Device, name: &str) -> wgpu::ShaderModule {
-    let source = super::SHADERS
+    let source = super::shaders::SHADERS
         .iter()
         .find(|(n, _)| *n == name)
         .map(|(_, s)| *s)

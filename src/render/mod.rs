@@ -11,14 +11,9 @@ mod gpu;
 pub mod headless;
 pub mod mesh;
 pub mod scene;
+mod shaders;
 
 pub use camera::OrbitCamera;
 pub use gpu::{COLOR_FORMAT, DEPTH_FORMAT, MSAA_SAMPLES, Renderer};
 pub use scene::{FrameCamera, Instance, LineVertex, Scene, Shape};
-
-/// WGSL sources of every pipeline, by file name (validated by naga in the tests).
-pub const SHADERS: [(&str, &str); 3] = [
-    ("mesh.wgsl", include_str!("../../shaders/mesh.wgsl")),
-    ("line.wgsl", include_str!("../../shaders/line.wgsl")),
-    ("blit.wgsl", include_str!("../../shaders/blit.wgsl")),
-];
+pub use shaders::SHADERS;
