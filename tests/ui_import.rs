@@ -48,11 +48,11 @@ fn click(h: &mut H, label: &str) {
 fn open_wizard(h: &mut H) {
     click_tab(h, "Data");
     click(h, "Import CMM features…");
-    assert!(h.state().import.is_some(), "the wizard is open");
+    assert!(h.state().wb.import.is_some(), "the wizard is open");
 }
 
 fn wizard(h: &H) -> &hexcal::ui::state::import::ImportWizard {
-    h.state().import.as_ref().expect("the wizard is open")
+    h.state().wb.import.as_ref().expect("the wizard is open")
 }
 
 /// The simulated poses by id: `pose,l1..l6,x,y,z,r11..r33` of measurements.csv.
@@ -128,7 +128,7 @@ fn dmis_in_inches_with_site_labels_becomes_the_measurement_set_and_identifies() 
 
     // 4. Use them: the wizard closes, the data is the frames, identification runs on them.
     click(&mut h, "Use as measurements");
-    assert!(h.state().import.is_none());
+    assert!(h.state().wb.import.is_none());
     let m = h.state().wb.doc.calibration_fitted().unwrap();
     assert_eq!(m.data.len(), 13);
     let source = &h.state().wb.doc.calibration.as_ref().unwrap().source;
@@ -199,6 +199,7 @@ fn roles_are_typed_or_chosen_per_label_family_and_saved_as_a_map() {
     let out = tempfile::tempdir().unwrap();
     let path = out.path().join("labels.toml");
     h.state_mut()
+        .wb
         .import
         .as_mut()
         .unwrap()
@@ -329,7 +330,7 @@ fn a_bad_file_is_reported_and_the_wizard_keeps_what_it_had() {
         .source
         .clone();
     click(&mut h, "Cancel");
-    assert!(h.state().import.is_none());
+    assert!(h.state().wb.import.is_none());
     assert_eq!(
         h.state().wb.doc.calibration.as_ref().unwrap().source,
         before
@@ -343,7 +344,7 @@ fn every_wizard_widget_has_an_accessible_name() {
     open_wizard(&mut h);
     drop_file(&mut h, &sim.path().join("features.dmo"));
     drop_file(&mut h, &sim.path().join("plan.csv"));
-    h.state_mut().import.as_mut().unwrap().show_features = true;
+    h.state_mut().wb.import.as_mut().unwrap().show_features = true;
     h.run();
     click(&mut h, "Label families (6)");
     let unnamed = h.unnamed_widgets();
@@ -383,4 +384,80 @@ fn a_qif_export_dropped_on_the_window_goes_the_way_of_a_dmis_one() {
     let source = &h.state().wb.doc.calibration.as_ref().unwrap().source;
     assert!(source.contains("features.qif"), "{source}");
     assert!(error_texts(&h).is_empty(), "{:?}", error_texts(&h));
+}
+
+/// The wizard is the workbench's state: driven here with no window at all, through the
+/// actions the panel's buttons, the file dialogs and a dropped file call.
+#[test]
+fn the_wizard_runs_on_the_workbench_without_a_window() {
+    use hexcal::ui::request::NewDocument;
+    use hexcal::ui::state::Workbench;
+
+    let sim = simulated(false);
+    let mut wb = Workbench::demo();
+    let demo_source = wb.doc.calibration.as_ref().unwrap().source.clone();
+    assert!(wb.wizard().is_err(), "no wizard until it is opened");
+
+    // A bad file is reported and left out; the good one opens the wizard.
+    let bad = sim.path().join("bad.dmo");
+    std::fs::write(
+        &bad,
+        "UNITS/CM, ANGDEC\nFA(A) = FEAT/POINT, CART, 1, 2, 3\n",
+    )
+    .unwrap();
+    let read = wb.add_feature_files(&[sim.path().join("features.dmo"), bad]);
+    assert_eq!(read, 1);
+    assert!(
+        wb.notes
+            .items
+            .iter()
+            .any(|n| n.error && n.text.contains("bad.dmo:1")),
+        "{:?}",
+        wb.notes.items
+    );
+    assert_eq!(wb.import.as_ref().unwrap().files.len(), 1);
+
+    // Without a plan there is nothing to use: the wizard and the demo's set both stay.
+    assert!(wb.use_imported_frames().is_err());
+    assert!(wb.import.is_some());
+    assert_eq!(wb.doc.calibration.as_ref().unwrap().source, demo_source);
+
+    wb.wizard()
+        .unwrap()
+        .load_plan(&sim.path().join("plan.csv"))
+        .unwrap();
+    // The frames written as a CSV are the set the wizard makes.
+    let out = tempfile::tempdir().unwrap();
+    let csv = out.path().join("frames.csv");
+    wb.save_frames_csv(&csv).unwrap();
+    let mut from_csv = Workbench::demo();
+    from_csv.import_measurements(&csv).unwrap();
+
+    wb.use_imported_frames().unwrap();
+    assert!(wb.import.is_none(), "using the frames closes the wizard");
+    let set = wb.doc.calibration.as_ref().unwrap();
+    assert!(set.source.contains("features.dmo"), "{}", set.source);
+    let ids = |wb: &Workbench| -> Vec<String> {
+        let f = wb.doc.calibration_fitted().unwrap();
+        f.data.iter().map(|m| m.id.to_string()).collect()
+    };
+    assert_eq!(ids(&wb).len(), 13);
+    assert_eq!(ids(&wb), ids(&from_csv));
+    wb.identify_blocking().unwrap();
+    let r = wb.doc.result.as_ref().unwrap();
+    let worst = r
+        .calibration
+        .after
+        .iter()
+        .map(|e| e.position_mm)
+        .fold(0.0f64, f64::max);
+    assert!(
+        worst < 1e-6,
+        "noise-free frames identify exactly, left {worst} mm"
+    );
+
+    // A new document closes a wizard left open.
+    wb.open_import();
+    wb.new_document(NewDocument::DemoRobot);
+    assert!(wb.import.is_none());
 }

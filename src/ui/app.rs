@@ -14,7 +14,6 @@ use image::ImageEncoder as _;
 use super::colors::{CAUTION, WARN};
 use super::request::{Dialog, DialogKind, NewDocument, Request, SetRole};
 use super::shortcuts as sc;
-use super::state::import::ImportWizard;
 use super::state::paths;
 use super::state::session::{RecentFiles, Recovery, Session};
 use super::state::view::FitTarget;
@@ -75,8 +74,6 @@ const PERSIST_KEY: &str = "hexcal";
 
 pub struct HexcalApp {
     pub wb: Workbench,
-    /// The CMM features import wizard, while it is open.
-    pub import: Option<ImportWizard>,
     gpu: bool,
     tab: Tab,
     recent: RecentFiles,
@@ -190,7 +187,6 @@ impl HexcalApp {
         });
         let mut app = Self {
             wb,
-            import: None,
             gpu,
             tab: Tab::Jog,
             recent: RecentFiles::default(),
@@ -221,7 +217,7 @@ impl HexcalApp {
                 .map(|p| (p, false))
                 .chain(launch.import_plan.iter().map(|p| (p, true)))
             {
-                let r = app.with_wizard(|w| {
+                let r = app.wb.wizard().and_then(|w| {
                     if plan {
                         w.load_plan(path)
                     } else {
@@ -328,12 +324,14 @@ impl HexcalApp {
         };
         let result = match dialog {
             Dialog::AddFeatureFiles => Ok(()),
-            Dialog::OpenLabelMap => self.with_wizard(|w| w.load_map(&path)),
+            Dialog::OpenLabelMap => self.wb.wizard().and_then(|w| w.load_map(&path)),
             Dialog::SaveLabelMap => self
-                .with_wizard(|w| w.save_map(&path))
+                .wb
+                .wizard()
+                .and_then(|w| w.save_map(&path))
                 .map(|()| self.wb.wrote(&path)),
-            Dialog::OpenPlan => self.with_wizard(|w| w.load_plan(&path)),
-            Dialog::SaveFramesCsv => self.save_frames_csv(&path),
+            Dialog::OpenPlan => self.wb.wizard().and_then(|w| w.load_plan(&path)),
+            Dialog::SaveFramesCsv => self.wb.save_frames_csv(&path),
             Dialog::WriteReport => self.wb.write_report(&path),
             Dialog::ExportTable => self.wb.export_table(&path),
             Dialog::ImportPoints => self.wb.analysis.load_points(&path).map(|()| {
@@ -379,59 +377,20 @@ impl HexcalApp {
         }
     }
 
-    fn with_wizard(
-        &mut self,
-        f: impl FnOnce(&mut ImportWizard) -> Result<(), WorkbenchError>,
-    ) -> Result<(), WorkbenchError> {
-        match &mut self.import {
-            Some(w) => f(w),
-            None => Err(WorkbenchError::needs("the import wizard was closed")),
-        }
-    }
-
     /// Adds feature files to the wizard (opening it); each file that fails is reported.
     pub fn add_feature_files(&mut self, paths: &[PathBuf]) {
-        let w = self.import.get_or_insert_with(ImportWizard::new);
-        let errors = w.add_files(paths);
-        let added = paths.len() - errors.len();
-        for e in errors {
-            self.wb.notes.report(&e);
-        }
-        if added > 0 {
-            let w = self.import.as_ref().map_or(0, |w| w.features.len());
-            self.wb
-                .notes
-                .info(format!("{added} feature files read, {w} features in all"));
+        if self.wb.add_feature_files(paths) > 0 {
             for p in paths {
                 self.recent.add(p);
             }
         }
     }
 
-    fn save_frames_csv(&mut self, path: &Path) -> Result<(), WorkbenchError> {
-        let Some(w) = &self.import else {
-            return Err(WorkbenchError::needs("the import wizard was closed"));
-        };
-        let (text, n) = w.measurement_csv()?;
-        crate::io::write_atomic(path, text.as_bytes())?;
-        self.wb
-            .notes
-            .info(format!("Wrote {n} poses to {}", path.display()));
-        Ok(())
-    }
-
-    /// Makes the wizard's frames the measurement set and closes it; on failure the wizard
-    /// stays open and the old measurements stay loaded.
+    /// Makes the wizard's frames the measurement set and closes it, on to identification;
+    /// on failure the wizard stays open and the old measurements stay loaded.
     pub fn use_imported_frames(&mut self) {
-        let Some(w) = &self.import else { return };
-        let result = w
-            .measurement_csv()
-            .and_then(|(text, _)| self.wb.import_measurements_text(text, w.set_name()));
-        match result {
-            Ok(()) => {
-                self.import = None;
-                self.tab = Tab::Identify;
-            }
+        match self.wb.use_imported_frames() {
+            Ok(()) => self.tab = Tab::Identify,
             Err(e) => self.wb.notes.report(&e),
         }
     }
@@ -440,7 +399,7 @@ impl HexcalApp {
     /// import wizard is open, a `.toml` is a label map, and other files are feature files
     /// unless they read as a plan.
     pub fn open_path(&mut self, path: &Path) {
-        if let Some(w) = &mut self.import {
+        if let Some(w) = &mut self.wb.import {
             let name = path.to_string_lossy().to_ascii_lowercase();
             let result = if name.ends_with(".toml") {
                 w.load_map(path)
@@ -483,16 +442,12 @@ impl HexcalApp {
             Request::Dialog(d) => self.open_dialog(d),
             Request::OpenPath(p) => self.open_path(&paths::from_start(&p)),
             Request::New(kind) => {
-                self.import = None;
                 self.wb.new_document(kind);
                 if kind == NewDocument::Empty {
                     self.tab = Tab::Data;
                 }
             }
-            Request::OpenDemo => {
-                self.import = None;
-                self.wb.open_demo();
-            }
+            Request::OpenDemo => self.wb.open_demo(),
             Request::Close(role) => self.wb.close(role),
             Request::Identify => self.start_identify(ctx),
             Request::ChooseModel => {
@@ -507,12 +462,10 @@ impl HexcalApp {
                 }
             }
             Request::ImportFeatures => {
-                if self.import.is_none() {
-                    self.import = Some(ImportWizard::new());
-                }
+                self.wb.open_import();
             }
             Request::UseImported => self.use_imported_frames(),
-            Request::CloseImport => self.import = None,
+            Request::CloseImport => self.wb.close_import(),
             Request::RestoreRecovery => {
                 if let Some(s) = self.recovery_offer.take() {
                     let origin = self
@@ -535,7 +488,7 @@ impl HexcalApp {
                 }
                 eprintln!("discarded the recovery file");
             }
-            Request::Fit => match &mut self.import {
+            Request::Fit => match &mut self.wb.import {
                 Some(w) => w.fit_requested = true,
                 None => self.wb.view.fit = Some(FitTarget::Scene),
             },
@@ -890,8 +843,8 @@ impl HexcalApp {
         }
         let waker = ctx.clone();
         self.wb.poll_measure(move || waker.request_repaint());
-        self.wb.analysis.visible = self.tab == Tab::Analysis && self.import.is_none();
-        self.wb.measure.visible = self.tab == Tab::Measure && self.import.is_none();
+        self.wb.analysis.visible = self.tab == Tab::Analysis && self.wb.import.is_none();
+        self.wb.measure.visible = self.tab == Tab::Measure && self.wb.import.is_none();
         self.poll_dialog();
         self.dropped_files(&ctx);
         let mut requests = Vec::new();
@@ -900,7 +853,7 @@ impl HexcalApp {
 
         egui::Panel::top("menu").show(ui, |ui| self.menu(ui, &mut requests));
         // The wizard has wider tables than the tabs: its own panel, with its own width.
-        let (side_id, side_width) = if self.import.is_some() {
+        let (side_id, side_width) = if self.wb.import.is_some() {
             ("import-side", 560.0)
         } else {
             ("side", 380.0)
@@ -910,7 +863,7 @@ impl HexcalApp {
             .default_size(side_width)
             .min_size(300.0)
             .show(ui, |ui| {
-                if let Some(w) = &mut self.import {
+                if let Some(w) = &mut self.wb.import {
                     egui::ScrollArea::vertical()
                         .show(ui, |ui| views::import::panel(ui, w, &mut requests));
                     return;
@@ -954,15 +907,15 @@ impl HexcalApp {
             .resizable(false)
             .show(ui, |ui| self.status_bar(ui));
         // The charts are of the loaded measurements; the wizard's preview needs the room.
-        if self.import.is_none() {
+        if self.wb.import.is_none() {
             egui::Panel::bottom("charts")
                 .resizable(true)
                 .default_size(210.0)
                 .min_size(120.0)
                 .show(ui, |ui| views::charts::charts(ui, &self.wb.doc));
         }
-        egui::CentralPanel::no_frame().show(ui, |ui| match &mut self.import {
-            Some(w) => viewport::show_preview(ui, w, self.wb.robot(), self.gpu),
+        egui::CentralPanel::no_frame().show(ui, |ui| match &mut self.wb.import {
+            Some(w) => viewport::show_preview(ui, w, self.wb.doc.robot(), self.gpu),
             None => viewport::show(ui, &mut self.wb, self.gpu, &mut requests),
         });
 

@@ -1,10 +1,11 @@
 //! The workbench: the document, the jog, the view, the background identification, the
-//! Analysis and Measure tabs' state and the notifications, with the actions a user takes on
-//! them (new, open, import, close, identify, jog, save, measure live). No egui and no drawing: views call these and
+//! Analysis and Measure tabs' state, the import wizard and the notifications, with the
+//! actions a user takes on them (new, open, import, close, identify, jog, save, measure
+//! live, import CMM features). No egui and no drawing: views call these and
 //! tests drive them directly. Every action on a file logs one line to stderr; a failure is
 //! a [`WorkbenchError`] naming the file and line, and leaves what was loaded untouched.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::calib::choice::{ModelChoice, choose_model};
 use crate::calib::{self, CalibError, CalibrationRun, Method};
@@ -16,6 +17,7 @@ use super::super::request::{NewDocument, SetRole};
 use super::analysis::{AnalysisState, RepeatabilitySet};
 use super::document::{Document, RobotEntry};
 use super::error::WorkbenchError;
+use super::import::ImportWizard;
 use super::jobs::Job;
 use super::jog::{JogModel, JogState};
 use super::measure::{MeasurePoll, MeasureState, Note, PlannedPose, Prediction, Step};
@@ -111,6 +113,9 @@ pub struct Workbench {
     /// The Measure tab: a live measurement over I++ DME. Its session outlives the document
     /// (File > New keeps the connection); its poses go into the calibration set.
     pub measure: MeasureState,
+    /// The CMM features import wizard, while it is open. It belongs to the document: a
+    /// new document or the demo closes it.
+    pub import: Option<ImportWizard>,
 }
 
 impl Workbench {
@@ -140,6 +145,7 @@ impl Workbench {
             model_hint: None,
             notes: Notifications::default(),
             measure: MeasureState::default(),
+            import: None,
         };
         wb.measurements_changed();
         wb
@@ -888,6 +894,63 @@ impl Workbench {
             .is_some_and(|s| s.source == self.measure.set_name())
     }
 
+    // ---- the CMM features import wizard -------------------------------------------------
+
+    /// Opens the import wizard, or keeps the one open with what it has.
+    pub fn open_import(&mut self) -> &mut ImportWizard {
+        self.import.get_or_insert_with(ImportWizard::new)
+    }
+
+    /// Closes the wizard, leaving the loaded measurements as they were.
+    pub fn close_import(&mut self) {
+        self.import = None;
+    }
+
+    /// The open wizard: its files, map and plan actions need one.
+    pub fn wizard(&mut self) -> Result<&mut ImportWizard, WorkbenchError> {
+        self.import
+            .as_mut()
+            .ok_or_else(|| WorkbenchError::needs("the import wizard was closed"))
+    }
+
+    /// Adds feature files to the wizard, opening it; each file that fails is reported and
+    /// the others are kept. Returns how many were read.
+    pub fn add_feature_files(&mut self, paths: &[PathBuf]) -> usize {
+        let w = self.open_import();
+        let errors = w.add_files(paths);
+        let total = w.features.len();
+        let added = paths.len() - errors.len();
+        for e in errors {
+            self.notes.report(&e);
+        }
+        if added > 0 {
+            self.notes.info(format!(
+                "{added} feature files read, {total} features in all"
+            ));
+        }
+        added
+    }
+
+    /// Writes the wizard's frames as a measurement CSV (the poses it would use).
+    pub fn save_frames_csv(&mut self, path: &Path) -> Result<(), WorkbenchError> {
+        let (text, n) = self.wizard()?.measurement_csv()?;
+        io::write_atomic(path, text.as_bytes())?;
+        self.notes
+            .info(format!("Wrote {n} poses to {}", path.display()));
+        Ok(())
+    }
+
+    /// Makes the wizard's frames the calibration set and closes it; on failure the wizard
+    /// stays open and the old measurements stay loaded.
+    pub fn use_imported_frames(&mut self) -> Result<(), WorkbenchError> {
+        let w = self.wizard()?;
+        let (text, _) = w.measurement_csv()?;
+        let name = w.set_name();
+        self.import_measurements_text(text, name)?;
+        self.import = None;
+        Ok(())
+    }
+
     // ---- jogging ------------------------------------------------------------------------
 
     /// Moves the jogged robot to `pose` if every leg stays inside the stroke.
@@ -1180,10 +1243,13 @@ impl Workbench {
         let generation = self.doc.generation + 1;
         let notes = std::mem::take(&mut self.notes);
         let measure = std::mem::take(&mut self.measure);
+        // Features being imported are not the session's: the wizard stays as it was.
+        let import = self.import.take();
         *self = Self::with_document(doc);
         self.doc.generation = generation;
         self.notes = notes;
         self.measure = measure;
+        self.import = import;
         for note in kept_aside {
             self.notes.warning(note);
         }
