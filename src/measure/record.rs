@@ -23,6 +23,19 @@ pub struct RecordedPose {
     pub features: Vec<Feature>,
 }
 
+impl RecordedPose {
+    /// A pose read back from a measurement set (a file, or the window's restored set): its
+    /// frame without the features it was built from, which are not in the set.
+    pub fn without_features(m: &Measurement) -> Self {
+        RecordedPose {
+            id: m.id.clone(),
+            commanded_legs: m.commanded_legs,
+            measured: m.measured,
+            features: Vec::new(),
+        }
+    }
+}
+
 impl From<&PoseMeasured> for RecordedPose {
     fn from(p: &PoseMeasured) -> Self {
         RecordedPose {
@@ -97,12 +110,7 @@ impl LiveRecord {
             record.poses = m
                 .measurements
                 .iter()
-                .map(|m| RecordedPose {
-                    id: m.id.clone(),
-                    commanded_legs: m.commanded_legs,
-                    measured: m.measured,
-                    features: Vec::new(),
-                })
+                .map(RecordedPose::without_features)
                 .collect();
         }
         let Some(f) = features.filter(|f| f.exists()) else {

@@ -371,15 +371,7 @@ impl MeasureState {
         if self.job.is_some() || !self.record.poses.is_empty() || data.is_empty() {
             return false;
         }
-        self.record.poses = data
-            .iter()
-            .map(|m| RecordedPose {
-                id: m.id.clone(),
-                commanded_legs: m.commanded_legs,
-                measured: m.measured,
-                features: Vec::new(),
-            })
-            .collect();
+        self.record.poses = data.iter().map(RecordedPose::without_features).collect();
         self.record_address = Some(address.to_string());
         self.address = address.to_string();
         if !self.plan.is_empty() {
