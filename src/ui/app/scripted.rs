@@ -1,0 +1,118 @@
+//! Screenshots and scripted runs: Save screenshot… and `--screenshot OUT.png` (the image
+//! egui hands back, written as a PNG), `--bench-frames` (frame times while the camera
+//! orbits, against an empty-window baseline), and `--identify`, which such runs wait for so
+//! that they show the calibrated scene.
+
+use std::path::Path;
+use std::time::Instant;
+
+use eframe::egui;
+use image::ImageEncoder as _;
+
+use crate::ui::request::{Dialog, Request};
+use crate::ui::state::WorkbenchError;
+
+use super::HexcalApp;
+
+impl HexcalApp {
+    /// Scripted runs with `--identify` start identification once and wait for it, so the
+    /// screenshot or the benchmark shows the calibrated scene. True while waiting.
+    pub(super) fn waiting_for_identify(&mut self, ctx: &egui::Context) -> bool {
+        if !self.wait_for_identify {
+            return false;
+        }
+        if self.wb.doc.result.is_some() {
+            self.wait_for_identify = false;
+            return false;
+        }
+        if self.wb.job.is_none() {
+            self.start_identify(ctx);
+            // A failed start leaves no job: go on, with the message on screen.
+            if self.wb.job.is_none() {
+                self.wait_for_identify = false;
+                return false;
+            }
+        }
+        ctx.request_repaint();
+        true
+    }
+
+    pub(super) fn auto_screenshot(&mut self, ctx: &egui::Context) {
+        if self.auto_screenshot.is_none() || self.auto_screenshot_requested {
+            return;
+        }
+        if self.waiting_for_identify(ctx) {
+            return;
+        }
+        // A few frames for layout, fonts and the first GPU upload to settle.
+        if self.frames < 6 {
+            ctx.request_repaint();
+            return;
+        }
+        self.auto_screenshot_requested = true;
+        self.handle_request(ctx, Request::SaveScreenshot);
+    }
+
+    /// One frame of `--bench-frames`; true when it is the empty-window baseline.
+    pub(super) fn bench_frame(&mut self, ctx: &egui::Context) -> bool {
+        if self.bench.is_none() {
+            return false;
+        }
+        if self.waiting_for_identify(ctx) {
+            return self.bench.as_ref().is_some_and(|b| b.baseline);
+        }
+        let Some(b) = &mut self.bench else {
+            return false;
+        };
+        let now = Instant::now();
+        if let Some(last) = b.last {
+            b.times_ms.push((now - last).as_secs_f64() * 1e3);
+        }
+        b.last = Some(now);
+        self.wb.view.camera.orbit(glam::Vec2::new(0.01, 0.0));
+        // The first frames include start-up work; time the rest.
+        let warmup = 5;
+        if !b.done && b.times_ms.len() >= b.frames + warmup {
+            b.done = true;
+            let mut t: Vec<f64> = b.times_ms[warmup..].to_vec();
+            t.sort_by(f64::total_cmp);
+            let median = t[t.len() / 2];
+            let p95 = t[((t.len() as f64 * 0.95).ceil() as usize).clamp(1, t.len()) - 1];
+            println!("frames {} median {median:.2} ms p95 {p95:.2} ms", t.len());
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        }
+        ctx.request_repaint();
+        b.baseline
+    }
+
+    /// A screenshot egui has taken: written and the window closed for `--screenshot`, or
+    /// kept for the save dialog.
+    pub(super) fn screenshot_arrived(&mut self, ctx: &egui::Context) {
+        let Some(img) = self.screenshot_image.lock().ok().and_then(|mut s| s.take()) else {
+            return;
+        };
+        if let Some(path) = self.auto_screenshot.clone() {
+            match write_png(&path, &img) {
+                Ok(()) => eprintln!("wrote screenshot {}", path.display()),
+                Err(e) => eprintln!("error: {e}"),
+            }
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        } else {
+            self.pending_screenshot_save = Some(img);
+            self.open_dialog(Dialog::SaveScreenshot);
+        }
+    }
+}
+
+pub(super) fn write_png(path: &Path, img: &egui::ColorImage) -> Result<(), WorkbenchError> {
+    let [w, h] = img.size;
+    let mut rgba = Vec::with_capacity(w * h * 4);
+    for p in &img.pixels {
+        rgba.extend_from_slice(&p.to_srgba_unmultiplied());
+    }
+    let mut bytes = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut bytes)
+        .write_image(&rgba, w as u32, h as u32, image::ExtendedColorType::Rgba8)
+        .map_err(|e| crate::io::FileError::new(path, format!("cannot encode PNG: {e}")))?;
+    Ok(crate::io::write_atomic(path, &bytes)?)
+}
