@@ -639,13 +639,22 @@ fn the_window_leaves_and_state_stay_apart_from_the_views() {
         g.keys().filter(|m| ui(m)).count() > 15,
         "found too few ui modules"
     );
-    // The leaves use nothing else of the window.
-    for leaf in ["format", "colors", "shortcuts", "request"] {
+    // The leaves use nothing else of the window; the command table only the requests.
+    for (leaf, allowed) in [
+        ("format", &[][..]),
+        ("colors", &[]),
+        ("request", &[]),
+        ("command", &["request"]),
+    ] {
         let m = vec![LIB.to_string(), "ui".to_string(), leaf.to_string()];
-        let inside: Vec<String> = g[&m].iter().filter(|d| ui(d)).map(name).collect();
+        let inside: Vec<String> = g[&m]
+            .iter()
+            .filter(|d| ui(d) && !allowed.contains(&d[2].as_str()))
+            .map(name)
+            .collect();
         assert!(
             inside.is_empty(),
-            "ui::{leaf} is meant to be a leaf but uses {inside:?}"
+            "ui::{leaf} is meant to use no more of the window than {allowed:?} but uses {inside:?}"
         );
     }
     // The state knows nothing of the views, the viewport, the scene or the app.

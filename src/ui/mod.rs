@@ -2,15 +2,16 @@
 //! document, jog, view, jobs, sessions); the panels in [`views`] are small views over it
 //! that ask for anything long or file-bound through one [`request::Request`] type, carried
 //! out by [`app`]. [`scene`] turns the state into the renderer's plain data, and
-//! [`viewport`] is the one bridge to the renderer. [`format`], [`colors`], [`shortcuts`]
-//! and [`request`] are leaves that any of them may use.
+//! [`viewport`] is the one bridge to the renderer. [`format`], [`colors`] and [`request`]
+//! are leaves that any of them may use; [`command`], the table of the menus' commands with
+//! their texts, hints and shortcuts, uses only [`request`].
 
 pub mod app;
 pub mod colors;
+pub mod command;
 pub mod format;
 pub mod request;
 pub mod scene;
-pub mod shortcuts;
 pub mod state;
 pub mod viewport;
 pub mod views;

@@ -5,6 +5,7 @@
 use std::path::PathBuf;
 
 use crate::model::Pose;
+use crate::render::camera::ViewPreset;
 
 /// Which measurement set of the document.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
@@ -60,8 +61,12 @@ pub enum Request {
     /// Fit the camera to the whole scene, or to the measured frames and their arrows.
     Fit,
     FitMeasured,
+    /// Turn the 3D view's camera to a standard direction.
+    ViewPreset(ViewPreset),
     ResetJog,
     JogTo(Pose),
+    /// Close the window (the app's on-exit work runs as for the window's own close).
+    Quit,
 }
 
 /// The file dialogs, one per purpose.

@@ -17,6 +17,7 @@ use crate::render::camera::ViewPreset;
 use crate::render::{FrameCamera, Renderer, Scene};
 
 use super::colors::{error_color, linear_to_color32};
+use super::command::Command;
 use super::format::{magnification as format_magnification, nice_ceiling};
 use super::request::Request;
 use super::scene::{
@@ -97,10 +98,15 @@ pub fn show(ui: &mut egui::Ui, wb: &mut Workbench, gpu: bool, requests: &mut Vec
     let Some(robot) = wb.jog_robot().cloned() else {
         let scene = empty_scene(&wb.view.camera, aspect);
         paint_scene(ui, rect, scene, gpu);
+        let ctx = ui.ctx().clone();
         ui.painter_at(rect).text(
             rect.center(),
             egui::Align2::CENTER_CENTER,
-            "No robot loaded: File > Open robot… (Ctrl+O) or File > Open demo",
+            format!(
+                "No robot loaded: {} or {}",
+                Command::OpenRobot.named(&ctx),
+                Command::OpenDemo.named(&ctx)
+            ),
             egui::FontId::proportional(16.0),
             egui::Color32::from_gray(200),
         );
@@ -450,30 +456,24 @@ fn view_buttons(
             .max_rect(rect.shrink(8.0))
             .layout(egui::Layout::left_to_right(egui::Align::Min)),
     );
-    for (label, preset, tip) in [
-        ("Iso", ViewPreset::Iso, "Isometric view"),
-        ("Top", ViewPreset::Top, "Look down the z axis"),
-        ("Front", ViewPreset::Front, "Look along +y"),
-        ("Side", ViewPreset::Side, "Look along −x"),
+    // Named as in the View menu, but without the shortcut beside each: the row stays small
+    // over the view, and the shortcut is in the hover text.
+    let button = |ui: &mut egui::Ui, c: Command| c.with_hover(ui.button(c.spec().button)).clicked();
+    for preset in [
+        ViewPreset::Iso,
+        ViewPreset::Top,
+        ViewPreset::Front,
+        ViewPreset::Side,
     ] {
-        if child.button(label).on_hover_text(tip).clicked() {
+        if button(&mut child, Command::View(preset)) {
             camera.preset(preset);
         }
     }
     let mut fit = None;
-    if child
-        .button("Fit")
-        .on_hover_text("Fit the view to the scene (F)")
-        .clicked()
-    {
+    if button(&mut child, Command::Fit) {
         fit = Some(FitTarget::Scene);
     }
-    if measured
-        && child
-            .button("Fit measured")
-            .on_hover_text("Fit the view to the measured frames and their arrows (M)")
-            .clicked()
-    {
+    if measured && button(&mut child, Command::FitMeasured) {
         fit = Some(FitTarget::Measured);
     }
     fit

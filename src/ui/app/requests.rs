@@ -89,10 +89,12 @@ impl HexcalApp {
                 None => self.wb.view.fit = Some(FitTarget::Scene),
             },
             Request::FitMeasured => self.wb.view.fit = Some(FitTarget::Measured),
+            Request::ViewPreset(preset) => self.wb.view.camera.preset(preset),
             Request::ResetJog => self.wb.reset_jog(),
             Request::JogTo(p) => {
                 self.wb.jog_to(p);
             }
+            Request::Quit => ctx.send_viewport_cmd(egui::ViewportCommand::Close),
             Request::SaveScreenshot => {
                 let slot = self.screenshot_image.clone();
                 let waker = ctx.clone();

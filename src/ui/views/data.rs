@@ -5,11 +5,10 @@
 use eframe::egui;
 
 use super::super::colors::{CAUTION, OUTLIER, WARN};
+use super::super::command::Command;
 use super::super::format::um;
-use super::super::request::{Dialog, NewDocument, Request, SetRole};
-use super::super::shortcuts as sc;
+use super::super::request::{Request, SetRole};
 use super::super::state::{DataSet, Workbench};
-use super::shortcut_button;
 
 pub fn data(
     ui: &mut egui::Ui,
@@ -23,21 +22,10 @@ pub fn data(
         None => ui.colored_label(CAUTION, "none: open the robot your poses were measured on"),
     };
     ui.horizontal(|ui| {
-        if shortcut_button(ui, "Open robot…", Some(&sc::OPEN_ROBOT)).clicked() {
-            requests.push(Request::Dialog(Dialog::OpenRobot));
-        }
-        if shortcut_button(ui, "New", Some(&sc::NEW))
-            .on_hover_text("A new document with the demo robot and no data")
-            .clicked()
-        {
-            requests.push(Request::New(NewDocument::DemoRobot));
-        }
-        if ui
-            .button("Open demo")
-            .on_hover_text("The demo robot with its 13 calibration and 20 validation poses")
-            .clicked()
-        {
-            requests.push(Request::OpenDemo);
+        for c in [Command::OpenRobot, Command::NewDemoRobot, Command::OpenDemo] {
+            if c.ui(ui).clicked() {
+                requests.push(c.request());
+            }
         }
     });
     ui.separator();
@@ -49,17 +37,10 @@ pub fn data(
         requests,
     );
     ui.horizontal(|ui| {
-        if shortcut_button(ui, "Import measurements…", Some(&sc::IMPORT)).clicked() {
-            requests.push(Request::Dialog(Dialog::ImportMeasurements));
-        }
-        if ui
-            .button("Import CMM features…")
-            .on_hover_text(
-                "Build the frames from probed features (DMIS, QIF, CALYPSO, features CSV) and a plan",
-            )
-            .clicked()
-        {
-            requests.push(Request::ImportFeatures);
+        for c in [Command::ImportMeasurements, Command::ImportFeatures] {
+            if c.ui(ui).clicked() {
+                requests.push(c.request());
+            }
         }
     });
     set_row(
@@ -68,64 +49,41 @@ pub fn data(
         SetRole::Validation,
         requests,
     );
-    if ui
-        .button("Import validation set…")
-        .on_hover_text("Poses evaluated before and after calibration but not used to identify")
-        .clicked()
-    {
-        requests.push(Request::Dialog(Dialog::ImportValidation));
+    if Command::ImportValidation.ui(ui).clicked() {
+        requests.push(Command::ImportValidation.request());
     }
     ui.small("or drop a .toml robot or .csv measurement file on the window");
     ui.separator();
     ui.label(egui::RichText::new("Export").strong());
     let has = wb.doc.result.is_some();
     ui.add_enabled_ui(has, |ui| {
-        if shortcut_button(ui, "Save calibrated robot…", Some(&sc::SAVE_CALIBRATED))
-            .on_disabled_hover_text("Run identification first")
-            .clicked()
-        {
-            requests.push(Request::Dialog(Dialog::SaveCalibrated));
-        }
-        if ui
-            .button("Export correction table…")
-            .on_hover_text("Commanded legs of the calibrated model over home ±15 mm (5 mm grid), for controllers without the model")
-            .on_disabled_hover_text("Run identification first")
-            .clicked()
-        {
-            requests.push(Request::Dialog(Dialog::ExportTable));
-        }
-        if ui
-            .button("Export results JSON…")
-            .on_disabled_hover_text("Run identification first")
-            .clicked()
-        {
-            requests.push(Request::Dialog(Dialog::ExportJson));
+        for c in [
+            Command::SaveCalibrated,
+            Command::ExportTable,
+            Command::ExportJson,
+        ] {
+            if c.ui(ui)
+                .on_disabled_hover_text("Run identification first")
+                .clicked()
+            {
+                requests.push(c.request());
+            }
         }
     });
-    if shortcut_button(ui, "Write report…", Some(&sc::WRITE_REPORT))
-        .on_hover_text(
-            "A self-contained HTML report: errors, parameters, and the Analysis tab's results",
-        )
-        .clicked()
-    {
-        requests.push(Request::Dialog(Dialog::WriteReport));
-    }
-    if ui
-        .button("Export legs for targets…")
-        .on_hover_text("Pick a targets CSV, then where to write the commanded legs (calibrated model if identified)")
-        .clicked()
-    {
-        requests.push(Request::Dialog(Dialog::ExportLegsTargets));
-    }
-    if shortcut_button(ui, "Save screenshot…", Some(&sc::SCREENSHOT)).clicked() {
-        requests.push(Request::SaveScreenshot);
+    for c in [
+        Command::WriteReport,
+        Command::ExportLegs,
+        Command::SaveScreenshot,
+    ] {
+        if c.ui(ui).clicked() {
+            requests.push(c.request());
+        }
     }
     ui.horizontal(|ui| {
-        if shortcut_button(ui, "Save session…", Some(&sc::SAVE_SESSION)).clicked() {
-            requests.push(Request::Dialog(Dialog::SaveSession));
-        }
-        if ui.button("Open session…").clicked() {
-            requests.push(Request::Dialog(Dialog::OpenSession));
+        for c in [Command::SaveSession, Command::OpenSession] {
+            if c.ui(ui).clicked() {
+                requests.push(c.request());
+            }
         }
     });
     if !recent.is_empty() {
@@ -171,12 +129,10 @@ fn set_row(ui: &mut egui::Ui, set: Option<&DataSet>, role: SetRole, requests: &m
                 format!("{label}: {} (does not fit this robot)", set.source),
             ),
         };
-        if ui
-            .small_button("Close")
-            .on_hover_text(format!("Close the {}", role.name()))
-            .clicked()
-        {
-            requests.push(Request::Close(role));
+        let close = Command::Close(role);
+        let button = egui::Button::new(close.spec().button).small();
+        if close.with_hover(ui.add(button)).clicked() {
+            requests.push(close.request());
         }
     });
     if let Some(why) = set.misfit() {

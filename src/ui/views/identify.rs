@@ -10,9 +10,9 @@ use crate::calib::setup::{PART_NAMES, Param, Unit};
 use crate::calib::{CalibrationRun, Method, PARAMETERS, SessionFrames, params};
 
 use super::super::colors::{CAUTION, OUTLIER, WARN};
+use super::super::command::Command;
 use super::super::format::{magnification, mrad_opt, um};
 use super::super::request::Request;
-use super::super::shortcuts as sc;
 use super::super::state::Workbench;
 use super::super::state::view::ErrorShow;
 
@@ -33,21 +33,12 @@ pub fn identify(ui: &mut egui::Ui, wb: &mut Workbench, requests: &mut Vec<Reques
     let blocker = wb.doc.identification_inputs().err();
     ui.horizontal(|ui| {
         let can_run = wb.job.is_none() && blocker.is_none();
-        let mut button = ui
-            .add_enabled(
-                can_run,
-                egui::Button::new("Identify")
-                    .shortcut_text(ui.ctx().format_shortcut(&sc::IDENTIFY)),
-            )
-            .on_hover_text(format!(
-                "Run identification ({})",
-                ui.ctx().format_shortcut(&sc::IDENTIFY)
-            ));
+        let mut button = Command::Identify.ui_enabled(ui, can_run);
         if let Some(b) = &blocker {
             button = button.on_disabled_hover_text(b.to_string());
         }
         if button.clicked() {
-            requests.push(Request::Identify);
+            requests.push(Command::Identify.request());
         }
         let mut choose = ui
             .add_enabled(can_run, egui::Button::new("Choose from the data"))
@@ -67,8 +58,8 @@ pub fn identify(ui: &mut egui::Ui, wb: &mut Workbench, requests: &mut Vec<Reques
                 job.status(),
                 job.started.elapsed().as_secs_f64()
             ));
-            if ui.button("Cancel").clicked() {
-                requests.push(Request::CancelIdentify);
+            if Command::CancelIdentify.ui(ui).clicked() {
+                requests.push(Command::CancelIdentify.request());
             }
         }
     });

@@ -7,6 +7,7 @@ use eframe::egui;
 use crate::model::{LEGS, Pose, Robot};
 
 use super::super::colors::{leg_color, linear_to_color32, stroke_fraction};
+use super::super::command::Command;
 use super::super::state::jog::{JOG_STEPS, JogMode, JogModel, JogState};
 
 /// The tab over the jog state, with the nominal and (once identified) calibrated models.
@@ -18,7 +19,12 @@ pub fn jog(
 ) {
     let Some(nominal) = nominal else {
         ui.label("No robot is loaded.");
-        ui.label("File > Open robot… (Ctrl+O), or File > Open demo.");
+        let ctx = ui.ctx().clone();
+        ui.label(format!(
+            "{}, or {}.",
+            Command::OpenRobot.named(&ctx),
+            Command::OpenDemo.named(&ctx)
+        ));
         return;
     };
     // The model jogged now; the calibrated one only once there is one.

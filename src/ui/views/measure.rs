@@ -12,6 +12,7 @@
 use eframe::egui;
 
 use super::super::colors::{CAUTION, GOOD, WARN};
+use super::super::command::Command;
 use super::super::request::{Dialog, Request};
 use super::super::state::measure::PoseResult;
 use super::super::state::{Workbench, WorkbenchError};
@@ -378,7 +379,10 @@ fn results(
             crate::calib::MIN_POSES
         ));
     } else if measured > 0 && wb.live_poses_in_document() {
-        ui.weak("Identify (Ctrl+R) runs on the poses measured so far.");
+        ui.weak(format!(
+            "{} runs on the poses measured so far.",
+            Command::Identify.button_named(ui.ctx())
+        ));
     }
     egui::Grid::new("measure-results")
         .num_columns(2)

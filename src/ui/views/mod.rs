@@ -9,8 +9,6 @@ pub mod import;
 pub mod jog;
 pub mod measure;
 
-use eframe::egui;
-
 /// Which tab the side panel shows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum Tab {
@@ -20,21 +18,4 @@ pub enum Tab {
     Identify,
     Analysis,
     Measure,
-}
-
-/// A button with its shortcut shown beside it and in its tooltip.
-pub fn shortcut_button(
-    ui: &mut egui::Ui,
-    label: &str,
-    shortcut: Option<&egui::KeyboardShortcut>,
-) -> egui::Response {
-    let mut b = egui::Button::new(label);
-    if let Some(s) = shortcut {
-        b = b.shortcut_text(ui.ctx().format_shortcut(s));
-    }
-    let r = ui.add(b);
-    match shortcut {
-        Some(s) => r.on_hover_text(ui.ctx().format_shortcut(s)),
-        None => r,
-    }
 }
