@@ -27,6 +27,7 @@ use super::state::Workbench;
 use super::state::paths;
 use super::state::session::{RecentFiles, Recovery, Session};
 use super::viewport;
+use super::views::tabs::{self, TabContext, TabEntry};
 use super::views::{self, Tab};
 
 /// What the window was started for, from the command line.
@@ -84,6 +85,8 @@ pub struct HexcalApp {
     pub wb: Workbench,
     gpu: bool,
     tab: Tab,
+    /// The side panel's tabs: the table the tab bar and the panel are drawn from.
+    tabs: Vec<TabEntry>,
     recent: RecentFiles,
     dialog: Option<PendingDialog>,
     /// A screenshot being taken: the image arrives here, then a path is chosen.
@@ -197,6 +200,7 @@ impl HexcalApp {
             wb,
             gpu,
             tab: Tab::Jog,
+            tabs: tabs::tabs(),
             recent: RecentFiles::default(),
             dialog: None,
             screenshot_image: Arc::new(Mutex::new(None)),
@@ -299,39 +303,19 @@ impl HexcalApp {
                     return;
                 }
                 ui.horizontal(|ui| {
-                    ui.selectable_value(&mut self.tab, Tab::Jog, "Jog");
-                    ui.selectable_value(&mut self.tab, Tab::Data, "Data");
-                    ui.selectable_value(&mut self.tab, Tab::Identify, "Identify");
-                    ui.selectable_value(&mut self.tab, Tab::Analysis, "Analysis");
-                    ui.selectable_value(&mut self.tab, Tab::Measure, "Measure");
+                    for t in &self.tabs {
+                        ui.selectable_value(&mut self.tab, t.tab, t.name);
+                    }
                 });
                 ui.separator();
-                egui::ScrollArea::vertical().show(ui, |ui| match self.tab {
-                    Tab::Jog => {
-                        let wb = &mut self.wb;
-                        views::jog::jog(ui, &mut wb.jog, wb.doc.robot(), wb.doc.calibrated());
-                    }
-                    Tab::Data => {
-                        views::data::data(ui, &mut self.wb, &self.recent.files, &mut requests)
-                    }
-                    Tab::Identify => views::identify::identify(ui, &mut self.wb, &mut requests),
-                    Tab::Analysis => match self.wb.robot().cloned() {
-                        Some(robot) => {
-                            let jog = self.wb.jog.pose;
-                            views::analysis::panel(
-                                ui,
-                                &mut self.wb.analysis,
-                                &robot,
-                                &jog,
-                                &mut requests,
-                            );
-                        }
-                        None => {
-                            ui.label("Open a robot to analyse it (File > Open robot…).");
-                        }
-                    },
-                    Tab::Measure => views::measure::panel(ui, &mut self.wb, &mut requests),
-                });
+                let mut cx = TabContext {
+                    wb: &mut self.wb,
+                    recent: &self.recent.files,
+                    requests: &mut requests,
+                };
+                if let Some(t) = self.tabs.iter_mut().find(|t| t.tab == self.tab) {
+                    egui::ScrollArea::vertical().show(ui, |ui| t.view.ui(ui, &mut cx));
+                }
             });
         egui::Panel::bottom("status")
             .resizable(false)
