@@ -1,7 +1,8 @@
 //! hexcal: calibration of 6-SPS precision hexapods from CMM measurements, after Zhang & Du
 //! (2013). The library holds everything that needs no window: the kinematic model
 //! ([`model`]), the error model and identification ([`calib`]), the simulated robot and CMM
-//! ([`sim`]) and the file formats ([`io`]). The `hexcal` binary puts a command line on top.
+//! ([`sim`]), the file formats ([`io`]) and one presentation of a run's results for every
+//! front end ([`present`]). The `hexcal` binary puts a command line on top.
 //! The 3D renderer (`render`) and the workbench window (`ui`) come with the cargo feature
 //! `gui` (on by default); `default-features = false` leaves them, and every GPU and window
 //! crate, out.
@@ -37,6 +38,7 @@ pub mod ippdme;
 pub mod measure;
 pub mod measurement;
 pub mod model;
+pub mod present;
 #[cfg(feature = "gui")]
 pub mod render;
 pub mod report;

@@ -792,6 +792,7 @@ fn the_core_uses_no_gui_or_gpu_crate() {
         "src/io",
         "src/cmm",
         "src/analysis",
+        "src/present",
         "src/report",
         "src/measure",
         "src/ippdme",
