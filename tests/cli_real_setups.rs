@@ -46,7 +46,12 @@ fn the_jugglebot_reaches_its_noise_with_leg_scales_on_held_out_poses() {
         "{stdout}"
     );
     assert!(stdout.contains("cross-validated"), "{stdout}");
-    assert!(stdout.contains("%"), "the scales in %: {stdout}");
+    assert!(
+        stdout
+            .lines()
+            .any(|l| l.starts_with("s1 ") && l.ends_with(" ppm")),
+        "the scales in ppm: {stdout}"
+    );
 
     let j: Value = serde_json::from_str(&s.read_string("r.json")).unwrap();
     assert_eq!(
