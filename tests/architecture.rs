@@ -24,13 +24,9 @@ const LIB: &str = "hexcal";
 const BIN: &str = "main";
 
 /// Cycles in today's code, each a strongly connected component of the graph with the
-/// reason it is tolerated. A component found must lie inside one of these; one not found
-/// any more must be taken off the list.
-const KNOWN_CYCLES: &[(&[&str], &str)] = &[(
-    &["report", "report::model"],
-    "report/mod.rs calls the Model section in model.rs, which uses report/mod.rs's RunDetails, \
-         table and um; those helpers in a leaf of their own end it",
-)];
+/// reason it is tolerated (none is left: the report's was the last). A component found must
+/// lie inside one of these; one not found any more must be taken off the list.
+const KNOWN_CYCLES: &[(&[&str], &str)] = &[];
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

@@ -127,8 +127,8 @@ const JUGGLEBOT: [&str; 4] = [
 ];
 
 /// Motion capture of a real hexapod whose leg 1 has the wrong conversion factor: the report
-/// names the fitted parts, gives each leg's scale in % with σ and flags leg 1, and shows the
-/// held-out errors beside the fitted ones.
+/// names the fitted parts, gives each leg's scale in ppm with σ and flags leg 1, and shows
+/// the held-out errors beside the fitted ones.
 #[test]
 fn the_jugglebot_report_shows_the_leg_scales_and_the_held_out_errors() {
     let dir = tempfile::tempdir().unwrap();
@@ -149,17 +149,20 @@ fn the_jugglebot_report_shows_the_leg_scales_and_the_held_out_errors() {
             "the model section lists {part}"
         );
     }
-    let legs = table_with(&html, "scale s (%)");
+    let legs = table_with(&html, "scale s (ppm)");
     assert_eq!(legs.len(), 7, "a header and six legs");
-    let s1: f64 = cell(&legs, "1", "scale s (%)").parse().unwrap();
-    assert!((-10.0..-3.0).contains(&s1), "leg 1's scale is {s1} %");
-    let sigma1: f64 = cell(&legs, "1", "σ (%)").parse().unwrap();
+    let s1: f64 = cell(&legs, "1", "scale s (ppm)").parse().unwrap();
+    assert!(
+        (-100_000.0..-30_000.0).contains(&s1),
+        "leg 1's scale is {s1} ppm"
+    );
+    let sigma1: f64 = cell(&legs, "1", "σ (ppm)").parse().unwrap();
     assert!(sigma1 > 0.0 && s1.abs() > 3.0 * sigma1);
     for leg in 2..=6 {
-        let s: f64 = cell(&legs, &leg.to_string(), "scale s (%)")
+        let s: f64 = cell(&legs, &leg.to_string(), "scale s (ppm)")
             .parse()
             .unwrap();
-        assert!(s.abs() < 3.0, "leg {leg}'s scale is {s} %");
+        assert!(s.abs() < 30_000.0, "leg {leg}'s scale is {s} ppm");
     }
     assert!(html.contains("Scale beyond 3σ on leg"), "leg 1 is flagged");
     let q1: f64 = cell(&legs, "1", "quadratic q (ppm/mm)").parse().unwrap();

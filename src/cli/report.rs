@@ -1,7 +1,7 @@
 //! `hexcal report`: a self-contained HTML report of a calibration: the same calibration
 //! run as `identify` (with the same identification options, parsed by `options`), with
 //! repeatability, clearance at home, a worst-case map and, on request, the plan of the next
-//! calibration. The page itself is `report::html_with_run`.
+//! calibration. The page itself is `report::html`, made from the run.
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicUsize};
@@ -14,7 +14,7 @@ use hexcal::analysis::plan::{PlanOptions, plan};
 use hexcal::analysis::repeatability::repeatability_by_pose;
 use hexcal::io::{self};
 use hexcal::measurement::PoseId;
-use hexcal::report::{ReportInput, RunDetails, html_with_run};
+use hexcal::report::{Analyses, Calibration, html};
 
 use super::common::{calibrate, read_measurements, read_robot};
 use super::options::IdentificationArgs;
@@ -107,25 +107,15 @@ pub fn run(a: ReportArgs) -> Result<()> {
     } else {
         None
     };
-    let input = ReportInput {
-        title: format!("Calibration of '{}'", robot.name),
-        robot,
-        robot_source: run.robot_source.clone(),
-        measurements_source: run.calibration.source.clone(),
-        before: &run.calibration.before,
-        identification: Some(&run.identification),
-        after: Some(&run.calibration.after),
-        validation_source: run.validation.as_ref().map(|v| v.source.clone()),
-        validation_before: run.validation.as_ref().map(|v| v.before.as_slice()),
-        validation_after: run.validation.as_ref().map(|v| v.after.as_slice()),
-        repeatability: points.as_ref().map(|(n, r)| (n.clone(), r.as_slice())),
+    let analyses = Analyses {
+        repeatability: points.as_ref().map(|(n, r)| (n.as_str(), r.as_slice())),
         clearance: Some(&at),
         map: Some(&map),
         plan: planned.as_ref(),
     };
     io::write_atomic(
         &a.out,
-        html_with_run(&input, Some(&RunDetails::of(&run))).as_bytes(),
+        html(robot, Calibration::Run(&run), &analyses).as_bytes(),
     )?;
     eprintln!("wrote {}", a.out.display());
     Ok(())

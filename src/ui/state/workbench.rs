@@ -12,6 +12,7 @@ use crate::calib::{self, CalibError, CalibrationRun, Method};
 use crate::io;
 use crate::measurement::{MeasuredKind, Measurement};
 use crate::model::{FkOptions, LEGS, Pose, Robot};
+use crate::report::{Analyses, Calibration};
 
 use super::super::request::{NewDocument, SetRole};
 use super::analysis::{AnalysisState, RepeatabilitySet};
@@ -1045,29 +1046,24 @@ impl Workbench {
         })?;
         let a = &self.analysis;
         let clearance = a.clearance_at(robot.robot(), &self.jog.pose).ok();
-        let r = self.doc.result.as_ref();
-        let input = crate::report::ReportInput {
-            title: format!("Calibration of '{}'", robot.robot().name),
-            robot: robot.robot(),
-            robot_source: robot.source.clone(),
-            measurements_source: set.source.clone(),
-            // The run's "before": with frames or a tool, the instruments registered.
-            before: r.map_or(&fitted.before, |r| &r.calibration.before),
-            identification: r.map(|r| &r.identification),
-            after: r.map(|r| r.calibration.after.as_slice()),
-            validation_source: r.and_then(|r| r.validation.as_ref().map(|v| v.source.clone())),
-            validation_before: r.and_then(|r| r.validation.as_ref().map(|v| v.before.as_slice())),
-            validation_after: r.and_then(|r| r.validation.as_ref().map(|v| v.after.as_slice())),
+        let calibration = match &self.doc.result {
+            Some(run) => Calibration::Run(run),
+            None => Calibration::Nominal {
+                robot_source: &robot.source,
+                source: &set.source,
+                before: &fitted.before,
+            },
+        };
+        let analyses = Analyses {
             repeatability: a
                 .repeatability
                 .as_ref()
-                .map(|s| (s.name.clone(), s.results.as_slice())),
+                .map(|s| (s.name.as_str(), s.results.as_slice())),
             clearance: clearance.as_ref(),
             map: a.map.as_ref(),
             plan: a.plan.as_ref(),
         };
-        let details = r.map(crate::report::RunDetails::of);
-        let page = crate::report::html_with_run(&input, details.as_ref());
+        let page = crate::report::html(robot.robot(), calibration, &analyses);
         io::write_atomic(path, page.as_bytes())?;
         self.wrote(path);
         Ok(())

@@ -1,0 +1,207 @@
+//! The sections on the analyses made beside the calibration: repeatability (ISO 9283),
+//! clearance at a pose with its worst-case map, and the plan of the next calibration.
+
+use std::fmt::Write as _;
+
+use super::markup::{AFTER, BEFORE, plain_table};
+use super::page::Page;
+use super::svg::{self, esc};
+use crate::analysis::clearance::Slice;
+use crate::analysis::plan::DesignQuality;
+use crate::calib::{PARAMETERS, params};
+use crate::model::LEGS;
+
+pub fn repeatability(out: &mut String, page: &Page<'_>) {
+    let Some((src, results)) = &page.analyses.repeatability else {
+        return;
+    };
+    let _ = write!(
+        out,
+        "<h2 id=\"repeatability\">Repeatability (ISO 9283)</h2><p>{} poses from {}; RP = l̄ + 3·S_l, per axis 3 × the sample standard deviation.</p>",
+        results.len(),
+        esc(src)
+    );
+    let rows: Vec<Vec<String>> = results
+        .iter()
+        .map(|r| {
+            vec![
+                r.pose
+                    .as_ref()
+                    .map_or_else(|| "–".into(), |p| p.to_string()),
+                r.n.to_string(),
+                format!("{:.3}", r.rp_mm * 1e3),
+                format!("{:.3}", r.axis_mm[0] * 1e3),
+                format!("{:.3}", r.axis_mm[1] * 1e3),
+                format!("{:.3}", r.axis_mm[2] * 1e3),
+                format!(
+                    "{:.4}, {:.4}, {:.4}",
+                    r.barycentre.x, r.barycentre.y, r.barycentre.z
+                ),
+            ]
+        })
+        .collect();
+    plain_table(
+        out,
+        &[
+            "pose",
+            "n",
+            "RP (µm)",
+            "3σ x (µm)",
+            "3σ y (µm)",
+            "3σ z (µm)",
+            "barycentre (mm)",
+        ],
+        &rows,
+    );
+    if let Some(first) = results.first() {
+        let axis = |k: usize| {
+            first
+                .deviations
+                .iter()
+                .map(|d| d[k] * 1e3)
+                .collect::<Vec<_>>()
+        };
+        out.push_str(&svg::histogram(
+            &format!(
+                "Deviations from the barycentre, pose {}",
+                first
+                    .pose
+                    .as_ref()
+                    .map_or_else(|| "–".into(), |p| p.to_string())
+            ),
+            &[
+                ("x", "#d9534f", axis(0)),
+                ("y", "#5cb85c", axis(1)),
+                ("z", "#428bca", axis(2)),
+            ],
+            31,
+            "µm",
+        ));
+    }
+}
+
+pub fn clearance(out: &mut String, page: &Page<'_>) {
+    let Some(c) = page.analyses.clearance else {
+        return;
+    };
+    let p = c.pose;
+    let _ = write!(
+        out,
+        "<h2 id=\"clearance\">Clearance</h2><p>At {}: leg clearance δ = ΔB + 2ΔU, the leg length anywhere in ±δ/2, platform error δX = J⁻¹ δl.</p>",
+        p.describe(3)
+    );
+    let rows: Vec<Vec<String>> = (0..LEGS)
+        .map(|i| {
+            vec![
+                (i + 1).to_string(),
+                format!("{:.3}", c.leg_clearance_mm[i] * 1e3),
+                format!("{:.2}", c.leg_angles_rad[i].to_degrees()),
+                format!("{:.3}", c.vertical_mm[i] * 1e3),
+            ]
+        })
+        .collect();
+    plain_table(out, &["leg", "δ (µm)", "φ (°)", "δ·|sin φ| (µm)"], &rows);
+    let _ = write!(
+        out,
+        "<p>{}.<br><b>{}</b>.</p>",
+        esc(&c.axes_text()),
+        esc(&c.corners_text())
+    );
+    if let Some(m) = page.analyses.map {
+        let (labels, scale) = match m.slice {
+            Slice::Height { .. } => (("x (mm)", "y (mm)"), 1.0),
+            Slice::Tilt { .. } => (("α (°)", "β (°)"), 180.0 / std::f64::consts::PI),
+        };
+        let title = match m.slice {
+            Slice::Height { z_mm, .. } => {
+                format!("Worst-case platform position error over x, y at z {z_mm:.1} mm")
+            }
+            Slice::Tilt { .. } => "Worst-case platform position error over α, β".into(),
+        };
+        out.push_str(&svg::heat_map(&svg::HeatMap {
+            title: &title,
+            n: m.n,
+            values: &m.values,
+            x_range: (m.range[0].0 * scale, m.range[0].1 * scale),
+            y_range: (m.range[1].0 * scale, m.range[1].1 * scale),
+            axis_labels: labels,
+            scale: 1e3,
+            unit: "µm",
+        }));
+    }
+}
+
+pub fn plan(out: &mut String, page: &Page<'_>) {
+    let Some(p) = page.analyses.plan else { return };
+    let _ = write!(
+        out,
+        "<h2 id=\"plan\">Calibration plan</h2><p>{} poses chosen from {} candidates (D-optimal exchange, {} exchanges), against a random choice of the same size. Predicted errors are 1σ of the identified model's position.</p>",
+        p.targets.len(),
+        p.candidates,
+        p.exchanges
+    );
+    let row = |name: &str, q: &DesignQuality| {
+        vec![
+            name.to_string(),
+            format!("{:.2}", q.log_det),
+            format!("{:.3}", q.noise_amplification),
+            format!("{:.2}", q.std_dev.iter().copied().fold(0.0, f64::max) * 1e3),
+            format!("{:.2}", q.worst_position_mm * 1e3),
+            format!("{:.2}", q.rms_position_mm * 1e3),
+        ]
+    };
+    plain_table(
+        out,
+        &[
+            "design",
+            "log det F",
+            "noise amplification σ_min²/σ_max",
+            "max σ (µm)",
+            "predicted worst (µm)",
+            "predicted rms (µm)",
+        ],
+        &[row("planned", &p.quality), row("random", &p.random_quality)],
+    );
+    let labels: Vec<String> = (0..PARAMETERS).map(params::parameter_name).collect();
+    out.push_str(&svg::bars(
+        "Predicted parameter standard deviation",
+        &labels,
+        &[
+            (
+                "planned",
+                AFTER,
+                p.quality.std_dev.iter().map(|v| v * 1e3).collect(),
+            ),
+            (
+                "random",
+                BEFORE,
+                p.random_quality.std_dev.iter().map(|v| v * 1e3).collect(),
+            ),
+        ],
+        "µm",
+    ));
+    let rows: Vec<Vec<String>> = p
+        .targets
+        .iter()
+        .enumerate()
+        .map(|(i, t)| {
+            let a = t.to_array();
+            vec![
+                (i + 1).to_string(),
+                format!("{:.3}", a[0]),
+                format!("{:.3}", a[1]),
+                format!("{:.3}", a[2]),
+                format!("{:.3}", a[3].to_degrees()),
+                format!("{:.3}", a[4].to_degrees()),
+                format!("{:.3}", a[5].to_degrees()),
+            ]
+        })
+        .collect();
+    plain_table(
+        out,
+        &[
+            "pose", "x (mm)", "y (mm)", "z (mm)", "α (°)", "β (°)", "γ (°)",
+        ],
+        &rows,
+    );
+}
