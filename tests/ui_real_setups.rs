@@ -2,14 +2,17 @@
 //! identified with the paper's model first, the window noticing that the noise model is far
 //! too small and offering a better one, then the leg scale and quadratic parts and
 //! cross-validation chosen in the Identify tab, as a user would, with the results table
-//! showing the new parameters in ppm and the held-out accuracy. File dialogs are stood in
-//! for by `HexcalApp::dialog_chosen`.
+//! showing the new parameters in ppm and the held-out accuracy; and one tracker run read
+//! alike in the window, the command line's summary and the report. File dialogs are stood
+//! in for by `HexcalApp::dialog_chosen`.
 #![cfg(feature = "gui")]
 
 use std::path::Path;
+use std::process::Command;
 
 use eframe::egui::Key;
 use egui_kittest::kittest::Queryable;
+use hexcal::present::{Number, Presentation};
 use hexcal::ui::request::Dialog;
 
 mod common;
@@ -45,7 +48,8 @@ fn a_real_hexapod_is_calibrated_with_leg_scales_and_cross_validation() {
     let run = h.state().wb.doc.result.clone().unwrap();
     assert_eq!(run.identification.outliers.len(), 108);
     assert!(
-        h.query_by_label_contains("poses are beyond 3σ").is_some(),
+        h.query_by_label_contains("poses have residuals beyond 3 standard deviations")
+            .is_some(),
         "no noise hint"
     );
     h.query_by_label_contains("and identify again")
@@ -221,4 +225,165 @@ fn the_window_chooses_the_jugglebots_model_parts_from_the_data() {
     }
     assert!(h.query_by_label("chosen (lowest)").is_some());
     assert!(error_texts(&h).is_empty(), "{:?}", error_texts(&h));
+}
+
+/// The cells of the first table of `html` with a header cell `header`, row by row.
+fn html_table(html: &str, header: &str) -> Vec<Vec<String>> {
+    let at = html
+        .find(&format!("<th>{header}</th>"))
+        .unwrap_or_else(|| panic!("no table with a column '{header}'"));
+    let start = html[..at].rfind("<table>").unwrap();
+    let end = at + html[at..].find("</table>").unwrap();
+    html[start..end]
+        .split("</tr>")
+        .filter(|r| r.contains("<t"))
+        .map(|r| {
+            let mut cells = Vec::new();
+            let mut rest = r;
+            while let Some(i) = rest.find("<td").or_else(|| rest.find("<th")) {
+                let open = i + rest[i..].find('>').unwrap() + 1;
+                let close = open + rest[open..].find("</t").unwrap();
+                cells.push(rest[open..close].to_string());
+                rest = &rest[close..];
+            }
+            cells
+        })
+        .collect()
+}
+
+/// The cell of `rows` in the row whose first cell is `first` and the column `column`.
+fn html_cell<'a>(rows: &'a [Vec<String>], first: &str, column: &str) -> &'a str {
+    let k = rows[0].iter().position(|h| h == column).unwrap();
+    &rows.iter().find(|r| r[0] == first).unwrap()[k]
+}
+
+/// Issue 17: one run, three front ends. The tracker demo with leg scales, frames and tool,
+/// identified in the window, by `hexcal identify` and by `hexcal report` with the same
+/// options: leg 1's scale in ppm, the rms after in µm and the gauge read as the run's
+/// presentation makes them in each (the report's legs table gives the scale to its σ's
+/// precision, and the report explains the gauge at length from the same figures).
+#[test]
+fn the_window_the_summary_and_the_report_show_one_run_alike() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let data = root.join("assets/datasets/tracker-demo");
+    let mut h = harness(demo_app());
+    choose(
+        &mut h,
+        Dialog::ImportMeasurements,
+        &data.join("measurements.csv"),
+    );
+    choose(
+        &mut h,
+        Dialog::ImportValidation,
+        &data.join("validation.csv"),
+    );
+    click_tab(&mut h, "Identify");
+    click(&mut h, "Model and noise");
+    for part in ["scale", "quadratic", "base-frame", "tool", "robust"] {
+        click(&mut h, part);
+    }
+    h.state_mut().wb.settings.position_noise_mm = 0.002;
+    identify(&mut h);
+    let run = h.state().wb.doc.result.clone().unwrap();
+    let nominal = h.state().wb.robot().unwrap().clone();
+    let p = Presentation::new(&run, &nominal);
+    let number = |n: Option<&Number>| *n.expect("a number");
+    let s1 = number(
+        p.extra_parameters()
+            .expect("leg scales")
+            .cell("s1", "identified")
+            .and_then(|c| c.number()),
+    );
+    assert_eq!(s1.unit.symbol, "ppm");
+    let after = number(
+        p.errors()
+            .cell("after", "rms position")
+            .and_then(|c| c.number()),
+    );
+    assert_eq!(after.unit.symbol, "µm");
+    let gauge = p.gauge().expect("frames and a tool make a gauge");
+    assert_eq!(gauge.directions, 12);
+
+    // The window.
+    let shown = |text: &str| h.query_all_by_label(text).next().is_some();
+    assert!(shown(&s1.with_unit()), "{} in the window", s1.with_unit());
+    assert!(shown("rms pos (µm)") && shown(&after.text()), "rms after");
+    assert!(shown(&gauge.sentence()), "the gauge in the window");
+    assert!(error_texts(&h).is_empty(), "{:?}", error_texts(&h));
+
+    // The command line's summary, and the report, with the same options.
+    let dir = tempfile::tempdir().unwrap();
+    let page = dir.path().join("tracker.html");
+    let args = |command: &str| -> Vec<String> {
+        [
+            command,
+            "--robot",
+            "assets/robots/sspm.toml",
+            "--measurements",
+            "assets/datasets/tracker-demo/measurements.csv",
+            "--validate",
+            "assets/datasets/tracker-demo/validation.csv",
+            "--model",
+            "joints,scale,quadratic,base-frame,tool",
+            "--robust",
+            "--cmm-noise",
+            "0.002",
+        ]
+        .map(String::from)
+        .to_vec()
+    };
+    let hexcal = |args: &[String]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_hexcal"))
+            .current_dir(root)
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let stdout = hexcal(&args("identify"));
+    let line = |first: &str| -> Vec<&str> {
+        stdout
+            .lines()
+            .map(|l| l.split_whitespace().collect::<Vec<_>>())
+            .find(|w| w.first() == Some(&first))
+            .unwrap_or_else(|| panic!("no line '{first}' in {stdout}"))
+    };
+    // s1, nominal, identified, σ, unit.
+    let s1_line = line("s1");
+    assert_eq!(s1_line[2], s1.text(), "s1 in the summary");
+    assert_eq!(s1_line[4], "ppm");
+    // The error table: the names, then the units, then before and after.
+    assert_eq!(line("(µm)"), ["(µm)", "(µm)", "(mrad)", "(mrad)"]);
+    assert_eq!(line("after")[2], after.text(), "rms after in the summary");
+    assert!(
+        stdout.contains(&format!("\ngauge: {}\n", gauge.sentence())),
+        "the gauge in the summary"
+    );
+
+    let mut report = args("report");
+    report.extend(["--out".into(), page.display().to_string()]);
+    hexcal(&report);
+    let html = std::fs::read_to_string(&page).unwrap();
+    let errors = html_table(&html, "rms position (µm)");
+    assert_eq!(
+        html_cell(&errors, "after", "rms position (µm)"),
+        after.text()
+    );
+    let legs = html_table(&html, "scale s (ppm)");
+    let scale: f64 = html_cell(&legs, "1", "scale s (ppm)").parse().unwrap();
+    // To σ's two digits: σ is about 1500 ppm, so whole ppm.
+    assert!(
+        (scale - s1.shown()).abs() <= 0.5,
+        "{scale} ppm against {}",
+        s1.shown()
+    );
+    assert!(
+        html.contains(&gauge.explanation()),
+        "the gauge in the report"
+    );
 }

@@ -82,5 +82,7 @@ pub const GOOD: egui::Color32 = egui::Color32::from_rgb(120, 200, 120);
 /// Bar colours of "before" and "after" in every chart.
 pub const BEFORE: egui::Color32 = egui::Color32::from_rgb(230, 140, 60);
 pub const AFTER: egui::Color32 = egui::Color32::from_rgb(70, 170, 220);
+/// Held-out predictions (cross-validation), as the report draws them.
+pub const HELD_OUT: egui::Color32 = egui::Color32::from_rgb(142, 107, 191);
 pub const OUTLIER: egui::Color32 =
     egui::Color32::from_rgb(OUTLIER_SRGB[0], OUTLIER_SRGB[1], OUTLIER_SRGB[2]);

@@ -1,13 +1,14 @@
-//! The bottom panel's charts: position error per pose before and after, the singular
-//! values and the cost per iteration. When the poses outnumber the pixels, each bar is the
+//! The bottom panel's charts, the series of the run's presentation: position error per
+//! pose before, after and held out, the singular values and the cost per iteration. When the poses outnumber the pixels, each bar is the
 //! worst of a run of consecutive poses, so 100,000 poses draw as a few hundred bars.
 
 use eframe::egui;
 use egui_plot::{Bar, BarChart, Legend, Line, Plot, PlotPoints};
 
 use crate::calib::PoseError;
+use crate::present::{Curve, PoseFigure, PoseSeries, Presentation, SeriesKind};
 
-use super::super::colors::{AFTER, BEFORE, OUTLIER};
+use super::super::colors::{AFTER, BEFORE, HELD_OUT, OUTLIER};
 use super::super::state::Document;
 
 /// The per-pose values grouped into at most `max_bars` bars, each the largest of its
@@ -32,13 +33,16 @@ pub fn aggregate(values: &[f64], max_bars: usize) -> Vec<(usize, usize, f64)> {
         .collect()
 }
 
+/// One series' bars, `offset` from each group's place, `width` wide; a group holding a pose
+/// that `outlier` marks takes the outlier colour.
 fn bars(
-    errors: &[PoseError],
+    series: &PoseSeries<'_>,
     max_bars: usize,
-    offset: f64,
+    (offset, width): (f64, f64),
     outlier: &dyn Fn(&PoseError) -> bool,
 ) -> (Vec<Bar>, usize) {
-    let values: Vec<f64> = errors.iter().map(|e| e.position_mm * 1e3).collect();
+    let errors = series.errors;
+    let values = series.values();
     let groups = aggregate(&values, max_bars);
     let per = groups.first().map_or(1, |g| g.1 - g.0 + 1);
     let bars = groups
@@ -50,7 +54,7 @@ fn bars(
             } else {
                 format!("{} … {}", errors[first].id, errors[last].id)
             };
-            let bar = Bar::new(k as f64 + offset, v).width(0.34).name(name);
+            let bar = Bar::new(k as f64 + offset, v).width(width).name(name);
             // A group holding an outlier takes its colour: the bar to look at first.
             if errors[first..=last].iter().any(outlier) {
                 bar.fill(OUTLIER)
@@ -62,12 +66,27 @@ fn bars(
     (bars, per)
 }
 
+fn colour(kind: SeriesKind) -> egui::Color32 {
+    match kind {
+        SeriesKind::Before => BEFORE,
+        SeriesKind::After => AFTER,
+        SeriesKind::HeldOut => HELD_OUT,
+    }
+}
+
+/// The per-pose figure, the singular values and the cost, as the run's presentation gives
+/// them (the report draws the same series); before identification, the nominal errors.
 pub fn charts(ui: &mut egui::Ui, doc: &Document) {
     let Some(f) = doc.calibration_fitted() else {
         ui.label("Import measurements to see per-pose errors.");
         return;
     };
-    let result = doc.result.as_ref();
+    let run = doc
+        .result
+        .as_ref()
+        .zip(doc.robot())
+        .map(|(r, nominal)| Presentation::new(r, nominal));
+    let figure = run.map_or_else(|| PoseFigure::before(&f.before), |p| p.calibration_figure());
     let width = ui.available_width();
     // The panel takes its size from its content: hold the content at the panel's size and
     // the plots inside it, or the panel creeps a few pixels every frame.
@@ -75,32 +94,47 @@ pub fn charts(ui: &mut egui::Ui, doc: &Document) {
     let label_h = ui.text_style_height(&egui::TextStyle::Body) + ui.spacing().item_spacing.y;
     let plot_h = (ui.available_height() - label_h - 6.0).max(80.0);
     ui.horizontal(|ui| {
-        let w = if result.is_some() { width * 0.5 } else { width };
+        let w = if run.is_some() { width * 0.5 } else { width };
         ui.vertical(|ui| {
             ui.set_width(w - 8.0);
-            // Two bars a group need at least 6 px to read.
-            let max_bars = ((w / 6.0) as usize).max(10);
-            let before = result.map_or(&f.before, |r| &r.calibration.before);
-            let outlier = |e: &PoseError| {
-                result.is_some_and(|r| r.identification.outliers.iter().any(|o| o.id == e.id))
-            };
-            let (before_bars, per) = bars(before, max_bars, -0.18, &|_| false);
-            let after_bars = result
-                .map(|r| bars(&r.calibration.after, max_bars, 0.18, &outlier).0)
-                .unwrap_or_default();
-            let any_outlier = result.is_some_and(|r| !r.identification.outliers.is_empty());
+            // Each series' bars of a group need at least 3 px to read.
+            let n = figure.series.len().max(1);
+            let max_bars = ((w / (3.0 * n as f32)) as usize).max(10);
+            let outliers = run.map(|p| &p.id().outliers);
+            let outlier = |e: &PoseError| outliers.is_some_and(|o| o.iter().any(|o| o.id == e.id));
+            // The series side by side in each group's 0.7 of the axis.
+            let width = 0.7 / n as f64;
+            let mut per = 1;
+            let mut charts = Vec::new();
+            for (i, s) in figure.series.iter().enumerate() {
+                let offset = (i as f64 - (n as f64 - 1.0) / 2.0) * width;
+                // The calibrated model's outliers are marked on its own bars.
+                let marks: &dyn Fn(&PoseError) -> bool = if s.kind == SeriesKind::After {
+                    &outlier
+                } else {
+                    &|_| false
+                };
+                let (b, p) = bars(s, max_bars, (offset, width * 0.95), marks);
+                per = p;
+                charts.push(BarChart::new(s.kind.name(), b).color(colour(s.kind)));
+            }
             // One line, cut to the chart's width: a label that wraps or widens the panel
             // changes the 3D view's size, and with it redraws everything, every frame.
+            let unit = figure.unit.symbol;
             let mut title = if per > 1 {
-                format!("Position error per pose (µm), each bar the worst of {per} poses")
+                format!(
+                    "{} ({unit}), each bar the worst of {per} poses",
+                    figure.title
+                )
             } else {
-                "Position error per pose (µm)".to_string()
+                format!("{} ({unit})", figure.title)
             };
-            if any_outlier {
+            if outliers.is_some_and(|o| !o.is_empty()) {
                 title.push_str("; outliers in magenta");
             }
             ui.add(egui::Label::new(title).truncate());
-            let ids: Vec<String> = before
+            let ids: Vec<String> = f
+                .before
                 .iter()
                 .step_by(per)
                 .map(|e| e.id.to_string())
@@ -109,7 +143,7 @@ pub fn charts(ui: &mut egui::Ui, doc: &Document) {
                 .height(plot_h)
                 .legend(Legend::default())
                 .allow_scroll(false)
-                .y_axis_label("µm")
+                .y_axis_label(unit)
                 .x_axis_formatter(move |mark, _| {
                     let i = mark.value.round();
                     if (mark.value - i).abs() < 1e-6 && i >= 0.0 {
@@ -119,59 +153,55 @@ pub fn charts(ui: &mut egui::Ui, doc: &Document) {
                     }
                 })
                 .show(ui, |plot| {
-                    plot.bar_chart(BarChart::new("before", before_bars).color(BEFORE));
-                    if !after_bars.is_empty() {
-                        plot.bar_chart(BarChart::new("after", after_bars).color(AFTER));
+                    for c in charts {
+                        plot.bar_chart(c);
                     }
                 });
         });
-        let Some(r) = result else { return };
-        let id = &r.identification;
+        let Some(p) = run else { return };
         let side = width * 0.25 - 8.0;
-        let singular = id
-            .singular_values
-            .iter()
-            .enumerate()
-            .map(|(k, s)| [k as f64 + 1.0, s.max(1e-300).log10()]);
-        let cost = id
-            .cost_history
-            .iter()
-            .enumerate()
-            .map(|(k, c)| [k as f64, c.max(1e-300).log10()]);
-        log_plot(
-            ui,
-            ("Singular values (log₁₀)", "singular", "index", "σ"),
-            singular.collect(),
-            egui::Color32::from_rgb(150, 200, 120),
-            (side, plot_h),
-        );
-        log_plot(
-            ui,
-            ("Cost per iteration (log₁₀)", "cost", "iteration", "cost"),
-            cost.collect(),
-            egui::Color32::from_rgb(220, 120, 200),
-            (side, plot_h),
-        );
+        for (id, curve, color) in [
+            (
+                "singular",
+                p.singular_values(),
+                egui::Color32::from_rgb(150, 200, 120),
+            ),
+            ("cost", p.cost(), egui::Color32::from_rgb(220, 120, 200)),
+        ] {
+            log_plot(ui, id, &curve, color, (side, plot_h));
+        }
     });
 }
 
-/// A titled line plot of already-logarithmic values: (title, id, x label, line name).
+/// A titled line plot of a curve, on log₁₀ of its values when it spans decades (egui_plot
+/// has no logarithmic axis).
 fn log_plot(
     ui: &mut egui::Ui,
-    (title, id, x_label, name): (&str, &str, &str, &str),
-    points: PlotPoints,
+    id: &str,
+    curve: &Curve,
     color: egui::Color32,
     (width, height): (f32, f32),
 ) {
+    let points: PlotPoints = curve
+        .points
+        .iter()
+        .map(|&(x, y)| [x, if curve.log { y.max(1e-300).log10() } else { y }])
+        .collect();
+    let title = if curve.log {
+        format!("{} (log₁₀)", curve.title)
+    } else {
+        curve.title.to_string()
+    };
     ui.vertical(|ui| {
         ui.set_width(width);
-        ui.label(title);
+        // Cut to the width, as the per-pose title: a wrapped title would push the plot out.
+        ui.add(egui::Label::new(title).truncate());
         Plot::new(id)
             .height(height)
             .allow_scroll(false)
-            .x_axis_label(x_label)
+            .x_axis_label(curve.x_label)
             .show(ui, |plot| {
-                plot.line(Line::new(name, points).color(color));
+                plot.line(Line::new(curve.y_label, points).color(color));
             });
     });
 }

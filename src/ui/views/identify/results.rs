@@ -1,0 +1,301 @@
+//! The Identify tab's results, laid out from the run's presentation (`present`), as the
+//! command line's summary and the report lay out theirs: the status line, before / after /
+//! validation / cross-validated with the source of each figure named beside it, a warning
+//! when the validation set gets worse, rank and conditioning, the model, the gauge, what the
+//! data could not determine, the model hint, the outliers, held-out errors, notes, the model
+//! choice, and the parameter tables with their σ and units.
+
+use eframe::egui;
+
+use crate::calib::ModelChoice;
+use crate::present::{Presentation, Table};
+
+use super::super::super::colors::{CAUTION, OUTLIER, WARN};
+use super::super::super::request::Request;
+use super::super::super::state::Workbench;
+use super::super::super::state::settings::IdentifySettings;
+
+/// The results of the last run, or a line saying there are none yet.
+pub fn results(ui: &mut egui::Ui, wb: &mut Workbench, requests: &mut Vec<Request>) {
+    let (Some(run), Some(nominal)) = (&wb.doc.result, wb.doc.robot()) else {
+        ui.label("No results yet.");
+        return;
+    };
+    summary(ui, &Presentation::new(run, nominal));
+    model_hint(ui, wb, requests);
+    // The details borrow the document while a button may change the settings.
+    let (doc, settings) = (&wb.doc, &mut wb.settings);
+    if let (Some(run), Some(nominal)) = (&doc.result, doc.robot()) {
+        details(ui, &Presentation::new(run, nominal), settings, requests);
+    }
+}
+
+/// How the fit went and what it says of the model, above the tables.
+fn summary(ui: &mut egui::Ui, p: &Presentation<'_>) {
+    ui.label(p.status_line());
+    errors_table(ui, p);
+    if let Some(w) = p.validation_warning() {
+        ui.colored_label(WARN, w);
+    }
+    ui.label(p.rank_line());
+    if let Some(m) = p.model_line() {
+        ui.small(m);
+    }
+    if let Some(g) = p.gauge() {
+        ui.small(g.sentence());
+    }
+    if let Some(b) = p.registered_before() {
+        ui.small(b.line);
+    }
+    for line in p.undetermined_lines() {
+        ui.colored_label(CAUTION, line);
+    }
+}
+
+/// The outliers, the held-out errors, the notes, the model choice and the parameters.
+fn details(
+    ui: &mut egui::Ui,
+    p: &Presentation<'_>,
+    settings: &mut IdentifySettings,
+    requests: &mut Vec<Request>,
+) {
+    outliers(ui, p, settings, requests);
+    if let Some(cv) = p.cross_validation_line() {
+        ui.label(cv);
+    }
+    for n in p.notes() {
+        ui.small(n);
+    }
+    if let Some(choice) = &p.run.model_choice {
+        ui.separator();
+        model_choice(ui, choice);
+    }
+    ui.separator();
+    // The parts a real machine needs come first: they are what the user chose to fit.
+    if let Some(t) = p.extra_parameters() {
+        ui.label(egui::RichText::new("Legs, frames and tool").strong());
+        extra_parameter_table(ui, &t);
+    }
+    ui.label(egui::RichText::new("Parameters").strong());
+    egui::ScrollArea::vertical()
+        .id_salt("params")
+        .max_height(320.0)
+        .show(ui, |ui| grid(ui, "param-table", &p.parameters(), false));
+}
+
+/// A table in a striped grid: the headings with their units, the label and the cells.
+/// `short` takes the columns' short names, for a table beside others in the side panel.
+fn grid(ui: &mut egui::Ui, id: &str, t: &Table, short: bool) {
+    egui::Grid::new(id)
+        .striped(true)
+        .num_columns(t.columns.len())
+        .show(ui, |ui| {
+            for c in &t.columns {
+                ui.strong(if short {
+                    c.short_heading()
+                } else {
+                    c.heading()
+                });
+            }
+            ui.end_row();
+            for r in &t.rows {
+                let label = ui.label(r.label.as_str());
+                if let Some(d) = &r.detail {
+                    label.on_hover_text(d.as_str());
+                }
+                for c in &r.cells {
+                    ui.monospace(c.text());
+                }
+                ui.end_row();
+            }
+        });
+}
+
+/// Before / after on the calibration set and the validation set, each with its source.
+fn errors_table(ui: &mut egui::Ui, p: &Presentation<'_>) {
+    grid(ui, "results", &p.errors(), true);
+    // Whose figures these are: a validation set from another machine looks like a bad
+    // calibration unless its source is in sight.
+    for s in p.sources() {
+        ui.small(s.sentence(short_name(s.source)))
+            .on_hover_text(s.source);
+    }
+}
+
+/// The file name of a source, for a narrow column (the whole path is in the tooltip).
+fn short_name(source: &str) -> &str {
+    source
+        .rsplit(['/', '\\'])
+        .next()
+        .filter(|s| !s.is_empty())
+        .unwrap_or(source)
+}
+
+/// When the comparison run after a plain identification chose other parts: one line on it
+/// and a button to identify with them.
+fn model_hint(ui: &mut egui::Ui, wb: &mut Workbench, requests: &mut Vec<Request>) {
+    if wb.model_check.is_some() {
+        ui.horizontal(|ui| {
+            ui.spinner();
+            ui.small("the residuals are beyond the noise model: comparing the model parts…");
+        });
+        return;
+    }
+    let Some(choice) = &wb.model_hint else { return };
+    ui.colored_label(
+        CAUTION,
+        format!(
+            "The held-out poses support other model parts. {}",
+            choice.sentence()
+        ),
+    );
+    if ui
+        .button(format!(
+            "Identify with {}",
+            choice.candidates[choice.chosen].name()
+        ))
+        .clicked()
+        && wb.take_model_hint()
+    {
+        requests.push(Request::Identify);
+    }
+}
+
+/// The poses the noise model cannot explain, and what to do about them: with most of them
+/// beyond it, the noise the residuals show and a button to identify with it; else the worst
+/// of them.
+fn outliers(
+    ui: &mut egui::Ui,
+    p: &Presentation<'_>,
+    settings: &mut IdentifySettings,
+    requests: &mut Vec<Request>,
+) {
+    let Some(line) = p.outliers_line() else {
+        return;
+    };
+    if p.noise_too_small() {
+        ui.colored_label(CAUTION, line);
+        let suggested = p.suggested_noise();
+        if ui
+            .button(format!("Use {} and identify again", suggested.with_unit()))
+            .clicked()
+        {
+            settings.position_noise_mm = suggested.value;
+            requests.push(Request::Identify);
+        }
+        return;
+    }
+    ui.colored_label(OUTLIER, line);
+    grid(ui, "outliers", &p.worst_outliers(), true);
+}
+
+/// How `--model auto` chose the parts: the sentence, the candidates' table with the chosen
+/// row marked, and their cross-validated rms as bars (± one standard error).
+fn model_choice(ui: &mut egui::Ui, choice: &ModelChoice) {
+    ui.label(egui::RichText::new("Model choice").strong());
+    ui.label(choice.sentence());
+    let table = choice.table();
+    egui::Grid::new("model-choice")
+        .striped(true)
+        .num_columns(table.head.len())
+        .show(ui, |ui| {
+            for h in &table.head {
+                ui.strong(h.as_str());
+            }
+            ui.end_row();
+            for (i, row) in table.rows.iter().enumerate() {
+                for cell in row {
+                    if i == table.chosen {
+                        ui.label(egui::RichText::new(cell.as_str()).strong().color(CHOSEN));
+                    } else {
+                        ui.monospace(cell.as_str());
+                    }
+                }
+                ui.end_row();
+            }
+        });
+    let (scale, unit) = choice.display_unit();
+    let bars: Vec<egui_plot::Bar> = choice
+        .candidates
+        .iter()
+        .enumerate()
+        .filter_map(|(i, c)| {
+            let s = c.scores()?;
+            Some(
+                egui_plot::Bar::new(i as f64, s.cv_rms_position_mm * scale)
+                    .width(0.6)
+                    .name(c.name())
+                    .fill(if i == choice.chosen {
+                        CHOSEN
+                    } else {
+                        egui::Color32::GRAY
+                    }),
+            )
+        })
+        .collect();
+    // One short line per candidate: a plot line cannot be broken by NaN.
+    let whiskers: Vec<[[f64; 2]; 2]> = choice
+        .candidates
+        .iter()
+        .enumerate()
+        .filter_map(|(i, c)| c.scores().map(|s| (i, s)))
+        .map(|(i, s)| {
+            let (m, e) = (s.cv_rms_position_mm * scale, s.cv_standard_error_mm * scale);
+            [[i as f64, m - e], [i as f64, m + e]]
+        })
+        .collect();
+    let names: Vec<String> = choice.candidates.iter().map(|c| c.name()).collect();
+    egui_plot::Plot::new("model-choice-bars")
+        .height(140.0)
+        .allow_scroll(false)
+        .allow_drag(false)
+        .allow_zoom(false)
+        .y_axis_label(format!("cross-validated rms ({unit})"))
+        .x_axis_formatter(move |m, _| {
+            let i = m.value.round();
+            if (m.value - i).abs() < 1e-6 && i >= 0.0 {
+                names.get(i as usize).cloned().unwrap_or_default()
+            } else {
+                String::new()
+            }
+        })
+        .show(ui, |p| {
+            p.bar_chart(egui_plot::BarChart::new("cross-validated rms", bars));
+            for w in whiskers {
+                p.line(
+                    egui_plot::Line::new("± one standard error", w.to_vec())
+                        .color(egui::Color32::WHITE),
+                );
+            }
+        });
+}
+
+/// The chosen candidate, in the table and the bars.
+const CHOSEN: egui::Color32 = egui::Color32::from_rgb(110, 200, 120);
+
+/// The parameters beyond the paper's 42, each cell with its unit (their units differ by
+/// row); a leg scale the data put beyond 3σ of nominal in the caution colour.
+fn extra_parameter_table(ui: &mut egui::Ui, t: &Table) {
+    egui::Grid::new("extra-param-table")
+        .striped(true)
+        .num_columns(t.columns.len())
+        .show(ui, |ui| {
+            for c in &t.columns {
+                ui.strong(c.heading());
+            }
+            ui.end_row();
+            for r in &t.rows {
+                ui.label(r.label.as_str());
+                for (k, c) in r.cells.iter().enumerate() {
+                    let text = egui::RichText::new(c.with_unit()).monospace();
+                    // The identified value is what is off.
+                    ui.label(if r.flagged && k == 1 {
+                        text.color(CAUTION)
+                    } else {
+                        text
+                    });
+                }
+                ui.end_row();
+            }
+        });
+}
