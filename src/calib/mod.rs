@@ -1,6 +1,7 @@
 //! Calibration: the 42-parameter error model (Eq. 7–12), identification by the paper's loop
-//! or the inverse-kinematics residual (Sec. 1.3, Eq. 13–14), and the error measures that
-//! compare a model with measurements. Pure nalgebra f64; no I/O.
+//! or the inverse-kinematics residual (Sec. 1.3, Eq. 13–14), the settings every front end
+//! identifies with ([`IdentifySettings`]), and the error measures that compare a model with
+//! measurements. Pure nalgebra f64; no I/O.
 
 pub mod choice;
 pub mod cross;
@@ -10,6 +11,7 @@ pub mod identify;
 pub mod metrics;
 pub mod params;
 pub mod run;
+pub mod settings;
 pub mod setup;
 
 pub use choice::{CandidateScore, ModelChoice, ModelRequest, choose_model};
@@ -24,4 +26,5 @@ pub use metrics::{
 };
 pub use params::{PARAMETERS, ParameterSet};
 pub use run::{CalibrationRun, NamedData, RunError, SetErrors};
+pub use settings::{IdentifySettings, SettingsError};
 pub use setup::{Layout, ModelParts, SessionFrames};

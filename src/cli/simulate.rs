@@ -21,6 +21,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
+use hexcal::calib::NoiseModel;
 use hexcal::cmm::probing::ProbeSetup;
 use hexcal::io;
 use hexcal::ippdme::server::Server;
@@ -61,7 +62,7 @@ pub struct SimulateArgs {
     #[arg(long, default_value = "0.0083:0.0099", value_name = "MIN:MAX")]
     pub clearance: String,
     /// CMM position noise, standard deviation per axis (mm).
-    #[arg(long, default_value_t = 0.0006, value_name = "MM")]
+    #[arg(long, default_value_t = SimOptions::default().cmm_position_mm, value_name = "MM")]
     pub cmm_noise: f64,
     /// No clearance and no CMM noise.
     #[arg(long)]
@@ -187,7 +188,7 @@ pub fn run(a: SimulateArgs) -> Result<()> {
         offset_error_mm: a.offset_error,
         clearance_mm: parse_range("--clearance", &a.clearance)?,
         cmm_position_mm: a.cmm_noise,
-        cmm_angle_rad: a.cmm_noise / doc.robot.platform_radius().max(1.0),
+        cmm_angle_rad: NoiseModel::default_angle_rad(&doc.robot, a.cmm_noise),
         ..Default::default()
     };
     if a.is_tracker() {
@@ -435,7 +436,7 @@ fn run_tracker(a: &SimulateArgs, doc: &io::RobotDocument, base: SimOptions) -> R
     let position_noise = non_negative("--position-noise", a.position_noise.unwrap_or(a.cmm_noise))?;
     let angle_noise = match a.angle_noise {
         Some(r) => non_negative("--angle-noise", r)?,
-        None => position_noise / doc.robot.platform_radius().max(1.0),
+        None => NoiseModel::default_angle_rad(&doc.robot, position_noise),
     };
     let mut sim = SimOptions {
         cmm_position_mm: position_noise,

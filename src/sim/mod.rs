@@ -20,6 +20,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
+use crate::calib::identify::{PAPER_CMM_NOISE_MM, PAPER_PLATE_MM};
 use crate::measurement::{Measurement, PoseId};
 use crate::model::{LEGS, Pose, Robot};
 
@@ -74,8 +75,8 @@ impl Default for SimOptions {
             joint_error_mm: 0.08,
             offset_error_mm: 0.1,
             clearance_mm: (0.0083, 0.0099),
-            cmm_position_mm: 0.0006,
-            cmm_angle_rad: 0.0006 / 40.0,
+            cmm_position_mm: PAPER_CMM_NOISE_MM,
+            cmm_angle_rad: PAPER_CMM_NOISE_MM / PAPER_PLATE_MM,
             workspace: Workspace::default(),
         }
     }

@@ -5,7 +5,7 @@
 use nalgebra::Vector3;
 
 use crate::analysis::AnalysisError;
-use crate::calib::identify::NoiseModel;
+use crate::calib::identify::{NoiseModel, PAPER_CMM_NOISE_MM, PAPER_PLATE_MM};
 use crate::calib::setup::{Layout, ModelParts};
 use crate::measurement::{MeasuredKind, numbered_sessions};
 use crate::model::{Pose, Robot, Tool};
@@ -64,7 +64,7 @@ impl Instrument {
     /// Its σ per axis when none is given (mm): the paper's CMM, or a tracker's few µm.
     pub fn default_noise_mm(self) -> f64 {
         match self {
-            Instrument::Cmm => 0.0006,
+            Instrument::Cmm => PAPER_CMM_NOISE_MM,
             Instrument::Points | Instrument::Frames => 0.005,
         }
     }
@@ -90,10 +90,10 @@ impl Instrument {
 /// tracker assumes.
 pub fn instrument_noise(instrument: Instrument, sigma_mm: f64, robot: &Robot) -> NoiseModel {
     let plate = match instrument {
-        Instrument::Cmm => 40.0,
+        Instrument::Cmm => PAPER_PLATE_MM,
         Instrument::Points | Instrument::Frames => {
             let r = robot.platform_radius();
-            if r > 0.0 { r } else { 40.0 }
+            if r > 0.0 { r } else { PAPER_PLATE_MM }
         }
     };
     NoiseModel {

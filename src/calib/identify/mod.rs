@@ -38,8 +38,8 @@ mod weights;
 use nalgebra::Vector3;
 
 pub use options::{
-    CalibError, HUBER_K, IdentifyOptions, MIN_POSES, Method, NoiseModel, OUTLIER_LIMIT, Weighting,
-    poses_needed,
+    CalibError, HUBER_K, IdentifyOptions, MIN_POSES, Method, NoiseModel, OUTLIER_LIMIT,
+    PAPER_CMM_NOISE_MM, PAPER_LEG_CLEARANCE_MM, PAPER_PLATE_MM, Weighting, poses_needed,
 };
 pub(crate) use problem::Problem;
 pub use registration::register_frames;

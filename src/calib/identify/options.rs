@@ -6,7 +6,7 @@
 use crate::calib::params::PARAMETERS;
 use crate::calib::setup::ModelParts;
 use crate::measurement::PoseId;
-use crate::model::{FkFailure, FkOptions};
+use crate::model::{FkFailure, FkOptions, Robot};
 
 /// Fewest poses that give at least as many equations as parameters (Eq. 13).
 pub const MIN_POSES: usize = 7;
@@ -38,8 +38,9 @@ impl Method {
     }
 }
 
-/// How residual rows are weighted.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// How residual rows are weighted (kept in the window's sessions by its name).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Weighting {
     /// Inverse square root of each pose's residual covariance from [`NoiseModel`].
     #[default]
@@ -56,6 +57,14 @@ impl Weighting {
             Weighting::Radius => "radius",
         }
     }
+
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "covariance" => Some(Weighting::Covariance),
+            "radius" => Some(Weighting::Radius),
+            _ => None,
+        }
+    }
 }
 
 /// The random errors of one measurement, as standard deviations.
@@ -69,15 +78,53 @@ pub struct NoiseModel {
     pub cmm_angle_rad: f64,
 }
 
+/// The paper's legs (Sec. 4): a clearance band of 8.3–9.9 µm, 9.1 µm mid band (full width,
+/// mm); `--leg-clearance`'s default.
+pub const PAPER_LEG_CLEARANCE_MM: f64 = 0.0091;
+
+/// The paper's CMM: 0.6 µm per axis (σ, mm); `--cmm-noise`'s default.
+pub const PAPER_CMM_NOISE_MM: f64 = 0.0006;
+
+/// The paper's platform plate (mm), over which its CMM's position noise becomes an
+/// orientation noise.
+pub const PAPER_PLATE_MM: f64 = 40.0;
+
 impl Default for NoiseModel {
     /// The paper's machine: 8.3–9.9 µm leg clearance (9.1 µm mid band), a 0.6 µm CMM, and an
-    /// orientation error of 0.6 µm over a 40 mm plate.
+    /// orientation error of 0.6 µm over a 40 mm plate. A robot of another size has another
+    /// orientation noise: [`crate::calib::IdentifySettings::to_options`] gives the one
+    /// `hexcal identify` uses on any robot.
     fn default() -> Self {
         Self {
-            leg_mm: 0.0091 / 12f64.sqrt(),
-            cmm_position_mm: 0.0006,
-            cmm_angle_rad: 0.0006 / 40.0,
+            leg_mm: PAPER_LEG_CLEARANCE_MM / 12f64.sqrt(),
+            cmm_position_mm: PAPER_CMM_NOISE_MM,
+            cmm_angle_rad: PAPER_CMM_NOISE_MM / PAPER_PLATE_MM,
         }
+    }
+}
+
+impl NoiseModel {
+    /// The noise model of legs with a clearance band `leg_clearance_mm` wide (uniform, so
+    /// σ = δ/√12) and an instrument with position noise `position_mm` per axis and angle
+    /// noise `angle_rad` (by default [`NoiseModel::default_angle_rad`] on `robot`).
+    pub fn of(
+        robot: &Robot,
+        leg_clearance_mm: f64,
+        position_mm: f64,
+        angle_rad: Option<f64>,
+    ) -> Self {
+        Self {
+            leg_mm: leg_clearance_mm / 12f64.sqrt(),
+            cmm_position_mm: position_mm,
+            cmm_angle_rad: angle_rad.unwrap_or_else(|| Self::default_angle_rad(robot, position_mm)),
+        }
+    }
+
+    /// The orientation noise an instrument with position noise `position_mm` per axis shows
+    /// on `robot` when none is given: that noise over the platform joint radius (at least
+    /// 1 mm), the size of the plate or target carrier it sees the orientation on.
+    pub fn default_angle_rad(robot: &Robot, position_mm: f64) -> f64 {
+        position_mm / robot.platform_radius().max(1.0)
     }
 }
 
