@@ -1249,3 +1249,46 @@ fn every_subcommand_has_help() {
         assert!(help.contains("--robot"), "{sub} --help:\n{help}");
     }
 }
+
+// ---------------------------------------------------------------------------------------
+// Identification settings: one verdict for every front end (calib::IdentifySettings)
+// ---------------------------------------------------------------------------------------
+
+/// A zero instrument noise is refused by `identify` and `report`, as the window refuses it
+/// (the window's flags in `window_flags_refuse_a_zero_noise`), and nothing is written.
+#[test]
+fn a_zero_instrument_noise_is_refused() {
+    let s = Sandbox::with_robot();
+    s.write("m.csv", asset(MEASUREMENTS));
+    for flags in [
+        &["--cmm-noise", "0"][..],
+        &["--weighting", "radius", "--cmm-noise", "0"],
+        &["--angle-noise", "0"],
+    ] {
+        let mut args = vec![
+            "identify",
+            "--robot",
+            "robot.toml",
+            "--measurements",
+            "m.csv",
+            "--json",
+            "out.json",
+        ];
+        args.extend_from_slice(flags);
+        let e = assert_one_error(&s.run(&args), &[flags[flags.len() - 2], "positive"]);
+        assert!(e.contains("found 0"), "{e}");
+        args[0] = "report";
+        args[5] = "--out";
+        args[6] = "r.html";
+        assert_one_error(&s.run(&args), &[flags[flags.len() - 2], "positive"]);
+        s.assert_not_written(&["out.json", "r.html"]);
+    }
+}
+
+#[cfg(feature = "gui")]
+#[test]
+fn window_flags_refuse_a_zero_noise() {
+    let s = Sandbox::new();
+    let out = s.run(&["--cmm-noise", "0"]);
+    assert_one_error(&out, &["--cmm-noise", "positive", "found 0"]);
+}

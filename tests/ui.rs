@@ -483,7 +483,7 @@ fn session_round_trip_restores_data_and_results() {
 
     let mut first = demo_app();
     first.wb.import_measurements(&csv).unwrap();
-    first.wb.method = Method::IkResidual;
+    first.wb.settings.method = Method::IkResidual;
     first.wb.identify_blocking().unwrap();
     let saved_after = calib::summarize(&first.wb.doc.result.as_ref().unwrap().calibration.after);
     let saved_params = first
@@ -526,7 +526,7 @@ fn session_round_trip_restores_data_and_results() {
     let m = wb.doc.calibration.as_ref().expect("measurements restored");
     assert_eq!(m.source, csv.display().to_string());
     assert_eq!(m.len(), 10);
-    assert_eq!(wb.method, Method::IkResidual);
+    assert_eq!(wb.settings.method, Method::IkResidual);
     let r = wb
         .doc
         .result

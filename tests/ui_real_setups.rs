@@ -68,7 +68,7 @@ fn a_real_hexapod_is_calibrated_with_leg_scales_and_cross_validation() {
     click(&mut h, "scale");
     click(&mut h, "quadratic");
     click(&mut h, "cross-validate");
-    h.state_mut().wb.settings.folds = 4;
+    h.state_mut().wb.settings.folds = Some(4);
     let parts = h.state().wb.settings.parts;
     assert!(
         parts.scale && parts.quadratic && !parts.base_frame,

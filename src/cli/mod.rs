@@ -119,3 +119,147 @@ pub fn exit_code(e: &anyhow::Error) -> std::process::ExitCode {
         std::process::ExitCode::FAILURE
     }
 }
+
+/// The identification flags as `identify`, `report` and the window parse them, and the
+/// verdict of each front end on the same input: one table, so that no front end accepts
+/// what another refuses.
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use clap::Parser;
+
+    use super::options::IdentificationArgs;
+    use super::{Cli, Command};
+
+    const ROBOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/robots/sspm.toml");
+    const DATA: &str = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/datasets/sspm-demo/measurements.csv"
+    );
+    /// The demo's calibration poses (the window's demo document holds the same file).
+    const POSES: usize = 13;
+
+    /// The flags after `hexcal identify …`, `hexcal report …` and, with the window, `hexcal`.
+    fn parsed(flags: &[&str]) -> Vec<IdentificationArgs> {
+        let with = |head: &[&str]| {
+            let args: Vec<&str> = head.iter().chain(flags).copied().collect();
+            Cli::try_parse_from(&args).unwrap_or_else(|e| panic!("{args:?}: {e}"))
+        };
+        let files = ["--robot", ROBOT, "--measurements", DATA];
+        let mut out = Vec::new();
+        match with(&[&["hexcal", "identify"][..], &files].concat()).command {
+            Some(Command::Identify(a)) => out.push(a.identification),
+            other => panic!("not identify: {other:?}"),
+        }
+        match with(&[&["hexcal", "report", "--out", "r.html"][..], &files].concat()).command {
+            Some(Command::Report(a)) => out.push(a.identification),
+            other => panic!("not report: {other:?}"),
+        }
+        #[cfg(feature = "gui")]
+        out.push(with(&["hexcal"]).window.identification);
+        out
+    }
+
+    /// The verdict: `Ok`, or the message.
+    type Verdict = Result<(), String>;
+
+    fn command_line(args: &IdentificationArgs) -> Verdict {
+        let robot = hexcal::io::read_robot(Path::new(ROBOT)).unwrap().robot;
+        args.options(&robot, POSES, Path::new(DATA))
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    }
+
+    /// The window started with the flags, then Identify pressed on the demo.
+    #[cfg(feature = "gui")]
+    fn window(args: &IdentificationArgs) -> Verdict {
+        let settings = super::window::launch_settings(args).map_err(|e| e.to_string())?;
+        let mut wb = hexcal::ui::state::Workbench::demo();
+        wb.settings = settings;
+        wb.identify_blocking().map_err(|e| e.to_string())?;
+        let run = wb.doc.result.as_ref().ok_or("no result")?;
+        assert_eq!(
+            run.options.method, settings.method,
+            "the window ran what it was given"
+        );
+        Ok(())
+    }
+
+    #[test]
+    fn every_front_end_gives_the_same_flags_the_same_verdict() {
+        // (flags, None for accepted or the words the refusal must contain)
+        let table: &[(&[&str], Option<&[&str]>)] = &[
+            (&[], None),
+            (&["--cmm-noise", "0.002", "--robust"], None),
+            (
+                &["--cmm-noise", "0"],
+                Some(&["--cmm-noise", "positive", "found 0"]),
+            ),
+            (&["--cmm-noise=-1"], Some(&["--cmm-noise", "positive"])),
+            (&["--cmm-noise", "NaN"], Some(&["--cmm-noise"])),
+            (
+                &["--weighting", "radius", "--cmm-noise", "0"],
+                Some(&["--cmm-noise", "positive"]),
+            ),
+            (&["--weighting", "radius"], None),
+            (&["--angle-noise", "0.00002"], None),
+            (
+                &["--angle-noise", "0"],
+                Some(&["--angle-noise", "positive"]),
+            ),
+            (&["--leg-clearance", "0.01"], None),
+            (
+                &["--leg-clearance", "0"],
+                Some(&["--leg-clearance", "positive"]),
+            ),
+            (&["--leg-clearance", "inf"], Some(&["--leg-clearance"])),
+            (&["--cross-validate", "4"], None),
+            (&["--cross-validate", "1"], Some(&["--cross-validate", "2"])),
+            (
+                &["--cross-validate", "14"],
+                Some(&["--cross-validate", "between 2 and 13"]),
+            ),
+            (&["--method", "ik-residual"], None),
+            (&["--model", "joints,scale", "--cross-validate", "3"], None),
+            (&["--model", "auto"], None),
+            (&["--model", "scale"], Some(&["--model", "joints"])),
+            (&["--model", "joints,auto"], Some(&["--model", "or auto"])),
+        ];
+        for (flags, refused) in table {
+            let front_ends = parsed(flags);
+            // Compared as printed, so that a NaN equals itself.
+            let first = format!("{:?}", front_ends[0]);
+            for other in &front_ends[1..] {
+                assert_eq!(format!("{other:?}"), first, "{flags:?}: parsed differently");
+            }
+            #[cfg_attr(not(feature = "gui"), allow(unused_mut))]
+            let mut verdicts = vec![("identify and report", command_line(&front_ends[0]))];
+            #[cfg(feature = "gui")]
+            verdicts.push(("the window", window(&front_ends[2])));
+            for (who, verdict) in verdicts {
+                match (refused, verdict) {
+                    (None, Ok(())) => {}
+                    (Some(words), Err(e)) => {
+                        for w in *words {
+                            assert!(e.contains(w), "{flags:?} in {who}: '{e}' lacks '{w}'");
+                        }
+                    }
+                    (None, Err(e)) => panic!("{flags:?} refused by {who}: {e}"),
+                    (Some(_), Ok(())) => panic!("{flags:?} accepted by {who}"),
+                }
+            }
+        }
+    }
+
+    /// No flags are the library's defaults, which the README's example uses.
+    #[test]
+    fn no_flags_are_the_librarys_defaults() {
+        for args in parsed(&[]) {
+            assert_eq!(
+                args.settings().unwrap(),
+                hexcal::calib::IdentifySettings::default()
+            );
+        }
+    }
+}

@@ -1,17 +1,17 @@
-//! The identification options every subcommand that identifies takes (`identify`,
-//! `report`): the method, the weighting, the noise model, the model parts, `--robust` and
-//! `--cross-validate` (FORMATS.md, "Identification of real set-ups"), `--model auto` among
-//! them. A leaf like `common`, so that the subcommands share one parser and one set of
-//! defaults without depending on each other, and a report is computed with exactly the
-//! options `identify` would use.
+//! The identification flags (FORMATS.md, "Identification of real set-ups"): the method, the
+//! weighting, the noise model, the model parts (`--model auto` among them), `--robust` and
+//! `--cross-validate`, one clap struct flattened into `identify`, `report` and the window's
+//! flags. They are the fields of the library's `calib::IdentifySettings`, which holds the
+//! defaults, the checks and the options built from them, so every front end gives the same
+//! flags the same verdict and the same run. A leaf like `common`: the subcommands share it
+//! without depending on each other.
 
 use std::path::Path;
 
-use anyhow::{Result, bail};
+use anyhow::Result;
 use clap::{Args, ValueEnum};
 
-use hexcal::calib::choice;
-use hexcal::calib::{IdentifyOptions, Method, ModelParts, ModelRequest, Weighting};
+use hexcal::calib::{IdentifyOptions, IdentifySettings, Method, ModelRequest, Weighting};
 use hexcal::model::Robot;
 
 #[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
@@ -22,6 +22,15 @@ pub enum MethodArg {
     IkResidual,
 }
 
+impl MethodArg {
+    const fn of(m: Method) -> Self {
+        match m {
+            Method::FkLoop => MethodArg::FkLoop,
+            Method::IkResidual => MethodArg::IkResidual,
+        }
+    }
+}
+
 #[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
 pub enum WeightingArg {
     /// Inverse square root of each pose's residual covariance (leg clearance + CMM noise).
@@ -30,23 +39,36 @@ pub enum WeightingArg {
     Radius,
 }
 
-/// `#[command(flatten)]` into a subcommand's arguments.
+impl WeightingArg {
+    const fn of(w: Weighting) -> Self {
+        match w {
+            Weighting::Covariance => WeightingArg::Covariance,
+            Weighting::Radius => WeightingArg::Radius,
+        }
+    }
+}
+
+/// The library's defaults, which `--help` shows.
+const DEFAULT: IdentifySettings = IdentifySettings::DEFAULT;
+
+/// `#[command(flatten)]` into a subcommand's (or the window's) arguments.
 #[derive(Args, Debug, Clone)]
 pub struct IdentificationArgs {
-    #[arg(long, value_enum, default_value = "fk-loop")]
+    #[arg(long, value_enum, default_value_t = MethodArg::of(DEFAULT.method))]
     pub method: MethodArg,
     /// Row weighting of the least-squares problem.
-    #[arg(long, value_enum, default_value = "covariance")]
+    #[arg(long, value_enum, default_value_t = WeightingArg::of(DEFAULT.weighting))]
     pub weighting: WeightingArg,
     /// Leg clearance band assumed by the covariance weighting (mm, full width).
-    #[arg(long, default_value_t = 0.0091, value_name = "MM")]
+    #[arg(long, default_value_t = DEFAULT.leg_clearance_mm, value_name = "MM")]
     pub leg_clearance: f64,
     /// The instrument's position noise assumed by the weighting (mm, standard deviation
-    /// per axis): a CMM's by default, a tracker's or motion capture's when it measured.
-    #[arg(long, default_value_t = 0.0006, value_name = "MM")]
+    /// per axis, positive): a CMM's by default, a tracker's or motion capture's when it
+    /// measured.
+    #[arg(long, default_value_t = DEFAULT.position_noise_mm, value_name = "MM")]
     pub cmm_noise: f64,
-    /// The instrument's orientation noise (rad, standard deviation per axis); default: the
-    /// position noise over the platform joint radius.
+    /// The instrument's orientation noise (rad, standard deviation per axis, positive);
+    /// default: the position noise over the platform joint radius.
     #[arg(long, value_name = "RAD")]
     pub angle_noise: Option<f64>,
     /// Model parts to identify: joints[,scale][,quadratic][,base-frame][,tool], or auto
@@ -64,27 +86,10 @@ pub struct IdentificationArgs {
 }
 
 impl IdentificationArgs {
-    /// The options for identifying `poses` poses of `measurements` (named in messages) on
-    /// `nominal`, whose platform radius sets the default orientation noise.
-    pub fn options(
-        &self,
-        nominal: &Robot,
-        poses: usize,
-        measurements: &Path,
-    ) -> Result<IdentifyOptions> {
-        if !(self.leg_clearance > 0.0 && self.leg_clearance.is_finite()) {
-            bail!(
-                "--leg-clearance: expected a positive number of mm, found {}",
-                self.leg_clearance
-            );
-        }
-        if !(self.cmm_noise >= 0.0 && self.cmm_noise.is_finite()) {
-            bail!(
-                "--cmm-noise: expected a non-negative number of mm, found {}",
-                self.cmm_noise
-            );
-        }
-        let mut options = IdentifyOptions {
+    /// The settings the flags name (not yet checked: [`IdentifySettings::validate`]); only
+    /// `--model` is parsed here.
+    pub fn settings(&self) -> Result<IdentifySettings> {
+        Ok(IdentifySettings {
             method: match self.method {
                 MethodArg::FkLoop => Method::FkLoop,
                 MethodArg::IkResidual => Method::IkResidual,
@@ -93,44 +98,26 @@ impl IdentificationArgs {
                 WeightingArg::Covariance => Weighting::Covariance,
                 WeightingArg::Radius => Weighting::Radius,
             },
-            ..Default::default()
-        };
-        // A uniform band of full width δ has σ = δ/√12.
-        options.noise.leg_mm = self.leg_clearance / 12f64.sqrt();
-        options.noise.cmm_position_mm = self.cmm_noise;
-        options.noise.cmm_angle_rad = self.cmm_noise / nominal.platform_radius().max(1.0);
-        if let Some(rad) = self.angle_noise {
-            if !(rad >= 0.0 && rad.is_finite()) {
-                bail!("--angle-noise: expected a non-negative number of rad, found {rad}");
-            }
-            options.noise.cmm_angle_rad = rad;
+            robust: self.robust,
+            folds: self.cross_validate,
+            position_noise_mm: self.cmm_noise,
+            angle_noise_rad: self.angle_noise,
+            leg_clearance_mm: self.leg_clearance,
+            ..IdentifySettings::DEFAULT
         }
-        // With auto the parts are the choice's (`calib::choose_model`); the joints stand in
-        // until then.
-        options.parts = match self.model_request()? {
-            ModelRequest::Parts(parts) => parts,
-            ModelRequest::Auto => ModelParts::default(),
-        };
-        options.robust = self.robust;
-        if let Some(k) = self.cross_validate {
-            if k < 2 || k > poses {
-                bail!(
-                    "--cross-validate: expected between 2 and {poses} folds (the number of poses in {}), found {k}",
-                    measurements.display()
-                );
-            }
-            options.folds = Some(k);
-        } else if self.chooses_model()? {
-            let k = choice::default_folds(poses);
-            if k < 2 {
-                bail!(
-                    "--model auto: cross-validation needs at least 2 poses, and {} has {poses}",
-                    measurements.display()
-                );
-            }
-            options.folds = Some(k);
-        }
-        Ok(options)
+        .with_model(self.model_request()?))
+    }
+
+    /// The options for identifying `poses` poses of `measurements` (named in messages) on
+    /// `nominal`, whose platform radius sets the default orientation noise.
+    pub fn options(
+        &self,
+        nominal: &Robot,
+        poses: usize,
+        measurements: &Path,
+    ) -> Result<IdentifyOptions> {
+        let source = measurements.display().to_string();
+        Ok(self.settings()?.options_for(nominal, poses, &source)?)
     }
 
     /// What `--model` asks for.

@@ -8,8 +8,12 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
 
+use hexcal::calib::IdentifySettings;
+
+use super::options::IdentificationArgs;
+
 /// Flags of the workbench window (no subcommand).
-#[derive(Args, Debug, Default)]
+#[derive(Args, Debug)]
 pub struct WindowArgs {
     /// Robot file to open instead of the built-in demo robot.
     #[arg(long)]
@@ -42,15 +46,10 @@ pub struct WindowArgs {
     /// With --import-features: the plan CSV (pose and l1..l6 or cmd_x..cmd_gamma).
     #[arg(long, value_name = "PLAN.csv", requires = "import_features")]
     pub import_plan: Option<PathBuf>,
-    /// Model parts for identification, as `identify --model`: joints[,scale][,quadratic][,base-frame][,tool].
-    #[arg(long, value_name = "PARTS")]
-    pub model: Option<String>,
-    /// The instrument's position noise (mm, σ per axis), as `identify --cmm-noise`.
-    #[arg(long, value_name = "MM")]
-    pub cmm_noise: Option<f64>,
-    /// Robust identification, as `identify --robust`.
-    #[arg(long)]
-    pub robust: bool,
+    /// The Identify tab's settings, as `identify` takes them (and checked as it checks
+    /// them); `--model auto` chooses the parts at the first identification.
+    #[command(flatten)]
+    pub identification: IdentificationArgs,
 }
 
 #[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum, Default)]
@@ -60,6 +59,15 @@ pub enum MsaaArg {
     Auto,
     On,
     Off,
+}
+
+/// The Identify tab's settings from the flags. What needs no data is refused here, as
+/// `identify` refuses it; the folds are checked against the poses when the window
+/// identifies.
+pub fn launch_settings(flags: &IdentificationArgs) -> Result<IdentifySettings> {
+    let settings = flags.settings()?;
+    settings.validate()?;
+    Ok(settings)
 }
 
 pub fn run(w: WindowArgs) -> Result<()> {
@@ -75,26 +83,9 @@ pub fn run(w: WindowArgs) -> Result<()> {
             bail!("{}: no such file", p.display());
         }
     }
-    let identify_settings = if w.model.is_some() || w.cmm_noise.is_some() || w.robust {
-        let mut s = hexcal::ui::state::settings::IdentifySettings {
-            robust: w.robust,
-            ..Default::default()
-        };
-        if let Some(m) = &w.model {
-            s.parts =
-                hexcal::calib::ModelParts::parse(m).map_err(|e| anyhow::anyhow!("--model: {e}"))?;
-        }
-        if let Some(n) = w.cmm_noise {
-            s.position_noise_mm = n;
-        }
-        s.validate()
-            .map_err(|e| anyhow::anyhow!("--cmm-noise: {e}"))?;
-        Some(s)
-    } else {
-        None
-    };
+    let identify_settings = launch_settings(&w.identification)?;
     hexcal::ui::run(hexcal::ui::LaunchOptions {
-        identify_settings,
+        identify_settings: Some(identify_settings),
         robot: w.robot,
         measurements: w.measurements,
         identify: w.identify,

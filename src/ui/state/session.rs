@@ -32,9 +32,10 @@ pub struct Session {
     #[serde(default)]
     pub validation_csv: Option<String>,
     pub method: String,
-    /// Model parts, robust, folds and noise (sessions from before they were kept have none).
+    /// Model parts, robust, folds, noise and weighting (sessions from before they were kept
+    /// have none); the method is `method`.
     #[serde(default)]
-    pub identify: Option<super::settings::IdentifySettings>,
+    pub identify: Option<super::settings::SavedSettings>,
     /// Whether identification had been run; it is re-run on load.
     pub identified: bool,
     pub camera: OrbitCamera,

@@ -8,7 +8,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::calib::choice::{ModelChoice, choose_model};
-use crate::calib::{self, CalibError, CalibrationRun, Method};
+use crate::calib::{self, CalibError, CalibrationRun, Method, ModelRequest};
 use crate::io;
 use crate::measurement::{MeasuredKind, Measurement};
 use crate::model::{FkOptions, LEGS, Pose, Robot};
@@ -23,7 +23,7 @@ use super::jobs::Job;
 use super::jog::{JogModel, JogState};
 use super::measure::{MeasurePoll, MeasureState, Note, PlannedPose, Prediction, Step};
 use super::session::{SESSION_FORMAT, Session};
-use super::settings::IdentifySettings;
+use super::settings::{IdentifySettings, SavedSettings};
 use super::view::{FitTarget, OverlayPose, ViewState, default_magnification};
 
 /// A message shown to the user without blocking.
@@ -98,8 +98,8 @@ pub struct Workbench {
     pub doc: Document,
     pub jog: JogState,
     pub view: ViewState,
-    pub method: Method,
-    /// Model parts, robust, cross-validation and noise for the next identification.
+    /// Method, model parts, robust, cross-validation and noise for the next identification:
+    /// what `identify`'s flags say, checked as it checks them.
     pub settings: IdentifySettings,
     /// Identification running in the background.
     pub job: Option<Job<CalibrationRun>>,
@@ -139,7 +139,6 @@ impl Workbench {
             analysis: AnalysisState::new(robot),
             doc,
             view: ViewState::default(),
-            method: Method::FkLoop,
             settings: IdentifySettings::default(),
             job: None,
             model_check: None,
@@ -403,7 +402,8 @@ impl Workbench {
         &mut self,
         wake: impl Fn() + Send + Sync + 'static,
     ) -> Result<(), WorkbenchError> {
-        self.start_identify_with(wake, false)
+        // `--model auto` from the window's flags chooses at the first identification.
+        self.start_identify_with(wake, self.settings.choose_parts)
     }
 
     /// "Choose from the data" (`--model auto`): the candidates compared by cross-validation
@@ -442,8 +442,13 @@ impl Workbench {
             calibration.measurements.to_vec(),
         );
         let val = validation.map(|v| (v.source.to_string(), v.measurements.to_vec()));
-        self.settings.validate().map_err(WorkbenchError::needs)?;
-        let options = self.settings.options(self.method, &nominal);
+        let settings = IdentifySettings {
+            choose_parts: choose,
+            ..self.settings
+        };
+        let options = settings
+            .options_for(&nominal, cal.1.len(), &cal.0)
+            .map_err(|e| WorkbenchError::needs(e.to_string()))?;
         let what = format!(
             "{} of {} poses from {}, method {}",
             if choose {
@@ -453,11 +458,11 @@ impl Workbench {
             },
             cal.1.len(),
             cal.0,
-            self.method.name()
+            options.method.name()
         );
-        let folds = self
-            .settings
-            .folds()
+        // With a choice `options_for` has the folds (asked for, or the default).
+        let folds = options
+            .folds
             .unwrap_or_else(|| calib::choice::default_folds(cal.1.len()));
         self.stop_model_check();
         self.job = Some(Job::spawn(what, 0, wake, move |p| {
@@ -571,7 +576,9 @@ impl Workbench {
     pub fn take_model_hint(&mut self) -> bool {
         match self.model_hint.take() {
             Some(choice) => {
-                self.settings.parts = choice.parts();
+                self.settings = self
+                    .settings
+                    .with_model(ModelRequest::Parts(choice.parts()));
                 true
             }
             None => false,
@@ -628,8 +635,11 @@ impl Workbench {
                     notes.push((capitalised(&w), true));
                 }
                 if let Some(choice) = &run.model_choice {
-                    // The choice ticks its parts, as if the user had.
-                    self.settings.parts = choice.parts();
+                    // The choice ticks its parts, as if the user had: the next run fits them
+                    // (a `--model auto` from the flags has been carried out).
+                    self.settings = self
+                        .settings
+                        .with_model(ModelRequest::Parts(choice.parts()));
                     notes.push((choice.sentence(), false));
                 }
                 self.start_model_check(&run);
@@ -1140,8 +1150,8 @@ impl Workbench {
             measurements_csv: set(SetRole::Calibration).map(|m| m.text.clone()),
             validation_name: set(SetRole::Validation).map(|m| m.source.clone()),
             validation_csv: set(SetRole::Validation).map(|m| m.text.clone()),
-            method: self.method.name().into(),
-            identify: Some(self.settings),
+            method: self.settings.method.name().into(),
+            identify: Some(SavedSettings::from(&self.settings)),
             identified: self.doc.result.is_some(),
             camera: self.view.camera,
             magnification: self.view.magnification,
@@ -1253,8 +1263,7 @@ impl Workbench {
             self.analysis.set_repeatability(p);
         }
         self.analysis.model = clearance;
-        self.method = method;
-        self.settings = s.identify.unwrap_or_default();
+        self.settings = s.identify.unwrap_or_default().settings(method);
         self.view.camera = s.camera;
         self.view.magnification = s.magnification.clamp(1.0, 10_000.0);
         self.view.fit = None;

@@ -22,11 +22,11 @@ pub fn identify(ui: &mut egui::Ui, wb: &mut Workbench, requests: &mut Vec<Reques
         ui.label("Method:");
         let running = wb.job.is_some();
         ui.add_enabled_ui(!running, |ui| {
-            ui.selectable_value(&mut wb.method, Method::FkLoop, "fk-loop")
+            ui.selectable_value(&mut wb.settings.method, Method::FkLoop, "fk-loop")
                 .on_hover_text(
                     "The paper's loop: forward kinematics from the recorded commanded legs",
                 );
-            ui.selectable_value(&mut wb.method, Method::IkResidual, "ik-residual")
+            ui.selectable_value(&mut wb.settings.method, Method::IkResidual, "ik-residual")
                 .on_hover_text("Inverse-kinematics residual at the measured poses");
         });
     });
@@ -79,7 +79,7 @@ fn model_settings(ui: &mut egui::Ui, wb: &mut Workbench) {
     let s = &mut wb.settings;
     ui.add_enabled_ui(!running, |ui| {
         egui::CollapsingHeader::new("Model and noise")
-            .default_open(!s.parts.is_joints_only() || s.robust || s.folds().is_some())
+            .default_open(!s.parts.is_joints_only() || s.robust || s.folds.is_some())
             .show(ui, |ui| {
                 let flags = [
                     None,
@@ -102,16 +102,12 @@ fn model_settings(ui: &mut egui::Ui, wb: &mut Workbench) {
                     ui.small("down-weight poses the noise cannot explain (Huber, k = 2)");
                 });
                 ui.horizontal(|ui| {
-                    let mut on = s.folds >= 2;
+                    let mut on = s.folds.is_some();
                     if ui.checkbox(&mut on, "cross-validate").changed() {
-                        s.folds = if on { 5 } else { 0 };
+                        s.folds = on.then_some(5);
                     }
-                    if on {
-                        ui.add(
-                            egui::DragValue::new(&mut s.folds)
-                                .range(2..=50)
-                                .suffix(" folds"),
-                        );
+                    if let Some(k) = s.folds.as_mut() {
+                        ui.add(egui::DragValue::new(k).range(2..=50).suffix(" folds"));
                     }
                     ui.small("the accuracy on poses held out of the fit");
                 });
@@ -124,19 +120,22 @@ fn model_settings(ui: &mut egui::Ui, wb: &mut Workbench) {
                             .max_decimals(4)
                             .suffix(" mm"),
                     );
-                    let mut auto = s.angle_noise_mrad.is_none();
+                    let mut auto = s.angle_noise_rad.is_none();
                     ui.label("angle σ");
                     if ui.checkbox(&mut auto, "auto").changed() {
-                        s.angle_noise_mrad = if auto { None } else { Some(1.0) };
+                        s.angle_noise_rad = if auto { None } else { Some(1e-3) };
                     }
-                    if let Some(a) = s.angle_noise_mrad.as_mut() {
-                        ui.add(
-                            egui::DragValue::new(a)
-                                .range(1e-6..=1000.0)
-                                .speed(0.01)
-                                .max_decimals(4)
-                                .suffix(" mrad"),
-                        );
+                    if let Some(a) = s.angle_noise_rad.as_mut() {
+                        // Shown in mrad; kept in rad, as `--angle-noise` takes it.
+                        let mut mrad = *a * 1e3;
+                        let edit = egui::DragValue::new(&mut mrad)
+                            .range(1e-6..=1000.0)
+                            .speed(0.01)
+                            .max_decimals(4)
+                            .suffix(" mrad");
+                        if ui.add(edit).changed() {
+                            *a = mrad * 1e-3;
+                        }
                     }
                     ui.label("leg clearance");
                     ui.add(
