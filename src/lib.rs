@@ -11,18 +11,20 @@
 //!
 //! ```
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
-//! use hexcal::calib::{CalibrationRun, IdentifyOptions, NamedData};
+//! use hexcal::calib::{CalibrationRun, IdentifySettings, NamedData};
 //! use std::path::Path;
 //!
 //! let doc = hexcal::io::read_robot(Path::new("assets/robots/sspm.toml"))?;
 //! let m = "assets/datasets/sspm-demo/measurements.csv";
 //! let data = hexcal::io::read_measurements(Path::new(m), &doc.robot)?.measurements;
+//! // identify's flags and their defaults; the noise that depends on the robot is set for it
+//! let options = IdentifySettings::default().to_options(&doc.robot)?;
 //! let run = CalibrationRun::run(
 //!     &doc.robot,
 //!     "sspm.toml",
 //!     NamedData { source: m, measurements: &data },
 //!     None,
-//!     &IdentifyOptions::default(),
+//!     &options,
 //!     &mut |_iteration, _cost| true, // false cancels
 //! )?;
 //! assert!(run.calibration.summary_after().rms_position_mm < 0.01);
