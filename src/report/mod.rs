@@ -89,3 +89,37 @@ fn opening(s: &mut String, page: &Page<'_>) {
         units = esc(&units_note(page.beyond_the_paper().is_some())),
     );
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::calib::pose_errors;
+    use crate::sim::{SimOptions, simulate_experiment};
+
+    /// Before identification (the window's Write report with no run): the robot, the data,
+    /// the nominal errors and their chart, and nothing of a run.
+    #[test]
+    fn a_page_before_identification_has_the_nominal_errors_alone() {
+        let robot = crate::sspm_robot();
+        let data = simulate_experiment(&robot, SimOptions::default(), 1, 13, 0).unwrap();
+        let before = pose_errors(&robot, &data.calibration_measurements()).unwrap();
+        let page = html(
+            &robot,
+            Calibration::Nominal {
+                robot_source: "sspm.toml",
+                source: "m.csv",
+                before: &before,
+            },
+            &Analyses::default(),
+        );
+        for id in ["robot", "data", "errors", "per-pose"] {
+            assert!(page.contains(&format!("id=\"{id}\"")), "{id}");
+        }
+        for id in ["parameters", "singular-values", MODEL_SECTION] {
+            assert!(!page.contains(&format!("id=\"{id}\"")), "{id}");
+        }
+        assert!(page.contains("13 calibration poses from m.csv."));
+        assert!(page.contains("<td>before</td>") && !page.contains("<td>after</td>"));
+        assert!(page.trim_end().ends_with("</body></html>"));
+    }
+}
