@@ -1,5 +1,5 @@
 //! The real `hexcal` binary run in a temporary directory, and the checks on what it prints:
-//! the failure contract of FORMATS.md (one `error:` line, the last, after informational
+//! the failure contract of docs/FORMATS.md (one `error:` line, the last, after informational
 //! lines only, no panic, nothing written) and success.
 
 use std::path::{Path, PathBuf};
@@ -12,6 +12,16 @@ pub fn hexcal(dir: &Path, args: &[&str]) -> Output {
         .current_dir(dir)
         .output()
         .expect("run hexcal")
+}
+
+/// Where a message is: `file:line:` at its start (the colon keeps line 5 from matching 50).
+pub fn at(file: &str, line: usize) -> String {
+    format!("{}:", place(file, line))
+}
+
+/// A line a message cites, `file:line` (1-based), as in "dup.csv:18 and dup.csv:86".
+pub fn place(file: &str, line: usize) -> String {
+    format!("{file}:{line}")
 }
 
 pub fn text(bytes: &[u8]) -> String {

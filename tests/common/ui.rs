@@ -39,6 +39,12 @@ pub fn harness(app: HexcalApp) -> H {
         .build_ui_state(|ui, app: &mut HexcalApp| app.ui_contents(ui), app)
 }
 
+/// Clicks the widget labelled `label`, and lets the frame run.
+pub fn click(h: &mut H, label: &str) {
+    h.get_by_label(label).click();
+    h.run();
+}
+
 /// Clicks the side panel's tab button `name` (not the menu of the same name).
 pub fn click_tab(h: &mut H, name: &str) {
     h.get(
@@ -118,14 +124,6 @@ pub fn wait_for_result(h: &mut H) {
         std::thread::sleep(Duration::from_millis(5));
     }
     h.run();
-}
-
-/// A file of the real Jugglebot data (a copy of ../shared/data/jugglebot in the fixtures, so
-/// that a clone anywhere has it).
-pub fn jugglebot(file: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fixtures/jugglebot")
-        .join(file)
 }
 
 /// What choosing `path` in `dialog` does, without the dialog.

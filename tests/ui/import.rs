@@ -14,8 +14,9 @@ use eframe::egui::{Key, accesskit::Role};
 use egui_kittest::kittest::{By, NodeT as _, Queryable};
 use hexcal::cmm::Role as FeatureRole;
 
-mod common;
-use common::ui::{CTRL, H, click_tab, demo_app, drop_file, error_texts, harness, wait_for_result};
+use crate::common::ui::{
+    CTRL, H, click, click_tab, demo_app, drop_file, error_texts, harness, wait_for_result,
+};
 
 /// A noise-free simulated experiment with its probed features (DMIS in inches with site
 /// labels, the features CSV, the label map and the plan).
@@ -37,11 +38,6 @@ fn simulated(inch: bool) -> tempfile::TempDir {
         String::from_utf8_lossy(&out.stderr)
     );
     dir
-}
-
-fn click(h: &mut H, label: &str) {
-    h.get_by_label(label).click();
-    h.run();
 }
 
 /// Opens the wizard as a user does: the Data tab's button.

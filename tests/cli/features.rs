@@ -1,4 +1,4 @@
-//! The command-line contract of FORMATS.md ("CMM features") on bad input to
+//! The command-line contract of docs/FORMATS.md ("CMM features") on bad input to
 //! `hexcal features FILE` and `hexcal frames --features FILE... [--labels MAP] --plan PLAN
 //! --out M.csv`, run against the real binary.
 //!
@@ -24,8 +24,10 @@ use std::sync::OnceLock;
 
 use serde_json::Value;
 
-mod common;
-use common::cli::{Sandbox, assert_success, hexcal, text};
+use crate::common;
+use crate::common::cli::place;
+use crate::common::cli::{Sandbox, assert_success, hexcal, text};
+use crate::common::fixtures::binary_bytes;
 
 /// Lines that may precede the one `error:` line on stderr.
 const INFORMATIONAL: [&str; 7] = [
@@ -147,10 +149,6 @@ fn no(index: usize) -> usize {
     index + 1
 }
 
-fn at(file: &str, index: usize) -> String {
-    format!("{file}:{}", no(index))
-}
-
 /// Cells of a features CSV row (`pose,feature,x,y,z,i,j,k,d`; no quoting in these files).
 fn cells(line: &str) -> Vec<String> {
     line.split(',').map(str::to_string).collect()
@@ -230,19 +228,6 @@ fn dmis_frames_fail(s: &Sandbox, file: &str, needles: &[&str]) -> String {
     frames_fails(s, &[file], Some("labels.toml"), "plan.csv", needles)
 }
 
-/// Bytes that look like nothing in particular: a fixed LCG stream with NULs in it.
-fn binary_bytes() -> Vec<u8> {
-    let mut x: u64 = 0x2545_f491_4f6c_dd1d;
-    (0..4096)
-        .map(|_| {
-            x = x
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (x >> 56) as u8
-        })
-        .collect()
-}
-
 // ---------------------------------------------------------------------------------------
 // Files that are not features at all
 
@@ -310,7 +295,7 @@ fn a_dmis_file_cut_after_a_continuation_mark_names_the_statement_line() {
     let mut cut = lines.clone();
     cut.0.truncate(first + 1);
     s.write("cut.dmo", cut.text());
-    let here = at("cut.dmo", first);
+    let here = place("cut.dmo", no(first));
     let needles = [here.as_str(), "$", "end of the file"];
     features_fails(&s, "cut.dmo", &needles);
     dmis_frames_fail(&s, "cut.dmo", &needles);
@@ -319,7 +304,7 @@ fn a_dmis_file_cut_after_a_continuation_mark_names_the_statement_line() {
     let mut bare = cut.text();
     bare.pop();
     s.write("bare.dmo", bare);
-    let here = at("bare.dmo", first);
+    let here = place("bare.dmo", no(first));
     features_fails(&s, "bare.dmo", &[here.as_str(), "end of the file"]);
 
     // The continuation line itself continues past the end.
@@ -328,7 +313,7 @@ fn a_dmis_file_cut_after_a_continuation_mark_names_the_statement_line() {
     let last = twice.0.last_mut().unwrap();
     last.push_str(", $");
     s.write("twice.dmo", twice.text());
-    let here = at("twice.dmo", first);
+    let here = place("twice.dmo", no(first));
     features_fails(&s, "twice.dmo", &[here.as_str(), "end of the file"]);
     dmis_frames_fail(&s, "twice.dmo", &[here.as_str(), "end of the file"]);
 }
@@ -350,7 +335,7 @@ fn a_dmis_file_cut_inside_a_continuation_line_names_the_statement_and_the_count(
     let mut text = cut.text();
     text.pop(); // the file ends in the middle of a number
     s.write("cut.dmo", text);
-    let here = at("cut.dmo", first);
+    let here = place("cut.dmo", no(first));
     let needles = [here.as_str(), "FEAT/CIRCLE", "expected at least", "numbers"];
     features_fails(&s, "cut.dmo", &needles);
     dmis_frames_fail(&s, "cut.dmo", &needles);
@@ -363,7 +348,7 @@ fn an_unknown_unit_names_the_line_and_the_unit() {
     let i = lines.find("UNITS/INCH");
     lines.0[i] = lines.0[i].replace("UNITS/INCH", "UNITS/CM");
     s.write("cm.dmo", lines.text());
-    let here = at("cm.dmo", i);
+    let here = place("cm.dmo", no(i));
     let needles = [here.as_str(), "'CM'", "MM or INCH"];
     features_fails(&s, "cm.dmo", &needles);
     dmis_frames_fail(&s, "cm.dmo", &needles);
@@ -388,7 +373,7 @@ fn nan_and_inf_in_the_features_csv_name_the_line_and_column() {
         c[col] = value.to_string();
         bad.0[i] = c.join(",");
         s.write("bad.csv", bad.text());
-        let here = at("bad.csv", i);
+        let here = place("bad.csv", no(i));
         let column = format!("'{}'", ["x", "y", "z"][col - 2]);
         let needles = [here.as_str(), column.as_str(), expected];
         features_fails(&s, "bad.csv", &needles);
@@ -407,7 +392,7 @@ fn nan_in_a_dmis_coordinate_names_the_statement_line() {
     let rest = tail.split_once(',').expect("a second number").1;
     bad.0[i] = format!("{head}CART, NaN,{rest}");
     s.write("nan.dmo", bad.text());
-    let here = at("nan.dmo", i);
+    let here = place("nan.dmo", no(i));
     let needles = [here.as_str(), "FA(PL2_EBENE_P1)", "finite number", "'NaN'"];
     features_fails(&s, "nan.dmo", &needles);
     dmis_frames_fail(&s, "nan.dmo", &needles);
@@ -421,8 +406,8 @@ fn nan_in_a_dmis_coordinate_names_the_statement_line() {
     s.write("nan2.dmo", bad.text());
     let out = s.run(&["features", "nan2.dmo"]);
     let error = assert_one_error(&out, &["FA(PL3_MITTE)", "finite number", "'nan'"]);
-    let statement = at("nan2.dmo", j);
-    let physical = at("nan2.dmo", j + 1);
+    let statement = place("nan2.dmo", no(j));
+    let physical = place("nan2.dmo", no(j + 1));
     assert!(
         error.contains(&format!("{statement}:")) || error.contains(&format!("{physical}:")),
         "neither the statement's line nor the continuation line is named:\n{error}"
@@ -442,7 +427,7 @@ fn an_inch_value_that_overflows_in_mm_is_refused() {
     let rest = tail.split_once(',').expect("a second number").1;
     lines.0[i] = format!("{head}CART, 1e307,{rest}");
     s.write("big.dmo", lines.text());
-    let here = at("big.dmo", i);
+    let here = place("big.dmo", no(i));
     features_fails(&s, "big.dmo", &[here.as_str()]);
     dmis_frames_fail(&s, "big.dmo", &[here.as_str()]);
 }
@@ -458,8 +443,8 @@ fn a_platform_plane_with_two_points_names_the_pose_the_role_and_the_lines() {
     assert!(points.len() > 2);
     csv.remove(&points[2..]);
     s.write("two.csv", csv.text());
-    let first = at("two.csv", points[0]);
-    let second = at("two.csv", points[1]);
+    let first = place("two.csv", no(points[0]));
+    let second = place("two.csv", no(points[1]));
     csv_frames_fail(
         &s,
         "two.csv",
@@ -479,7 +464,7 @@ fn a_platform_plane_with_two_points_names_the_pose_the_role_and_the_lines() {
     assert!(points.len() > 2);
     dmis.remove(&points[2..]);
     s.write("two.dmo", dmis.text());
-    let first = at("two.dmo", points[0]);
+    let first = place("two.dmo", no(points[0]));
     dmis_frames_fail(
         &s,
         "two.dmo",
@@ -507,7 +492,7 @@ fn collinear_or_coincident_plane_points_are_refused() {
         csv.0[points[k]] = c.join(",");
     }
     s.write("line.csv", csv.text());
-    let first = at("line.csv", points[0]);
+    let first = place("line.csv", no(points[0]));
     csv_frames_fail(
         &s,
         "line.csv",
@@ -531,7 +516,7 @@ fn collinear_or_coincident_plane_points_are_refused() {
         dmis.0[i] = format!("{label} = {geometry}");
     }
     s.write("point.dmo", dmis.text());
-    let first = at("point.dmo", points[0]);
+    let first = place("point.dmo", no(points[0]));
     dmis_frames_fail(
         &s,
         "point.dmo",
@@ -552,7 +537,7 @@ fn a_hole_far_off_its_plane_names_the_pose_the_hole_and_the_plane() {
     }
     csv.0[i] = c.join(",");
     s.write("off.csv", csv.text());
-    let here = at("off.csv", i);
+    let here = place("off.csv", no(i));
     csv_frames_fail(
         &s,
         "off.csv",
@@ -573,7 +558,7 @@ fn a_hole_far_off_its_plane_names_the_pose_the_hole_and_the_plane() {
     let x = number(x.trim()) + 50.0 / 25.4;
     dmis.0[i] = format!("{head}CART, {x},{rest}");
     s.write("off.dmo", dmis.text());
-    let here = at("off.dmo", i);
+    let here = place("off.dmo", no(i));
     dmis_frames_fail(
         &s,
         "off.dmo",
@@ -675,8 +660,8 @@ fn a_repeated_hole_is_a_duplicate_label_naming_both_lines() {
     csv.0.push(row);
     let last = csv.0.len() - 1;
     s.write("dup.csv", csv.text());
-    let first = at("dup.csv", i);
-    let second = at("dup.csv", last);
+    let first = place("dup.csv", no(i));
+    let second = place("dup.csv", no(last));
     csv_frames_fail(
         &s,
         "dup.csv",
@@ -695,8 +680,8 @@ fn a_repeated_hole_is_a_duplicate_label_naming_both_lines() {
     let end = dmis.find("ENDFIL");
     dmis.0.splice(end..end, statement);
     s.write("dup.dmo", dmis.text());
-    let first = at("dup.dmo", i);
-    let second = at("dup.dmo", end);
+    let first = place("dup.dmo", no(i));
+    let second = place("dup.dmo", no(end));
     dmis_frames_fail(
         &s,
         "dup.dmo",
@@ -766,7 +751,7 @@ fn bad_plans_name_the_plan_file_and_line() {
     let row = nan.find("2,");
     nan.0[row] = format!("{},NaN", nan.0[row].rsplit_once(',').unwrap().0);
     s.write("nan.csv", nan.text());
-    let here = at("nan.csv", row);
+    let here = place("nan.csv", no(row));
     frames_fails(
         &s,
         &features,
@@ -778,7 +763,7 @@ fn bad_plans_name_the_plan_file_and_line() {
     let mut dup = plan.clone();
     dup.0.push(plan.0[1].clone());
     s.write("dup.csv", dup.text());
-    let here = at("dup.csv", dup.0.len() - 1);
+    let here = place("dup.csv", no(dup.0.len()) - 1);
     frames_fails(
         &s,
         &features,
@@ -827,7 +812,7 @@ fn a_label_map_with_an_unknown_role_names_the_line_and_the_key() {
     map.0.push("platform_hole = \"PL{pose}_LOCH\"".into());
     let line = map.0.len() - 1;
     s.write("unknown.toml", map.text());
-    let here = at("unknown.toml", line);
+    let here = place("unknown.toml", no(line));
     frames_fails(
         &s,
         &["features.dmo"],
@@ -911,7 +896,7 @@ fn a_platform_row_without_a_pose_is_refused() {
     let i = csv.find("3,platform_plane,");
     csv.0[i] = csv.0[i].replacen("3,", ",", 1);
     s.write("nopose.csv", csv.text());
-    let here = at("nopose.csv", i);
+    let here = place("nopose.csv", no(i));
     csv_frames_fail(&s, "nopose.csv", &[here.as_str(), "platform_plane"]);
 }
 

@@ -5,7 +5,7 @@
 // The window and the renderer come with the `gui` feature.
 #![cfg(feature = "gui")]
 
-mod common;
+use crate::common;
 
 use std::process::Command;
 
@@ -74,7 +74,7 @@ fn a_killed_window_leaves_a_recovery_file_that_the_next_start_offers() {
     }
     let state = tempfile::tempdir().unwrap();
     let runtime = tempfile::tempdir().unwrap();
-    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/jugglebot");
+    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/datasets/jugglebot");
     let window = |args: &[&std::ffi::OsStr]| {
         Command::new(env!("CARGO_BIN_EXE_hexcal"))
             .args(args)
@@ -136,7 +136,7 @@ fn the_window_calibrates_another_robot_from_its_files_without_an_error() {
     let dir = tempfile::tempdir().unwrap();
     let shot = dir.path().join("jugglebot.png");
     let runtime = tempfile::tempdir().unwrap();
-    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/jugglebot");
+    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/datasets/jugglebot");
     let out = Command::new(env!("CARGO_BIN_EXE_hexcal"))
         .arg("--robot")
         .arg(data.join("robot.toml"))

@@ -1,4 +1,4 @@
-//! The analysis commands of FORMATS.md ("Analysis commands") run against the real binary:
+//! The analysis commands of docs/FORMATS.md ("Analysis commands") run against the real binary:
 //! `hexcal repeatability --points P.csv [--json OUT.json]`, `hexcal clearance --robot R.toml
 //! [--pose ...] [--backlash MM] [--joint-clearance MIN:MAX] [--monte-carlo N] [--json OUT.json]`
 //! and `hexcal plan --robot R.toml --poses N [--candidates N] --out T.csv [--legs-out L.csv]
@@ -24,8 +24,9 @@ use std::sync::OnceLock;
 
 use serde_json::Value;
 
-mod common;
-use common::cli::{Sandbox, assert_success, hexcal, text};
+use crate::common;
+use crate::common::cli::{Sandbox, assert_success, hexcal, text};
+use crate::common::fixtures::binary_bytes;
 
 /// Lines that may precede the one `error:` line on stderr.
 const INFORMATIONAL: [&str; 5] = ["read ", "loaded robot ", "sweep ", "planned ", "warning: "];
@@ -175,19 +176,6 @@ impl Csv {
     }
 }
 
-/// Bytes that look like nothing in particular: a fixed LCG stream with NULs in it.
-fn binary_bytes() -> Vec<u8> {
-    let mut x: u64 = 0x2545_f491_4f6c_dd1d;
-    (0..4096)
-        .map(|_| {
-            x = x
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (x >> 56) as u8
-        })
-        .collect()
-}
-
 // ---------------------------------------------------------------------------------------
 // repeatability
 
@@ -251,7 +239,7 @@ fn iso9283(points: &[[f64; 3]]) -> ([f64; 3], f64, [f64; 3]) {
     (bary, rp, axis)
 }
 
-/// The poses of a repeatability JSON by id, each checked for every key of FORMATS.md.
+/// The poses of a repeatability JSON by id, each checked for every key of docs/FORMATS.md.
 fn repeatability_poses(doc: &Value) -> BTreeMap<String, Value> {
     let poses = doc["poses"].as_array().expect("poses: an array");
     let mut out = BTreeMap::new();
@@ -539,7 +527,7 @@ fn repeatability_of_huge_coordinates_is_refused_or_finite() {
 const CLR_JSON: &str = "clearance.json";
 
 /// `hexcal clearance --robot sspm.toml EXTRA --json CLR_JSON` succeeds: the JSON, checked for
-/// every key of FORMATS.md and the relations between them.
+/// every key of docs/FORMATS.md and the relations between them.
 fn clearance_json(s: &Sandbox, extra: &[&str]) -> Value {
     let robot = robot_arg();
     let mut args = vec!["clearance", "--robot", robot.as_str()];

@@ -1,16 +1,13 @@
-//! The file formats of FORMATS.md: exact round trips, columns by name in any order, the
+//! The file formats of docs/FORMATS.md: exact round trips, columns by name in any order, the
 //! alternative column sets, and unknown robot keys kept.
 
 use std::path::Path;
 
+use crate::common::fixtures::sspm_document;
 use hexcal::io;
 use hexcal::measurement::{Measurement, PoseId};
 use hexcal::model::Pose;
 use hexcal::sim::{SimOptions, simulate_experiment};
-
-fn sspm() -> io::RobotDocument {
-    io::read_robot(Path::new("assets/robots/sspm.toml")).unwrap()
-}
 
 #[test]
 fn robot_file_round_trips_exactly_and_keeps_unknown_keys() {
@@ -34,7 +31,7 @@ fn robot_file_round_trips_exactly_and_keeps_unknown_keys() {
 
 #[test]
 fn measurement_csv_round_trips_exactly() {
-    let doc = sspm();
+    let doc = sspm_document();
     let exp = simulate_experiment(&doc.robot, SimOptions::default(), 4, 9, 0).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("m.csv");
@@ -56,7 +53,7 @@ fn measurement_csv_round_trips_exactly() {
 
 #[test]
 fn columns_are_found_by_name_with_comments_and_extra_columns() {
-    let doc = sspm();
+    let doc = sspm_document();
     let r = doc.robot;
     let target = Pose::new(1.0, -2.0, 103.0, 0.01, 0.02, -0.03);
     let legs = r.commanded_legs(&target);
@@ -98,7 +95,7 @@ fn columns_are_found_by_name_with_comments_and_extra_columns() {
 
 #[test]
 fn targets_legs_and_poses_files_round_trip() {
-    let doc = sspm();
+    let doc = sspm_document();
     let r = doc.robot;
     let dir = tempfile::tempdir().unwrap();
     let targets = vec![

@@ -14,16 +14,11 @@ use egui_kittest::kittest::Queryable;
 use hexcal::ui::request::Dialog;
 use hexcal::ui::state::document::{DEMO_MEASUREMENTS_NAME, DEMO_ROBOT_NAME};
 
-mod common;
-use common::ui::{
-    CTRL, H, choose, click_tab, demo_app, error_texts, harness, jugglebot, wait_for_result,
+use crate::common::fixtures::jugglebot;
+use crate::common::ui::{
+    CTRL, H, choose, click, click_tab, demo_app, error_texts, harness, wait_for_result,
     warning_texts,
 };
-
-fn click(h: &mut H, label: &str) {
-    h.get_by_label(label).click();
-    h.run();
-}
 
 fn notes(h: &H) -> Vec<String> {
     h.state()

@@ -10,8 +10,8 @@ use proptest::prelude::*;
 const DMIS: &str = "FILNAM/'x'\nUNITS/INCH, ANGDEC\n$$ c\nFA(PL1_MITTE) = FEAT/CIRCLE, INNER, CART, $\n  1.0, 2.0, 3.0, 0, 0, 1, 0.2\nFA(P) = FEAT/POINT, POL, 2.0, 90, 1.0, 0, 0, 1\nFA(E) = FEAT/PLANE, CART, 1, 2, 3, 0, 0, 1\nENDFIL\n";
 const FEATURES_CSV: &str = "pose,feature,x,y,z,i,j,k,d\nbase,base_plane,1,2,3,,,,\n,base_center,0,0,0,,,,4\n7,platform_plane,1,2,3,0,0,1,\n";
 const CALYPSO: &str = "planid\tid\ttype\tactual\tfeatureid\np\tA.X\txValue\t1.5\tA\np\tA.Y\tyValue\t2.5\tA\np\tA.Z\tzValue\t3.5\tA\nEND\n";
-const ROBOT: &str = include_str!("../assets/robots/sspm.toml");
-const MEASUREMENTS: &str = include_str!("../assets/datasets/sspm-demo/measurements.csv");
+const ROBOT: &str = include_str!("../../assets/robots/sspm.toml");
+const MEASUREMENTS: &str = include_str!("../../assets/datasets/sspm-demo/measurements.csv");
 /// A small QIF 3 results file: units, items, a plane with points and its fit, a circle, a
 /// cylinder and a point, and a characteristic actual to skip.
 const QIF: &str = r#"<?xml version="1.0" encoding="UTF-8"?>

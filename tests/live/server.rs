@@ -11,6 +11,7 @@ use std::process::{Child, Command, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
+use crate::common::fixtures::sspm;
 use hexcal::cmm::probing::{Plate, ProbeSetup, plate_targets};
 use hexcal::ippdme::protocol::{Command as IppCommand, DataItems, Item};
 use hexcal::ippdme::server::{self, MemoryLog, RunningServer, Server, codes};
@@ -24,12 +25,6 @@ const TIMEOUT: Duration = Duration::from_secs(10);
 
 fn manifest(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
-}
-
-fn sspm() -> Robot {
-    hexcal::io::read_robot(&manifest("assets/robots/sspm.toml"))
-        .unwrap()
-        .robot
 }
 
 type Legs = Arc<Mutex<Result<Option<[f64; LEGS]>, String>>>;

@@ -4,7 +4,7 @@
 //! failure on CI), whose machine has no part: each point is the target moved by the 3 mm
 //! tip along IJK, so every frame is the predicted one moved 3 mm along the platform's z.
 
-mod common;
+use crate::common;
 
 use std::io::Read as _;
 use std::net::TcpListener;

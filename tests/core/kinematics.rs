@@ -2,21 +2,14 @@
 //! Jacobian and `∂R/∂θ` against finite differences, and the error model's `Q⁻¹M` against
 //! finite differences of forward kinematics in the 42 parameters.
 
-use std::path::Path;
-
+use crate::common::fixtures::sspm;
 use approx::assert_relative_eq;
 use hexcal::calib::error_model::pose_sensitivity;
 use hexcal::calib::params::{PARAMETERS, parameter_name, to_vector, with_vector};
 use hexcal::model::pose::{rotation_derivatives, rotation_from_euler};
-use hexcal::model::{FkFailure, FkOptions, Pose, Robot};
+use hexcal::model::{FkFailure, FkOptions, Pose};
 use nalgebra::{Rotation3, Vector3};
 use proptest::prelude::*;
-
-fn sspm() -> Robot {
-    hexcal::io::read_robot(Path::new("assets/robots/sspm.toml"))
-        .expect("the shipped robot file loads")
-        .robot
-}
 
 /// Poses in a box around home larger than the simulator's (±25 mm, ±12°), kept when the
 /// legs are inside the stroke: "anywhere in the reachable workspace".

@@ -23,8 +23,7 @@ use hexcal::analysis::repeatability::repeatability_by_pose;
 use hexcal::model::Robot;
 use hexcal::ui::state::analysis::{AnalysisState, DEMO_POINTS, DEMO_POINTS_NAME, SliceKind};
 
-mod common;
-use common::ui::{H, click_tab, demo_app, harness};
+use crate::common::ui::{H, click_tab, demo_app, harness};
 
 /// How long a background job may take before a test gives up.
 const TIMEOUT: Duration = Duration::from_secs(60);

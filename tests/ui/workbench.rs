@@ -21,12 +21,10 @@ use hexcal::ui::state::document::{
 };
 use hexcal::ui::views::Tab;
 
-mod common;
-use common::ui::{CTRL, H, click_tab, demo_app, drop_file, error_texts, harness, wait_for_result};
-
-/// The Measure tab against the simulated CMM (tests/ui/measure.rs).
-#[path = "ui/measure.rs"]
-mod measure;
+use crate::common;
+use crate::common::ui::{
+    CTRL, H, click_tab, demo_app, drop_file, error_texts, harness, wait_for_result,
+};
 
 /// Clicks the `index`-th button labelled `label` (in tree order, i.e. top to bottom).
 fn click_nth(h: &mut H, label: &str, index: usize) {

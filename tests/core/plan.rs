@@ -20,15 +20,6 @@ use hexcal::sim::tracker::{
 };
 use hexcal::sim::{SimOptions, Simulator};
 
-fn sspm() -> Robot {
-    hexcal::io::parse_robot(
-        include_str!("../assets/robots/sspm.toml"),
-        std::path::Path::new("sspm.toml"),
-    )
-    .unwrap()
-    .robot
-}
-
 /// The worst position error left at `check` poses when `model` compensates the true robot.
 fn compensated_worst_mm(truth: &Robot, model: &Robot, check: &[Pose]) -> f64 {
     let e = compensation_errors(truth, model, check);
@@ -206,8 +197,8 @@ fn a_planned_tracker_set_beats_a_random_one_on_the_simulator() {
 
 // ---- the command line ----------------------------------------------------------------------
 
-mod common;
-use common::cli::{Sandbox, assert_one_error, assert_success, text};
+use crate::common::cli::{Sandbox, assert_one_error, assert_success, text};
+use crate::common::fixtures::sspm;
 
 const ROBOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/robots/sspm.toml");
 const INFORMATIONAL: [&str; 3] = ["loaded robot ", "sweep ", "planned "];

@@ -15,15 +15,10 @@ use egui_kittest::kittest::Queryable;
 use hexcal::present::{Number, Presentation};
 use hexcal::ui::request::Dialog;
 
-mod common;
-use common::ui::{
-    CTRL, H, choose, click_tab, demo_app, error_texts, harness, jugglebot, wait_for_result,
+use crate::common::fixtures::jugglebot;
+use crate::common::ui::{
+    CTRL, H, choose, click, click_tab, demo_app, error_texts, harness, wait_for_result,
 };
-
-fn click(h: &mut H, label: &str) {
-    h.get_by_label(label).click();
-    h.run();
-}
 
 fn identify(h: &mut H) {
     h.key_press_modifiers(CTRL, Key::R);

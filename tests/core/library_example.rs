@@ -11,8 +11,7 @@ use std::path::{Path, PathBuf};
 use hexcal::calib::{CalibrationRun, IdentifyOptions, IdentifySettings, NamedData};
 use hexcal::io::report::IdentifyJson;
 
-mod common;
-use common::cli::{Sandbox, assert_success};
+use crate::common::cli::{Sandbox, assert_success};
 
 fn root(rel: &str) -> String {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -68,7 +67,7 @@ fn check(robot: &str, m: &str) {
 
 #[test]
 fn the_readme_example_is_identify_on_the_jugglebot() {
-    let robot = root("tests/fixtures/jugglebot/robot.toml");
+    let robot = root("assets/datasets/jugglebot/robot.toml");
     let doc = hexcal::io::read_robot(Path::new(&robot)).unwrap();
     // The case the example is for: the paper's defaults are not identify's on this robot.
     let options = IdentifySettings::default().to_options(&doc.robot).unwrap();
@@ -77,8 +76,8 @@ fn the_readme_example_is_identify_on_the_jugglebot() {
         IdentifyOptions::default().noise.cmm_angle_rad
     );
     check(
-        "tests/fixtures/jugglebot/robot.toml",
-        "tests/fixtures/jugglebot/measurements.csv",
+        "assets/datasets/jugglebot/robot.toml",
+        "assets/datasets/jugglebot/measurements.csv",
     );
 }
 

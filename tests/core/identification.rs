@@ -2,19 +2,11 @@
 //! estimates within their predicted standard deviations with noise, the paper's 13-pose
 //! experiment, and the refusals (too few poses, data that cannot determine everything).
 
-use std::path::Path;
-
+use crate::common::fixtures::sspm;
 use hexcal::calib::{
     self, CalibError, IdentifyOptions, Method, PARAMETERS, Weighting, params::to_vector,
 };
-use hexcal::model::Robot;
 use hexcal::sim::{SimOptions, simulate_experiment};
-
-fn sspm() -> Robot {
-    hexcal::io::read_robot(Path::new("assets/robots/sspm.toml"))
-        .expect("the shipped robot file loads")
-        .robot
-}
 
 fn options(method: Method) -> IdentifyOptions {
     IdentifyOptions {

@@ -1,4 +1,4 @@
-//! The command-line contract of FORMATS.md on bad input, run against the real binary.
+//! The command-line contract of docs/FORMATS.md on bad input, run against the real binary.
 //!
 //! Every case starts from the good demo files (`assets/robots/sspm.toml`,
 //! `assets/datasets/sspm-demo/measurements.csv`), copies them into a fresh temporary
@@ -16,8 +16,9 @@ use std::process::Output;
 
 use serde_json::Value;
 
-mod common;
-use common::cli::{Sandbox, assert_success, text};
+use crate::common;
+use crate::common::cli::at;
+use crate::common::cli::{Sandbox, assert_success, text};
 
 const ROBOT: &str = "assets/robots/sspm.toml";
 const MEASUREMENTS: &str = "assets/datasets/sspm-demo/measurements.csv";
@@ -185,205 +186,210 @@ fn identify_fails(m: impl AsRef<[u8]>, needles: &[&str]) -> String {
     e
 }
 
-fn at(file: &str, line: usize) -> String {
-    format!("{file}:{line}:")
-}
-
 // ---------------------------------------------------------------------------------------
 // Measurement CSV
 // ---------------------------------------------------------------------------------------
 
-#[test]
-fn measurements_nan_in_a_number() {
-    let mut m = Csv::demo();
-    m.set(3, "x", "NaN");
-    identify_fails(
-        m.text(),
-        &[
+/// A corruption of the demo's measurement CSV and what the one `error:` line must contain.
+type CsvCase = (&'static str, fn(&mut Csv) -> Vec<String>);
+
+/// Every corruption of a good measurement CSV that `identify` must refuse, naming the file,
+/// the line, the column and what was expected.
+const MEASUREMENT_CASES: &[CsvCase] = &[
+    ("NaN in a number", |m| {
+        m.set(3, "x", "NaN");
+        needles(&[
             &at("m.csv", m.line_of(3)),
             "column 'x'",
             "expected a finite number",
             "NaN",
-        ],
-    );
-}
-
-#[test]
-fn measurements_inf_in_a_number() {
-    let mut m = Csv::demo();
-    m.set(2, "l4", "inf");
-    identify_fails(
-        m.text(),
-        &[
+        ])
+    }),
+    ("inf in a number", |m| {
+        m.set(2, "l4", "inf");
+        needles(&[
             &at("m.csv", m.line_of(2)),
             "column 'l4'",
             "expected a finite number",
             "inf",
-        ],
-    );
-}
-
-#[test]
-fn measurements_text_in_a_number() {
-    let mut m = Csv::demo();
-    m.set(5, "z", "abc");
-    identify_fails(
-        m.text(),
-        &[
+        ])
+    }),
+    ("text in a number", |m| {
+        m.set(5, "z", "abc");
+        needles(&[
             &at("m.csv", m.line_of(5)),
             "column 'z'",
             "expected a number",
             "'abc'",
-        ],
-    );
-}
-
-#[test]
-fn measurements_empty_cell() {
-    let mut m = Csv::demo();
-    m.set(4, "r23", "");
-    identify_fails(
-        m.text(),
-        &[
+        ])
+    }),
+    ("an empty cell", |m| {
+        m.set(4, "r23", "");
+        needles(&[
             &at("m.csv", m.line_of(4)),
             "column 'r23'",
             "expected a number",
             "empty cell",
-        ],
-    );
-}
-
-#[test]
-fn measurements_missing_rotation_column() {
-    let mut m = Csv::demo();
-    m.drop_column("r22");
-    // The line is the header's, after the comment lines.
-    identify_fails(
-        m.text(),
-        &[
-            &at("m.csv", m.header_line()),
-            "column 'r22'",
-            "missing",
-            "expected",
-        ],
-    );
-}
-
-#[test]
-fn measurements_missing_leg_column_without_commanded_pose() {
-    let mut m = Csv::demo();
-    for c in [
-        "cmd_x",
-        "cmd_y",
-        "cmd_z",
-        "cmd_alpha",
-        "cmd_beta",
-        "cmd_gamma",
-    ] {
-        m.drop_column(c);
-    }
-    m.drop_column("l3");
-    identify_fails(
-        m.text(),
-        &[
+        ])
+    }),
+    (
+        "a rotation column missing (named at the header, after the comments)",
+        |m| {
+            m.drop_column("r22");
+            needles(&[
+                &at("m.csv", m.header_line()),
+                "column 'r22'",
+                "missing",
+                "expected",
+            ])
+        },
+    ),
+    ("a leg column missing, without a commanded pose", |m| {
+        for c in [
+            "cmd_x",
+            "cmd_y",
+            "cmd_z",
+            "cmd_alpha",
+            "cmd_beta",
+            "cmd_gamma",
+        ] {
+            m.drop_column(c);
+        }
+        m.drop_column("l3");
+        needles(&[
             &at("m.csv", m.header_line()),
             "column 'l3'",
             "missing",
             "expected",
-        ],
-    );
-}
-
-#[test]
-fn measurements_missing_leg_column() {
-    // l3 is gone but cmd_* are present (the demo file): five recorded leg columns are
-    // there, so the file is damaged; it must be refused rather than silently answered
-    // from the commanded pose through the nominal model.
-    let mut m = Csv::demo();
-    m.drop_column("l3");
-    identify_fails(m.text(), &["m.csv:", "column 'l3'", "missing", "expected"]);
-}
-
-#[test]
-fn measurements_duplicate_pose_id() {
-    let mut m = Csv::demo();
-    m.set(2, "pose", "1");
-    let e = identify_fails(
-        m.text(),
-        &[
+        ])
+    }),
+    // Five recorded leg columns with cmd_* present: the file is damaged, and must be refused
+    // rather than answered from the commanded pose through the nominal model.
+    ("a leg column missing, with a commanded pose", |m| {
+        m.drop_column("l3");
+        needles(&["m.csv:", "column 'l3'", "missing", "expected"])
+    }),
+    ("a duplicate pose id (both lines named)", |m| {
+        m.set(2, "pose", "1");
+        let first = format!("line {}", m.line_of(1));
+        needles(&[
             &at("m.csv", m.line_of(2)),
             "column 'pose'",
             "duplicate pose id",
             "unique",
-        ],
-    );
-    assert!(e.contains(&format!("line {}", m.line_of(1))), "{e}");
-}
-
-#[test]
-fn measurements_duplicate_pose_id_with_leading_zeros() {
+            &first,
+        ])
+    }),
     // Integers compare as integers: 007 is pose 7.
-    let mut m = Csv::demo();
-    assert_eq!(m.get(7, "pose"), "7");
-    m.set(8, "pose", "007");
-    let e = identify_fails(
-        m.text(),
-        &[
+    ("a duplicate pose id with leading zeros", |m| {
+        assert_eq!(m.get(7, "pose"), "7");
+        m.set(8, "pose", "007");
+        let first = format!("line {}", m.line_of(7));
+        needles(&[
             &at("m.csv", m.line_of(8)),
             "column 'pose'",
             "duplicate pose id '007'",
-        ],
-    );
-    assert!(e.contains(&format!("line {}", m.line_of(7))), "{e}");
-}
-
-#[test]
-fn measurements_fewer_than_seven_poses() {
-    let mut m = Csv::demo();
-    m.keep_rows(6);
-    identify_fails(m.text(), &["m.csv", "at least 7 poses", "found 6"]);
-}
-
-#[test]
-fn measurements_rotation_not_orthonormal() {
-    let mut m = Csv::demo();
-    let r11: f64 = m.get(6, "r11").parse().unwrap();
-    m.set(6, "r11", &format!("{}", r11 + 1e-3));
-    identify_fails(
-        m.text(),
-        &[
+            &first,
+        ])
+    }),
+    ("fewer than seven poses", |m| {
+        m.keep_rows(6);
+        needles(&["m.csv", "at least 7 poses", "found 6"])
+    }),
+    ("a rotation that is not orthonormal", |m| {
+        let r11: f64 = m.get(6, "r11").parse().unwrap();
+        m.set(6, "r11", &format!("{}", r11 + 1e-3));
+        needles(&[
             &at("m.csv", m.line_of(6)),
             "columns 'r11'..'r33'",
             "not a rotation",
-        ],
-    );
-}
+        ])
+    }),
+    ("the header only", |m| {
+        m.keep_rows(0);
+        needles(&["m.csv", "no data rows", "expected"])
+    }),
+    ("a row with a field too few", |m| {
+        let fields = m.columns().len();
+        let line = &mut m.lines[m.header + 3];
+        let cut = line.rfind(',').unwrap();
+        line.truncate(cut);
+        needles(&[
+            &at("m.csv", m.line_of(3)),
+            &format!("expected {fields} fields"),
+            &format!("found {}", fields - 1),
+        ])
+    }),
+];
 
-#[test]
-fn measurements_empty_file() {
-    identify_fails("", &["m.csv", "empty", "expected a measurement CSV"]);
-}
-
-#[test]
-fn measurements_whitespace_only_file() {
-    identify_fails(
-        " \n\t\n  \r\n",
+/// Files that are no measurement CSV at all, and what the error must contain.
+const NOT_A_CSV: &[(&str, &[u8], &[&str])] = &[
+    (
+        "an empty file",
+        b"",
         &["m.csv", "empty", "expected a measurement CSV"],
+    ),
+    (
+        "white space only",
+        b" \n\t\n  \r\n",
+        &["m.csv", "empty", "expected a measurement CSV"],
+    ),
+    (
+        "a binary file",
+        b"pose,l1\x00\x01\x02\xff\xfe\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0\0",
+        &["m.csv:1:", "binary", "expected a measurement CSV"],
+    ),
+];
+
+fn needles(items: &[&str]) -> Vec<String> {
+    items.iter().map(|s| s.to_string()).collect()
+}
+
+/// Runs every case, each in its own sandbox, and fails once naming every case that failed
+/// (a case's own assertion message follows its name).
+fn run_cases<T>(cases: &[T], name: impl Fn(&T) -> &str, run: impl Fn(&T)) {
+    let failed: Vec<String> = cases
+        .iter()
+        .filter_map(|case| {
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run(case)))
+                .err()
+                .map(|e| {
+                    let why = e
+                        .downcast_ref::<String>()
+                        .cloned()
+                        .or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()))
+                        .unwrap_or_default();
+                    format!("{}: {why}", name(case))
+                })
+        })
+        .collect();
+    assert!(
+        failed.is_empty(),
+        "{} case(s) failed:\n{}",
+        failed.len(),
+        failed.join("\n\n")
     );
 }
 
 #[test]
-fn measurements_header_only() {
-    let mut m = Csv::demo();
-    m.keep_rows(0);
-    identify_fails(m.text(), &["m.csv", "no data rows", "expected"]);
-}
-
-#[test]
-fn measurements_binary_file() {
-    let mut bytes = b"pose,l1\x00\x01\x02\xff\xfe".to_vec();
-    bytes.extend_from_slice(&[0u8; 16]);
-    identify_fails(bytes, &["m.csv:1:", "binary", "expected a measurement CSV"]);
+fn bad_measurement_csvs_are_refused_naming_file_line_and_column() {
+    run_cases(
+        MEASUREMENT_CASES,
+        |c| c.0,
+        |(_, corrupt)| {
+            let mut m = Csv::demo();
+            let want = corrupt(&mut m);
+            let want: Vec<&str> = want.iter().map(String::as_str).collect();
+            identify_fails(m.text(), &want);
+        },
+    );
+    run_cases(
+        NOT_A_CSV,
+        |c| c.0,
+        |(_, bytes, want)| {
+            identify_fails(bytes, want);
+        },
+    );
 }
 
 #[test]
@@ -459,109 +465,98 @@ fn robot_fails(robot: &str, needles: &[&str]) -> String {
     e
 }
 
-#[test]
-fn robot_truncated_toml() {
-    let good = asset(ROBOT);
-    let cut = good.find("base_joints = [").unwrap();
-    let bad = format!("{}base_joints = [[1,2", &good[..cut]);
-    let line = robot_line("base_joints");
-    robot_fails(&bad, &[&at("robot.toml", line), "not a valid TOML"]);
+/// A corruption of the demo robot file (from its text) and what the error must contain.
+type RobotCase = (&'static str, fn(&str) -> (String, Vec<String>));
+
+/// Replaces `from` by `to` once in `good`, which must contain it.
+fn replaced(good: &str, from: &str, to: &str) -> String {
+    let bad = good.replacen(from, to, 1);
+    assert_ne!(bad, good, "{from:?} is not in the demo robot file");
+    bad
 }
 
-#[test]
-fn robot_plain_text() {
-    robot_fails(
-        "This is the hexapod in lab 3, ask Anna for the drawings.\n",
-        &["robot.toml:1:", "not a valid TOML"],
-    );
-}
-
-#[test]
-fn robot_five_base_joints() {
-    let good = asset(ROBOT);
-    let bad = good.replacen("  [-20.5212, 56.3816, 0.0],\n", "", 1);
-    assert_ne!(bad, good);
-    robot_fails(
-        &bad,
-        &[
-            &at("robot.toml", robot_line("base_joints")),
-            "key 'base_joints'",
-            "expected 6 joints",
-            "found 5",
-        ],
-    );
-}
-
-#[test]
-fn robot_joint_row_with_two_numbers() {
-    let good = asset(ROBOT);
-    let bad = good.replacen("[13.6808, 37.5877, 0.0]", "[13.6808, 37.5877]", 1);
-    assert_ne!(bad, good);
+/// Every corruption of the good robot file that `identify` must refuse, naming the file,
+/// the key's line, the key and what was expected.
+const ROBOT_CASES: &[RobotCase] = &[
+    ("a truncated TOML", |good| {
+        let cut = good.find("base_joints = [").unwrap();
+        let bad = format!("{}base_joints = [[1,2", &good[..cut]);
+        (
+            bad,
+            needles(&[
+                &at("robot.toml", robot_line("base_joints")),
+                "not a valid TOML",
+            ]),
+        )
+    }),
+    ("plain text", |_| {
+        let bad = "This is the hexapod in lab 3, ask Anna for the drawings.\n".to_string();
+        (bad, needles(&["robot.toml:1:", "not a valid TOML"]))
+    }),
+    ("five base joints", |good| {
+        let bad = replaced(good, "  [-20.5212, 56.3816, 0.0],\n", "");
+        let at = at("robot.toml", robot_line("base_joints"));
+        (
+            bad,
+            needles(&[&at, "key 'base_joints'", "expected 6 joints", "found 5"]),
+        )
+    }),
     // The line named is the key's line (the row itself is a few lines below).
-    robot_fails(
-        &bad,
-        &[
-            &at("robot.toml", robot_line("platform_joints")),
-            "key 'platform_joints'",
-            "joint 2",
-            "expected 3 numbers, found 2",
-        ],
-    );
-}
+    ("a joint row of two numbers", |good| {
+        let bad = replaced(good, "[13.6808, 37.5877, 0.0]", "[13.6808, 37.5877]");
+        let at = at("robot.toml", robot_line("platform_joints"));
+        (
+            bad,
+            needles(&[
+                &at,
+                "key 'platform_joints'",
+                "joint 2",
+                "expected 3 numbers, found 2",
+            ]),
+        )
+    }),
+    ("leg_max missing", |good| {
+        let bad = replaced(good, "leg_max = 130.0\n", "");
+        (bad, needles(&["robot.toml", "key 'leg_max'", "missing"]))
+    }),
+    ("units in inches", |good| {
+        let bad = replaced(good, "units = \"mm\"", "units = \"inch\"");
+        let at = at("robot.toml", robot_line("units"));
+        (bad, needles(&[&at, "key 'units'", "only \"mm\"", "inch"]))
+    }),
+    ("a string for a number", |good| {
+        let bad = replaced(good, "leg_min = 85.0", "leg_min = \"85\"");
+        let at = at("robot.toml", robot_line("leg_min"));
+        (
+            bad,
+            needles(&[&at, "key 'leg_min'", "expected a number", "string"]),
+        )
+    }),
+    ("a string for a joint coordinate", |good| {
+        let bad = replaced(
+            good,
+            "[59.0885, 10.4189, 0.0]",
+            "[59.0885, \"10.4189\", 0.0]",
+        );
+        let at = at("robot.toml", robot_line("base_joints"));
+        (
+            bad,
+            needles(&[&at, "key 'base_joints'", "joint 1", "expected a number"]),
+        )
+    }),
+];
 
 #[test]
-fn robot_missing_leg_max() {
+fn bad_robot_files_are_refused_naming_file_line_and_key() {
     let good = asset(ROBOT);
-    let bad = good.replacen("leg_max = 130.0\n", "", 1);
-    assert_ne!(bad, good);
-    robot_fails(&bad, &["robot.toml", "key 'leg_max'", "missing"]);
-}
-
-#[test]
-fn robot_units_inch() {
-    let good = asset(ROBOT);
-    let bad = good.replacen("units = \"mm\"", "units = \"inch\"", 1);
-    assert_ne!(bad, good);
-    robot_fails(
-        &bad,
-        &[
-            &at("robot.toml", robot_line("units")),
-            "key 'units'",
-            "only \"mm\"",
-            "inch",
-        ],
-    );
-}
-
-#[test]
-fn robot_string_for_a_number() {
-    let good = asset(ROBOT);
-    let bad = good.replacen("leg_min = 85.0", "leg_min = \"85\"", 1);
-    assert_ne!(bad, good);
-    robot_fails(
-        &bad,
-        &[
-            &at("robot.toml", robot_line("leg_min")),
-            "key 'leg_min'",
-            "expected a number",
-            "string",
-        ],
-    );
-}
-
-#[test]
-fn robot_string_for_a_joint_coordinate() {
-    let good = asset(ROBOT);
-    let bad = good.replacen("[59.0885, 10.4189, 0.0]", "[59.0885, \"10.4189\", 0.0]", 1);
-    assert_ne!(bad, good);
-    robot_fails(
-        &bad,
-        &[
-            &at("robot.toml", robot_line("base_joints")),
-            "key 'base_joints'",
-            "joint 1",
-            "expected a number",
-        ],
+    run_cases(
+        ROBOT_CASES,
+        |c| c.0,
+        |(_, corrupt)| {
+            let (bad, want) = corrupt(&good);
+            let want: Vec<&str> = want.iter().map(String::as_str).collect();
+            robot_fails(&bad, &want);
+        },
     );
 }
 
@@ -722,43 +717,29 @@ fn drop_gamma(targets: &str) -> String {
 }
 
 #[test]
-fn compensate_targets_missing_gamma() {
-    let s = Sandbox::with_robot();
-    s.write("targets.csv", drop_gamma(TARGETS));
-    let out = s.run(&[
-        "compensate",
-        "--robot",
-        "robot.toml",
-        "--targets",
-        "targets.csv",
-        "--out",
-        "legs.csv",
-    ]);
-    assert_one_error(
-        &out,
-        &["targets.csv:2:", "column 'gamma'", "missing", "expected"],
+fn targets_missing_gamma_are_refused_by_compensate_and_ik() {
+    run_cases(
+        &["compensate", "ik"],
+        |c| c,
+        |command| {
+            let s = Sandbox::with_robot();
+            s.write("targets.csv", drop_gamma(TARGETS));
+            let out = s.run(&[
+                command,
+                "--robot",
+                "robot.toml",
+                "--targets",
+                "targets.csv",
+                "--out",
+                "legs.csv",
+            ]);
+            assert_one_error(
+                &out,
+                &["targets.csv:2:", "column 'gamma'", "missing", "expected"],
+            );
+            s.assert_not_written(&["legs.csv"]);
+        },
     );
-    s.assert_not_written(&["legs.csv"]);
-}
-
-#[test]
-fn ik_targets_missing_gamma() {
-    let s = Sandbox::with_robot();
-    s.write("targets.csv", drop_gamma(TARGETS));
-    let out = s.run(&[
-        "ik",
-        "--robot",
-        "robot.toml",
-        "--targets",
-        "targets.csv",
-        "--out",
-        "legs.csv",
-    ]);
-    assert_one_error(
-        &out,
-        &["targets.csv:2:", "column 'gamma'", "missing", "expected"],
-    );
-    s.assert_not_written(&["legs.csv"]);
 }
 
 #[test]
@@ -807,31 +788,34 @@ fn fk_negative_leg_length_keeps_an_existing_output() {
     assert_eq!(s.read("P.csv"), good, "P.csv was changed");
 }
 
-fn simulate_with_clearance(clearance: &str, needles: &[&str]) {
-    let s = Sandbox::with_robot();
-    let out = s.run(&[
-        "simulate",
-        "--robot",
-        "robot.toml",
-        "--seed",
-        "3",
-        "--clearance",
-        clearance,
-        "--out-dir",
-        "sim",
-    ]);
-    assert_one_error(&out, needles);
-    s.assert_not_written(&["sim"]);
-}
+/// `simulate --clearance` values that are refused, and what the error must contain.
+const BAD_CLEARANCES: &[(&str, &[&str])] = &[
+    ("5:1", &["--clearance", "MIN must not exceed MAX", "5:1"]),
+    ("abc", &["--clearance", "expected MIN:MAX", "abc"]),
+];
 
 #[test]
-fn simulate_clearance_min_above_max() {
-    simulate_with_clearance("5:1", &["--clearance", "MIN must not exceed MAX", "5:1"]);
-}
-
-#[test]
-fn simulate_clearance_not_a_number() {
-    simulate_with_clearance("abc", &["--clearance", "expected MIN:MAX", "abc"]);
+fn bad_simulate_clearances_are_refused() {
+    run_cases(
+        BAD_CLEARANCES,
+        |c| c.0,
+        |(clearance, want)| {
+            let s = Sandbox::with_robot();
+            let out = s.run(&[
+                "simulate",
+                "--robot",
+                "robot.toml",
+                "--seed",
+                "3",
+                "--clearance",
+                clearance,
+                "--out-dir",
+                "sim",
+            ]);
+            assert_one_error(&out, want);
+            s.assert_not_written(&["sim"]);
+        },
+    );
 }
 
 // ---------------------------------------------------------------------------------------
@@ -1110,7 +1094,7 @@ fn fk_along_a_path_and_from_a_start() {
     assert!(err.contains("--start: expected six numbers"), "{err}");
     assert!(!s.path("bad.csv").exists(), "nothing written");
 
-    // `ik` takes the same flag (FORMATS.md): checked, and the closed-form legs unchanged.
+    // `ik` takes the same flag (docs/FORMATS.md): checked, and the closed-form legs unchanged.
     let ik = |out: &str, extra: &[&str]| {
         let mut args = vec![
             "ik",

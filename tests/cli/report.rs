@@ -1,7 +1,7 @@
 //! The HTML report and the correction table from the command line, on the demo data: the
 //! report is one self-contained page with every section, balanced markup and no missing
 //! numbers; the table's corrections are the two models' commanded legs apart. On real data
-//! (tests/fixtures/jugglebot) with the identification options of `identify`, the report says
+//! (assets/datasets/jugglebot) with the identification options of `identify`, the report says
 //! what the extra model parts came to; point measurements leave the angle cells blank.
 
 use std::path::Path;
@@ -121,9 +121,9 @@ fn report(args: &[&str], page: &Path) -> String {
 
 const JUGGLEBOT: [&str; 4] = [
     "--robot",
-    "tests/fixtures/jugglebot/robot.toml",
+    "assets/datasets/jugglebot/robot.toml",
     "--measurements",
-    "tests/fixtures/jugglebot/measurements.csv",
+    "assets/datasets/jugglebot/measurements.csv",
 ];
 
 /// Motion capture of a real hexapod whose leg 1 has the wrong conversion factor: the report
@@ -217,7 +217,7 @@ fn the_jugglebot_report_with_frames_states_the_gauge_and_the_registered_before()
 #[test]
 fn a_validation_session_not_calibrated_is_noted_once() {
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string("tests/fixtures/jugglebot/measurements.csv").unwrap();
+    let text = std::fs::read_to_string("assets/datasets/jugglebot/measurements.csv").unwrap();
     let mut lines = text.lines().filter(|l| !l.starts_with('#'));
     let header = format!("{},session\n", lines.next().unwrap());
     let (mut cal, mut val) = (header.clone(), header);
@@ -302,7 +302,7 @@ fn the_default_report_has_no_model_section_and_explicit_defaults_change_nothing(
 #[test]
 fn a_point_measurement_report_leaves_the_angles_blank() {
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string("tests/fixtures/jugglebot/measurements.csv").unwrap();
+    let text = std::fs::read_to_string("assets/datasets/jugglebot/measurements.csv").unwrap();
     let mut columns: Option<Vec<usize>> = None;
     let mut points = String::new();
     for line in text.lines().filter(|l| !l.starts_with('#')) {
@@ -326,7 +326,7 @@ fn a_point_measurement_report_leaves_the_angles_blank() {
         let html = report(
             &[
                 "--robot",
-                "tests/fixtures/jugglebot/robot.toml",
+                "assets/datasets/jugglebot/robot.toml",
                 "--measurements",
                 csv.to_str().unwrap(),
                 "--model",

@@ -7,16 +7,8 @@ use std::path::PathBuf;
 
 use serde_json::Value;
 
-mod common;
-use common::cli::{Sandbox, assert_one_error, assert_success, text};
-
-fn jugglebot(file: &str) -> String {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fixtures/jugglebot")
-        .join(file)
-        .display()
-        .to_string()
-}
+use crate::common::cli::{Sandbox, assert_one_error, assert_success, text};
+use crate::common::fixtures::jugglebot_arg as jugglebot;
 
 #[test]
 fn the_jugglebot_reaches_its_noise_with_leg_scales_on_held_out_poses() {
@@ -224,7 +216,7 @@ fn without_choice(stdout: &str) -> (String, String) {
     (rest.join("\n"), lines[first..=last].join("\n"))
 }
 
-/// `--model auto` (FORMATS.md, "Model choice") on the real Jugglebot: the leg scale and the
+/// `--model auto` (docs/FORMATS.md, "Model choice") on the real Jugglebot: the leg scale and the
 /// quadratic term are chosen, and the run goes on exactly as `--model
 /// joints,scale,quadratic --cross-validate 5`: the same held-out error, the same JSON but for
 /// `model_selection`, the same summary but for the choice's table.

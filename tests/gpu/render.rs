@@ -12,11 +12,12 @@
 // The window and the renderer come with the `gui` feature.
 #![cfg(feature = "gui")]
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use crate::common::fixtures::sspm;
 use glam::{Mat4, Vec3};
 use hexcal::model::{Pose, Robot};
 use hexcal::render::camera::ViewPreset;
@@ -125,12 +126,6 @@ fn gpu_or_skip<T, E: std::fmt::Display>(made: Result<T, E>) -> Option<T> {
 
 fn headless() -> Option<Headless> {
     gpu_or_skip(Headless::new())
-}
-
-fn sspm() -> Robot {
-    hexcal::io::read_robot(Path::new("assets/robots/sspm.toml"))
-        .expect("the shipped robot file loads")
-        .robot
 }
 
 fn output_dir() -> PathBuf {

@@ -1,4 +1,4 @@
-//! Identification of real set-ups (FORMATS.md, "Identification of real set-ups"; MODEL.md,
+//! Identification of real set-ups (docs/FORMATS.md, "Identification of real set-ups"; docs/MODEL.md,
 //! "Beyond the paper") against the tracker simulator's known truth: every part recovered
 //! from noise-free data, for frames and points, one and two sessions; σ honest on noisy
 //! data; gross errors flagged and, with `robust`, not pulling the fit; cross-validation
@@ -7,10 +7,11 @@
 //! convergence it gives; and the "done when": the compensated true robot within
 //! 1.1× of the noise floor, with the gross poses the ones listed as outliers.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 
+use crate::common::fixtures::sspm;
 use hexcal::calib::cross::{cross_validate, errors_after};
 use hexcal::calib::setup::{Param, Unit, machine_size};
 use hexcal::calib::{
@@ -26,12 +27,6 @@ use hexcal::sim::tracker::{
 use nalgebra::DVector;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-
-fn sspm() -> Robot {
-    hexcal::io::read_robot(Path::new("assets/robots/sspm.toml"))
-        .expect("the shipped robot file loads")
-        .robot
-}
 
 /// The tracker's noise in the noisy experiments (mm, per axis): a few µm, like the legs'
 /// clearance, so that both noises matter.
@@ -90,7 +85,7 @@ fn truth_vector(id: &Identification, exp: &TrackerExperiment) -> DVector<f64> {
     id.layout.to_vector(&exp.simulator.truth, &exp.frames)
 }
 
-/// The scale on which each parameter matters (FORMATS.md, "Noise decides"): a length
+/// The scale on which each parameter matters (docs/FORMATS.md, "Noise decides"): a length
 /// against the machine's size, an angle and a scale against 1, a quadratic term against one
 /// over the half stroke.
 fn own_scale(robot: &Robot, unit: Unit) -> f64 {
@@ -1115,7 +1110,7 @@ fn simulate_writes_a_tracker_experiment_and_keeps_the_cmm_one() {
     }
 }
 
-/// `--model auto` (FORMATS.md, "Model choice") on a CMM's frames of a machine whose only
+/// `--model auto` (docs/FORMATS.md, "Model choice") on a CMM's frames of a machine whose only
 /// errors are the paper's (joints and leg offsets, no leg scale): the leg terms fit noise,
 /// which the folds see, so the paper's 42 are kept, and the run that goes on with them is
 /// the plain run, its validation and its held-out figures the same numbers.

@@ -804,7 +804,7 @@ fn the_core_uses_no_gui_or_gpu_crate() {
 }
 
 /// Prints the graph between top-level modules and every component, to write the table from:
-/// `cargo test --test architecture -- --ignored --nocapture`.
+/// `cargo test --test core architecture:: -- --ignored --nocapture`.
 #[test]
 #[ignore]
 fn print_the_layers() {

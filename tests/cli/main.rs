@@ -1,0 +1,15 @@
+//! The command line as a user runs it: the real binary in a sandbox (`common::cli`), its
+//! outputs, its refusals of bad input (one error naming the file, line and what was expected)
+//! and the HTML report.
+//!
+//! One test crate of five (core, cli, live, ui, gpu), so that `cargo test` links the library
+//! five times; each file of this folder is a module, and `tests/common` is shared by all.
+
+#[path = "../common/mod.rs"]
+mod common;
+
+mod analysis;
+mod bad_input;
+mod features;
+mod real_setups;
+mod report;
