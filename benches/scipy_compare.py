@@ -36,7 +36,7 @@ finite-difference steps (~1e-8 relative) are not swamped by the iteration's own 
 
 Reported: wall time of the whole least_squares call (median over --runs), scipy's nfev /
 njev and the total number of residual-function calls including those spent on the
-finite-difference Jacobian, and the error measures of FORMATS.md for the identified model
+finite-difference Jacobian, and the error measures of docs/FORMATS.md for the identified model
 (forward kinematics from the model's home, commanded legs + δl).
 """
 
@@ -83,7 +83,7 @@ def rot_euler(a):
 
 
 def euler_from_rot(r):
-    """β = −asin(r31), α = atan2(r32, r33), γ = atan2(r21, r11) (MODEL.md)."""
+    """β = −asin(r31), α = atan2(r32, r33), γ = atan2(r21, r11) (docs/MODEL.md)."""
     beta = -np.arcsin(np.clip(r[..., 2, 0], -1.0, 1.0))
     alpha = np.arctan2(r[..., 2, 1], r[..., 2, 2])
     gamma = np.arctan2(r[..., 1, 0], r[..., 0, 0])
@@ -203,7 +203,7 @@ class Problem:
         return np.einsum("nij,nj->ni", self.weights, res).ravel()
 
     def errors(self, x):
-        """FORMATS.md error measures: FK from the model's home, commanded legs + δl."""
+        """docs/FORMATS.md error measures: FK from the model's home, commanded legs + δl."""
         dl, b, a = unpack(x)
         n = len(self.cmd)
         p0 = np.tile(self.home[:3], (n, 1))

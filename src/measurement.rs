@@ -1,5 +1,5 @@
 //! The measurement set that identification takes: per pose, the commanded leg lengths the
-//! robot was driven with and the platform frame the CMM measured (FORMATS.md, "Measurement
+//! robot was driven with and the platform frame the CMM measured (docs/FORMATS.md, "Measurement
 //! CSV"). Shared by the readers in `io`, the simulator and the calibration engine.
 
 use std::cmp::Ordering;
@@ -76,7 +76,7 @@ impl std::hash::Hash for PoseId {
     }
 }
 
-/// What the instrument measured of the platform (FORMATS.md, "Measurement CSV").
+/// What the instrument measured of the platform (docs/FORMATS.md, "Measurement CSV").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum MeasuredKind {
     /// A full frame: position and orientation (a CMM's probed frame, motion capture).
@@ -96,7 +96,7 @@ impl MeasuredKind {
     }
 }
 
-/// The session key of a file without a `session` column (FORMATS.md).
+/// The session key of a file without a `session` column (docs/FORMATS.md).
 pub const DEFAULT_SESSION: &str = "default";
 
 /// The names of `n` instrument placements as the simulator writes them and the planner

@@ -1,4 +1,4 @@
-//! How the legs' clearance reaches the platform (MODEL.md, "Published results"; Sec. 4 of
+//! How the legs' clearance reaches the platform (docs/MODEL.md, "Published results"; Sec. 4 of
 //! the paper). Each leg's length lies anywhere in a band of width `δ_i = ΔB_i + 2ΔU_i`
 //! (ball-screw backlash plus the two joints); to first order the platform error is
 //! `δX = J⁻¹ δl` (Eq. 4–5), so the worst case per axis is `Σ_j |J⁻¹_kj| δ_j/2`, the worst
@@ -319,7 +319,7 @@ pub fn clearance_map(
             let (mut singular, mut unreachable) = (0, 0);
             for col in 0..n {
                 let pose = ClearanceMap::pose_at(&home, slice, n, row, col);
-                // The stroke limits the joint-to-joint lengths (FORMATS.md).
+                // The stroke limits the joint-to-joint lengths (docs/FORMATS.md).
                 let legs = robot.inverse_kinematics(&pose);
                 if !robot.legs_outside_stroke(&legs).is_empty() {
                     unreachable += 1;

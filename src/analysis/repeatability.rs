@@ -1,4 +1,4 @@
-//! Positional repeatability after ISO 9283 (MODEL.md, "Published results"): the repeated
+//! Positional repeatability after ISO 9283 (docs/MODEL.md, "Published results"): the repeated
 //! positions of one commanded pose, their barycentre, the distances `l_j` from it, and
 //! `RP = l̄ + 3·S_l`; per axis, 3 × the sample standard deviation, the paper's table.
 

@@ -60,7 +60,7 @@ pub fn correction_table(
     loop {
         let target = Pose::from_array(std::array::from_fn(|k| axes[k][idx[k]]));
         let legs = calibrated.commanded_legs(&target);
-        // The stroke limits the joint-to-joint lengths (FORMATS.md).
+        // The stroke limits the joint-to-joint lengths (docs/FORMATS.md).
         if calibrated
             .legs_outside_stroke(&calibrated.inverse_kinematics(&target))
             .is_empty()

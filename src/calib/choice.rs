@@ -1,4 +1,4 @@
-//! The model choice of `--model auto` (FORMATS.md, "Identification of real set-ups", **Model
+//! The model choice of `--model auto` (docs/FORMATS.md, "Identification of real set-ups", **Model
 //! choice**): which of the model's parts the data can use. A part the data do not need still
 //! lowers the fitted error a little, so the fit itself cannot judge; poses the model did not
 //! see can. Each candidate set of parts is cross-validated with the run's K folds, the
@@ -8,6 +8,9 @@
 //! ([`super::CalibrationRun::run_with_choice`]), and every front end shows the same table
 //! ([`ModelChoice::table`]) and the same sentence ([`ModelChoice::sentence`]). Pure nalgebra
 //! f64 and rayon; no I/O.
+//!
+//! The file is over 700 lines with its unit tests, which stay beside the private items they
+//! check; the code itself is under.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
@@ -26,7 +29,7 @@ use crate::model::Robot;
 /// The rule's name in the JSON (`"model_selection": {"rule": ...}`).
 pub const RULE: &str = "cv-one-standard-error";
 
-/// Folds of `--model auto` when `--cross-validate` does not say (FORMATS.md).
+/// Folds of `--model auto` when `--cross-validate` does not say (docs/FORMATS.md).
 pub const DEFAULT_FOLDS: usize = 5;
 
 /// What `--model` asks for: the parts named, or `auto`, the choice made here.
@@ -54,7 +57,7 @@ pub fn default_folds(poses: usize) -> usize {
     DEFAULT_FOLDS.min(poses)
 }
 
-/// The candidates for `data` (FORMATS.md, "Model choice"): `joints` always, `scale`, and
+/// The candidates for `data` (docs/FORMATS.md, "Model choice"): `joints` always, `scale`, and
 /// `quadratic` only with `scale`; `base-frame` and `tool`, each alone and together, only
 /// when the data are points or carry a session column (a session other than `default`, the
 /// key of a file without the column). A CMM's frames are in the base frame already, with no
@@ -158,7 +161,7 @@ pub fn lowest(candidates: &[CandidateScore]) -> Option<usize> {
         .map(|(i, _)| i)
 }
 
-/// The one-standard-error rule (FORMATS.md, "Model choice"): of the candidates whose score
+/// The one-standard-error rule (docs/FORMATS.md, "Model choice"): of the candidates whose score
 /// is within one standard error (the lowest one's) of the lowest score, the one with the
 /// fewest parameters; among as few parameters, the lower score; `None` when no candidate
 /// could be fitted.
@@ -184,7 +187,7 @@ pub struct ModelChoice {
     /// The index of the chosen candidate.
     pub chosen: usize,
     /// With `--robust`, the poses no score counts: those the richest candidate's robust fit
-    /// lists as outliers (FORMATS.md: "the rms is taken over the held-out poses that are
+    /// lists as outliers (docs/FORMATS.md: "the rms is taken over the held-out poses that are
     /// not outliers").
     pub excluded: Vec<PoseId>,
     /// The chosen candidate's full fit and cross-validation, which the run goes on with
@@ -245,7 +248,7 @@ impl ModelChoice {
         format!("{:.d$}", mm * f)
     }
 
-    /// The table of candidates (FORMATS.md, "Model choice"): parts, parameters, fit rms,
+    /// The table of candidates (docs/FORMATS.md, "Model choice"): parts, parameters, fit rms,
     /// cross-validated rms ± its standard error, and a note (chosen, lowest, or why it could
     /// not be fitted).
     pub fn table(&self) -> ChoiceTable {
@@ -481,7 +484,7 @@ fn not_in_base_frame(start: &Robot, data: &[Measurement]) -> Option<CalibError> 
     (rms_mm > size_mm).then_some(CalibError::NotInBaseFrame { rms_mm, size_mm })
 }
 
-/// Chooses the model parts for identifying `start` from `data` (FORMATS.md, "Model
+/// Chooses the model parts for identifying `start` from `data` (docs/FORMATS.md, "Model
 /// choice"): every candidate of [`candidates`] fitted to all poses and cross-validated with
 /// `folds` folds (`options.parts` and `options.folds` are not used; the rest of `options`,
 /// `--robust` among it, is), the fits run side by side on rayon's threads.

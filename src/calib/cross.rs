@@ -1,4 +1,4 @@
-//! Cross-validation (FORMATS.md, `--cross-validate K`) and the evaluation of a set measured
+//! Cross-validation (docs/FORMATS.md, `--cross-validate K`) and the evaluation of a set measured
 //! in sessions the calibration did not see. K-fold by pose: the pose at row `i` (from 0, in
 //! file order) is in fold `i mod K`, and each fold is predicted by the model identified
 //! without it, so a user with no separate validation file still learns the real accuracy.

@@ -1,4 +1,4 @@
-//! The error measures of FORMATS.md ("Error measures"), used in every report.
+//! The error measures of docs/FORMATS.md ("Error measures"), used in every report.
 //!
 //! The model pose for a measured row is forward kinematics of the model from the row's
 //! commanded legs plus the model's `leg_offsets`, started at the model's `home`; position

@@ -158,7 +158,7 @@ impl CalibrationRun {
         };
         let mut notes = Vec::new();
         // "Before" is the nominal model, with the instruments registered to it when the
-        // model has frames or a tool (FORMATS.md).
+        // model has frames or a tool (docs/FORMATS.md).
         let before_of = |set: NamedData<'_>, notes: &mut Vec<String>| {
             let errors = match &identification.registered {
                 None => pose_errors(nominal, set.measurements).map_err(fail(set, "nominal"))?,

@@ -1,4 +1,4 @@
-//! The identification settings every front end takes (FORMATS.md, "Identification of real
+//! The identification settings every front end takes (docs/FORMATS.md, "Identification of real
 //! set-ups"): the method, the weighting, the model parts (or `--model auto`), `--robust`,
 //! `--cross-validate` and the noise the weighting assumes. One type with one default, one
 //! check and one conversion to [`IdentifyOptions`], so that `hexcal identify`, `hexcal

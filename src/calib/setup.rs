@@ -1,4 +1,4 @@
-//! The measurement set-up around the robot (MODEL.md, "Beyond the paper"; FORMATS.md,
+//! The measurement set-up around the robot (docs/MODEL.md, "Beyond the paper"; docs/FORMATS.md,
 //! "Identification of real set-ups"): which parts of the model are identified, the pose of
 //! the base frame in each session's instrument frame (`meas_from_base`), the target on the
 //! platform (`platform_from_target`, the robot's [`Tool`]), and the layout of the parameter
@@ -8,6 +8,9 @@
 //! The paper's set-up (a CMM probing the base plate, the platform frame measured, no tool) is
 //! the case with no frames and no tool, and every function here then computes exactly what
 //! the 42-parameter code did, so old files give the same bytes.
+//!
+//! The file is over 700 lines with its unit tests, which stay beside the private items they
+//! check; the code itself is under.
 
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, SymmetricEigen, Vector3};
 
@@ -383,7 +386,7 @@ impl Layout {
     /// Millimetres of effect on the machine per unit of each parameter (1 for a length): an
     /// angle moves a point at the machine's size, a scale or quadratic term moves the leg at
     /// the end of its stroke. Dividing by it puts all columns on one scale, so that "small
-    /// against the scale on which the parameter matters" is one threshold (MODEL.md, "Noise
+    /// against the scale on which the parameter matters" is one threshold (docs/MODEL.md, "Noise
     /// decides what is determined").
     pub fn effect_scale(&self, robot: &Robot) -> DVector<f64> {
         let size = machine_size(robot);
@@ -493,7 +496,7 @@ impl Layout {
     }
 
     /// Directions of the joint coordinates no measurement can tell from the frames or the
-    /// tool (FORMATS.md): with `base-frame`, all base joints moved rigidly (3 translations, 3
+    /// tool (docs/FORMATS.md): with `base-frame`, all base joints moved rigidly (3 translations, 3
     /// rotations about the base origin); with `tool`, likewise the platform joints. Taken at
     /// the nominal joints, as columns of unit length over the whole parameter vector.
     pub fn gauge_directions(&self, nominal: &Robot) -> Vec<DVector<f64>> {

@@ -60,7 +60,7 @@ pub fn run(a: ClearanceArgs) -> Result<()> {
         Some(s) => parse_pose("--pose", s)?,
         None => robot.home,
     };
-    // The band's upper end: the worst joint (FORMATS.md).
+    // The band's upper end: the worst joint (docs/FORMATS.md).
     let (_, hi) = parse_range("--joint-clearance", &a.joint_clearance)?;
     if !(a.backlash.is_finite() && a.backlash >= 0.0) {
         bail!(

@@ -2,7 +2,7 @@
 //! real set-ups add), through the calibration run every front end shares
 //! (`calib::CalibrationRun`), so the figures printed here are the ones the window and the
 //! report show, laid out from the same `present::Presentation`. The summary on stdout is
-//! part of the contract (FORMATS.md); the validation warning goes to stderr for that
+//! part of the contract (docs/FORMATS.md); the validation warning goes to stderr for that
 //! reason, and what only the new options produce is printed only when they are used.
 
 use std::fmt::Write as _;
@@ -89,7 +89,7 @@ pub fn run(a: IdentifyArgs) -> Result<()> {
     Ok(())
 }
 
-/// The stdout summary (FORMATS.md): the run, the error table, per-pose errors, the
+/// The stdout summary (docs/FORMATS.md): the run, the error table, per-pose errors, the
 /// singular values and the parameters, laid out in fixed-width columns from the run's
 /// presentation (the report and the window show the same figures and sentences).
 fn identification_summary(nominal: &Robot, run: &CalibrationRun) -> String {
@@ -243,7 +243,7 @@ fn model_choice(out: &mut String, choice: &hexcal::calib::ModelChoice) {
 
 /// A table in fixed-width columns: the names, then the units (`(µm)`), then a line per row,
 /// the label left in `first` characters and each cell right in `col` (a blank cell, a point
-/// measurement's angle, as spaces: FORMATS.md).
+/// measurement's angle, as spaces: docs/FORMATS.md).
 fn fixed_table(out: &mut String, t: &Table, (first, col): (usize, usize)) {
     let _ = write!(out, "{:<first$}", t.columns[0].name);
     for c in &t.columns[1..] {

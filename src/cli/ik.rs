@@ -1,5 +1,5 @@
 //! `hexcal ik`: inverse kinematics of target poses to commanded leg lengths, through the
-//! code `compensate` uses too (see `legs`). It takes `--start` as `fk` does (FORMATS.md), so
+//! code `compensate` uses too (see `legs`). It takes `--start` as `fk` does (docs/FORMATS.md), so
 //! a script can pass both the same flags; inverse kinematics and the leg model's inverse are
 //! closed forms, so the start is checked but changes nothing.
 

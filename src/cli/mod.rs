@@ -1,4 +1,4 @@
-//! The `hexcal` command line (FORMATS.md, "Command line"): the parser, the subcommand enum
+//! The `hexcal` command line (docs/FORMATS.md, "Command line"): the parser, the subcommand enum
 //! and the dispatch to one module per subcommand, each holding its `Args` and its `run`.
 //! What several subcommands need lives in leaf modules that know no subcommand: `common`
 //! (reading the robot and the measurements, stdout, ranges) and `legs` (targets to legs, for

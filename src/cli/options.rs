@@ -1,4 +1,4 @@
-//! The identification flags (FORMATS.md, "Identification of real set-ups"): the method, the
+//! The identification flags (docs/FORMATS.md, "Identification of real set-ups"): the method, the
 //! weighting, the noise model, the model parts (`--model auto` among them), `--robust` and
 //! `--cross-validate`, one clap struct flattened into `identify`, `report` and the window's
 //! flags. They are the fields of the library's `calib::IdentifySettings`, which holds the

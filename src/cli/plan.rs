@@ -3,7 +3,7 @@
 //! to a random one of the same size so the gain of planning is visible.
 //!
 //! `--instrument`, `--sessions`, `--model`, `--tool` and `--noise` plan for any instrument
-//! (FORMATS.md, "Planning for any instrument"); without them the plan is the paper's CMM
+//! (docs/FORMATS.md, "Planning for any instrument"); without them the plan is the paper's CMM
 //! set-up and everything written is as it always was.
 
 use std::fmt::Write as _;

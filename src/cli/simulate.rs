@@ -9,7 +9,7 @@
 //! the gross poses, and gross.csv says how far each was thrown, so that an identification
 //! of every part can be judged. Without those options nothing written changes.
 //!
-//! `--serve-ippdme PORT` makes the same true robot a simulated CMM instead (FORMATS.md,
+//! `--serve-ippdme PORT` makes the same true robot a simulated CMM instead (docs/FORMATS.md,
 //! "Live measurement"): truth.toml is written as without it, then an I++ DME 1.4 server
 //! (`ippdme::server`) answers on 127.0.0.1:PORT over `sim::cmm_world`, the plates standing
 //! where the true robot puts them for the legs in the `--robot-state` file, read at every

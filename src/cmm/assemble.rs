@@ -1,4 +1,4 @@
-//! From a heap of labelled features to one frame per pose: the label map (FORMATS.md, role →
+//! From a heap of labelled features to one frame per pose: the label map (docs/FORMATS.md, role →
 //! label pattern with `{pose}` and `*`), grouping by role and pose, and the errors a user
 //! needs to fix their export (a missing role for a pose, duplicate labels, poses in the plan
 //! without features or features without a plan row).

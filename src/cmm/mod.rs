@@ -1,4 +1,4 @@
-//! Frames from probed CMM features (MODEL.md, "Measuring a pose on a CMM"; FORMATS.md,
+//! Frames from probed CMM features (docs/MODEL.md, "Measuring a pose on a CMM"; docs/FORMATS.md,
 //! "CMM features"). No I/O: parsers in `io` turn exports into [`Feature`]s, this module turns
 //! features into the platform frame in the base frame, with the checks a metrologist looks
 //! at (flatness, hole-to-plane distance, marker distance, base drift).
@@ -18,7 +18,7 @@ use nalgebra::{Matrix3, Matrix4, Vector3};
 use crate::measurement::PoseId;
 use crate::model::Pose;
 
-/// The six roles of FORMATS.md.
+/// The six roles of docs/FORMATS.md.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Role {
     BasePlane,

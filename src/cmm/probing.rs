@@ -53,7 +53,7 @@ pub struct ProbeSetup {
 }
 
 /// A hole whose measured diameter differs from the nominal one by more than this fraction
-/// is not the hole the prediction points at (FORMATS.md: "a diameter 10 % off").
+/// is not the hole the prediction points at (docs/FORMATS.md: "a diameter 10 % off").
 pub const DIAMETER_TOLERANCE: f64 = 0.10;
 
 impl Default for ProbeSetup {

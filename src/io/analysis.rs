@@ -1,4 +1,4 @@
-//! The JSON documents of the analysis commands (FORMATS.md, "Analysis commands"): the keys
+//! The JSON documents of the analysis commands (docs/FORMATS.md, "Analysis commands"): the keys
 //! of the contract first, extensions after them that other tools may ignore.
 
 use std::path::Path;

@@ -1,4 +1,4 @@
-//! The CSV formats of FORMATS.md: measurements, targets, legs and forward-kinematics poses.
+//! The CSV formats of docs/FORMATS.md: measurements, targets, legs and forward-kinematics poses.
 //!
 //! Readers find columns by header name in any order, skip `#` comment lines and ignore extra
 //! columns; each bad cell is reported with its file, line and column. Writers use Rust's
@@ -256,7 +256,7 @@ pub fn parse_measurements(
         .iter()
         .chain(["alpha", "beta", "gamma"].iter())
         .any(|c| t.has(c));
-    // Only x, y, z: one point fixed to the platform (FORMATS.md, point measurements).
+    // Only x, y, z: one point fixed to the platform (docs/FORMATS.md, point measurements).
     let kind = if any_rotation {
         MeasuredKind::Frame
     } else {
@@ -478,7 +478,7 @@ pub fn write_targets(path: &Path, targets: &[(PoseId, Pose)]) -> Result<(), File
 }
 
 /// Writes a targets CSV with the instrument's session of each target last
-/// (`pose,x,y,z,alpha,beta,gamma,session`, FORMATS.md `hexcal plan`); readers of targets
+/// (`pose,x,y,z,alpha,beta,gamma,session`, docs/FORMATS.md `hexcal plan`); readers of targets
 /// ignore the column, so the file serves them as it is.
 pub fn write_session_targets(
     path: &Path,

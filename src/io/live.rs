@@ -123,7 +123,7 @@ pub fn parse_probe_setup(text: &str, path: &Path) -> Result<ProbeSetup, FileErro
     Ok(s)
 }
 
-/// The keys of a probe set-up, in the order FORMATS.md lists them.
+/// The keys of a probe set-up, in the order docs/FORMATS.md lists them.
 pub const SETUP_KEYS: [&str; 17] = [
     "base_pose",
     "base_points_radius_mm",

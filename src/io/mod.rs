@@ -1,4 +1,4 @@
-//! Reading and writing the interchange formats of FORMATS.md: the robot TOML file, the
+//! Reading and writing the interchange formats of docs/FORMATS.md: the robot TOML file, the
 //! measurement, targets, legs and poses CSV files, and the identification JSON.
 //!
 //! Every reader returns a [`FileError`] that names the file, the line and the column or key,

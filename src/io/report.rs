@@ -1,4 +1,4 @@
-//! The `identify --json` document of FORMATS.md, plus optional extensions (rank, weighting,
+//! The `identify --json` document of docs/FORMATS.md, plus optional extensions (rank, weighting,
 //! per-pose errors, undetermined combinations) that other tools may ignore.
 
 use std::collections::BTreeMap;
@@ -72,9 +72,9 @@ pub struct IdentifyJson {
     pub per_pose: PerPoseJson,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub validation_per_pose: Option<PerPoseJson>,
-    /// The model parts fitted (FORMATS.md, "Identification of real set-ups").
+    /// The model parts fitted (docs/FORMATS.md, "Identification of real set-ups").
     pub model: Vec<String>,
-    /// How `--model auto` chose the parts (FORMATS.md, "Model choice").
+    /// How `--model auto` chose the parts (docs/FORMATS.md, "Model choice").
     #[serde(skip_serializing_if = "Option::is_none")]
     pub model_selection: Option<ModelSelectionJson>,
     pub outliers: Vec<OutlierJson>,
@@ -151,7 +151,7 @@ pub struct OutlierJson {
     pub standardized_residual: f64,
 }
 
-/// `"model_selection"` (FORMATS.md, "Model choice").
+/// `"model_selection"` (docs/FORMATS.md, "Model choice").
 #[derive(Debug, Serialize)]
 pub struct ModelSelectionJson {
     pub rule: &'static str,

@@ -1,4 +1,4 @@
-//! The robot file (TOML, FORMATS.md "Robot file"): nominal and identified models alike.
+//! The robot file (TOML, docs/FORMATS.md "Robot file"): nominal and identified models alike.
 //!
 //! Keys are extracted one by one rather than through a derived struct so that every message
 //! names the key and its line. Unknown keys are kept in [`RobotDocument::extra`] and written

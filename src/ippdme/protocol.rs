@@ -10,6 +10,9 @@
 //! data line of bare strings (`# "Probe1"`, as `EnumTools()` answers), a parenthesised
 //! number list (`# (0.6, 0, 0.8)`), an error whose third field is a name instead of a string
 //! (the spec's own examples), and spaces anywhere between items.
+//!
+//! The file is over 700 lines with its unit tests, which stay beside the private items they
+//! check; the code itself is under.
 
 use std::fmt;
 

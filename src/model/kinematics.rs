@@ -4,7 +4,7 @@
 //! start pose (`home`, or the previous pose when jogging). The Newton step is taken in
 //! `[δp; δω]` with `δω` the base-frame small rotation the Jacobian rows produce, and the
 //! rotation is updated multiplicatively, `R ← exp([δω]×) R`, which is the exact angle update
-//! MODEL.md asks for. A backtracking line search on the residual and a cap on the step keep
+//! docs/MODEL.md asks for. A backtracking line search on the residual and a cap on the step keep
 //! the iteration on the assembly mode continuous with the start pose.
 
 use nalgebra::{Matrix3, Matrix6, Rotation3, Vector3, Vector6};
@@ -131,7 +131,7 @@ impl Robot {
     }
 
     /// Forward kinematics for commanded lengths: the real legs are `commanded + δl`
-    /// (FORMATS.md "Error measures"), started at `home`.
+    /// (docs/FORMATS.md "Error measures"), started at `home`.
     pub fn forward_kinematics_commanded(&self, commanded: &[f64; LEGS]) -> FkResult {
         self.forward_kinematics(&self.geometric_from_commanded(commanded))
     }

@@ -1,5 +1,5 @@
 //! The kinematic model of the 6-SPS hexapod: geometry, pose, inverse and forward kinematics
-//! and the Jacobian (MODEL.md Eq. 1–6). Pure nalgebra f64; no I/O, no GUI.
+//! and the Jacobian (docs/MODEL.md Eq. 1–6). Pure nalgebra f64; no I/O, no GUI.
 
 pub mod kinematics;
 pub mod pose;

@@ -1,6 +1,6 @@
 //! Platform pose `X = [x y z α β γ]` and its rotation, in the paper's Z-Y-X convention.
 //!
-//! `R = Rot(z,γ) Rot(y,β) Rot(x,α)` (MODEL.md, "Frames and pose"). Everything that turns
+//! `R = Rot(z,γ) Rot(y,β) Rot(x,α)` (docs/MODEL.md, "Frames and pose"). Everything that turns
 //! angles into matrices and back lives here so the convention is written down once: the
 //! error model needs `∂R/∂α, ∂R/∂β, ∂R/∂γ` (Eq. 9) and forward kinematics needs the map
 //! `E` from Euler-angle rates to the base-frame angular velocity.
@@ -98,7 +98,7 @@ pub fn rotation_from_euler(angles: &Vector3<f64>) -> Matrix3<f64> {
 }
 
 /// Inverse of [`rotation_from_euler`]: `β = −asin(r31)`, `α = atan2(r32, r33)`,
-/// `γ = atan2(r21, r11)` (MODEL.md). `r31` is clamped so a matrix that is orthonormal only to
+/// `γ = atan2(r21, r11)` (docs/MODEL.md). `r31` is clamped so a matrix that is orthonormal only to
 /// rounding does not produce NaN.
 pub fn euler_from_rotation(r: &Matrix3<f64>) -> Vector3<f64> {
     let beta = -r[(2, 0)].clamp(-1.0, 1.0).asin();
@@ -150,14 +150,14 @@ pub fn rotation_derivatives(angles: &Vector3<f64>) -> [Matrix3<f64>; 3] {
 
 /// `E(α,β,γ)` with `ω = E [α̇ β̇ γ̇]ᵀ`: the base-frame angular velocity produced by Euler-angle
 /// rates. Its columns are the x axis after the β and γ rotations, the y axis after γ, and z.
-/// This is the map MODEL.md warns the paper leaves out (it takes `E = I`).
+/// This is the map docs/MODEL.md warns the paper leaves out (it takes `E = I`).
 pub fn angular_velocity_from_euler_rates(angles: &Vector3<f64>) -> Matrix3<f64> {
     let (sb, cb) = angles.y.sin_cos();
     let (sg, cg) = angles.z.sin_cos();
     Matrix3::new(cg * cb, -sg, 0.0, sg * cb, cg, 0.0, -sb, 0.0, 1.0)
 }
 
-/// Rotation angle of `aᵀ b` (rad): the angle error measure of FORMATS.md.
+/// Rotation angle of `aᵀ b` (rad): the angle error measure of docs/FORMATS.md.
 pub fn rotation_angle_between(a: &Matrix3<f64>, b: &Matrix3<f64>) -> f64 {
     log_rotation(&(a.transpose() * b)).norm()
 }

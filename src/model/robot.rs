@@ -4,7 +4,7 @@
 //! the 42 calibration parameters of Eq. 7 are exactly its `leg_offsets`, `base_joints` and
 //! `platform_joints`, so a calibrated robot is written back in the same format. Real legs
 //! read through a screw lead, an encoder or a spool also have a scale and a quadratic term
-//! (MODEL.md, "Beyond the paper"), and a tracker sees a target fixed to the platform, the
+//! (docs/MODEL.md, "Beyond the paper"), and a tracker sees a target fixed to the platform, the
 //! [`Tool`]; both are optional and absent from the paper's machine.
 
 use nalgebra::{Matrix3, Vector3};
@@ -14,7 +14,7 @@ use super::pose::Pose;
 /// Number of legs of a 6-SPS hexapod.
 pub const LEGS: usize = 6;
 
-/// The measured target in the platform frame, `platform_from_target` (FORMATS.md, `tool`):
+/// The measured target in the platform frame, `platform_from_target` (docs/FORMATS.md, `tool`):
 /// a reflector or marker (a point) or a measured frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Tool {
@@ -52,7 +52,7 @@ impl Tool {
     }
 }
 
-/// Hexapod geometry in the paper's frames (MODEL.md, "Frames and pose").
+/// Hexapod geometry in the paper's frames (docs/MODEL.md, "Frames and pose").
 #[derive(Debug, Clone, PartialEq)]
 pub struct Robot {
     /// Free text naming the machine.
@@ -114,7 +114,7 @@ impl Robot {
             .any(|x| *x != 0.0)
     }
 
-    /// `c − r` and `(c − r)²` per leg: `∂l/∂s` and `∂l/∂q` (MODEL.md, "Beyond the paper").
+    /// `c − r` and `(c − r)²` per leg: `∂l/∂s` and `∂l/∂q` (docs/MODEL.md, "Beyond the paper").
     pub fn leg_model_derivatives(&self, commanded: &[f64; LEGS]) -> ([f64; LEGS], [f64; LEGS]) {
         let r = self.leg_reference_lengths();
         let u: [f64; LEGS] = std::array::from_fn(|i| commanded[i] - r[i]);
@@ -143,7 +143,7 @@ impl Robot {
     }
 
     /// The real legs produced by commanding `commanded`:
-    /// `c + δl + s (c − r) + q (c − r)²` (FORMATS.md, robot file).
+    /// `c + δl + s (c − r) + q (c − r)²` (docs/FORMATS.md, robot file).
     pub fn geometric_from_commanded(&self, commanded: &[f64; LEGS]) -> [f64; LEGS] {
         if !self.has_leg_nonlinearity() {
             return std::array::from_fn(|i| commanded[i] + self.leg_offsets[i]);
@@ -157,7 +157,7 @@ impl Robot {
         })
     }
 
-    /// Commanded lengths that put this robot on `target`: `IK(target) − δl` (FORMATS.md,
+    /// Commanded lengths that put this robot on `target`: `IK(target) − δl` (docs/FORMATS.md,
     /// `hexcal compensate`).
     pub fn commanded_legs(&self, target: &Pose) -> [f64; LEGS] {
         self.commanded_from_geometric(&self.inverse_kinematics(target))

@@ -29,5 +29,5 @@ pub use model::{Gauge, Legs, Outliers, Paragraph, RegisteredBefore, SCALE_FLAG_S
 pub use run::Presentation;
 pub use sentences::{Source, data_sentence, units_note};
 pub use table::{Cell, Column, Row, Table};
-pub use tables::{MAX_LISTED_OUTLIERS, error_table};
+pub use tables::{MAX_LISTED_OUTLIERS, angle, error_table, position};
 pub use units::{Number, Unit};

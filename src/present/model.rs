@@ -1,4 +1,4 @@
-//! The model beyond the paper's (MODEL.md, "Beyond the paper"; FORMATS.md, "Identification
+//! The model beyond the paper's (docs/MODEL.md, "Beyond the paper"; docs/FORMATS.md, "Identification
 //! of real set-ups") as people read it: which parts were fitted and why each matters, the
 //! gauge, what "before" means, the noise model, the leg terms in ppm and ppm/mm, frames and
 //! tool in mm and degrees, the outliers, what the data could not determine, cross-validation

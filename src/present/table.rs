@@ -64,7 +64,7 @@ fn with_unit(name: &str, unit: Option<Unit>) -> String {
 /// One cell.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Cell {
-    /// No such quantity: a point measurement has no angle (FORMATS.md: blank in tables).
+    /// No such quantity: a point measurement has no angle (docs/FORMATS.md: blank in tables).
     Blank,
     Text(String),
     Number(Number),

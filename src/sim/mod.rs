@@ -4,7 +4,7 @@
 //! The true robot is the nominal one plus random joint-coordinate and leg-offset errors. A
 //! move to a target commands the nominal model's legs (`IK_nominal(target) − δl_nominal`);
 //! the real legs are those plus the true offsets plus a clearance error drawn uniformly in
-//! `±δ_i/2` for each move (ball-screw backlash plus two joint clearances, MODEL.md); the CMM
+//! `±δ_i/2` for each move (ball-screw backlash plus two joint clearances, docs/MODEL.md); the CMM
 //! then sees the true robot's forward kinematics of those legs with its own noise.
 //! [`tracker`] measures the same machine as a tracker or motion-capture system does: in
 //! each session's own frame, a target on the platform, with non-ideal legs and gross errors.

@@ -1,4 +1,4 @@
-//! A tracker or motion-capture experiment on the simulated machine (MODEL.md, "Beyond the
+//! A tracker or motion-capture experiment on the simulated machine (docs/MODEL.md, "Beyond the
 //! paper"): the instrument stands metres away, rotated anyhow, and is moved between sessions,
 //! so each session measures in its own frame `meas_from_base`; it sees a reflector or marker
 //! (a point) or a frame fixed to the platform somewhere (the tool); the legs have scale and
@@ -9,7 +9,7 @@
 //! The true robot's joint errors are drawn as the CMM experiment draws them and then freed of
 //! any rigid motion of all base joints together and of all platform joints together. Such a
 //! motion is no error of the machine a tracker can see: the frames and the tool absorb it,
-//! and identify fixes it by keeping those components at the nominal robot (FORMATS.md, the
+//! and identify fixes it by keeping those components at the nominal robot (docs/FORMATS.md, the
 //! gauge). Left out, the truth is in the datum identify uses, and the written truth compares
 //! with an identified robot file number by number.
 

@@ -1,26 +1,31 @@
 //! How numbers read on screen: mm and rad inside, µm, mrad and degrees where people read
-//! them, every figure with its unit. A leaf module: it uses nothing else of `ui`.
+//! them, every figure with its unit. A leaf module: it uses nothing else of `ui`; the
+//! units and decimals of a run's figures are `present`'s, so the window reads as the summary.
 
-/// A length in mm as µm with two decimals (no unit: tables put it in the header).
+use crate::present;
+
+/// A message as a sentence on screen: its first letter upper-case (errors are written
+/// lower-case, as the command line prints them after `error: `).
+pub fn capitalised(s: &str) -> String {
+    let mut c = s.chars();
+    c.next()
+        .map(|f| f.to_uppercase().chain(c).collect())
+        .unwrap_or_default()
+}
+
+/// A position error in mm as µm (no unit: tables put it in the header), to the decimals
+/// the summary and the report show it with (`present::position`).
 pub fn um(mm: f64) -> String {
-    format!("{:.2}", mm * 1e3)
+    present::position(mm).text()
 }
 
-/// An angle in rad as mrad with four decimals (no unit: tables put it in the header).
-pub fn mrad(rad: f64) -> String {
-    format!("{:.4}", rad * 1e3)
-}
-
-/// An angle that a point measurement does not have: blank then (FORMATS.md).
-pub fn mrad_opt(rad: Option<f64>) -> String {
-    rad.map(mrad).unwrap_or_default()
-}
-
-/// A position and angle error with units, e.g. `12.34 µm, 0.0567 mrad`.
+/// A position and angle error with units, e.g. `12.34 µm, 0.0567 mrad`; no angle for a
+/// point measurement.
 pub fn error_pair(position_mm: f64, angle_rad: Option<f64>) -> String {
+    let position = present::position(position_mm).with_unit();
     match angle_rad {
-        Some(a) => format!("{} µm, {} mrad", um(position_mm), mrad(a)),
-        None => format!("{} µm", um(position_mm)),
+        Some(_) => format!("{position}, {}", present::angle(angle_rad).with_unit()),
+        None => position,
     }
 }
 

@@ -1,5 +1,8 @@
 //! Builds the renderer's [`Scene`] from the model: the one place where the core's nalgebra
 //! f64 becomes glam f32. Knows the look of things (colours, sizes), not how they are drawn.
+//!
+//! The file is over 700 lines with its unit tests, which stay beside the private items they
+//! check; the code itself is under.
 
 use glam::{Mat3, Mat4, Vec3};
 

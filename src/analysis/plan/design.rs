@@ -168,7 +168,7 @@ pub fn candidates(
                     0.0
                 }
         }));
-        // The stroke limits the joint-to-joint lengths (FORMATS.md).
+        // The stroke limits the joint-to-joint lengths (docs/FORMATS.md).
         let legs = robot.inverse_kinematics(&p);
         let inside = legs.iter().all(|l| {
             *l >= robot.leg_min + region.margin_mm && *l <= robot.leg_max - region.margin_mm

@@ -1,4 +1,4 @@
-//! Planning for any instrument (FORMATS.md, "Planning for any instrument"): a CMM in the
+//! Planning for any instrument (docs/FORMATS.md, "Planning for any instrument"): a CMM in the
 //! base frame, or a tracker seeing a point or an instrument measuring a frame, either of
 //! these in its own frame per session, with the model parts to be identified and the
 //! target's place on the platform.

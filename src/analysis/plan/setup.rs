@@ -1,4 +1,4 @@
-//! The measurement set-up a plan is made for (FORMATS.md, "Planning for any instrument"):
+//! The measurement set-up a plan is made for (docs/FORMATS.md, "Planning for any instrument"):
 //! the instrument, its sessions, the model parts to be identified, the target on the
 //! platform, and the noise model an instrument's σ makes.
 

@@ -1,5 +1,5 @@
 //! The settings of an identification and why one fails: the residual formulation, the row
-//! weighting, the noise model the weighting assumes (FORMATS.md, "Identification of real
+//! weighting, the noise model the weighting assumes (docs/FORMATS.md, "Identification of real
 //! set-ups": `--cmm-noise`, `--leg-clearance`), the solver's limits, and [`CalibError`].
 //! A leaf: every other part of identification uses it, it uses none of them.
 
@@ -46,7 +46,7 @@ pub enum Weighting {
     #[default]
     Covariance,
     /// Angle rows times the platform joint radius, every row divided by the leg noise: the
-    /// simple unit-balancing weight MODEL.md mentions, kept for comparison.
+    /// simple unit-balancing weight docs/MODEL.md mentions, kept for comparison.
     Radius,
 }
 
@@ -156,7 +156,7 @@ pub struct IdentifyOptions {
 /// Huber's constant: a pose whose standardized residual exceeds it is down-weighted.
 pub const HUBER_K: f64 = 2.0;
 
-/// Standardized residual above which a pose is listed as an outlier (FORMATS.md).
+/// Standardized residual above which a pose is listed as an outlier (docs/FORMATS.md).
 pub const OUTLIER_LIMIT: f64 = 3.0;
 
 impl Default for IdentifyOptions {

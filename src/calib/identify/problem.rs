@@ -332,7 +332,7 @@ impl<'a> Problem<'a> {
     }
 
     /// The scale and quadratic columns: leg `i`'s offset column times `c − r` and
-    /// `(c − r)²` (MODEL.md, "Beyond the paper").
+    /// `(c − r)²` (docs/MODEL.md, "Beyond the paper").
     fn leg_model_columns(
         &self,
         robot: &Robot,
@@ -364,7 +364,7 @@ impl<'a> Problem<'a> {
         Some((s, self.layout.frame_index(s)?))
     }
 
-    /// Per-pose whitening at the model `x`, from the noise model (FORMATS.md: a priori).
+    /// Per-pose whitening at the model `x`, from the noise model (docs/FORMATS.md: a priori).
     pub(crate) fn set_weights(
         &mut self,
         x: &DVector<f64>,

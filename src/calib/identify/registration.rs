@@ -1,6 +1,6 @@
 //! Registration of the instruments (ARCHITECTURE.md, "Frames and tool"): each session's
 //! frame and the tool fitted with the joints and legs held, from a Kabsch guess per session
-//! (FORMATS.md: with `base-frame` or `tool`, "before" is the nominal joints with only the
+//! (docs/FORMATS.md: with `base-frame` or `tool`, "before" is the nominal joints with only the
 //! frames and tool fitted). Also how a set measured in sessions the calibration did not see
 //! gets its frames.
 

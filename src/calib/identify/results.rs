@@ -40,7 +40,7 @@ impl Combination {
     }
 }
 
-/// A pose the noise model does not explain (FORMATS.md, `outliers`).
+/// A pose the noise model does not explain (docs/FORMATS.md, `outliers`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outlier {
     pub id: PoseId,

@@ -2,7 +2,7 @@
 //! residual is whitened by the inverse square root of its covariance, the legs' clearance
 //! seen through the pose's Jacobian plus the instrument's noise,
 //! `Σ = J⁻¹ J⁻ᵀ σ_l² + Σ_CMM` (fk-loop) or `Σ = σ_l² I + J Σ_CMM Jᵀ` (ik-residual), so that
-//! both formulations give the same best linear unbiased estimate; or MODEL.md's simple
+//! both formulations give the same best linear unbiased estimate; or docs/MODEL.md's simple
 //! radius balance for comparison. Also the whitened rows the planner stacks.
 
 use nalgebra::{Matrix3, Matrix6, Vector3};

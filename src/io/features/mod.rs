@@ -1,4 +1,4 @@
-//! Reading probed CMM features (FORMATS.md, "CMM features"): the one entry point for a file
+//! Reading probed CMM features (docs/FORMATS.md, "CMM features"): the one entry point for a file
 //! in any supported format, [`read_features`], and the format detection it rests on. The
 //! readers live in a module per format (`csv`, `dmis`, `calypso`, `qif`), the label map in
 //! `label_map`, the types they share in `file`; every public item is re-exported here, so

@@ -1,4 +1,4 @@
-//! QIF results files (ISO 23952, QIF 2 and QIF 3; FORMATS.md, "CMM features"): the feature
+//! QIF results files (ISO 23952, QIF 2 and QIF 3; docs/FORMATS.md, "CMM features"): the feature
 //! actuals a hexapod's frames are built from. Read as a stream of XML events (quick-xml), so a
 //! results file of any size is never held whole: only the feature items' names, the actuals
 //! and the element being read are kept.

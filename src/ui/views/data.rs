@@ -9,6 +9,7 @@ use super::super::command::Command;
 use super::super::format::um;
 use super::super::request::{Request, SetRole};
 use super::super::state::{DataSet, Workbench};
+use crate::present::units::UM;
 
 pub fn data(
     ui: &mut egui::Ui,
@@ -170,7 +171,9 @@ fn pose_table(ui: &mut egui::Ui, wb: &mut Workbench) {
     let row_h = ui.text_style_height(&egui::TextStyle::Body) + ui.spacing().item_spacing.y;
     let widths = [90.0, 100.0, 100.0];
     ui.horizontal(|ui| {
-        for (h, w) in ["pose", "before (µm)", "after (µm)"].iter().zip(widths) {
+        let before = format!("before ({})", UM.symbol);
+        let after = format!("after ({})", UM.symbol);
+        for (h, w) in ["pose", &before, &after].iter().zip(widths) {
             ui.add_sized(
                 [w, row_h],
                 egui::Label::new(egui::RichText::new(*h).strong()),

@@ -1,0 +1,146 @@
+//! The Analysis tab's clearance at the jog pose: per-leg backlash and joint clearance, the
+//! worst cases, the 64 corners, leg angles and a Monte Carlo draw.
+
+use super::widgets::{histogram, progress_row};
+use crate::analysis::clearance::ClearanceModel;
+use crate::model::{LEGS, Pose, Robot};
+use crate::ui::state::analysis::AnalysisState;
+use eframe::egui;
+use egui_plot::{BarChart, Legend, Plot};
+
+pub(super) fn section(
+    ui: &mut egui::Ui,
+    a: &mut AnalysisState,
+    robot: &Robot,
+    jog: &Pose,
+    wake: impl Fn() + Send + Sync + 'static,
+) {
+    ui.small("δ = ΔB + 2ΔU per leg; the platform error is δX = inv(J) δl with δl in ±δ/2.");
+    let at = a.clearance_at(robot, jog);
+    egui::Grid::new("clearance-legs")
+        .striped(true)
+        .num_columns(6)
+        .show(ui, |ui| {
+            for h in [
+                "leg",
+                "ΔB (µm)",
+                "ΔU (µm)",
+                "δ (µm)",
+                "φ (°)",
+                "δ·|sin φ| (µm)",
+            ] {
+                ui.label(egui::RichText::new(h).strong());
+            }
+            ui.end_row();
+            for i in 0..LEGS {
+                let leg = ui.label((i + 1).to_string());
+                let mut b = a.model.backlash_mm[i] * 1e3;
+                if ui
+                    .add(
+                        egui::DragValue::new(&mut b)
+                            .range(0.0..=1000.0)
+                            .speed(0.05)
+                            .max_decimals(3),
+                    )
+                    .labelled_by(leg.id)
+                    .on_hover_text(format!("Ball-screw backlash of leg {} (µm)", i + 1))
+                    .changed()
+                {
+                    a.model.backlash_mm[i] = b * 1e-3;
+                }
+                let mut u = a.model.joint_clearance_mm[i] * 1e3;
+                if ui
+                    .add(
+                        egui::DragValue::new(&mut u)
+                            .range(0.0..=1000.0)
+                            .speed(0.05)
+                            .max_decimals(3),
+                    )
+                    .labelled_by(leg.id)
+                    .on_hover_text(format!("Clearance of one joint of leg {} (µm)", i + 1))
+                    .changed()
+                {
+                    a.model.joint_clearance_mm[i] = u * 1e-3;
+                }
+                ui.monospace(format!("{:.3}", a.model.leg_clearance()[i] * 1e3));
+                match &at {
+                    Ok(c) => {
+                        ui.monospace(format!("{:.2}", c.leg_angles_rad[i].to_degrees()));
+                        ui.monospace(format!("{:.3}", c.vertical_mm[i] * 1e3));
+                    }
+                    Err(_) => {
+                        ui.label("–");
+                        ui.label("–");
+                    }
+                }
+                ui.end_row();
+            }
+        });
+    if ui
+        .button("Paper's values")
+        .on_hover_text("ΔB 3 µm and ΔU 3.45 µm (the upper end of 2.65–3.45 µm) on every leg")
+        .clicked()
+    {
+        a.model = ClearanceModel::default();
+    }
+    let c = match at {
+        Ok(c) => c,
+        Err(e) => {
+            ui.colored_label(egui::Color32::from_rgb(240, 120, 100), e.to_string());
+            return;
+        }
+    };
+    ui.label(c.axes_text());
+    ui.label(c.corners_text());
+    ui.horizontal(|ui| {
+        let samples = ui.label("Monte Carlo samples");
+        ui.add(
+            egui::DragValue::new(&mut a.mc_samples)
+                .range(1000..=5_000_000)
+                .speed(1000),
+        )
+        .labelled_by(samples.id);
+        if a.mc_job.is_none() && ui.button("Run").clicked() {
+            a.start_monte_carlo(robot, *jog, wake);
+        }
+    });
+    if let Some(j) = &a.mc_job
+        && progress_row(ui, None, j.what.clone(), "Cancel Monte Carlo")
+    {
+        j.cancel();
+    }
+    if let Some((pose, mc)) = &a.monte_carlo {
+        let here = (pose.to_vector() - jog.to_vector()).norm() < 1e-9;
+        ui.label(format!(
+            "{} samples{}: largest x {:.3} y {:.3} z {:.3} µm (bounds {:.3} {:.3} {:.3}), σ x {:.3} y {:.3} z {:.3} µm",
+            mc.samples.len(),
+            if here { "" } else { " (at an earlier jog pose)" },
+            mc.max_axis_mm[0] * 1e3,
+            mc.max_axis_mm[1] * 1e3,
+            mc.max_axis_mm[2] * 1e3,
+            c.worst_case_axis_mm[0] * 1e3,
+            c.worst_case_axis_mm[1] * 1e3,
+            c.worst_case_axis_mm[2] * 1e3,
+            mc.std_axis_mm[0] * 1e3,
+            mc.std_axis_mm[1] * 1e3,
+            mc.std_axis_mm[2] * 1e3
+        ));
+        let colors = [
+            egui::Color32::from_rgba_unmultiplied(230, 90, 80, 160),
+            egui::Color32::from_rgba_unmultiplied(100, 200, 100, 160),
+            egui::Color32::from_rgba_unmultiplied(90, 140, 240, 160),
+        ];
+        Plot::new("mc-hist")
+            .height(110.0)
+            .legend(Legend::default())
+            .allow_scroll(false)
+            .x_axis_label("platform error (µm)")
+            .show_y(false)
+            .show(ui, |p| {
+                for (k, name) in ["δx", "δy", "δz"].into_iter().enumerate() {
+                    let bars = histogram(mc.samples.iter().map(|s| s[k] * 1e3), 41);
+                    p.bar_chart(BarChart::new(name, bars).color(colors[k]));
+                }
+            });
+    }
+}
