@@ -1,12 +1,14 @@
-//! Helpers shared by the integration tests, each test crate taking it in with `mod common;`:
-//! [`cli`] runs the real binary in a sandbox and checks what it prints (tests/cli/bad_input.rs,
-//! tests/cli/features.rs); [`ui`] drives the window through egui_kittest (tests/ui/workbench.rs,
-//! tests/ui/import.rs); [`skip`] is the one rule for tests that need a GPU, a display or a
-//! C++ compiler. No test crate uses every helper.
+//! Helpers shared by the five test crates, each taking it in from its main.rs with
+//! `#[path = "../common/mod.rs"] mod common;`: [`fixtures`] names the files the tests read
+//! (the demo robot, the Jugglebot's data, bytes that are no format); [`cli`] runs the real
+//! binary in a sandbox and checks what it prints; [`html`] reads the report's tables back;
+//! [`ui`] drives the window through egui_kittest; [`skip`] is the one rule for tests that
+//! need a GPU, a display or a C++ compiler. No test crate uses every helper.
 #![allow(dead_code)]
 
 pub mod cli;
 pub mod fixtures;
+pub mod html;
 pub mod skip;
 #[cfg(feature = "gui")]
 pub mod ui;

@@ -16,6 +16,7 @@ use hexcal::present::{Number, Presentation};
 use hexcal::ui::request::Dialog;
 
 use crate::common::fixtures::jugglebot;
+use crate::common::html::{cell, table_with};
 use crate::common::ui::{
     CTRL, H, choose, click, click_tab, demo_app, error_texts, harness, wait_for_result,
 };
@@ -222,36 +223,6 @@ fn the_window_chooses_the_jugglebots_model_parts_from_the_data() {
     assert!(error_texts(&h).is_empty(), "{:?}", error_texts(&h));
 }
 
-/// The cells of the first table of `html` with a header cell `header`, row by row.
-fn html_table(html: &str, header: &str) -> Vec<Vec<String>> {
-    let at = html
-        .find(&format!("<th>{header}</th>"))
-        .unwrap_or_else(|| panic!("no table with a column '{header}'"));
-    let start = html[..at].rfind("<table>").unwrap();
-    let end = at + html[at..].find("</table>").unwrap();
-    html[start..end]
-        .split("</tr>")
-        .filter(|r| r.contains("<t"))
-        .map(|r| {
-            let mut cells = Vec::new();
-            let mut rest = r;
-            while let Some(i) = rest.find("<td").or_else(|| rest.find("<th")) {
-                let open = i + rest[i..].find('>').unwrap() + 1;
-                let close = open + rest[open..].find("</t").unwrap();
-                cells.push(rest[open..close].to_string());
-                rest = &rest[close..];
-            }
-            cells
-        })
-        .collect()
-}
-
-/// The cell of `rows` in the row whose first cell is `first` and the column `column`.
-fn html_cell<'a>(rows: &'a [Vec<String>], first: &str, column: &str) -> &'a str {
-    let k = rows[0].iter().position(|h| h == column).unwrap();
-    &rows.iter().find(|r| r[0] == first).unwrap()[k]
-}
-
 /// Issue 17: one run, three front ends. The tracker demo with leg scales, frames and tool,
 /// identified in the window, by `hexcal identify` and by `hexcal report` with the same
 /// options: leg 1's scale in ppm, the rms after in µm and the gauge read as the run's
@@ -364,13 +335,10 @@ fn the_window_the_summary_and_the_report_show_one_run_alike() {
     report.extend(["--out".into(), page.display().to_string()]);
     hexcal(&report);
     let html = std::fs::read_to_string(&page).unwrap();
-    let errors = html_table(&html, "rms position (µm)");
-    assert_eq!(
-        html_cell(&errors, "after", "rms position (µm)"),
-        after.text()
-    );
-    let legs = html_table(&html, "scale s (ppm)");
-    let scale: f64 = html_cell(&legs, "1", "scale s (ppm)").parse().unwrap();
+    let errors = table_with(&html, "rms position (µm)");
+    assert_eq!(cell(&errors, "after", "rms position (µm)"), after.text());
+    let legs = table_with(&html, "scale s (ppm)");
+    let scale: f64 = cell(&legs, "1", "scale s (ppm)").parse().unwrap();
     // To σ's two digits: σ is about 1500 ppm, so whole ppm.
     assert!(
         (scale - s1.shown()).abs() <= 0.5,
