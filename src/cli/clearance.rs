@@ -10,9 +10,9 @@ use clap::Args;
 
 use hexcal::analysis::clearance::{ClearanceModel, clearance_at, monte_carlo};
 use hexcal::io::analysis::{ClearanceJson, write_json};
-use hexcal::model::LEGS;
+use hexcal::present::analyses;
 
-use super::common::{parse_pose, parse_range, print_stdout, read_robot};
+use super::common::{fixed_table, parse_pose, parse_range, print_stdout, read_robot};
 
 #[derive(Args, Debug)]
 pub struct ClearanceArgs {
@@ -93,21 +93,12 @@ pub fn run(a: ClearanceArgs) -> Result<()> {
     let mc = a.monte_carlo.map(|n| monte_carlo(&at, n, 1));
     let mut out = String::new();
     let _ = writeln!(out, "clearance of '{}' at {}", robot.name, pose.describe(3));
-    let _ = writeln!(
-        out,
-        "{:<6}{:>16}{:>14}{:>16}",
-        "leg", "δ = ΔB+2ΔU (µm)", "φ (deg)", "δ·|sin φ| (µm)"
+    fixed_table(
+        &mut out,
+        &analyses::clearance_legs(&at),
+        &[6, 16, 14, 16],
+        false,
     );
-    for i in 0..LEGS {
-        let _ = writeln!(
-            out,
-            "{:<6}{:>16.3}{:>14.2}{:>16.3}",
-            i + 1,
-            at.leg_clearance_mm[i] * 1e3,
-            at.leg_angles_rad[i].to_degrees(),
-            at.vertical_mm[i] * 1e3
-        );
-    }
     let _ = writeln!(out, "{}", at.axes_text());
     let _ = writeln!(out, "{}", at.corners_text());
     if let Some(mc) = &mc {

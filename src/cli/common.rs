@@ -2,6 +2,7 @@
 //! measurements with their stderr lines, printing to stdout, and `MIN:MAX` ranges. A leaf,
 //! so that subcommand modules depend on it and never on each other.
 
+use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::Path;
 
@@ -11,6 +12,7 @@ use hexcal::calib::{CalibrationRun, IdentifyOptions, NamedData, choice};
 use hexcal::io::{self, RobotDocument};
 use hexcal::measurement::Measurement;
 use hexcal::model::Robot;
+use hexcal::present::{Column, Table};
 
 pub fn read_robot(path: &Path) -> Result<RobotDocument> {
     let doc = io::read_robot(path)?;
@@ -141,4 +143,43 @@ pub fn parse_pose(flag: &str, s: &str) -> Result<hexcal::model::Pose> {
         };
     }
     Ok(hexcal::model::Pose::from_array(v))
+}
+
+/// A table in fixed-width columns: the label left in `widths[0]` characters and each cell
+/// right in the next width (the last one repeats). With `units_line` the names come first and
+/// the units under them (`(µm)`), else each heading carries its unit. A blank cell (a point
+/// measurement's angle) is spaces: docs/FORMATS.md.
+pub fn fixed_table(out: &mut String, t: &Table, widths: &[usize], units_line: bool) {
+    let width = |k: usize| widths[k.min(widths.len() - 1)];
+    let heading = |c: &Column| {
+        if units_line {
+            c.name.clone()
+        } else {
+            c.heading()
+        }
+    };
+    for (k, c) in t.columns.iter().enumerate() {
+        let w = width(k);
+        let _ = if k == 0 {
+            write!(out, "{:<w$}", heading(c))
+        } else {
+            write!(out, "{:>w$}", heading(c))
+        };
+    }
+    if units_line {
+        let _ = write!(out, "\n{:<w$}", "", w = width(0));
+        for (k, c) in t.columns.iter().enumerate().skip(1) {
+            let w = width(k);
+            let _ = write!(out, "{:>w$}", c.unit_heading());
+        }
+    }
+    out.push('\n');
+    for r in &t.rows {
+        let _ = write!(out, "{:<w$}", r.label, w = width(0));
+        for (k, cell) in r.cells.iter().enumerate() {
+            let w = width(k + 1);
+            let _ = write!(out, "{:>w$}", cell.text());
+        }
+        out.push('\n');
+    }
 }

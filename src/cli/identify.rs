@@ -15,9 +15,9 @@ use hexcal::calib::CalibrationRun;
 use hexcal::io::report::IdentifyJson;
 use hexcal::io::{self};
 use hexcal::model::Robot;
-use hexcal::present::{Presentation, Table};
+use hexcal::present::Presentation;
 
-use super::common::{calibrate, print_stdout, read_measurements, read_robot};
+use super::common::{calibrate, fixed_table, print_stdout, read_measurements, read_robot};
 use super::options::IdentificationArgs;
 
 #[derive(Args, Debug)]
@@ -98,9 +98,9 @@ fn identification_summary(nominal: &Robot, run: &CalibrationRun) -> String {
     let _ = writeln!(out, "{}", p.identification_line());
     let _ = writeln!(out, "{}", p.cost_line());
     let _ = writeln!(out);
-    fixed_table(&mut out, &p.errors(), (22, 16));
+    fixed_table(&mut out, &p.errors(), &[22, 16], true);
     let _ = writeln!(out);
-    fixed_table(&mut out, &p.per_pose(), (10, 18));
+    fixed_table(&mut out, &p.per_pose(), &[10, 18], true);
     let _ = writeln!(out);
     let _ = writeln!(out, "{}", p.rank_line());
     for line in p.undetermined_lines() {
@@ -239,26 +239,4 @@ fn model_choice(out: &mut String, choice: &hexcal::calib::ModelChoice) {
         let _ = writeln!(out, "{}", line.trim_end());
     }
     let _ = writeln!(out, "{}", choice.sentence());
-}
-
-/// A table in fixed-width columns: the names, then the units (`(µm)`), then a line per row,
-/// the label left in `first` characters and each cell right in `col` (a blank cell, a point
-/// measurement's angle, as spaces: docs/FORMATS.md).
-fn fixed_table(out: &mut String, t: &Table, (first, col): (usize, usize)) {
-    let _ = write!(out, "{:<first$}", t.columns[0].name);
-    for c in &t.columns[1..] {
-        let _ = write!(out, "{:>col$}", c.name);
-    }
-    let _ = write!(out, "\n{:<first$}", "");
-    for c in &t.columns[1..] {
-        let _ = write!(out, "{:>col$}", c.unit_heading());
-    }
-    out.push('\n');
-    for r in &t.rows {
-        let _ = write!(out, "{:<first$}", r.label);
-        for cell in &r.cells {
-            let _ = write!(out, "{:>col$}", cell.text());
-        }
-        out.push('\n');
-    }
 }

@@ -11,8 +11,9 @@ use hexcal::analysis::repeatability::repeatability_by_pose;
 use hexcal::io::analysis::{RepeatabilityJson, write_json};
 use hexcal::io::{self};
 use hexcal::measurement::PoseId;
+use hexcal::present::analyses;
 
-use super::common::{parse_range, print_stdout};
+use super::common::{fixed_table, parse_range, print_stdout};
 
 #[derive(Args, Debug)]
 pub struct RepeatabilityArgs {
@@ -60,32 +61,9 @@ pub fn run(a: RepeatabilityArgs) -> Result<()> {
         a.points.display()
     );
     let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "{:<8}{:>7}{:>12}{:>12}{:>12}{:>12}{:>12}{:>12}",
-        "pose", "n", "RP", "3σ x", "3σ y", "3σ z", "l̄", "S_l"
-    );
-    let _ = writeln!(
-        out,
-        "{:<8}{:>7}{:>12}{:>12}{:>12}{:>12}{:>12}{:>12}",
-        "", "", "(µm)", "(µm)", "(µm)", "(µm)", "(µm)", "(µm)"
-    );
-    for r in &results {
-        let _ = writeln!(
-            out,
-            "{:<8}{:>7}{:>12.3}{:>12.3}{:>12.3}{:>12.3}{:>12.3}{:>12.3}",
-            r.pose
-                .as_ref()
-                .map_or_else(|| "–".into(), |p| p.to_string()),
-            r.n,
-            r.rp_mm * 1e3,
-            r.axis_mm[0] * 1e3,
-            r.axis_mm[1] * 1e3,
-            r.axis_mm[2] * 1e3,
-            r.mean_distance_mm * 1e3,
-            r.std_distance_mm * 1e3
-        );
-    }
+    let table = analyses::repeatability(&results);
+    let shown = table.only(&["n", "RP", "3σ x", "3σ y", "3σ z", "l̄", "S_l"]);
+    fixed_table(&mut out, &shown, &[8, 7, 12], true);
     if let Some((lo, hi)) = clearance {
         let worst = results.iter().map(|r| r.rp_mm).fold(0.0, f64::max);
         let mid = 0.5 * (lo + hi);

@@ -12,10 +12,12 @@
 //!   outliers, cross-validation, the model choice;
 //! - `sentences`: the summary's lines and the report's short sentences, where the figures
 //!   come from ([`Source`]), the headline figures;
-//! - `figures`: the series the charts draw.
+//! - `figures`: the series the charts draw;
+//! - `analyses`: the repeatability and clearance tables of the analyses beside a run.
 //!
-//! Pure (no I/O, no GUI crate); it uses `model` and `calib` only.
+//! Pure (no I/O, no GUI crate); it uses `model`, `calib` and `analysis` only.
 
+pub mod analyses;
 mod figures;
 mod model;
 mod run;

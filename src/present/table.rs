@@ -154,4 +154,40 @@ impl Table {
     pub fn cell(&self, label: &str, name: &str) -> Option<&Cell> {
         self.row(label)?.cells.get(self.cell_index(name)?)
     }
+    /// The table with each column under its short name, for a layout that says the long
+    /// one elsewhere (the report's paragraph above its table, the window's narrow panel).
+    pub fn short_names(&self) -> Table {
+        Table {
+            columns: self
+                .columns
+                .iter()
+                .map(|c| Column::new(c.short_name(), c.unit))
+                .collect(),
+            rows: self.rows.clone(),
+        }
+    }
+
+    /// The table with only the columns named in `names` (the label column always), in
+    /// the table's order: a front end that shows less takes its columns from the same table.
+    pub fn only(&self, names: &[&str]) -> Table {
+        let keep: Vec<usize> = (1..self.columns.len())
+            .filter(|&k| names.contains(&self.columns[k].name.as_str()))
+            .collect();
+        Table {
+            columns: std::iter::once(self.columns[0].clone())
+                .chain(keep.iter().map(|&k| self.columns[k].clone()))
+                .collect(),
+            rows: self
+                .rows
+                .iter()
+                .map(|r| Row {
+                    cells: keep
+                        .iter()
+                        .filter_map(|&k| r.cells.get(k - 1).cloned())
+                        .collect(),
+                    ..r.clone()
+                })
+                .collect(),
+        }
+    }
 }

@@ -3,13 +3,13 @@
 
 use std::fmt::Write as _;
 
-use super::markup::{AFTER, BEFORE, plain_table};
+use super::markup::{AFTER, BEFORE, plain_table, table};
 use super::page::Page;
 use super::svg::{self, esc};
 use crate::analysis::clearance::Slice;
 use crate::analysis::plan::DesignQuality;
 use crate::calib::{PARAMETERS, params};
-use crate::model::LEGS;
+use crate::present::analyses;
 
 pub fn repeatability(out: &mut String, page: &Page<'_>) {
     let Some((src, results)) = &page.analyses.repeatability else {
@@ -21,38 +21,9 @@ pub fn repeatability(out: &mut String, page: &Page<'_>) {
         results.len(),
         esc(src)
     );
-    let rows: Vec<Vec<String>> = results
-        .iter()
-        .map(|r| {
-            vec![
-                r.pose
-                    .as_ref()
-                    .map_or_else(|| "–".into(), |p| p.to_string()),
-                r.n.to_string(),
-                format!("{:.3}", r.rp_mm * 1e3),
-                format!("{:.3}", r.axis_mm[0] * 1e3),
-                format!("{:.3}", r.axis_mm[1] * 1e3),
-                format!("{:.3}", r.axis_mm[2] * 1e3),
-                format!(
-                    "{:.4}, {:.4}, {:.4}",
-                    r.barycentre.x, r.barycentre.y, r.barycentre.z
-                ),
-            ]
-        })
-        .collect();
-    plain_table(
-        out,
-        &[
-            "pose",
-            "n",
-            "RP (µm)",
-            "3σ x (µm)",
-            "3σ y (µm)",
-            "3σ z (µm)",
-            "barycentre (mm)",
-        ],
-        &rows,
-    );
+    let shown =
+        analyses::repeatability(results).only(&["n", "RP", "3σ x", "3σ y", "3σ z", "barycentre"]);
+    table(out, &shown, &[]);
     if let Some(first) = results.first() {
         let axis = |k: usize| {
             first
@@ -90,17 +61,8 @@ pub fn clearance(out: &mut String, page: &Page<'_>) {
         "<h2 id=\"clearance\">Clearance</h2><p>At {}: leg clearance δ = ΔB + 2ΔU, the leg length anywhere in ±δ/2, platform error δX = J⁻¹ δl.</p>",
         p.describe(3)
     );
-    let rows: Vec<Vec<String>> = (0..LEGS)
-        .map(|i| {
-            vec![
-                (i + 1).to_string(),
-                format!("{:.3}", c.leg_clearance_mm[i] * 1e3),
-                format!("{:.2}", c.leg_angles_rad[i].to_degrees()),
-                format!("{:.3}", c.vertical_mm[i] * 1e3),
-            ]
-        })
-        .collect();
-    plain_table(out, &["leg", "δ (µm)", "φ (°)", "δ·|sin φ| (µm)"], &rows);
+    // The paragraph above defines δ, so the table takes the short name.
+    table(out, &analyses::clearance_legs(c).short_names(), &[]);
     let _ = write!(
         out,
         "<p>{}.<br><b>{}</b>.</p>",

@@ -827,3 +827,97 @@ fn a_session_keeps_the_repeatability_run_and_the_clearance_model() {
     assert!(e.contains("backlash of leg 3"), "{e}");
     assert!(third.analysis.repeatability.is_none(), "nothing changed");
 }
+
+/// One description, three front ends: the demo's repeatability run and the clearance at
+/// home, through `hexcal repeatability` and `hexcal clearance` (stdout), `hexcal report`
+/// (its tables) and the Analysis tab (its labels). Every figure a front end shows is the
+/// same text under the same heading.
+#[test]
+fn the_analyses_read_the_same_in_the_summary_the_report_and_the_window() {
+    use crate::common::cli::{Sandbox, assert_success, text};
+    use crate::common::fixtures::{path, sspm_path};
+    use crate::common::html::{cell, table_with};
+
+    let points = path("assets/datasets/sspm-demo/repeatability.csv");
+    let (points, robot) = (
+        points.display().to_string(),
+        sspm_path().display().to_string(),
+    );
+    let s = Sandbox::new();
+    let out = s.run(&["repeatability", "--points", &points]);
+    assert_success(&out);
+    let summary = text(&out.stdout);
+    let out = s.run(&["clearance", "--robot", &robot]);
+    assert_success(&out);
+    let clearance = text(&out.stdout);
+    let measurements = path("assets/datasets/sspm-demo/measurements.csv");
+    let out = s.run(&[
+        "report",
+        "--robot",
+        &robot,
+        "--measurements",
+        &measurements.display().to_string(),
+        "--points",
+        &points,
+        "--out",
+        "report.html",
+    ]);
+    assert_success(&out);
+    let html = s.read_string("report.html");
+
+    let mut h = analysis_tab();
+    click_button(&mut h, "Demo run");
+    h.run();
+
+    // Repeatability: each pose's RP and 3σ per axis.
+    let rep = table_with(&html, "RP (µm)");
+    for (heading, column) in [
+        ("RP (µm)", 2),
+        ("3σ x (µm)", 3),
+        ("3σ y (µm)", 4),
+        ("3σ z (µm)", 5),
+    ] {
+        h.get_by_label(heading);
+        for pose in ["1", "2", "3"] {
+            let in_report = cell(&rep, pose, heading);
+            let line = summary
+                .lines()
+                .find(|l| l.split_whitespace().next() == Some(pose))
+                .unwrap_or_else(|| panic!("no pose {pose} in the summary:\n{summary}"));
+            let in_summary = line.split_whitespace().nth(column).unwrap();
+            assert_eq!(in_summary, in_report, "pose {pose}, {heading}");
+            assert!(
+                h.query_by_label(in_report).is_some(),
+                "the window shows no {in_report} ({heading}, pose {pose})"
+            );
+        }
+    }
+
+    // Clearance at home (the jog pose of a fresh window): each leg's δ, φ and δ·|sin φ|.
+    let legs = table_with(&html, "φ (°)");
+    for (heading, column) in [("δ (µm)", 1), ("φ (°)", 2), ("δ·|sin φ| (µm)", 3)] {
+        h.get_by_label(heading);
+        assert!(
+            clearance.contains(heading.split(' ').next().unwrap()),
+            "{clearance}"
+        );
+        for leg in 1..=6 {
+            let leg = leg.to_string();
+            let in_report = cell(&legs, &leg, heading);
+            let line = clearance
+                .lines()
+                .find(|l| l.split_whitespace().next() == Some(leg.as_str()))
+                .unwrap_or_else(|| panic!("no leg {leg} in:\n{clearance}"));
+            let in_summary = line.split_whitespace().nth(column).unwrap();
+            assert_eq!(in_summary, in_report, "leg {leg}, {heading}");
+            assert!(
+                h.query_all_by_label(in_report).next().is_some(),
+                "the window shows no {in_report} ({heading}, leg {leg})"
+            );
+        }
+    }
+    assert!(
+        clearance.contains("φ (°)"),
+        "the summary's angle unit:\n{clearance}"
+    );
+}

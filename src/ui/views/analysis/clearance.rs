@@ -1,12 +1,15 @@
 //! The Analysis tab's clearance at the jog pose: per-leg backlash and joint clearance, the
 //! worst cases, the 64 corners, leg angles and a Monte Carlo draw.
 
-use super::widgets::{histogram, progress_row};
-use crate::analysis::clearance::ClearanceModel;
-use crate::model::{LEGS, Pose, Robot};
-use crate::ui::state::analysis::AnalysisState;
 use eframe::egui;
 use egui_plot::{BarChart, Legend, Plot};
+
+use crate::analysis::clearance::ClearanceModel;
+use crate::model::{LEGS, Pose, Robot};
+use crate::present::analyses;
+use crate::ui::state::analysis::AnalysisState;
+
+use super::widgets::{histogram, progress_row};
 
 pub(super) fn section(
     ui: &mut egui::Ui,
@@ -17,18 +20,22 @@ pub(super) fn section(
 ) {
     ui.small("δ = ΔB + 2ΔU per leg; the platform error is δX = inv(J) δl with δl in ±δ/2.");
     let at = a.clearance_at(robot, jog);
+    // The legs' figures come from the table the command line and the report show; the two
+    // inputs before them are the model's.
+    let legs = at
+        .as_ref()
+        .ok()
+        .map(|c| analyses::clearance_legs(c).short_names());
+    let headings = analyses::clearance_legs_headings();
     egui::Grid::new("clearance-legs")
         .striped(true)
         .num_columns(6)
         .show(ui, |ui| {
-            for h in [
-                "leg",
-                "ΔB (µm)",
-                "ΔU (µm)",
-                "δ (µm)",
-                "φ (°)",
-                "δ·|sin φ| (µm)",
-            ] {
+            for h in ["leg", "ΔB (µm)", "ΔU (µm)"]
+                .into_iter()
+                .map(String::from)
+                .chain(headings)
+            {
                 ui.label(egui::RichText::new(h).strong());
             }
             ui.end_row();
@@ -62,13 +69,15 @@ pub(super) fn section(
                 {
                     a.model.joint_clearance_mm[i] = u * 1e-3;
                 }
-                ui.monospace(format!("{:.3}", a.model.leg_clearance()[i] * 1e3));
-                match &at {
-                    Ok(c) => {
-                        ui.monospace(format!("{:.2}", c.leg_angles_rad[i].to_degrees()));
-                        ui.monospace(format!("{:.3}", c.vertical_mm[i] * 1e3));
+                match legs.as_ref().and_then(|t| t.rows.get(i)) {
+                    Some(row) => {
+                        for cell in &row.cells {
+                            ui.monospace(cell.text());
+                        }
                     }
-                    Err(_) => {
+                    // No J⁻¹ here: the model's δ still, the rest unknown.
+                    None => {
+                        ui.monospace(analyses::leg_clearance(a.model.leg_clearance()[i]).text());
                         ui.label("–");
                         ui.label("–");
                     }

@@ -1,12 +1,14 @@
 //! The Analysis tab's worst-case map over a slice of the workspace: the heat map with the jog
 //! pose marked, clicked to jog there.
 
-use super::widgets::progress_row;
+use eframe::egui;
+
 use crate::analysis::clearance::{ClearanceMap, MapValue, Slice};
 use crate::model::{Pose, Robot};
 use crate::ui::colors::{error_color, linear_to_color32};
 use crate::ui::state::analysis::{AnalysisState, SliceKind};
-use eframe::egui;
+
+use super::widgets::progress_row;
 
 pub(super) fn section(
     ui: &mut egui::Ui,

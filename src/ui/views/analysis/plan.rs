@@ -1,15 +1,17 @@
 //! The Analysis tab's calibration planner: the instrument, sessions, model and noise, the
 //! planned poses (drawn as ghost platforms) and their predicted σ against a random design.
 
-use super::widgets::progress_row;
+use eframe::egui;
+use egui_plot::{Bar, BarChart, Legend, Plot};
+
 use crate::analysis::plan::{Instrument, Plan, part_groups};
 use crate::calib::{PARAMETERS, params};
 use crate::model::Robot;
 use crate::ui::format::count;
 use crate::ui::request::{Dialog, Request};
 use crate::ui::state::analysis::AnalysisState;
-use eframe::egui;
-use egui_plot::{Bar, BarChart, Legend, Plot};
+
+use super::widgets::progress_row;
 
 pub(super) fn section(
     ui: &mut egui::Ui,

@@ -1,13 +1,16 @@
 //! The Analysis tab's repeatability section (ISO 9283): the points file, its figures and the
 //! per-axis histograms of the deviations from the barycentre.
 
-use super::widgets::histogram;
-use crate::analysis::repeatability::shrink_ratio;
-use crate::model::LEGS;
-use crate::ui::request::{Dialog, Request};
-use crate::ui::state::analysis::{AnalysisState, DEMO_POINTS, DEMO_POINTS_NAME};
 use eframe::egui;
 use egui_plot::{BarChart, Plot};
+
+use crate::analysis::repeatability::shrink_ratio;
+use crate::model::LEGS;
+use crate::present::analyses;
+use crate::ui::request::{Dialog, Request};
+use crate::ui::state::analysis::{AnalysisState, DEMO_POINTS, DEMO_POINTS_NAME};
+
+use super::widgets::histogram;
 
 pub(super) fn section(ui: &mut egui::Ui, a: &mut AnalysisState, requests: &mut Vec<Request>) {
     ui.horizontal(|ui| {
@@ -33,33 +36,29 @@ pub(super) fn section(ui: &mut egui::Ui, a: &mut AnalysisState, requests: &mut V
     };
     ui.small(format!("from {}", set.name));
     let mut select = None;
+    let table = analyses::repeatability(&set.results).only(&["n", "RP", "3σ x", "3σ y", "3σ z"]);
     egui::Grid::new("rep-table")
         .striped(true)
-        .num_columns(6)
+        .num_columns(table.columns.len())
         .show(ui, |ui| {
-            for h in [
-                "pose",
-                "n",
-                "RP (µm)",
-                "3σ x (µm)",
-                "3σ y (µm)",
-                "3σ z (µm)",
-            ] {
-                ui.label(egui::RichText::new(h).strong());
+            for c in &table.columns {
+                ui.label(egui::RichText::new(c.heading()).strong());
             }
             ui.end_row();
-            for (j, r) in set.results.iter().enumerate() {
-                let name = r
-                    .pose
-                    .as_ref()
-                    .map_or_else(|| "–".into(), |p| p.to_string());
-                if ui.selectable_label(a.selected == j, name).clicked() {
+            for (j, r) in table.rows.iter().enumerate() {
+                if ui
+                    .selectable_label(a.selected == j, r.label.as_str())
+                    .clicked()
+                {
                     select = Some(j);
                 }
-                ui.label(r.n.to_string());
-                ui.monospace(format!("{:.3}", r.rp_mm * 1e3));
-                for k in 0..3 {
-                    ui.monospace(format!("{:.3}", r.axis_mm[k] * 1e3));
+                for (k, cell) in r.cells.iter().enumerate() {
+                    // The count reads as a label, the figures as numbers.
+                    if k == 0 {
+                        ui.label(cell.text());
+                    } else {
+                        ui.monospace(cell.text());
+                    }
                 }
                 ui.end_row();
             }

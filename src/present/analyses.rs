@@ -1,0 +1,94 @@
+//! The analyses made beside a calibration as tables every front end renders: the
+//! repeatability of each pose (ISO 9283) and the legs' clearance at a pose. The command
+//! line, the report and the Analysis tab each show some of the columns, with these names,
+//! units and digits.
+
+use super::table::{Cell, Column, Row, Table};
+use super::units::{DEGREE, Number, UM};
+use crate::analysis::clearance::ClearanceAtPose;
+use crate::analysis::repeatability::Repeatability;
+use crate::model::LEGS;
+
+/// Per pose: n, RP = l̄ + 3·S_l, 3σ per axis, l̄ and S_l (µm to 0.001), the barycentre (mm
+/// to 0.0001). A result without a pose column is labelled `–`.
+pub fn repeatability(results: &[Repeatability]) -> Table {
+    let um = |mm: f64| Cell::Number(Number::new(mm, UM, 3));
+    Table {
+        columns: vec![
+            Column::new("pose", None),
+            Column::new("n", None),
+            Column::new("RP", Some(UM)),
+            Column::new("3σ x", Some(UM)),
+            Column::new("3σ y", Some(UM)),
+            Column::new("3σ z", Some(UM)),
+            Column::new("l̄", Some(UM)),
+            Column::new("S_l", Some(UM)),
+            Column::new("barycentre", Some(super::units::MM)),
+        ],
+        rows: results
+            .iter()
+            .map(|r| {
+                let b = r.barycentre;
+                Row::new(
+                    r.pose
+                        .as_ref()
+                        .map_or_else(|| "–".into(), |p| p.to_string()),
+                    vec![
+                        Cell::Text(r.n.to_string()),
+                        um(r.rp_mm),
+                        um(r.axis_mm[0]),
+                        um(r.axis_mm[1]),
+                        um(r.axis_mm[2]),
+                        um(r.mean_distance_mm),
+                        um(r.std_distance_mm),
+                        Cell::Text(format!("{:.4}, {:.4}, {:.4}", b.x, b.y, b.z)),
+                    ],
+                )
+            })
+            .collect(),
+    }
+}
+
+/// A leg's clearance δ = ΔB + 2ΔU, µm to 0.001.
+pub fn leg_clearance(mm: f64) -> Cell {
+    Cell::Number(Number::new(mm, UM, 3))
+}
+
+fn clearance_columns() -> Vec<Column> {
+    vec![
+        Column::new("leg", None),
+        Column::new("δ = ΔB+2ΔU", Some(UM)).short("δ"),
+        Column::new("φ", Some(DEGREE)),
+        Column::new("δ·|sin φ|", Some(UM)),
+    ]
+}
+
+/// The short headings of [`clearance_legs`]' columns after the leg's, with their units:
+/// for a layout that shows them before (or without) a pose to compute them at.
+pub fn clearance_legs_headings() -> Vec<String> {
+    clearance_columns()
+        .iter()
+        .skip(1)
+        .map(|c| Column::new(c.short_name(), c.unit).heading())
+        .collect()
+}
+
+/// Per leg: its clearance δ and the part across the platform plane, δ·|sin φ| (µm to
+/// 0.001), and its angle φ to that plane (degrees to 0.01).
+pub fn clearance_legs(at: &ClearanceAtPose) -> Table {
+    Table {
+        columns: clearance_columns(),
+        rows: (0..LEGS)
+            .map(|i| {
+                Row::new(
+                    (i + 1).to_string(),
+                    vec![
+                        leg_clearance(at.leg_clearance_mm[i]),
+                        Cell::Number(Number::new(at.leg_angles_rad[i], DEGREE, 2)),
+                        Cell::Number(Number::new(at.vertical_mm[i], UM, 3)),
+                    ],
+                )
+            })
+            .collect(),
+    }
+}
