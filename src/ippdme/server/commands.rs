@@ -266,14 +266,8 @@ impl<M: Machine> Server<M> {
             ));
         }
         let args = axis_args(c, true)?;
-        if args.xyz.iter().all(Option::is_none) {
-            return Err(error(
-                INCORRECT_ARGUMENTS,
-                "PtMeas: at least one of X(..), Y(..), Z(..) is needed",
-            ));
-        }
         let here = self.machine.position();
-        let target = Vector3::from_fn(|i, _| args.xyz[i].unwrap_or(here[i]));
+        let target = axis_target("PtMeas", &args, &here)?;
         // Without IJK the probe comes from where it stands (spec 6.3.2.13).
         let direction = args.ijk.unwrap_or(here - target);
         let norm = direction.norm();
@@ -325,15 +319,7 @@ impl<M: Machine> Server<M> {
     pub(super) fn goto(&mut self, c: &Command) -> Result<(), ServerError> {
         self.require_homed("GoTo")?;
         let args = axis_args(c, false)?;
-        if args.xyz.iter().all(Option::is_none) {
-            return Err(error(
-                INCORRECT_ARGUMENTS,
-                "GoTo: at least one of X(..), Y(..), Z(..) is needed",
-            ));
-        }
-        // The axes not named keep their value (spec 6.3.2.12).
-        let here = self.machine.position();
-        let target = Vector3::from_fn(|i, _| args.xyz[i].unwrap_or(here[i]));
+        let target = axis_target("GoTo", &args, &self.machine.position())?;
         self.state.user_enabled = false;
         self.machine.move_to(&target).map_err(|e| match e {
             MachineError::OutOfVolume { .. } => error(OUT_OF_MACHINE_VOLUME, format!("GoTo: {e}")),
@@ -556,6 +542,22 @@ fn axis_args(c: &Command, ijk_allowed: bool) -> Result<AxisArgs, ServerError> {
         }
     }
     Ok(out)
+}
+
+/// Where a `GoTo` or `PtMeas` goes: the axes it names, the others where the tool stands
+/// (spec 6.3.2.12–13); naming none is refused.
+fn axis_target(
+    method: &str,
+    args: &AxisArgs,
+    here: &Vector3<f64>,
+) -> Result<Vector3<f64>, ServerError> {
+    if args.xyz.iter().all(Option::is_none) {
+        return Err(error(
+            INCORRECT_ARGUMENTS,
+            format!("{method}: at least one of X(..), Y(..), Z(..) is needed"),
+        ));
+    }
+    Ok(Vector3::from_fn(|i, _| args.xyz[i].unwrap_or(here[i])))
 }
 
 fn machine_error(method: &str, p: &Probing, e: MachineError) -> ServerError {
