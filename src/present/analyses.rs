@@ -12,7 +12,7 @@ use crate::model::LEGS;
 /// Per pose: n, RP = l̄ + 3·S_l, 3σ per axis, l̄ and S_l (µm to 0.001), the barycentre (mm
 /// to 0.0001). A result without a pose column is labelled `–`.
 pub fn repeatability(results: &[Repeatability]) -> Table {
-    let um = |mm: f64| Cell::Number(Number::new(mm, UM, 3));
+    let um = repeatability_figure;
     Table {
         columns: vec![
             Column::new("pose", None),
@@ -47,6 +47,11 @@ pub fn repeatability(results: &[Repeatability]) -> Table {
             })
             .collect(),
     }
+}
+
+/// A figure of the repeatability table (RP, 3σ, l̄, S_l), µm to 0.001.
+pub fn repeatability_figure(mm: f64) -> Cell {
+    Cell::Number(Number::new(mm, UM, 3))
 }
 
 /// A leg's clearance δ = ΔB + 2ΔU, µm to 0.001.

@@ -266,8 +266,9 @@ fn demo_run_shows_the_repeatability_of_three_poses() {
 
     // Selecting a row compares that pose's RP with the legs' clearance.
     let ratio_text = |r: &hexcal::analysis::repeatability::Repeatability| {
+        // The figures to the table's digits: RP to 0.001 µm, δ as the clearance table's.
         format!(
-            "RP {:.2} µm against the mean leg clearance δ 9.90 µm",
+            "RP {:.3} µm against the mean leg clearance δ 9.900 µm",
             r.rp_mm * 1e3
         )
     };

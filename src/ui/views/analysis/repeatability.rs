@@ -71,10 +71,11 @@ pub(super) fn section(ui: &mut egui::Ui, a: &mut AnalysisState, requests: &mut V
     };
     let delta = a.model.leg_clearance();
     if let Some(ratio) = shrink_ratio(r.rp_mm, &delta) {
+        // The figures as the tables above show them.
         ui.label(format!(
-            "RP {:.2} µm against the mean leg clearance δ {:.2} µm: ratio {:.2} ({})",
-            r.rp_mm * 1e3,
-            delta.iter().sum::<f64>() / LEGS as f64 * 1e3,
+            "RP {} against the mean leg clearance δ {}: ratio {:.2} ({})",
+            analyses::repeatability_figure(r.rp_mm).with_unit(),
+            analyses::leg_clearance(delta.iter().sum::<f64>() / LEGS as f64).with_unit(),
             ratio,
             if ratio < 1.0 {
                 "the structure shrinks the legs' error"
