@@ -12,6 +12,7 @@ use glam::{Vec2, Vec3};
 use crate::cmm::MeasuredPose;
 use crate::measurement::PoseId;
 use crate::model::Robot;
+use crate::present::analyses;
 use crate::render::OrbitCamera;
 use crate::render::camera::ViewPreset;
 use crate::render::{FrameCamera, Renderer, Scene};
@@ -270,12 +271,12 @@ fn cloud_note(wb: &Workbench) -> Option<String> {
     }
     let r = a.repeatability.as_ref()?.results.get(a.selected)?;
     Some(format!(
-        "repeatability cloud of pose {} ×{}: RP {:.2} µm (yellow rings)",
+        "repeatability cloud of pose {} ×{}: RP {} (yellow rings)",
         r.pose
             .as_ref()
             .map_or_else(|| "–".into(), |p| p.to_string()),
         format_magnification(a.cloud_magnification),
-        r.rp_mm * 1e3
+        analyses::repeatability_figure(r.rp_mm).with_unit()
     ))
 }
 
