@@ -13,16 +13,15 @@ use std::sync::atomic::AtomicBool;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
-use hexcal::analysis::plan::{
-    Instrument, Plan, PlanOptions, PlanSetup, instrument_noise, part_groups, plan,
-};
+use hexcal::analysis::plan::{Instrument, Plan, PlanOptions, PlanSetup, instrument_noise, plan};
 use hexcal::calib::ModelParts;
 use hexcal::io::analysis::{PlanJson, write_json};
 use hexcal::io::{self};
 use hexcal::measurement::PoseId;
 use hexcal::model::{LEGS, Pose, Robot, Tool};
+use hexcal::present::analyses;
 
-use super::common::{print_stdout, read_robot};
+use super::common::{fixed_table, print_stdout, read_robot};
 
 #[derive(Args, Debug)]
 pub struct PlanArgs {
@@ -167,42 +166,14 @@ fn summary(p: &Plan, check_poses: usize) -> String {
             p.noise.cmm_position_mm * 1e3,
         );
     }
-    let max = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
-    let _ = writeln!(
-        out,
-        "{:<10}{:>12}{:>16}{:>18}{:>18}",
-        "design", "log det", "max σ (µm)", "pred. worst (µm)", "pred. rms (µm)"
-    );
-    for (name, q) in [("planned", &p.quality), ("random", &p.random_quality)] {
-        let _ = writeln!(
-            out,
-            "{:<10}{:>12.2}{:>16.3}{:>18.3}{:>18.3}",
-            name,
-            q.log_det,
-            max(&q.std_dev) * 1e3,
-            q.worst_position_mm * 1e3,
-            q.rms_position_mm * 1e3
-        );
-    }
+    let quality =
+        analyses::plan_quality(p).only(&["log det F", "max σ", "predicted worst", "predicted rms"]);
+    fixed_table(&mut out, &quality.short_names(), &[10, 12, 16, 18], false);
     if paper {
         return out;
     }
-    let groups = part_groups(&p.layout);
-    if !groups.is_empty() {
-        let _ = writeln!(
-            out,
-            "{:<34}{:>12}{:>12}",
-            "max σ of the other parts", "planned", "random"
-        );
-        for g in &groups {
-            let _ = writeln!(
-                out,
-                "{:<34}{:>12.3}{:>12.3}",
-                format!("{} ({})", g.name, g.unit),
-                g.max(&p.quality),
-                g.max(&p.random_quality)
-            );
-        }
+    if let Some(parts) = analyses::plan_parts(p) {
+        fixed_table(&mut out, &parts, &[34, 12], false);
     }
     let _ = writeln!(
         out,

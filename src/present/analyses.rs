@@ -1,11 +1,13 @@
 //! The analyses made beside a calibration as tables every front end renders: the
-//! repeatability of each pose (ISO 9283) and the legs' clearance at a pose. The command
+//! repeatability of each pose (ISO 9283), the legs' clearance at a pose and the quality of
+//! a calibration plan. The command
 //! line, the report and the Analysis tab each show some of the columns, with these names,
 //! units and digits.
 
 use super::table::{Cell, Column, Row, Table};
-use super::units::{DEGREE, Number, UM};
+use super::units::{DEGREE, MM, Number, PLAIN, UM};
 use crate::analysis::clearance::ClearanceAtPose;
+use crate::analysis::plan::{DesignQuality, Plan, part_groups};
 use crate::analysis::repeatability::Repeatability;
 use crate::model::LEGS;
 
@@ -23,7 +25,7 @@ pub fn repeatability(results: &[Repeatability]) -> Table {
             Column::new("3σ z", Some(UM)),
             Column::new("l̄", Some(UM)),
             Column::new("S_l", Some(UM)),
-            Column::new("barycentre", Some(super::units::MM)),
+            Column::new("barycentre", Some(MM)),
         ],
         rows: results
             .iter()
@@ -96,4 +98,62 @@ pub fn clearance_legs(at: &ClearanceAtPose) -> Table {
             })
             .collect(),
     }
+}
+
+/// A design's quality, the planned poses against a random choice of as many: log det F (to
+/// 0.01), the noise amplification index σ_min²/σ_max (to 0.001), the largest predicted σ
+/// of the 42 and the predicted 1σ position error, worst and rms over the check poses (µm
+/// to 0.001).
+pub fn plan_quality(p: &Plan) -> Table {
+    let um = |mm: f64| Cell::Number(Number::new(mm, UM, 3));
+    let row = |name: &str, q: &DesignQuality| {
+        Row::new(
+            name,
+            vec![
+                Cell::Number(Number::new(q.log_det, PLAIN, 2)),
+                Cell::Number(Number::new(q.noise_amplification, PLAIN, 3)),
+                um(q.std_dev.iter().copied().fold(0.0, f64::max)),
+                um(q.worst_position_mm),
+                um(q.rms_position_mm),
+            ],
+        )
+    };
+    Table {
+        columns: vec![
+            Column::new("design", None),
+            Column::new("log det F", None).short("log det"),
+            Column::new("noise amplification σ_min²/σ_max", None).short("NAI"),
+            Column::new("max σ", Some(UM)),
+            Column::new("predicted worst", Some(UM)).short("pred. worst"),
+            Column::new("predicted rms", Some(UM)).short("pred. rms"),
+        ],
+        rows: vec![row("planned", &p.quality), row("random", &p.random_quality)],
+    }
+}
+
+/// The largest predicted σ of each part beyond the 42 (leg scales, quadratic terms, frames,
+/// tool), planned and random, each in its row's unit (to 0.001); none when the plan fits the
+/// 42 alone.
+pub fn plan_parts(p: &Plan) -> Option<Table> {
+    let groups = part_groups(&p.layout);
+    if groups.is_empty() {
+        return None;
+    }
+    let n = |v: f64| Cell::Number(Number::new(v, PLAIN, 3));
+    Some(Table {
+        columns: vec![
+            Column::new("max σ of the other parts", None),
+            Column::new("planned", None),
+            Column::new("random", None),
+        ],
+        rows: groups
+            .iter()
+            .map(|g| {
+                Row::new(
+                    format!("{} ({})", g.name, g.unit),
+                    vec![n(g.max(&p.quality)), n(g.max(&p.random_quality))],
+                )
+            })
+            .collect(),
+    })
 }

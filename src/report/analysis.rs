@@ -7,7 +7,6 @@ use super::markup::{AFTER, BEFORE, plain_table, table};
 use super::page::Page;
 use super::svg::{self, esc};
 use crate::analysis::clearance::Slice;
-use crate::analysis::plan::DesignQuality;
 use crate::calib::{PARAMETERS, params};
 use crate::present::analyses;
 
@@ -102,28 +101,7 @@ pub fn plan(out: &mut String, page: &Page<'_>) {
         p.candidates,
         p.exchanges
     );
-    let row = |name: &str, q: &DesignQuality| {
-        vec![
-            name.to_string(),
-            format!("{:.2}", q.log_det),
-            format!("{:.3}", q.noise_amplification),
-            format!("{:.2}", q.std_dev.iter().copied().fold(0.0, f64::max) * 1e3),
-            format!("{:.2}", q.worst_position_mm * 1e3),
-            format!("{:.2}", q.rms_position_mm * 1e3),
-        ]
-    };
-    plain_table(
-        out,
-        &[
-            "design",
-            "log det F",
-            "noise amplification σ_min²/σ_max",
-            "max σ (µm)",
-            "predicted worst (µm)",
-            "predicted rms (µm)",
-        ],
-        &[row("planned", &p.quality), row("random", &p.random_quality)],
-    );
+    table(out, &analyses::plan_quality(p), &[]);
     let labels: Vec<String> = (0..PARAMETERS).map(params::parameter_name).collect();
     out.push_str(&svg::bars(
         "Predicted parameter standard deviation",

@@ -484,10 +484,11 @@ fn plan_poses_gives_13_targets_inside_the_stroke_and_exports_them() {
     for name in ["planned", "random"] {
         assert!(has_label(&h, name), "a row {name:?}");
     }
-    assert!(has_label(&h, &format!("{:.1}", plan.quality.log_det)));
+    // To the digits of the command line and the report (present::analyses::plan_quality).
+    assert!(has_label(&h, &format!("{:.2}", plan.quality.log_det)));
     assert!(has_label(
         &h,
-        &format!("{:.1}", plan.random_quality.log_det)
+        &format!("{:.2}", plan.random_quality.log_det)
     ));
 
     // What "Export targets…" and "Export legs…" write, read back.
@@ -619,8 +620,8 @@ fn the_planner_plans_for_a_tracker_in_two_sessions() {
     }
     let ppm = hexcal::analysis::plan::part_groups(&p.layout)[0].max(&p.quality);
     assert!(
-        has_label(&h, &format!("{ppm:.2}")),
-        "the scales' σ {ppm:.2} ppm"
+        has_label(&h, &format!("{ppm:.3}")),
+        "the scales' σ {ppm:.3} ppm"
     );
 
     // Exported as `hexcal plan` writes it: each target's session last.

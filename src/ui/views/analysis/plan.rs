@@ -4,9 +4,10 @@
 use eframe::egui;
 use egui_plot::{Bar, BarChart, Legend, Plot};
 
-use crate::analysis::plan::{Instrument, Plan, part_groups};
+use crate::analysis::plan::{Instrument, Plan};
 use crate::calib::{PARAMETERS, params};
 use crate::model::Robot;
+use crate::present::analyses;
 use crate::ui::format::count;
 use crate::ui::request::{Dialog, Request};
 use crate::ui::state::analysis::AnalysisState;
@@ -59,27 +60,25 @@ pub(super) fn section(
         .striped(true)
         .num_columns(6)
         .show(ui, |ui| {
-            for (h, tip) in [
-                ("design", "The planned poses, or a random choice of as many"),
-                ("log det", "log det of the information matrix (D-optimality; larger is better)"),
-                ("NAI", "Noise amplification index σ_min²/σ_max of the weighted Jacobian (larger is better)"),
-                ("max σ (µm)", "Largest predicted standard deviation of the 42 parameters"),
-                ("pred. worst (µm)", "Predicted 1σ position error of the identified model, worst over the check poses"),
-                ("pred. rms (µm)", "The same, rms over the check poses"),
-            ] {
-                ui.label(egui::RichText::new(h).strong()).on_hover_text(tip);
+            let quality = analyses::plan_quality(p).short_names();
+            let tips = [
+                "The planned poses, or a random choice of as many",
+                "log det of the information matrix (D-optimality; larger is better)",
+                "Noise amplification index σ_min²/σ_max of the weighted Jacobian (larger is better)",
+                "Largest predicted standard deviation of the 42 parameters",
+                "Predicted 1σ position error of the identified model, worst over the check poses",
+                "The same, rms over the check poses",
+            ];
+            for (c, tip) in quality.columns.iter().zip(tips) {
+                ui.label(egui::RichText::new(c.heading()).strong())
+                    .on_hover_text(tip);
             }
             ui.end_row();
-            for (name, q) in [("planned", &p.quality), ("random", &p.random_quality)] {
-                ui.label(name);
-                ui.monospace(format!("{:.1}", q.log_det));
-                ui.monospace(format!("{:.3}", q.noise_amplification));
-                ui.monospace(format!(
-                    "{:.2}",
-                    q.std_dev.iter().copied().fold(0.0, f64::max) * 1e3
-                ));
-                ui.monospace(format!("{:.2}", q.worst_position_mm * 1e3));
-                ui.monospace(format!("{:.2}", q.rms_position_mm * 1e3));
+            for r in &quality.rows {
+                ui.label(r.label.as_str());
+                for cell in &r.cells {
+                    ui.monospace(cell.text());
+                }
                 ui.end_row();
             }
         });
@@ -239,22 +238,22 @@ fn setup_line(p: &Plan) -> String {
 
 /// The largest σ of the parts beyond the joints, each group in its unit.
 fn plan_parts_table(ui: &mut egui::Ui, p: &Plan) {
-    let groups = part_groups(&p.layout);
-    if groups.is_empty() {
+    let Some(parts) = analyses::plan_parts(p) else {
         return;
-    }
+    };
     egui::Grid::new("plan-parts")
         .striped(true)
-        .num_columns(3)
+        .num_columns(parts.columns.len())
         .show(ui, |ui| {
-            for h in ["max σ of the other parts", "planned", "random"] {
-                ui.label(egui::RichText::new(h).strong());
+            for c in &parts.columns {
+                ui.label(egui::RichText::new(c.heading()).strong());
             }
             ui.end_row();
-            for g in &groups {
-                ui.label(format!("{} ({})", g.name, g.unit));
-                ui.monospace(format!("{:.2}", g.max(&p.quality)));
-                ui.monospace(format!("{:.2}", g.max(&p.random_quality)));
+            for r in &parts.rows {
+                ui.label(r.label.as_str());
+                for cell in &r.cells {
+                    ui.monospace(cell.text());
+                }
                 ui.end_row();
             }
         });
