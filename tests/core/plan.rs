@@ -343,6 +343,21 @@ fn plan_flags_are_checked_each_by_name() {
             [&points[..], &["--sessions", "2", "--poses", "14"]].concat(),
             vec!["14 poses", "45 parameters", "plan at least 15"],
         ),
+        // Points without the tool fitted: no design determines the platform joints turned
+        // about the target (every design's information matrix is singular; its log det was
+        // -inf and its σ 10⁸ µm).
+        (
+            [
+                &points[..],
+                &["--model", "joints,scale", "--tool", "30,-20,15"],
+            ]
+            .concat(),
+            vec![
+                "point instrument",
+                "turned about the target",
+                "model joints,scale,tool",
+            ],
+        ),
     ];
     for (flags, needles) in cases {
         let out = plan_cli(&s, &flags);

@@ -173,6 +173,16 @@ impl PlanSetup {
                 "the model part base-frame needs an instrument with its own frame (points or frames): a CMM measures in the base frame".into(),
             ));
         }
+        // A point measured on the platform stays where it is when every platform joint turns
+        // about it (forward kinematics turns the platform back), so no design determines
+        // those 3 combinations of the 42 and the information matrix of any design is
+        // singular: with the tool fitted they are in its gauge instead.
+        if self.instrument.kind() == MeasuredKind::Point && !self.parts.tool {
+            return Err(AnalysisError::Plan(format!(
+                "a point instrument cannot tell the platform joints turned about the target from the nominal ones (3 combinations of the 42 that no design determines): add the part tool (model {},tool), or plan for frames",
+                self.parts.names().join(",")
+            )));
+        }
         if let Some(t) = self.tool
             && !t.is_finite()
         {
