@@ -196,42 +196,6 @@ type CsvCase = (&'static str, fn(&mut Csv) -> Vec<String>);
 /// Every corruption of a good measurement CSV that `identify` must refuse, naming the file,
 /// the line, the column and what was expected.
 const MEASUREMENT_CASES: &[CsvCase] = &[
-    ("NaN in a number", |m| {
-        m.set(3, "x", "NaN");
-        needles(&[
-            &at("m.csv", m.line_of(3)),
-            "column 'x'",
-            "expected a finite number",
-            "NaN",
-        ])
-    }),
-    ("inf in a number", |m| {
-        m.set(2, "l4", "inf");
-        needles(&[
-            &at("m.csv", m.line_of(2)),
-            "column 'l4'",
-            "expected a finite number",
-            "inf",
-        ])
-    }),
-    ("text in a number", |m| {
-        m.set(5, "z", "abc");
-        needles(&[
-            &at("m.csv", m.line_of(5)),
-            "column 'z'",
-            "expected a number",
-            "'abc'",
-        ])
-    }),
-    ("an empty cell", |m| {
-        m.set(4, "r23", "");
-        needles(&[
-            &at("m.csv", m.line_of(4)),
-            "column 'r23'",
-            "expected a number",
-            "empty cell",
-        ])
-    }),
     (
         "a rotation column missing (named at the header, after the comments)",
         |m| {
@@ -322,6 +286,15 @@ const MEASUREMENT_CASES: &[CsvCase] = &[
     }),
 ];
 
+/// One cell of the demo's measurement CSV replaced: (row, column, text) and what the error
+/// must say besides the file, the row's line and the column.
+const BAD_CELLS: &[(usize, &str, &str, &str, &str)] = &[
+    (3, "x", "NaN", "expected a finite number", "NaN"),
+    (2, "l4", "inf", "expected a finite number", "inf"),
+    (5, "z", "abc", "expected a number", "'abc'"),
+    (4, "r23", "", "expected a number", "empty cell"),
+];
+
 /// Files that are no measurement CSV at all, and what the error must contain.
 const NOT_A_CSV: &[(&str, &[u8], &[&str])] = &[
     (
@@ -381,6 +354,17 @@ fn bad_measurement_csvs_are_refused_naming_file_line_and_column() {
             let want = corrupt(&mut m);
             let want: Vec<&str> = want.iter().map(String::as_str).collect();
             identify_fails(m.text(), &want);
+        },
+    );
+    run_cases(
+        BAD_CELLS,
+        |c| c.1,
+        |&(row, column, value, expected, shown)| {
+            let mut m = Csv::demo();
+            m.set(row, column, value);
+            let here = at("m.csv", m.line_of(row));
+            let column = format!("column '{column}'");
+            identify_fails(m.text(), &[&here, &column, expected, shown]);
         },
     );
     run_cases(
