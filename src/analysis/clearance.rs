@@ -192,6 +192,24 @@ pub struct MonteCarlo {
     pub std_axis_mm: [f64; 3],
 }
 
+impl MonteCarlo {
+    /// The draw as people read it (µm): the command line and the tab say the same.
+    pub fn text(&self) -> String {
+        let (m, s) = (self.max_axis_mm, self.std_axis_mm);
+        format!(
+            "{} samples: largest x {:.3} y {:.3} z {:.3} µm, |δp| {:.3} µm; σ x {:.3} y {:.3} z {:.3} µm",
+            self.samples.len(),
+            m[0] * 1e3,
+            m[1] * 1e3,
+            m[2] * 1e3,
+            self.max_position_mm * 1e3,
+            s[0] * 1e3,
+            s[1] * 1e3,
+            s[2] * 1e3
+        )
+    }
+}
+
 /// `n` draws of `δl_i ~ U(−δ_i/2, δ_i/2)` through the linear map of `at`.
 pub fn monte_carlo(at: &ClearanceAtPose, n: usize, seed: u64) -> MonteCarlo {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);

@@ -102,18 +102,7 @@ pub fn run(a: ClearanceArgs) -> Result<()> {
     let _ = writeln!(out, "{}", at.axes_text());
     let _ = writeln!(out, "{}", at.corners_text());
     if let Some(mc) = &mc {
-        let _ = writeln!(
-            out,
-            "Monte Carlo, {} samples: largest x {:.3} y {:.3} z {:.3} µm, |δp| {:.3} µm; σ x {:.3} y {:.3} z {:.3} µm",
-            mc.samples.len(),
-            mc.max_axis_mm[0] * 1e3,
-            mc.max_axis_mm[1] * 1e3,
-            mc.max_axis_mm[2] * 1e3,
-            mc.max_position_mm * 1e3,
-            mc.std_axis_mm[0] * 1e3,
-            mc.std_axis_mm[1] * 1e3,
-            mc.std_axis_mm[2] * 1e3
-        );
+        let _ = writeln!(out, "Monte Carlo, {}", mc.text());
     }
     print_stdout(&out);
     if let Some(path) = &a.json {

@@ -120,20 +120,12 @@ pub(super) fn section(
     }
     if let Some((pose, mc)) = &a.monte_carlo {
         let here = (pose.to_vector() - jog.to_vector()).norm() < 1e-9;
-        ui.label(format!(
-            "{} samples{}: largest x {:.3} y {:.3} z {:.3} µm (bounds {:.3} {:.3} {:.3}), σ x {:.3} y {:.3} z {:.3} µm",
-            mc.samples.len(),
-            if here { "" } else { " (at an earlier jog pose)" },
-            mc.max_axis_mm[0] * 1e3,
-            mc.max_axis_mm[1] * 1e3,
-            mc.max_axis_mm[2] * 1e3,
-            c.worst_case_axis_mm[0] * 1e3,
-            c.worst_case_axis_mm[1] * 1e3,
-            c.worst_case_axis_mm[2] * 1e3,
-            mc.std_axis_mm[0] * 1e3,
-            mc.std_axis_mm[1] * 1e3,
-            mc.std_axis_mm[2] * 1e3
-        ));
+        // The bounds to compare with are the worst case per axis just above.
+        ui.label(if here {
+            mc.text()
+        } else {
+            format!("{} (at an earlier jog pose)", mc.text())
+        });
         let colors = [
             egui::Color32::from_rgba_unmultiplied(230, 90, 80, 160),
             egui::Color32::from_rgba_unmultiplied(100, 200, 100, 160),
