@@ -11,6 +11,7 @@ use clap::Args;
 use hexcal::io;
 use hexcal::measurement::PoseId;
 use hexcal::model::Pose;
+use hexcal::present::analyses::check_figure;
 
 use super::common::print_stdout;
 
@@ -101,14 +102,14 @@ pub fn run(a: FramesArgs) -> Result<()> {
     for c in &checks {
         let _ = writeln!(
             out,
-            "{:<8}{:>16.3}{:>16.3}{:>16.3}{:>16.3}{:>14}  {}",
+            "{:<8}{:>16}{:>16}{:>16}{:>16}{:>14}  {}",
             c.pose.to_string(),
-            c.platform_flatness_max_mm * 1e3,
-            c.platform_center_offset_mm * 1e3,
-            c.platform_marker_offset_mm * 1e3,
-            c.marker_distance_deviation_mm * 1e3,
+            check_figure(c.platform_flatness_max_mm).text(),
+            check_figure(c.platform_center_offset_mm).text(),
+            check_figure(c.platform_marker_offset_mm).text(),
+            check_figure(c.marker_distance_deviation_mm).text(),
             c.base_drift_mm
-                .map_or_else(|| "–".into(), |d| format!("{:.3} µm", d * 1e3)),
+                .map_or_else(|| "–".into(), |d| check_figure(d).with_unit()),
             if c.flags.is_empty() {
                 "ok".to_string()
             } else {

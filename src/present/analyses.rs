@@ -157,3 +157,10 @@ pub fn plan_parts(p: &Plan) -> Option<Table> {
             .collect(),
     })
 }
+
+/// A figure of the per-pose checks of frames built from CMM features (flatness, the holes'
+/// offsets from the plane, the marker distance's deviation, the base's drift), µm to 0.001:
+/// `hexcal frames` and the import wizard show them alike.
+pub fn check_figure(mm: f64) -> Cell {
+    Cell::Number(Number::new(mm, UM, 3))
+}

@@ -5,6 +5,7 @@ use eframe::egui;
 
 use crate::cmm::{Geometry, Role};
 use crate::io::Commanded;
+use crate::present::analyses::check_figure;
 
 use super::super::colors::{GOOD, WARN};
 use super::super::request::{Dialog, Request};
@@ -420,11 +421,16 @@ fn checks_table(ui: &mut egui::Ui, w: &mut ImportWizard) {
                     if r.clicked() {
                         select = Some(j);
                     }
-                    ui.label(format!("{:.2}", c.platform_flatness_max_mm * 1e3));
-                    ui.label(format!("{:.2}", c.platform_center_offset_mm * 1e3));
-                    ui.label(format!("{:.2}", c.platform_marker_offset_mm * 1e3));
-                    ui.label(format!("{:+.2}", c.marker_distance_deviation_mm * 1e3));
-                    ui.label(c.base_drift_mm.map_or_else(|| "–".into(), |d| format!("{:.2}", d * 1e3)));
+                    // The digits of `hexcal frames`' table.
+                    for mm in [
+                        c.platform_flatness_max_mm,
+                        c.platform_center_offset_mm,
+                        c.platform_marker_offset_mm,
+                        c.marker_distance_deviation_mm,
+                    ] {
+                        ui.label(check_figure(mm).text());
+                    }
+                    ui.label(c.base_drift_mm.map_or_else(|| "–".into(), |d| check_figure(d).text()));
                     ui.end_row();
                 }
             });
