@@ -13,7 +13,8 @@
 //! - `sentences`: the summary's lines and the report's short sentences, where the figures
 //!   come from ([`Source`]), the headline figures;
 //! - `figures`: the series the charts draw;
-//! - `analyses`: the repeatability and clearance tables of the analyses beside a run.
+//! - `analyses`: the tables of the analyses beside a run (repeatability, clearance, a
+//!   plan's quality) and the digits of the frame checks.
 //!
 //! Pure (no I/O, no GUI crate); it uses `model`, `calib` and `analysis` only.
 
