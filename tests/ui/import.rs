@@ -457,3 +457,44 @@ fn the_wizard_runs_on_the_workbench_without_a_window() {
     wb.new_document(NewDocument::DemoRobot);
     assert!(wb.import.is_none());
 }
+
+/// The wizard's per-pose checks read as `hexcal frames` prints them: the same text in every
+/// figure of the first poses (the digits are one description, `present::analyses`).
+#[test]
+fn the_wizards_checks_read_as_hexcal_frames_prints_them() {
+    let sim = simulated(false);
+    let out = Command::new(env!("CARGO_BIN_EXE_hexcal"))
+        .arg("frames")
+        .arg("--features")
+        .arg(sim.path().join("features.csv"))
+        .arg("--plan")
+        .arg(sim.path().join("plan.csv"))
+        .arg("--out")
+        .arg(sim.path().join("m.csv"))
+        .output()
+        .expect("hexcal runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let table = String::from_utf8(out.stdout).unwrap();
+
+    let mut h = harness(demo_app());
+    open_wizard(&mut h);
+    drop_file(&mut h, &sim.path().join("features.csv"));
+    drop_file(&mut h, &sim.path().join("plan.csv"));
+    assert!(wizard(&h).plan.is_some(), "{:?}", error_texts(&h));
+    h.run();
+    for line in table.lines().skip(1).take(3) {
+        let cells: Vec<&str> = line.split_whitespace().collect();
+        // pose, flatness, centre off, marker off, marker Δ (µm)
+        for figure in &cells[1..5] {
+            assert!(
+                h.query_all_by_label(figure).next().is_some(),
+                "the wizard shows no {figure} (pose {}; hexcal frames: {line})",
+                cells[0]
+            );
+        }
+    }
+}
