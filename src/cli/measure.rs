@@ -12,11 +12,10 @@ use clap::Args;
 
 use hexcal::cmm::probing::ProbeSetup;
 use hexcal::io;
-use hexcal::measure::moves::{move_line, run_move_command};
+use hexcal::measure::moves::MoveTemplate;
+use hexcal::measure::plan::{PlannedPose, check_plan, plan_of_rows};
 use hexcal::measure::record::{LiveRecord, RecordedPose};
 use hexcal::measure::{LiveEvent, LiveSession, PoseOutcome};
-use hexcal::measurement::PoseId;
-use hexcal::model::LEGS;
 
 use super::common::read_robot;
 
@@ -44,28 +43,44 @@ pub struct MeasureArgs {
     /// RefTool).
     #[arg(long, value_name = "NAME")]
     pub tool: Option<String>,
-    /// Run before each pose through `sh -c`, with {pose} and {l1} … {l6} replaced; without
-    /// it, a prompt asks you to move the robot and press Enter.
+    /// Run before each pose through `sh -c`, with {pose} and {l1} … {l6} (and for a plan of
+    /// target poses {x} {y} {z} mm, {a} {b} {c} degrees) each replaced by one quoted word,
+    /// and the same values in HEXCAL_POSE, HEXCAL_L1 … ; without it, a prompt asks you to
+    /// move the robot and press Enter.
     #[arg(long, value_name = "CMD")]
     pub move_command: Option<String>,
     /// Keep M and F and measure the poses of the plan not yet in M.
     #[arg(long)]
     pub resume: bool,
-    /// Longest wait for one command's reply (s).
-    #[arg(long, value_name = "SECONDS", default_value_t = 60.0)]
+    /// Longest wait for one command's reply (s, at most a day).
+    #[arg(long, value_name = "SECONDS", default_value_t = 60.0, value_parser = seconds)]
     pub timeout: f64,
 }
 
-fn move_robot(a: &MeasureArgs, id: &PoseId, legs: &[f64; LEGS]) -> Result<()> {
-    match &a.move_command {
+/// The longest `--timeout`: a reply later than a day is no reply.
+const MAX_TIMEOUT_S: f64 = 86_400.0;
+
+fn seconds(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(s) if s.is_finite() && s > 0.0 && s <= MAX_TIMEOUT_S => Ok(s),
+        _ => Err(format!(
+            "expected a positive number of seconds, at most {MAX_TIMEOUT_S} (a day)"
+        )),
+    }
+}
+
+fn move_robot(template: Option<&MoveTemplate>, pose: &PlannedPose) -> Result<()> {
+    let id = &pose.id;
+    match template {
         Some(template) => {
-            let line = move_line(template, id, legs);
-            run_move_command(&line, &|| false).map_err(|e| anyhow!("pose {id}: {e}"))?;
+            template
+                .run(&pose.move_values(), &|| false)
+                .map_err(|e| anyhow!("pose {id}: {e}"))?;
         }
         None => {
             eprint!(
                 "move the robot to pose {id} (legs {} mm) and press Enter: ",
-                legs.map(|l| format!("{l:.3}")).join(", ")
+                pose.legs.map(|l| format!("{l:.3}")).join(", ")
             );
             let mut answer = String::new();
             let n = std::io::stdin()
@@ -83,19 +98,21 @@ fn move_robot(a: &MeasureArgs, id: &PoseId, legs: &[f64; LEGS]) -> Result<()> {
 }
 
 pub fn run(a: MeasureArgs) -> Result<()> {
-    if !(a.timeout.is_finite() && a.timeout > 0.0) {
-        bail!(
-            "--timeout: expected a positive number of seconds, found {}",
-            a.timeout
-        );
-    }
     let doc = read_robot(&a.robot)?;
     let robot = doc.robot;
-    let plan = io::read_plan(&a.plan)?;
+    let plan = plan_of_rows(io::read_plan_rows(&a.plan)?, &robot);
     let setup = match &a.setup {
         Some(p) => io::live::read_probe_setup(p)?,
         None => ProbeSetup::default(),
     };
+    // Nothing moves before the whole plan and the command that moves it are checked.
+    let targets = plan.iter().any(|p| p.target.is_some());
+    let template = a
+        .move_command
+        .as_deref()
+        .map(|t| MoveTemplate::parse(t, targets))
+        .transpose()?;
+    check_plan(&a.plan.display().to_string(), &plan, &robot, &setup)?;
     // Nothing already saved is overwritten without --resume.
     if !a.resume {
         for p in std::iter::once(&a.out).chain(a.features.iter()) {
@@ -113,17 +130,7 @@ pub fn run(a: MeasureArgs) -> Result<()> {
     } else {
         LiveRecord::default()
     };
-    let todo: Vec<(PoseId, [f64; LEGS])> = plan
-        .iter()
-        .map(|(id, c)| {
-            let legs = match c {
-                io::Commanded::Legs(l) => *l,
-                io::Commanded::Pose(p) => robot.commanded_legs(p),
-            };
-            (id.clone(), legs)
-        })
-        .filter(|(id, _)| !record.is_done(id))
-        .collect();
+    let todo: Vec<&PlannedPose> = plan.iter().filter(|p| !record.is_done(&p.id)).collect();
     if a.resume {
         eprintln!(
             "resuming: {} of {} poses in {}, {} to measure{}",
@@ -150,7 +157,15 @@ pub fn run(a: MeasureArgs) -> Result<()> {
         Duration::from_secs_f64(a.timeout),
     )?;
     eprintln!("connected to {}", session.info.describe());
-    let outcome = measure_all(&a, &mut session, &mut record, &todo, &robot, &comment);
+    let outcome = measure_all(
+        &a,
+        template.as_ref(),
+        &mut session,
+        &mut record,
+        &todo,
+        &robot,
+        &comment,
+    );
     match outcome {
         Ok(left_out) => {
             session.close().context("ending the session")?;
@@ -191,9 +206,10 @@ pub fn run(a: MeasureArgs) -> Result<()> {
 
 fn measure_all(
     a: &MeasureArgs,
+    template: Option<&MoveTemplate>,
     session: &mut LiveSession,
     record: &mut LiveRecord,
-    todo: &[(PoseId, [f64; LEGS])],
+    todo: &[&PlannedPose],
     robot: &hexcal::model::Robot,
     comment: &str,
 ) -> Result<Vec<String>> {
@@ -219,9 +235,10 @@ fn measure_all(
     }
     let mut left_out = Vec::new();
     let total = todo.len();
-    for (k, (id, legs)) in todo.iter().enumerate() {
-        move_robot(a, id, legs)?;
-        match session.measure_pose(id, legs, robot, &mut on_event)? {
+    for (k, pose) in todo.iter().enumerate() {
+        let id = &pose.id;
+        move_robot(template, pose)?;
+        match session.measure_pose(id, &pose.legs, robot, &mut on_event)? {
             PoseOutcome::Measured(p) => {
                 record.poses.push(RecordedPose::from(p.as_ref()));
                 record

@@ -50,11 +50,24 @@ pub struct ProbeSetup {
     /// A point in machine coordinates (mm) the probe goes to after each plate, so it stands
     /// clear while the robot moves; without it the probe waits `clearance_mm` above the last hole.
     pub park_mm: Option<Vector3<f64>>,
+    /// How far a touched point may lie from its target (mm) before the touch is taken for
+    /// another surface's, or for a server's wild report; see [`ProbeSetup::point_tolerance`].
+    pub point_tolerance_mm: Option<f64>,
+    /// The largest flatness (the largest distance of a plane point from the fitted plane, mm)
+    /// a plate may show before its probing is taken as failed.
+    pub max_flatness_mm: f64,
+    /// The CMM's work volume (machine coordinates, mm; the lower and the upper corner): no
+    /// point outside it is sent, and a plan that would need one is refused before any move.
+    pub work_volume_mm: Option<[Vector3<f64>; 2]>,
 }
 
 /// A hole whose measured diameter differs from the nominal one by more than this fraction
 /// is not the hole the prediction points at (docs/FORMATS.md: "a diameter 10 % off").
 pub const DIAMETER_TOLERANCE: f64 = 0.10;
+
+/// The default of `max_flatness_mm`: a plate's face, lapped or ground, is flat to a few µm;
+/// a tenth of a millimetre is a touch on something else.
+pub const DEFAULT_MAX_FLATNESS_MM: f64 = 0.1;
 
 impl Default for ProbeSetup {
     fn default() -> Self {
@@ -76,6 +89,9 @@ impl Default for ProbeSetup {
             probe_accel_mm_s2: None,
             approach_mm: None,
             park_mm: None,
+            point_tolerance_mm: None,
+            max_flatness_mm: DEFAULT_MAX_FLATNESS_MM,
+            work_volume_mm: None,
         }
     }
 }
@@ -100,6 +116,19 @@ impl ProbeSetup {
     pub fn approach(&self) -> f64 {
         self.approach_mm
             .unwrap_or((self.hole_diameter_mm / 2.0 - self.tip_radius_mm) / 2.0)
+    }
+
+    /// How far a touched point may lie from its target (mm): `point_tolerance_mm`, or the
+    /// approach distance, the probe's travel before it reaches the target (a point farther
+    /// than that is not the touch that was asked for).
+    pub fn point_tolerance(&self) -> f64 {
+        self.point_tolerance_mm.unwrap_or_else(|| self.approach())
+    }
+
+    /// Whether `p` (machine coordinates) lies in the work volume; everywhere without one.
+    pub fn in_work_volume(&self, p: &Vector3<f64>) -> bool {
+        self.work_volume_mm
+            .is_none_or(|[lo, hi]| (0..3).all(|k| (lo[k]..=hi[k]).contains(&p[k])))
     }
 
     /// Checks what would make a program impossible or unsafe.
@@ -162,6 +191,46 @@ impl ProbeSetup {
                 "park_mm",
                 format!("expected a point [x, y, z] in mm, found {p:?}"),
             );
+        }
+        if let Some(t) = self
+            .point_tolerance_mm
+            .filter(|t| !(t.is_finite() && *t > 0.0))
+        {
+            return err(
+                "point_tolerance_mm",
+                format!("expected a positive length in mm, found {t}"),
+            );
+        }
+        if !(self.max_flatness_mm.is_finite() && self.max_flatness_mm > 0.0) {
+            return err(
+                "max_flatness_mm",
+                format!(
+                    "expected a positive length in mm, found {}",
+                    self.max_flatness_mm
+                ),
+            );
+        }
+        if let Some([lo, hi]) = self.work_volume_mm {
+            let finite = lo.iter().chain(hi.iter()).all(|x| x.is_finite());
+            if !finite || (0..3).any(|k| lo[k] >= hi[k]) {
+                return err(
+                    "work_volume_mm",
+                    format!(
+                        "expected [[x, y, z], [x, y, z]] (mm): the lower corner below the upper \
+                         on each axis, found [{}, {}, {}] to [{}, {}, {}]",
+                        lo.x, lo.y, lo.z, hi.x, hi.y, hi.z
+                    ),
+                );
+            }
+            if let Some(p) = self.park_mm.filter(|p| !self.in_work_volume(p)) {
+                return err(
+                    "park_mm",
+                    format!(
+                        "[{}, {}, {}] is outside the work volume (work_volume_mm)",
+                        p.x, p.y, p.z
+                    ),
+                );
+            }
         }
         if self.points_per_plane < 3 {
             return err(
@@ -345,6 +414,31 @@ pub fn plate_targets(
     }
 }
 
+impl PlateProgram {
+    /// Every point the probe is sent to for this plate, in machine coordinates, as
+    /// `crate::measure` drives it: above each plane point, each touch's start (the approach
+    /// distance along IJK) and target, above each hole and down to its bottom, then the park
+    /// point.
+    pub fn path(&self, setup: &ProbeSetup) -> Vec<Vector3<f64>> {
+        let approach = setup.approach();
+        let mut points: Vec<Vector3<f64>> = self
+            .features
+            .iter()
+            .flatten()
+            .flat_map(|t| [t.point, t.point + t.ijk * approach])
+            .collect();
+        points.extend(
+            self.features[0]
+                .iter()
+                .map(|t| t.point + self.normal * setup.clearance_mm),
+        );
+        points.extend(self.safe_points);
+        points.extend(self.hole_bottoms);
+        points.extend(setup.park_mm);
+        points
+    }
+}
+
 /// A hole's least-squares circle: centre (projected onto the plate's plane), diameter and
 /// the largest distance of a wall point from the circle.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -363,6 +457,16 @@ pub enum PlateError {
     TooFewWallPoints { role: &'static str, found: usize },
     #[error("{role}: the wall points lie on no circle (collinear)")]
     DegenerateCircle { role: &'static str },
+    #[error(
+        "{role}: plane flatness {:.1} µm, above the set-up's limit of {:.1} µm (max_flatness_mm): a point is not on the face",
+        flatness_mm * 1e3,
+        limit_mm * 1e3
+    )]
+    Flatness {
+        role: &'static str,
+        flatness_mm: f64,
+        limit_mm: f64,
+    },
     #[error(
         "{role}: diameter {measured_mm:.3} mm, expected {expected_mm:.3} mm (more than {percent:.0} % off): not the hole the prediction points at"
     )]
@@ -493,6 +597,13 @@ pub fn plate_features(
     let mut plane = fit_plane(roles[0], &refs)?;
     if plane.normal.dot(&program.normal) < 0.0 {
         plane.normal = -plane.normal;
+    }
+    if plane.flatness_max_mm > setup.max_flatness_mm {
+        return Err(PlateError::Flatness {
+            role: roles[0].name(),
+            flatness_mm: plane.flatness_max_mm,
+            limit_mm: setup.max_flatness_mm,
+        });
     }
     let expected = setup.reported_hole_diameter_mm();
     let mut circles = Vec::with_capacity(2);

@@ -586,9 +586,26 @@ pub enum Commanded {
     Pose(Pose),
 }
 
+/// One row of a plan: its line in the file, its pose id and what it commands.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanRow {
+    pub line: usize,
+    pub id: PoseId,
+    pub commanded: Commanded,
+}
+
 /// Reads a plan (`pose` and `l1..l6`, or the `cmd_*` columns), as `hexcal frames` joins
 /// it to the features by pose id.
 pub fn read_plan(path: &Path) -> Result<Vec<(PoseId, Commanded)>, FileError> {
+    Ok(read_plan_rows(path)?
+        .into_iter()
+        .map(|r| (r.id, r.commanded))
+        .collect())
+}
+
+/// [`read_plan`] with each row's line, for messages that name it (`hexcal measure`'s check
+/// of the whole plan before the first move).
+pub fn read_plan_rows(path: &Path) -> Result<Vec<PlanRow>, FileError> {
     let t = Table::read(path, "a plan CSV (pose, l1..l6 or cmd_x..cmd_gamma)")?;
     let ids = t.pose_ids()?;
     let legs = t.has_all(&LEG_COLUMNS);
@@ -605,14 +622,18 @@ pub fn read_plan(path: &Path) -> Result<Vec<(PoseId, Commanded)>, FileError> {
         .iter()
         .zip(ids)
         .map(|((line, rec), id)| {
-            let c = if legs {
+            let commanded = if legs {
                 let l = t.numbers(*line, rec, &LEG_COLUMNS)?;
                 positive_legs(path, *line, &l)?;
                 Commanded::Legs(l)
             } else {
                 Commanded::Pose(Pose::from_array(t.numbers(*line, rec, &CMD_COLUMNS)?))
             };
-            Ok((id, c))
+            Ok(PlanRow {
+                line: *line,
+                id,
+                commanded,
+            })
         })
         .collect()
 }
@@ -634,12 +655,25 @@ pub fn measured_plan_csv(rows: &[(PoseId, Commanded, Pose)], comment: &str) -> S
         let _ = writeln!(s, "# {line}");
     }
     let legs = rows.iter().all(|(_, c, _)| matches!(c, Commanded::Legs(_)));
-    s.push_str(if legs {
-        "pose,l1,l2,l3,l4,l5,l6"
+    s.push_str(measured_plan_header(legs));
+    s.push('\n');
+    s.push_str(&measured_plan_rows(rows));
+    s
+}
+
+/// The header line of a measurement CSV written from a plan (no line end): legs, or the
+/// commanded pose.
+pub fn measured_plan_header(legs: bool) -> &'static str {
+    if legs {
+        "pose,l1,l2,l3,l4,l5,l6,x,y,z,r11,r12,r13,r21,r22,r23,r31,r32,r33"
     } else {
-        "pose,cmd_x,cmd_y,cmd_z,cmd_alpha,cmd_beta,cmd_gamma"
-    });
-    s.push_str(",x,y,z,r11,r12,r13,r21,r22,r23,r31,r32,r33\n");
+        "pose,cmd_x,cmd_y,cmd_z,cmd_alpha,cmd_beta,cmd_gamma,x,y,z,r11,r12,r13,r21,r22,r23,r31,r32,r33"
+    }
+}
+
+/// The rows of [`measured_plan_csv`], each ending its line (what `--resume` appends).
+pub fn measured_plan_rows(rows: &[(PoseId, Commanded, Pose)]) -> String {
+    let mut s = String::new();
     for (id, c, m) in rows {
         let cmd = match c {
             Commanded::Legs(l) => join(l),
@@ -650,7 +684,22 @@ pub fn measured_plan_csv(rows: &[(PoseId, Commanded, Pose)], comment: &str) -> S
             .flat_map(|i| (0..3).map(move |j| r[(i, j)]))
             .collect();
         let p = m.position;
-        let _ = writeln!(s, "{id},{cmd},{},{}", join(&[p.x, p.y, p.z]), join(&rot));
+        let _ = writeln!(
+            s,
+            "{},{cmd},{},{}",
+            csv_field(&id.to_string()),
+            join(&[p.x, p.y, p.z]),
+            join(&rot)
+        );
     }
     s
+}
+
+/// A text cell as one CSV field: quoted when it holds a comma, a quote or a line end.
+pub fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
 }

@@ -73,6 +73,27 @@ pub fn parse_probe_setup(text: &str, path: &Path) -> Result<ProbeSetup, FileErro
                 }
                 s.park_mm = Some(p);
             }
+            "work_volume_mm" => {
+                let shape = || {
+                    err(
+                        k,
+                        "expected [[x, y, z], [x, y, z]] (mm): the work volume's lower and upper corners"
+                            .into(),
+                    )
+                };
+                let corners = v.as_array().filter(|a| a.len() == 2).ok_or_else(shape)?;
+                let mut box_mm = [nalgebra::Vector3::zeros(); 2];
+                for (c, corner) in corners.iter().enumerate() {
+                    let xyz = corner
+                        .as_array()
+                        .filter(|a| a.len() == 3)
+                        .ok_or_else(shape)?;
+                    for (i, x) in xyz.iter().enumerate() {
+                        box_mm[c][i] = number(k, x)?;
+                    }
+                }
+                s.work_volume_mm = Some(box_mm);
+            }
             "points_per_plane" | "points_per_circle" => {
                 let n = v
                     .as_integer()
@@ -96,14 +117,16 @@ pub fn parse_probe_setup(text: &str, path: &Path) -> Result<ProbeSetup, FileErro
                     "hole_depth_mm" => &mut s.hole_depth_mm,
                     "clearance_mm" => &mut s.clearance_mm,
                     "tip_radius_mm" => &mut s.tip_radius_mm,
+                    "max_flatness_mm" => &mut s.max_flatness_mm,
                     "move_speed_mm_s" | "probe_speed_mm_s" | "move_accel_mm_s2"
-                    | "probe_accel_mm_s2" | "approach_mm" => {
+                    | "probe_accel_mm_s2" | "approach_mm" | "point_tolerance_mm" => {
                         let x = number(k, v)?;
                         *match k {
                             "move_speed_mm_s" => &mut s.move_speed_mm_s,
                             "probe_speed_mm_s" => &mut s.probe_speed_mm_s,
                             "move_accel_mm_s2" => &mut s.move_accel_mm_s2,
                             "probe_accel_mm_s2" => &mut s.probe_accel_mm_s2,
+                            "point_tolerance_mm" => &mut s.point_tolerance_mm,
                             _ => &mut s.approach_mm,
                         } = Some(x);
                         continue;
@@ -124,7 +147,7 @@ pub fn parse_probe_setup(text: &str, path: &Path) -> Result<ProbeSetup, FileErro
 }
 
 /// The keys of a probe set-up, in the order docs/FORMATS.md lists them.
-pub const SETUP_KEYS: [&str; 17] = [
+pub const SETUP_KEYS: [&str; 20] = [
     "base_pose",
     "base_points_radius_mm",
     "platform_points_radius_mm",
@@ -142,6 +165,9 @@ pub const SETUP_KEYS: [&str; 17] = [
     "probe_accel_mm_s2",
     "approach_mm",
     "park_mm",
+    "point_tolerance_mm",
+    "max_flatness_mm",
+    "work_volume_mm",
 ];
 
 /// Reads the robot-state file: one line `l1,l2,l3,l4,l5,l6` (mm).

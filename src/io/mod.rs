@@ -18,10 +18,11 @@ mod text;
 
 pub use atomic::write_atomic;
 pub use csv_files::{
-    Commanded, MeasurementFile, PointRow, measured_plan_csv, parse_measurements, parse_points,
-    read_legs, read_measurements, read_plan, read_points, read_targets, write_correction_table,
-    write_legs, write_measured_plan, write_measurements, write_points, write_poses,
-    write_session_targets, write_targets,
+    Commanded, MeasurementFile, PlanRow, PointRow, csv_field, measured_plan_csv,
+    measured_plan_header, measured_plan_rows, parse_measurements, parse_points, read_legs,
+    read_measurements, read_plan, read_plan_rows, read_points, read_targets,
+    write_correction_table, write_legs, write_measured_plan, write_measurements, write_points,
+    write_poses, write_session_targets, write_targets,
 };
 pub use error::FileError;
 pub use robot_file::{RobotDocument, parse_robot, read_robot, robot_to_toml, write_robot};

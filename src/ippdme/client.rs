@@ -1,7 +1,15 @@
 //! An I++ DME 1.4 client on a std TCP stream: one transaction at a time (spec 6.2.3: send,
 //! read lines until the transaction's `%`), tags that wrap from 99999 to 00001, event tags
 //! for the fast-queue commands, a deadline per transaction, the server's unsolicited `E0000`
-//! lines kept aside, and `AbortE()` from another thread through an [`AbortHandle`].
+//! lines (an error of severity 2 or more, or the emergency stop, stops the transaction at
+//! once), and `AbortE()` from another thread through an [`AbortHandle`].
+//!
+//! What the server sends is hostile until checked: every line is printable ASCII of at most
+//! [`MAX_LINE`] characters, a transaction brings at most a few data lines (one `PtMeas`,
+//! [`MAX_PT_MEAS_DATA`]) and [`MAX_TRANSACTION_LINES`] lines in all, so nothing it sends
+//! grows memory without bound. After a fault the link may still stand: [`Client::end_after_fault`]
+//! ends the session as far as it does (`AbortE()` while a command is pending, then
+//! `ClearAllErrors()` and `EndSession()`, each waiting at most [`CLOSE_WAIT`]).
 //!
 //! Every failure is a [`ClientError`] that names the command line it happened on and, when
 //! the server said something, the server's words; the caller decides what to clear and end.
@@ -23,6 +31,22 @@ use super::protocol::{
 /// How many lines of the conversation the client keeps for messages and the window.
 const TRANSCRIPT_LINES: usize = 400;
 
+/// Data lines one `PtMeas` may bring before the transaction is given up (the spec gives
+/// one; a second one fails the touch, see [`Client::pt_meas`]).
+pub const MAX_PT_MEAS_DATA: usize = 8;
+/// Data lines any other transaction may bring (`EnumTools()`, `EnumAllProp()`).
+pub const MAX_DATA_LINES: usize = 1024;
+/// Lines of every kind read for one transaction: its own, events, warnings.
+pub const MAX_TRANSACTION_LINES: usize = 4096;
+/// Bytes of data lines kept for one transaction.
+pub const MAX_DATA_BYTES: usize = 1 << 20;
+/// Unsolicited warnings kept (the oldest are dropped).
+const UNSOLICITED_KEPT: usize = 64;
+/// The longest wait of each command sent to end a session after a fault.
+pub const CLOSE_WAIT: Duration = Duration::from_secs(2);
+/// "Emergency stop" (spec 8.2): a stop whatever severity the server gives it.
+pub const EMERGENCY_STOP: u16 = 500;
+
 /// Why a command did not give its answer.
 #[derive(Debug, thiserror::Error)]
 pub enum ClientError {
@@ -30,6 +54,14 @@ pub enum ClientError {
     Connect { addr: String, reason: String },
     #[error("{command}: no answer from the server within {seconds} s")]
     Timeout { command: String, seconds: f64 },
+    #[error(
+        "{command}: the reply did not end within {seconds} s ({lines} line(s) received, no '%')"
+    )]
+    Incomplete {
+        command: String,
+        seconds: f64,
+        lines: usize,
+    },
     #[error("{command}: the server closed the connection")]
     Closed { command: String },
     #[error("{command}: {error}")]
@@ -51,12 +83,25 @@ pub enum ClientError {
         got: String,
         line: String,
     },
+    #[error("{command}: the server sent {what}; the transaction is given up")]
+    TooMuch { command: String, what: String },
     #[error("{command}: the server reports {error}")]
     Server { command: String, error: ServerError },
+    /// An unsolicited error event (severity 2 or more, or the emergency stop) while the
+    /// command ran: whatever it was doing is not to be trusted.
+    #[error("{command}: the server stopped: {error}")]
+    Stopped { command: String, error: ServerError },
     #[error("{command}: the reply has no {key}: {line}")]
     MissingData {
         command: String,
         key: String,
+        line: String,
+    },
+    /// The reply came whole but its data cannot be taken as they are.
+    #[error("{command}: {reason}: {line}")]
+    BadData {
+        command: String,
+        reason: String,
         line: String,
     },
     #[error("{command}: aborted (AbortE)")]
@@ -67,19 +112,31 @@ impl ClientError {
     /// The server's error, when the failure is one the server reported.
     pub fn server_error(&self) -> Option<&ServerError> {
         match self {
-            ClientError::Server { error, .. } => Some(error),
+            ClientError::Server { error, .. } | ClientError::Stopped { error, .. } => Some(error),
             _ => None,
         }
     }
 
-    /// Whether the connection may still carry commands (to clear errors and end the
-    /// session); after a timeout, a drop or garbage on the line it may not.
+    /// Whether the conversation is in a known state and may go on after `ClearAllErrors()`;
+    /// after a timeout, garbage on the line or a flood it may not (the session is ended,
+    /// see [`ClientError::link_stands`]).
     pub fn connection_usable(&self) -> bool {
         matches!(
             self,
             ClientError::Server { .. }
+                | ClientError::Stopped { .. }
                 | ClientError::MissingData { .. }
+                | ClientError::BadData { .. }
                 | ClientError::Aborted { .. }
+        )
+    }
+
+    /// Whether the connection may still carry the commands that end the session; only a
+    /// connection that is refused, closed or broken does not.
+    pub fn link_stands(&self) -> bool {
+        !matches!(
+            self,
+            ClientError::Connect { .. } | ClientError::Closed { .. } | ClientError::Io { .. }
         )
     }
 }
@@ -151,9 +208,20 @@ pub struct Client {
     writer: Arc<Mutex<TcpStream>>,
     shared: Arc<Shared>,
     buf: Vec<u8>,
+    /// The rest of an overlong line is being thrown away, up to its LF.
+    skipping: bool,
     next_tag: u32,
     timeout: Duration,
-    unsolicited: Vec<ServerError>,
+    /// Lines read for the transaction under way (for the timeout's message and the limit).
+    received: usize,
+    /// A command sent whose transaction was given up before its `%`: the server may still
+    /// carry it out, so `AbortE()` goes first when the session is cleared or ended.
+    unfinished: Option<Tag>,
+    /// The tag of a transaction given up: its late lines are skipped until its `%`.
+    stale: Option<Tag>,
+    /// Ending the session after a fault: garbage and other tags are skipped, not failed on.
+    closing: bool,
+    unsolicited: VecDeque<ServerError>,
     transcript: VecDeque<String>,
 }
 
@@ -168,6 +236,17 @@ fn shorten(line: &str) -> String {
         }
         format!("{}… ({} characters)", &line[..end], line.len())
     }
+}
+
+/// Where a line that is not the transaction's own arrived.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Phase {
+    /// Before the transaction's `&`: a severe unsolicited error is the command's refusal.
+    BeforeAck,
+    /// After it: a severe unsolicited error stops the command.
+    Running,
+    /// Waiting for an `AbortE()` to complete: only the emergency stop stops.
+    Aborting,
 }
 
 impl Client {
@@ -216,9 +295,14 @@ impl Client {
                 abort_requested: AtomicBool::new(false),
             }),
             buf: Vec::with_capacity(4096),
+            skipping: false,
             next_tag: 0,
             timeout,
-            unsolicited: Vec::new(),
+            received: 0,
+            unfinished: None,
+            stale: None,
+            closing: false,
+            unsolicited: VecDeque::new(),
             transcript: VecDeque::new(),
         })
     }
@@ -243,9 +327,15 @@ impl Client {
         self.shared.abort_requested.load(Ordering::SeqCst)
     }
 
-    /// The server's unsolicited errors (`E0000 ! …`) received so far.
-    pub fn unsolicited(&self) -> &[ServerError] {
-        &self.unsolicited
+    /// Whether a command was given up before its transaction ended (the server may still
+    /// be carrying it out).
+    pub fn command_pending(&self) -> bool {
+        self.unfinished.is_some()
+    }
+
+    /// The server's last unsolicited warnings (`E0000 ! …` of severity 0 or 1).
+    pub fn unsolicited(&self) -> impl Iterator<Item = &ServerError> {
+        self.unsolicited.iter()
     }
 
     /// The last lines sent (`> `) and received (`< `).
@@ -269,26 +359,38 @@ impl Client {
         Tag::Command(self.next_tag)
     }
 
-    /// Reads one line within the deadline.
+    /// Reads one line within the deadline: printable ASCII (spec 6.1.1), at most
+    /// [`MAX_LINE`] characters; the rest of an overlong line is skipped.
     fn read_line(&mut self, command: &str, deadline: Instant) -> Result<String, ClientError> {
         loop {
-            if let Some(end) = self.buf.iter().position(|&b| b == b'\n') {
+            let newline = self.buf.iter().position(|&b| b == b'\n');
+            if self.skipping {
+                match newline {
+                    Some(end) => {
+                        self.buf.drain(..=end);
+                        self.skipping = false;
+                        continue;
+                    }
+                    None => self.buf.clear(),
+                }
+            } else if let Some(end) = newline {
                 let mut line: Vec<u8> = self.buf.drain(..=end).collect();
                 line.pop();
                 // The spec's terminator is CR LF; a bare LF is tolerated.
                 if line.last() == Some(&b'\r') {
                     line.pop();
                 }
+                self.received += 1;
                 if line.len() > MAX_LINE {
                     return Err(ClientError::LineTooLong {
                         command: command.to_string(),
                     });
                 }
-                let text = String::from_utf8_lossy(&line).into_owned();
-                self.note(format!("< {}", shorten(&text)));
-                return Ok(text);
-            }
-            if self.buf.len() > MAX_LINE + 2 {
+                return self.checked_text(command, line);
+            } else if self.buf.len() > MAX_LINE + 2 {
+                self.buf.clear();
+                self.skipping = true;
+                self.received += 1;
                 return Err(ClientError::LineTooLong {
                     command: command.to_string(),
                 });
@@ -342,10 +444,41 @@ impl Client {
         }
     }
 
+    /// The line as text, refused with the first byte that is not printable ASCII named as
+    /// it came (a 0xFF is 0xFF, not the replacement character's first byte).
+    fn checked_text(&mut self, command: &str, line: Vec<u8>) -> Result<String, ClientError> {
+        let bad = line
+            .iter()
+            .position(|b| !(32..=126).contains(b))
+            .map(|i| (i, line[i]));
+        let text = String::from_utf8_lossy(&line).into_owned();
+        self.note(format!("< {}", shorten(&text)));
+        match bad {
+            None => Ok(text),
+            Some((i, byte)) => Err(ClientError::Malformed {
+                command: command.to_string(),
+                line: shorten(&text),
+                error: SyntaxError {
+                    column: i + 1,
+                    reason: format!("character 0x{byte:02X} is not printable ASCII"),
+                },
+            }),
+        }
+    }
+
     fn timeout_error(&self, command: &str) -> ClientError {
-        ClientError::Timeout {
-            command: command.to_string(),
-            seconds: self.timeout.as_secs_f64(),
+        let seconds = self.timeout.as_secs_f64();
+        if self.received == 0 {
+            ClientError::Timeout {
+                command: command.to_string(),
+                seconds,
+            }
+        } else {
+            ClientError::Incomplete {
+                command: command.to_string(),
+                seconds,
+                lines: self.received,
+            }
         }
     }
 
@@ -358,14 +491,63 @@ impl Client {
         })
     }
 
+    /// Reads the next response line; while the session is ended after a fault, lines that
+    /// cannot be read are skipped.
+    fn next_response(&mut self, command: &str, deadline: Instant) -> Result<Response, ClientError> {
+        loop {
+            if self.received >= MAX_TRANSACTION_LINES {
+                return Err(
+                    self.too_much(command, format!("more than {MAX_TRANSACTION_LINES} lines"))
+                );
+            }
+            match self.read_response(command, deadline) {
+                Err(ClientError::Malformed { .. } | ClientError::LineTooLong { .. })
+                    if self.closing => {}
+                other => return other,
+            }
+        }
+    }
+
+    fn too_much(&self, command: &str, what: String) -> ClientError {
+        ClientError::TooMuch {
+            command: command.to_string(),
+            what,
+        }
+    }
+
     /// Handles a line that is not the current transaction's; `Ok(true)` when it was the
     /// completion of a pending `AbortE()`.
-    fn side_line(&mut self, r: Response, command: &str, line: &str) -> Result<bool, ClientError> {
+    fn side_line(
+        &mut self,
+        r: Response,
+        command: &str,
+        line: &str,
+        phase: Phase,
+    ) -> Result<bool, ClientError> {
         let pending = self.shared.pending_abort.lock().ok().and_then(|p| *p);
         match r.tag {
             Tag::Unsolicited => {
-                if let ResponseKind::Error(e) = r.kind {
-                    self.unsolicited.push(e);
+                if let ResponseKind::Error(error) = r.kind {
+                    let stop = error.code == EMERGENCY_STOP
+                        || (phase == Phase::Running && error.needs_clear());
+                    if stop && !self.closing {
+                        return Err(ClientError::Stopped {
+                            command: command.to_string(),
+                            error,
+                        });
+                    }
+                    // A refusal before the Ack (an illegal tag, two commands in one read)
+                    // comes as an unsolicited error and no transaction follows.
+                    if phase == Phase::BeforeAck && error.needs_clear() && !self.closing {
+                        return Err(ClientError::Server {
+                            command: command.to_string(),
+                            error,
+                        });
+                    }
+                    if self.unsolicited.len() == UNSOLICITED_KEPT {
+                        self.unsolicited.pop_front();
+                    }
+                    self.unsolicited.push_back(error);
                 }
                 Ok(false)
             }
@@ -380,6 +562,13 @@ impl Client {
             }
             // Daemons (OnMoveReportE and the like) report with their event tags.
             Tag::Event(_) => Ok(false),
+            t if Some(t) == self.stale => {
+                if r.kind == ResponseKind::Complete {
+                    self.stale = None;
+                }
+                Ok(false)
+            }
+            _ if self.closing => Ok(false),
             t => Err(ClientError::WrongTag {
                 command: command.to_string(),
                 got: t.to_string(),
@@ -390,6 +579,8 @@ impl Client {
 
     /// Sends one command and reads its transaction to the end. An error of severity 2 or
     /// more fails it with [`ClientError::Server`]; lesser ones are warnings in the reply.
+    /// An unsolicited error of severity 2 or more after the `&` (or an emergency stop at any
+    /// time) fails it at once with [`ClientError::Stopped`].
     pub fn transact(&mut self, command: &Command) -> Result<Reply, ClientError> {
         let tag = if command.is_event() {
             self.shared.event_tag()
@@ -398,64 +589,94 @@ impl Client {
         };
         let line = command.line(tag);
         let deadline = Instant::now() + self.timeout;
+        self.received = 0;
         // After an AbortE the server takes nothing before its completion (spec 6.3.1.5).
-        if self
-            .shared
-            .pending_abort
-            .lock()
-            .ok()
-            .and_then(|p| *p)
-            .is_some()
-        {
+        if self.abort_pending() {
             self.finish_abort(&line, deadline)?;
         }
         if self.abort_requested() && command.name != "ClearAllErrors" {
             return Err(ClientError::Aborted { command: line });
         }
         self.note(format!("> {}", shorten(&line)));
+        self.send(&line)?;
+        self.received = 0;
+        let result = self.read_transaction(command, tag, &line, deadline);
+        // Given up before its '%' (a refusal is complete): the server may still carry it out.
+        if let Err(e) = &result
+            && !matches!(e, ClientError::Server { .. })
         {
-            let mut w = self.writer.lock().map_err(|_| ClientError::Io {
-                command: line.clone(),
-                error: std::io::Error::other("the client's writer is poisoned"),
-            })?;
-            let mut bytes = line.clone().into_bytes();
-            bytes.extend_from_slice(b"\r\n");
-            w.write_all(&bytes).map_err(|error| match error.kind() {
-                std::io::ErrorKind::BrokenPipe
-                | std::io::ErrorKind::ConnectionReset
-                | std::io::ErrorKind::ConnectionAborted => ClientError::Closed {
-                    command: line.clone(),
-                },
-                _ => ClientError::Io {
-                    command: line.clone(),
-                    error,
-                },
-            })?;
+            self.unfinished = Some(tag);
+            self.stale = Some(tag);
         }
+        let reply = result?;
+        if self.abort_requested() && command.name != "ClearAllErrors" {
+            return Err(ClientError::Aborted { command: line });
+        }
+        Ok(reply)
+    }
+
+    fn send(&mut self, line: &str) -> Result<(), ClientError> {
+        let mut w = self.writer.lock().map_err(|_| ClientError::Io {
+            command: line.to_string(),
+            error: std::io::Error::other("the client's writer is poisoned"),
+        })?;
+        let mut bytes = line.as_bytes().to_vec();
+        bytes.extend_from_slice(b"\r\n");
+        w.write_all(&bytes).map_err(|error| match error.kind() {
+            std::io::ErrorKind::BrokenPipe
+            | std::io::ErrorKind::ConnectionReset
+            | std::io::ErrorKind::ConnectionAborted => ClientError::Closed {
+                command: line.to_string(),
+            },
+            _ => ClientError::Io {
+                command: line.to_string(),
+                error,
+            },
+        })
+    }
+
+    /// Reads the lines of the transaction `tag` to its `%`, within the limits.
+    fn read_transaction(
+        &mut self,
+        command: &Command,
+        tag: Tag,
+        line: &str,
+        deadline: Instant,
+    ) -> Result<Reply, ClientError> {
+        let max_data = if command.name == "PtMeas" {
+            MAX_PT_MEAS_DATA
+        } else {
+            MAX_DATA_LINES
+        };
         let mut reply = Reply::default();
         let mut failure: Option<ServerError> = None;
         let mut acked = false;
+        let mut data_bytes = 0;
         loop {
-            let raw_len = self.unsolicited.len();
-            let r = self.read_response(&line, deadline)?;
+            let r = self.next_response(line, deadline)?;
             if r.tag != tag {
                 let text = self.transcript.back().cloned().unwrap_or_default();
-                self.side_line(r, &line, &text)?;
-                // A refusal before the Ack (an illegal tag, two commands in one read) comes
-                // as an unsolicited error and no transaction follows.
-                if !acked && self.unsolicited.len() > raw_len {
-                    if let Some(e) = self.unsolicited.last().filter(|e| e.needs_clear()) {
-                        return Err(ClientError::Server {
-                            command: line,
-                            error: e.clone(),
-                        });
-                    }
-                }
+                let phase = if acked {
+                    Phase::Running
+                } else {
+                    Phase::BeforeAck
+                };
+                self.side_line(r, line, &text, phase)?;
                 continue;
             }
             match r.kind {
                 ResponseKind::Ack => acked = true,
-                ResponseKind::Data(items) => reply.data.push(items),
+                ResponseKind::Data(items) => {
+                    data_bytes += self.transcript.back().map_or(0, String::len);
+                    if reply.data.len() >= max_data {
+                        return Err(self.too_much(line, format!("more than {max_data} data lines")));
+                    }
+                    if data_bytes > MAX_DATA_BYTES {
+                        return Err(self
+                            .too_much(line, format!("more than {MAX_DATA_BYTES} bytes of data")));
+                    }
+                    reply.data.push(items);
+                }
                 ResponseKind::Error(e) => {
                     if e.needs_clear() {
                         failure.get_or_insert(e);
@@ -466,12 +687,9 @@ impl Client {
                 ResponseKind::Complete => break,
             }
         }
-        if self.abort_requested() && command.name != "ClearAllErrors" {
-            return Err(ClientError::Aborted { command: line });
-        }
         match failure {
             Some(error) => Err(ClientError::Server {
-                command: line,
+                command: line.to_string(),
                 error,
             }),
             None => Ok(reply),
@@ -481,13 +699,15 @@ impl Client {
     /// Reads until the pending `AbortE()` is complete.
     fn finish_abort(&mut self, command: &str, deadline: Instant) -> Result<(), ClientError> {
         loop {
-            let r = self.read_response(command, deadline)?;
+            let r = self.next_response(command, deadline)?;
             let text = self.transcript.back().cloned().unwrap_or_default();
             // Lines of the aborted transaction may still arrive: they are over.
             if matches!(r.tag, Tag::Command(_)) {
                 continue;
             }
-            if self.side_line(r, command, &text)? {
+            if self.side_line(r, command, &text, Phase::Aborting)? {
+                // Whatever was pending is stopped now.
+                self.unfinished = None;
                 return Ok(());
             }
         }
@@ -616,13 +836,36 @@ impl Client {
         ]
     }
 
-    fn point_of(&self, reply: &Reply, cmd: &str) -> Result<Vector3<f64>, ClientError> {
-        let items: Vec<Item> = reply.items().cloned().collect();
-        let get = |k: &str| items.number(k).ok_or_else(|| self.missing(cmd, k, &items));
+    /// The point `X(..)`, `Y(..)`, `Z(..)` of a reply's data: each a number (a `X(nan)` is
+    /// named as what it is, not as missing).
+    fn point_of(&self, items: &[Item], cmd: &str) -> Result<Vector3<f64>, ClientError> {
+        let get = |k: &str| match items.args_of(k) {
+            None => Err(self.missing(cmd, k, items)),
+            Some([Item::Number(x)]) => Ok(*x),
+            Some(args) => Err(ClientError::BadData {
+                command: cmd.to_string(),
+                reason: format!(
+                    "{k}({}) is not a number",
+                    args.iter()
+                        .map(Item::to_string)
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+                line: shorten(
+                    &items
+                        .iter()
+                        .map(Item::to_string)
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                ),
+            }),
+        };
         Ok(Vector3::new(get("X")?, get("Y")?, get("Z")?))
     }
 
     /// `PtMeas(X, Y, Z, IJK)`: the reported point (after `OnPtMeasReport(X(), Y(), Z(), …)`).
+    /// A reply of more than one data line is refused ([`ClientError::BadData`]): which of
+    /// them is the touch cannot be told.
     pub fn pt_meas(
         &mut self,
         target: &Vector3<f64>,
@@ -639,7 +882,25 @@ impl Client {
         ));
         let reply = self.transact(&Command::with("PtMeas", args))?;
         let cmd = self.last_command();
-        self.point_of(&reply, &cmd)
+        if reply.data.len() > 1 {
+            return Err(ClientError::BadData {
+                command: cmd,
+                reason: format!(
+                    "{} data lines for one touch (the spec gives one)",
+                    reply.data.len()
+                ),
+                line: shorten(
+                    &reply
+                        .data
+                        .iter()
+                        .map(|l| l.iter().map(Item::to_string).collect::<Vec<_>>().join(", "))
+                        .collect::<Vec<_>>()
+                        .join(" | "),
+                ),
+            });
+        }
+        let items = self.one_line(&reply, &cmd, "X")?;
+        self.point_of(items, &cmd)
     }
 
     /// `GoTo(X, Y, Z)`.
@@ -653,7 +914,8 @@ impl Client {
         let args = ["X", "Y", "Z"].map(Item::empty_call).to_vec();
         let reply = self.transact(&Command::with("Get", args))?;
         let cmd = self.last_command();
-        self.point_of(&reply, &cmd)
+        let items: Vec<Item> = reply.items().cloned().collect();
+        self.point_of(&items, &cmd)
     }
 
     /// `GetErrStatusE()`: whether the server is in an error state.
@@ -667,13 +929,27 @@ impl Client {
             .ok_or_else(|| self.missing(&cmd, "ErrStatus", items))
     }
 
-    /// `ClearAllErrors()`; also ends the client's own aborted state.
+    /// `ClearAllErrors()`; also ends the client's own aborted state. A command given up
+    /// before its end is stopped first with `AbortE()`, so that nothing the server may still
+    /// be doing goes on after the errors are cleared.
     pub fn clear_all_errors(&mut self) -> Result<(), ClientError> {
+        if self.unfinished.is_some() && !self.abort_pending() {
+            self.abort()?;
+        }
         let r = self.simple("ClearAllErrors").map(drop);
         if r.is_ok() {
             self.shared.abort_requested.store(false, Ordering::SeqCst);
         }
         r
+    }
+
+    fn abort_pending(&self) -> bool {
+        self.shared
+            .pending_abort
+            .lock()
+            .ok()
+            .and_then(|p| *p)
+            .is_some()
     }
 
     /// Sends `AbortE()` and waits for its completion (for callers on this thread).
@@ -684,7 +960,32 @@ impl Client {
             error,
         })?;
         let deadline = Instant::now() + self.timeout;
+        self.received = 0;
         self.finish_abort("AbortE()", deadline)
+    }
+
+    /// Ends the session after a fault, as far as the link allows: `AbortE()` when a command
+    /// is pending, then `ClearAllErrors()` and `EndSession()`, each waiting at most
+    /// [`CLOSE_WAIT`] (or the timeout, when shorter), lines that cannot be read skipped
+    /// meanwhile. Each is sent whatever became of the one before: the session is over.
+    pub fn end_after_fault(&mut self) {
+        let timeout = self.timeout;
+        self.timeout = timeout.min(CLOSE_WAIT);
+        self.closing = true;
+        if self.unfinished.is_some() || self.abort_pending() {
+            let _ = self.abort();
+        }
+        // An abort that never completed must not hold the next commands back.
+        if let Ok(mut p) = self.shared.pending_abort.lock() {
+            *p = None;
+        }
+        self.unfinished = None;
+        self.shared.abort_requested.store(false, Ordering::SeqCst);
+        let _ = self.simple("ClearAllErrors");
+        self.shared.abort_requested.store(false, Ordering::SeqCst);
+        let _ = self.end_session();
+        self.closing = false;
+        self.timeout = timeout;
     }
 }
 

@@ -9,7 +9,8 @@
 //! The parser is lenient where servers differ from the spec and the meaning is plain: a
 //! data line of bare strings (`# "Probe1"`, as `EnumTools()` answers), a parenthesised
 //! number list (`# (0.6, 0, 0.8)`), an error whose third field is a name instead of a string
-//! (the spec's own examples), and spaces anywhere between items.
+//! (the spec's own examples), an error of three fields without its location
+//! (`Error(2, 1009, "text")`), and spaces anywhere between items.
 //!
 //! The file is over 700 lines with its unit tests, which stay beside the private items they
 //! check; the code itself is under.
@@ -413,11 +414,14 @@ fn parse_error(line: &str, start: usize) -> Result<ServerError, SyntaxError> {
     };
     let severity = number(0, "severity")?;
     let code = number(1, "error number")?;
-    if args.len() != 4 || !(0.0..=9.0).contains(&severity) || !(0.0..=9999.0).contains(&code) {
-        return Err(syntax(
+    let refuse = || {
+        syntax(
             start,
             "expected Error(severity 0-9, code 0000-9999, where, text)",
-        ));
+        )
+    };
+    if !(0.0..=9.0).contains(&severity) || !(0.0..=9999.0).contains(&code) {
+        return Err(refuse());
     }
     let text_of = |item: &Item| -> String {
         match item {
@@ -425,11 +429,18 @@ fn parse_error(line: &str, start: usize) -> Result<ServerError, SyntaxError> {
             other => other.to_string(),
         }
     };
+    // The spec has four fields; some servers leave out the third (where), and the meaning
+    // of `Error(2, 1009, "text")` is as plain: it is read with no location.
+    let (location, text) = match args.as_slice() {
+        [_, _, text] => (String::new(), text_of(text)),
+        [_, _, location, text] => (text_of(location), text_of(text)),
+        _ => return Err(refuse()),
+    };
     Ok(ServerError {
         severity: severity as u8,
         code: code as u16,
-        location: text_of(&args[2]),
-        text: text_of(&args[3]),
+        location,
+        text,
     })
 }
 
@@ -790,6 +801,19 @@ mod tests {
         let deep = format!("00001 # {}1{}", "(".repeat(40), ")".repeat(40));
         assert!(parse_response(&deep).is_err());
         assert!(parse_response(&"0".repeat(MAX_LINE + 1)).is_err());
+    }
+
+    #[test]
+    fn an_error_without_its_location_field_is_read_with_none() {
+        let r = parse_response("00003 ! Error(2, 1009, \"Air pressure out of range\")").unwrap();
+        let ResponseKind::Error(e) = r.kind else {
+            panic!("{r:?}")
+        };
+        assert_eq!((e.severity, e.code), (2, 1009));
+        assert_eq!(e.text, "Air pressure out of range");
+        assert!(e.location.is_empty());
+        assert!(parse_response("00003 ! Error(2, 1009)").is_err());
+        assert!(parse_response("00003 ! Error(2, 1009, a, b, c)").is_err());
     }
 
     #[test]

@@ -9,6 +9,7 @@
 //! this module owns the order of commands, the checks and the wording of what went wrong.
 
 pub mod moves;
+pub mod plan;
 pub mod record;
 
 use std::time::Duration;
@@ -484,8 +485,10 @@ impl LiveSession {
     }
 
     /// Probes a plate's program. `Ok(Err(reason))` when the plate disagrees with the
-    /// prediction (no surface where expected, a hole of the wrong size): the caller may
-    /// probe again. Other server errors stop the measurement.
+    /// prediction (no surface where expected, a touch far from its target or not a point,
+    /// a plane not flat, a hole of the wrong size): the caller may probe again. A path that
+    /// leaves the set-up's work volume is refused before anything is sent; other server
+    /// errors stop the measurement.
     fn probe_and_fit(
         &mut self,
         program: &PlateProgram,
@@ -493,9 +496,16 @@ impl LiveSession {
         pose: Option<&str>,
         on_event: &mut dyn FnMut(&LiveEvent),
     ) -> Result<Result<PlateResult, String>, LiveError> {
+        if let Some(why) = plan::program_problem(program, &self.setup) {
+            return Err(LiveError::Measurement {
+                stage: stage.clone(),
+                message: format!("{why}; nothing was sent to the CMM for it"),
+            });
+        }
         match self.probe_plate(program, stage, on_event) {
-            Ok(touched) => Ok(plate_features(program, &touched, pose, &self.setup)
+            Ok(Ok(touched)) => Ok(plate_features(program, &touched, pose, &self.setup)
                 .map_err(|e: PlateError| e.to_string())),
+            Ok(Err(why)) => Ok(Err(why)),
             Err(ClientError::Server { command, error }) if error.code == SURFACE_NOT_FOUND => {
                 // The server is in its error state until cleared; the pose may be retried.
                 self.client
@@ -507,14 +517,17 @@ impl LiveSession {
         }
     }
 
+    /// Probes every point of a plate, or stops at the first touch that fails its check
+    /// (`Ok(Err(why))`, the probe taken back out the way it came).
     fn probe_plate(
         &mut self,
         program: &PlateProgram,
         stage: &Stage,
         on_event: &mut dyn FnMut(&LiveEvent),
-    ) -> Result<[Vec<Vector3<f64>>; 3], ClientError> {
+    ) -> Result<Result<[Vec<Vector3<f64>>; 3], String>, ClientError> {
         let n = program.normal;
         let clearance = self.setup.clearance_mm;
+        let tolerance = self.setup.point_tolerance();
         let of = program.features.iter().map(Vec::len).sum();
         let mut index = 0;
         let mut touched: [Vec<Vector3<f64>>; 3] = Default::default();
@@ -529,7 +542,29 @@ impl LiveSession {
                 if k == 0 {
                     c.goto(&(t.point + n * clearance))?;
                 }
-                let p = c.pt_meas(&t.point, &t.ijk)?;
+                let checked = match c.pt_meas(&t.point, &t.ijk) {
+                    Ok(p) => check_touch(&p, &t.point, tolerance).map(|()| p),
+                    // A whole reply whose data cannot be taken: the touch failed, the
+                    // conversation did not.
+                    Err(e @ ClientError::BadData { .. }) => Err(e.to_string()),
+                    Err(e) => return Err(e),
+                };
+                let p = match checked {
+                    Ok(p) => p,
+                    Err(why) => {
+                        if k == 0 {
+                            c.goto(&(t.point + n * clearance))?;
+                        } else {
+                            c.goto(&program.hole_bottoms[k - 1])?;
+                            c.goto(&program.safe_points[k])?;
+                        }
+                        return Ok(Err(format!(
+                            "{} point {}: {why}",
+                            t.role.name(),
+                            touched[k].len() + 1
+                        )));
+                    }
+                };
                 index += 1;
                 on_event(&LiveEvent::Touched {
                     stage: stage.clone(),
@@ -552,7 +587,7 @@ impl LiveSession {
         if let Some(park) = &self.setup.park_mm {
             c.goto(park)?;
         }
-        Ok(touched)
+        Ok(Ok(touched))
     }
 
     /// `ClearAllErrors()`: leaves the server's error state (after an error reply or an
@@ -581,18 +616,34 @@ impl LiveSession {
             .map_err(|e| LiveError::client(&stage, e))
     }
 
-    /// Ends the session after `error`, as far as the connection still allows: clears the
-    /// server's errors and ends the session; a connection that is gone is left.
+    /// Ends the session after `error`, as far as the link still stands: `AbortE()` when a
+    /// command is pending, then `ClearAllErrors()` and `EndSession()`, each with a short
+    /// wait ([`Client::end_after_fault`]); a connection that is gone is left.
     pub fn close_after(&mut self, error: &LiveError) {
-        let usable = match error {
-            LiveError::Client { error, .. } => error.connection_usable(),
+        let stands = match error {
+            LiveError::Client { error, .. } => error.link_stands(),
             _ => true,
         };
-        if usable {
-            let _ = self.client.clear_all_errors();
-            let _ = self.client.end_session();
+        if stands {
+            self.client.end_after_fault();
         }
     }
+}
+
+/// Whether a touched point is where it was sent, within `tolerance` (mm): a point farther
+/// off is another surface, or no touch at all, and is never built into a feature.
+fn check_touch(p: &Vector3<f64>, target: &Vector3<f64>, tolerance: f64) -> Result<(), String> {
+    let off = (p - target).norm();
+    if !off.is_finite() {
+        return Err("the server reported a point that is not finite".into());
+    }
+    if off > tolerance {
+        return Err(format!(
+            "the probe reported ({:.3}, {:.3}, {:.3}) mm, {off:.3} mm from its target (the set-up allows {tolerance:.3} mm)",
+            p.x, p.y, p.z
+        ));
+    }
+    Ok(())
 }
 
 /// A plate's plane points, centre and marker among `features`, by role name.

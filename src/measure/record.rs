@@ -1,7 +1,10 @@
 //! What a live measurement has measured so far, and its two files: the measurement CSV
 //! (M) and the features CSV (F), both rewritten whole through `io`'s atomic writes after
 //! every pose, F first, so that a pose is in M only when all its features are in F and a
-//! crash at any moment leaves both files complete. `--resume` reads them back.
+//! crash at any moment leaves both files complete. `--resume` reads them back, and keeps
+//! the text of what they held byte for byte: the new poses' rows are appended to it, never
+//! the old ones parsed and written again (a frame read back as numbers does not always
+//! print as the same digits).
 
 use std::path::Path;
 
@@ -52,6 +55,26 @@ impl From<&PoseMeasured> for RecordedPose {
 pub struct LiveRecord {
     pub base: Option<BaseMeasurement>,
     pub poses: Vec<RecordedPose>,
+    /// What `--resume` found in the files, written again as it was.
+    kept: Kept,
+}
+
+/// The text of M and F as a resumed run found it: the first `poses` of the record and,
+/// when `base` says so, the base are in it.
+#[derive(Debug, Clone, Default, PartialEq)]
+struct Kept {
+    measurements: Option<String>,
+    features: Option<String>,
+    poses: usize,
+    base: bool,
+}
+
+/// `text` with a line end at its end.
+fn ended(mut text: String) -> String {
+    if !text.is_empty() && !text.ends_with('\n') {
+        text.push('\n');
+    }
+    text
 }
 
 impl LiveRecord {
@@ -76,23 +99,45 @@ impl LiveRecord {
         out
     }
 
-    /// Writes F (when given) and then M, each whole and atomically.
+    /// Writes F (when given) and then M, each whole and atomically; after `--resume`, the
+    /// text they held followed by the rows measured since.
     pub fn write(
         &self,
         out: &Path,
         features: Option<&Path>,
         comment: &str,
     ) -> Result<(), FileError> {
+        let new = &self.poses[self.kept.poses.min(self.poses.len())..];
         if let Some(f) = features {
-            let text = io::features::features_to_csv(&self.features());
-            io::write_atomic(f, text.as_bytes())?;
+            let mut text = Vec::new();
+            let mut rows = Vec::new();
+            match &self.kept.features {
+                Some(kept) => {
+                    text.extend_from_slice(kept.as_bytes());
+                    if !self.kept.base {
+                        rows.extend(self.base.as_ref().map(features_of_base).unwrap_or_default());
+                    }
+                    rows.extend(new.iter().flat_map(|p| p.features.iter().cloned()));
+                    // Writing to memory cannot fail.
+                    let _ = io::features::write_feature_rows(&mut text, &rows);
+                }
+                None => {
+                    let _ = io::features::write_features_csv(&mut text, &self.features());
+                }
+            }
+            io::write_atomic(f, &text)?;
         }
-        let rows: Vec<(PoseId, Commanded, Pose)> = self
-            .poses
-            .iter()
-            .map(|p| (p.id.clone(), Commanded::Legs(p.commanded_legs), p.measured))
-            .collect();
-        io::write_measured_plan(out, &rows, comment)
+        let rows = |poses: &[RecordedPose]| -> Vec<(PoseId, Commanded, Pose)> {
+            poses
+                .iter()
+                .map(|p| (p.id.clone(), Commanded::Legs(p.commanded_legs), p.measured))
+                .collect()
+        };
+        let text = match &self.kept.measurements {
+            Some(kept) => format!("{kept}{}", io::measured_plan_rows(&rows(new))),
+            None => io::measured_plan_csv(&rows(&self.poses), comment),
+        };
+        io::write_atomic(out, text.as_bytes())
     }
 
     /// Reads back what an interrupted run wrote: the poses of M, their features and the
@@ -106,17 +151,23 @@ impl LiveRecord {
     ) -> Result<LiveRecord, FileError> {
         let mut record = LiveRecord::default();
         if out.exists() {
-            let m = io::read_measurements(out, robot)?;
+            let text = io::read_text(out, "a measurement CSV")?;
+            check_header(out, &text, io::measured_plan_header(true))?;
+            let m = io::parse_measurements(&text, out, robot)?;
             record.poses = m
                 .measurements
                 .iter()
                 .map(RecordedPose::without_features)
                 .collect();
+            record.kept.measurements = Some(ended(text));
+            record.kept.poses = record.poses.len();
         }
         let Some(f) = features.filter(|f| f.exists()) else {
             return Ok(record);
         };
-        let file = io::features::read_features(f)?;
+        let text = io::read_text(f, "a features CSV")?;
+        check_header(f, &text, io::features::FEATURES_HEADER)?;
+        let file = io::features::parse_features_csv(&text, f)?;
         let mut base = Vec::new();
         for feature in file.features {
             match feature.pose.as_deref() {
@@ -133,7 +184,68 @@ impl LiveRecord {
             record.base = Some(BaseMeasurement::from_features(base, up).map_err(|e| {
                 FileError::new(f, format!("its base rows give no base frame: {e}"))
             })?);
+            record.kept.base = true;
         }
+        let done: Vec<PoseId> = record.poses.iter().map(|p| p.id.clone()).collect();
+        record.kept.features = Some(ended(kept_rows(f, &text, |pose| {
+            matches!(pose, "" | "base") || done.contains(&PoseId::parse(pose))
+        })?));
         Ok(record)
     }
+}
+
+/// Refuses to append to a file whose header is not the one hexcal writes: the new rows
+/// would not line up with its columns.
+fn check_header(path: &Path, text: &str, expected: &str) -> Result<(), FileError> {
+    let found = text
+        .lines()
+        .enumerate()
+        .find(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
+    match found {
+        Some((_, l)) if l.trim_end() == expected => Ok(()),
+        Some((n, l)) => Err(FileError::new(
+            path,
+            format!(
+                "--resume appends to a file hexcal measure wrote, with the header '{expected}'; this one has '{}'",
+                l.trim_end()
+            ),
+        )
+        .at_line(n + 1)),
+        None => Err(FileError::new(
+            path,
+            format!("--resume: the file has no header (expected '{expected}')"),
+        )),
+    }
+}
+
+/// The text of a features CSV with only the records whose pose `keep` accepts, each as it
+/// was in the file (comments and the header kept): the features of a pose M lacks (the run
+/// stopped between the two writes) are dropped, the pose is measured again.
+fn kept_rows(path: &Path, text: &str, keep: impl Fn(&str) -> bool) -> Result<String, FileError> {
+    let mut reader = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .flexible(true)
+        .from_reader(text.as_bytes());
+    let bad = |e: csv::Error| FileError::new(path, e.to_string());
+    let column = reader
+        .headers()
+        .map_err(bad)?
+        .iter()
+        .position(|h| h.trim() == "pose");
+    let mut starts = Vec::new();
+    let mut record = csv::StringRecord::new();
+    while reader.read_record(&mut record).map_err(bad)? {
+        let start = record.position().map_or(0, |p| p.byte() as usize);
+        let pose = column.and_then(|c| record.get(c)).unwrap_or("").trim();
+        starts.push((start, keep(pose)));
+    }
+    let header_end = starts.first().map_or(text.len(), |(s, _)| *s);
+    let mut out = text[..header_end].to_string();
+    for (k, (start, kept)) in starts.iter().enumerate() {
+        let end = starts.get(k + 1).map_or(text.len(), |(s, _)| *s);
+        if *kept {
+            out.push_str(&text[*start..end]);
+        }
+    }
+    Ok(out)
 }

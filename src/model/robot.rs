@@ -170,6 +170,16 @@ impl Robot {
             .collect()
     }
 
+    /// The sentence that refuses leg `i` (0-based) at `length` mm, outside the stroke.
+    pub fn outside_stroke(&self, i: usize, length: f64) -> String {
+        format!(
+            "leg {} at {length:.3} mm is outside the stroke {}–{} mm",
+            i + 1,
+            self.leg_min,
+            self.leg_max
+        )
+    }
+
     /// Mean radius of the platform joints about the platform origin (mm): the length that
     /// turns an angle error into a displacement at the joints.
     pub fn platform_radius(&self) -> f64 {

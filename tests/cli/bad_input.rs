@@ -1260,3 +1260,155 @@ fn window_flags_refuse_a_zero_noise() {
     let out = s.run(&["--cmm-noise", "0"]);
     assert_one_error(&out, &["--cmm-noise", "positive", "found 0"]);
 }
+
+// ---------------------------------------------------------------------------------------
+// Live measurement: refused before anything connects or moves
+// ---------------------------------------------------------------------------------------
+
+/// A plan, a move command, a flag or a set-up that `hexcal measure` must refuse before it
+/// connects or runs the move command once.
+struct MeasureCase {
+    name: &'static str,
+    /// Cells of the demo's measurement CSV (used as the plan) replaced: (row, column, text).
+    plan: &'static [(usize, &'static str, &'static str)],
+    move_command: &'static str,
+    flags: &'static [&'static str],
+    setup: Option<&'static str>,
+    needles: Vec<String>,
+}
+
+#[test]
+fn measure_refuses_a_bad_plan_command_or_setup_before_it_moves_anything() {
+    let demo = Csv::demo();
+    let line = |row: usize| {
+        format!(
+            "line {} (pose {})",
+            demo.line_of(row),
+            demo.get(row, "pose")
+        )
+    };
+    let move_cmd = "touch moved; echo {l1},{l2}";
+    let cases = [
+        MeasureCase {
+            name: "a leg outside the stroke",
+            plan: &[(2, "l1", "300")],
+            move_command: move_cmd,
+            flags: &[],
+            setup: None,
+            needles: needles(&[
+                "m.csv",
+                "nothing was moved",
+                "leg 1 at 300.000 mm is outside the stroke",
+            ])
+            .into_iter()
+            .chain([line(2)])
+            .collect(),
+        },
+        MeasureCase {
+            name: "two bad rows, each named",
+            plan: &[(2, "l1", "300"), (5, "l3", "20")],
+            move_command: move_cmd,
+            flags: &[],
+            setup: None,
+            needles: vec![line(2), line(5), "leg 3 at 20.000 mm".into()],
+        },
+        MeasureCase {
+            name: "a placeholder inside quotes",
+            plan: &[],
+            move_command: "echo '{pose}'",
+            flags: &[],
+            setup: None,
+            needles: needles(&["{pose} at column 7 stands inside quotes"]),
+        },
+        MeasureCase {
+            name: "a target's placeholder on a plan of legs",
+            plan: &[],
+            move_command: "echo {x}",
+            flags: &[],
+            setup: None,
+            needles: needles(&["{x}", "target pose's value"]),
+        },
+        MeasureCase {
+            name: "an open quote",
+            plan: &[],
+            move_command: "echo 'a {pose}",
+            flags: &[],
+            setup: None,
+            needles: needles(&["quotes are not closed"]),
+        },
+        MeasureCase {
+            name: "a timeout of 1e30 s",
+            plan: &[],
+            move_command: move_cmd,
+            flags: &["--timeout", "1e30"],
+            setup: None,
+            needles: needles(&["--timeout", "at most 86400"]),
+        },
+        MeasureCase {
+            name: "a negative timeout",
+            plan: &[],
+            move_command: move_cmd,
+            flags: &["--timeout=-1"],
+            setup: None,
+            needles: needles(&["--timeout", "positive"]),
+        },
+        MeasureCase {
+            name: "a work volume the base is outside of",
+            plan: &[],
+            move_command: move_cmd,
+            flags: &[],
+            setup: Some("work_volume_mm = [[0, 0, 0], [10, 10, 10]]\n"),
+            needles: needles(&["the base: the probe would go to", "outside the work volume"]),
+        },
+        MeasureCase {
+            name: "a negative flatness limit",
+            plan: &[],
+            move_command: move_cmd,
+            flags: &[],
+            setup: Some("max_flatness_mm = -1\n"),
+            needles: needles(&["s.toml", "max_flatness_mm"]),
+        },
+        MeasureCase {
+            name: "a zero point tolerance",
+            plan: &[],
+            move_command: move_cmd,
+            flags: &[],
+            setup: Some("point_tolerance_mm = 0\n"),
+            needles: needles(&["s.toml", "point_tolerance_mm"]),
+        },
+    ];
+    run_cases(
+        &cases,
+        |c| c.name,
+        |c| {
+            let s = Sandbox::with_robot();
+            let mut plan = demo.clone();
+            for (row, col, value) in c.plan {
+                plan.set(*row, col, value);
+            }
+            s.write("m.csv", plan.text());
+            let mut args = vec![
+                "measure",
+                "--robot",
+                "robot.toml",
+                "--plan",
+                "m.csv",
+                "--cmm",
+                "127.0.0.1:1",
+                "--out",
+                "out.csv",
+                "--move-command",
+                c.move_command,
+            ];
+            args.extend_from_slice(c.flags);
+            if let Some(setup) = c.setup {
+                s.write("s.toml", setup);
+                args.extend_from_slice(&["--setup", "s.toml"]);
+            }
+            let needles: Vec<&str> = c.needles.iter().map(String::as_str).collect();
+            assert_one_error(&s.run(&args), &needles);
+            assert!(!s.exists("moved"), "the move command ran");
+            s.assert_not_written(&["out.csv"]);
+        },
+    );
+}

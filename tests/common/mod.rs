@@ -1,7 +1,7 @@
 //! Helpers shared by the five test crates, each taking it in from its main.rs with
 //! `#[path = "../common/mod.rs"] mod common;`: [`fixtures`] names the files the tests read
 //! (the demo robot, the Jugglebot's data, bytes that are no format); [`cli`] runs the real
-//! binary in a sandbox and checks what it prints; [`html`] reads the report's tables back;
+//! binary in a sandbox and checks what it prints; [`html`] reads the report's tables back; [`proxy`] is a hostile I++ DME peer;
 //! [`ui`] drives the window through egui_kittest; [`skip`] is the one rule for tests that
 //! need a GPU, a display or a C++ compiler. No test crate uses every helper.
 #![allow(dead_code)]
@@ -9,6 +9,7 @@
 pub mod cli;
 pub mod fixtures;
 pub mod html;
+pub mod proxy;
 pub mod skip;
 #[cfg(feature = "gui")]
 pub mod ui;

@@ -17,18 +17,18 @@ fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn hexcal() -> Command {
+pub(super) fn hexcal() -> Command {
     Command::new(env!("CARGO_BIN_EXE_hexcal"))
 }
 
-fn robot() -> PathBuf {
+pub(super) fn robot() -> PathBuf {
     root().join("assets/robots/sspm.toml")
 }
 
 /// `hexcal simulate --serve-ippdme 0`, with the port it printed.
-struct SimulatedCmm {
+pub(super) struct SimulatedCmm {
     child: Child,
-    address: String,
+    pub(super) address: String,
 }
 
 impl Drop for SimulatedCmm {
@@ -38,7 +38,7 @@ impl Drop for SimulatedCmm {
     }
 }
 
-fn serve(dir: &Path, state: &Path, seed: u64) -> SimulatedCmm {
+pub(super) fn serve(dir: &Path, state: &Path, seed: u64) -> SimulatedCmm {
     let mut child = hexcal()
         .args([
             "simulate",
@@ -123,7 +123,7 @@ fn measure(
     c.stdin(Stdio::null()).output().unwrap()
 }
 
-fn move_to_state(state: &Path) -> String {
+pub(super) fn move_to_state(state: &Path) -> String {
     format!(
         "echo {{l1}},{{l2}},{{l3}},{{l4}},{{l5}},{{l6}} > '{}'",
         state.display()

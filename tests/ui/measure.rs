@@ -23,6 +23,7 @@ use hexcal::ui::request::Dialog;
 use hexcal::ui::state::Workbench;
 use hexcal::ui::state::measure::PoseResult;
 
+use crate::common::proxy::{Fault, proxy};
 use crate::common::ui::{CTRL, H, choose, click_tab, demo_app, harness};
 
 /// A simulated CMM with the demo robot's truth (seed 3) on the default probe set-up; the
@@ -485,4 +486,70 @@ fn the_measure_panel_connects_measures_the_base_and_a_pose_and_shows_its_quality
         "{:?}",
         h.state().wb.notes.items
     );
+}
+
+#[test]
+fn an_emergency_stop_in_a_pose_is_shown_in_red_and_clear_errors_lets_the_run_go_on() {
+    let cmm = cmm(0, None);
+    let per_plate = {
+        let s = ProbeSetup::default();
+        s.points_per_plane + 2 * s.points_per_circle
+    };
+    // The stop comes after the first touch of pose 1 is acknowledged.
+    let hostile = proxy(
+        &cmm.server.address(),
+        Fault::EmergencyStop,
+        per_plate + 1,
+        1,
+    );
+    let plan = plan(&cmm, 2);
+    let mut h = harness(demo_app());
+    click_tab(&mut h, "Measure");
+    type_in(&mut h, "Server:", &hostile.address);
+    click_button(&mut h, "Connect");
+    wait_idle(&mut h);
+    choose(&mut h, Dialog::MeasurePlan, &plan);
+    type_in(&mut h, "Move command:", &cmm.move_command());
+    click_button(&mut h, "Measure base");
+    wait_idle(&mut h);
+    click_button(&mut h, "Run the move command");
+    wait_idle(&mut h);
+    click_button(&mut h, "The robot is there: measure");
+    wait_idle(&mut h);
+    let f = h
+        .state()
+        .wb
+        .measure
+        .failure
+        .clone()
+        .expect("the stop is a failure");
+    assert!(f.stopped, "{f:?}");
+    assert_eq!(f.server.as_ref().map(|e| e.code), Some(500), "{f:?}");
+    assert!(
+        f.text.contains("pose 1") && f.text.contains("Emergency Stop"),
+        "{}",
+        f.text
+    );
+    assert!(
+        h.state().wb.measure.record.poses.is_empty(),
+        "nothing of the pose is kept"
+    );
+    h.get_by_label("The CMM stopped the run: nothing of this pose was written");
+    h.get_by_label_contains("Server error 0500 (severity 3): Emergency Stop");
+    click_button(&mut h, "Clear errors");
+    wait_idle(&mut h);
+    assert!(h.state().wb.measure.failure.is_none());
+    // The session goes on: the same pose measured, the base kept.
+    click_button(&mut h, "The robot is there: measure");
+    wait_idle(&mut h);
+    let wb = &h.state().wb;
+    assert!(
+        matches!(
+            wb.measure.lines.last().map(|l| &l.result),
+            Some(PoseResult::Measured(_))
+        ),
+        "{:?}",
+        wb.measure.failure
+    );
+    assert_eq!(wb.measure.record.poses.len(), 1);
 }

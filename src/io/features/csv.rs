@@ -211,9 +211,21 @@ pub fn write_features_csv(
     out: &mut impl std::io::Write,
     features: &[Feature],
 ) -> std::io::Result<()> {
-    out.write_all(b"pose,feature,x,y,z,i,j,k,d\n")?;
+    out.write_all(FEATURES_HEADER.as_bytes())?;
+    out.write_all(b"\n")?;
+    write_feature_rows(out, features)
+}
+
+/// The header line of a features CSV as hexcal writes it (no line end).
+pub const FEATURES_HEADER: &str = "pose,feature,x,y,z,i,j,k,d";
+
+/// The rows of [`write_features_csv`], without the header (what `--resume` appends).
+pub fn write_feature_rows(
+    out: &mut impl std::io::Write,
+    features: &[Feature],
+) -> std::io::Result<()> {
     for f in features {
-        let pose = f.pose.as_deref().unwrap_or("");
+        let pose = csv_text(f.pose.as_deref().unwrap_or(""));
         let p = f.geometry.location();
         let (n, d) = match f.geometry {
             Geometry::Point(_) => (None, None),
@@ -236,11 +248,7 @@ pub fn write_features_csv(
 }
 
 fn csv_text(s: &str) -> String {
-    if s.contains([',', '"', '\n']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
+    crate::io::csv_files::csv_field(s)
 }
 
 #[cfg(test)]

@@ -17,7 +17,9 @@ use std::path::Path;
 use crate::io::FileError;
 use crate::io::text::{TextLines, open_text};
 
-pub use self::csv::{features_to_csv, parse_features_csv, write_features_csv};
+pub use self::csv::{
+    FEATURES_HEADER, features_to_csv, parse_features_csv, write_feature_rows, write_features_csv,
+};
 pub use calypso::{parse_calypso, pose_from_file_name};
 pub use dmis::parse_dmis;
 pub use file::{FeatureFile, FeatureFormat};

@@ -25,6 +25,9 @@ pub enum WorkbenchError {
     /// The user stopped long work.
     #[error("{what} cancelled")]
     Cancelled { what: String },
+    /// A plan of live measurement that cannot be measured (names each bad row).
+    #[error(transparent)]
+    Plan(#[from] crate::measure::plan::PlanError),
     /// The action needs something first (a robot, measurements, a result); says what.
     #[error("{0}")]
     NeedsFirst(String),

@@ -96,13 +96,7 @@ impl JogState {
     pub fn jog_legs(&mut self, robot: &Robot, commanded: [f64; LEGS]) -> bool {
         let real = robot.geometric_from_commanded(&commanded);
         if let Some(&i) = robot.legs_outside_stroke(&real).first() {
-            self.message = Some(format!(
-                "Refused: leg {} at {:.3} mm is outside the stroke {}–{} mm",
-                i + 1,
-                real[i],
-                robot.leg_min,
-                robot.leg_max
-            ));
+            self.message = Some(format!("Refused: {}", robot.outside_stroke(i, real[i])));
             return false;
         }
         let fk = robot.forward_kinematics_from(&real, &self.pose, &FkOptions::default());

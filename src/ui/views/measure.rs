@@ -152,9 +152,12 @@ fn inputs(
         )
         .labelled_by(label.id)
         .on_hover_text(
-            "Run through sh -c before a pose, {pose} and {l1} … {l6} filled in (mm), e.g. echo {l1},{l2},{l3},{l4},{l5},{l6} > state.csv",
+            "Run through sh -c before a pose, {pose} and {l1} … {l6} (mm) filled in as one quoted word each and in HEXCAL_POSE, HEXCAL_L1 …, e.g. echo {l1},{l2},{l3},{l4},{l5},{l6} > state.csv",
         );
     });
+    if let Some(Err(e)) = wb.measure.move_template() {
+        ui.colored_label(ui.visuals().error_fg_color, e.to_string());
+    }
     let model = match &wb.measure.prediction {
         Some(p) => format!("Predicting with {}.", p.name),
         None => match wb.live_model() {
@@ -253,7 +256,11 @@ fn steps(
                     idle && next.is_some(),
                     egui::Button::new("Run the move command"),
                 )
-                .on_hover_text(wb.measure.next_move_line().unwrap_or_default())
+                .on_hover_text(match wb.measure.next_move_line() {
+                    Some(Ok(line)) => line,
+                    Some(Err(e)) => e.to_string(),
+                    None => String::new(),
+                })
                 .clicked()
         {
             act(wb.measure.run_move(wake.clone()));
@@ -314,16 +321,29 @@ fn failure(
         return;
     };
     ui.separator();
+    // A stop the CMM made on its own (an emergency stop) is not a warning.
+    let color = if f.stopped {
+        ui.visuals().error_fg_color
+    } else {
+        WARN
+    };
+    if f.stopped {
+        ui.colored_label(
+            color,
+            egui::RichText::new("The CMM stopped the run: nothing of this pose was written")
+                .strong(),
+        );
+    }
     if let Some(e) = &f.server {
         ui.colored_label(
-            WARN,
+            color,
             format!(
                 "Server error {:04} (severity {}): {}",
                 e.code, e.severity, e.text
             ),
         );
     }
-    ui.add(egui::Label::new(egui::RichText::new(&f.text).color(WARN)).wrap());
+    ui.add(egui::Label::new(egui::RichText::new(&f.text).color(color)).wrap());
     if wb.measure.connected() {
         if f.usable
             && ui

@@ -25,13 +25,14 @@ use crate::cmm::Role;
 use crate::cmm::probing::ProbeSetup;
 use crate::io::{self, Commanded};
 use crate::ippdme::{AbortHandle, ServerError};
-use crate::measure::moves::{self, move_line};
+use crate::measure::moves::{MoveTemplate, TemplateError};
+pub use crate::measure::plan::PlannedPose;
 use crate::measure::record::{LiveRecord, RecordedPose};
 use crate::measure::{
     BaseMeasurement, LiveError, LiveEvent, LiveSession, PoseOutcome, ServerInfo, Stage,
 };
 use crate::measurement::{Measurement, PoseId};
-use crate::model::{LEGS, Pose, Robot};
+use crate::model::{Pose, Robot};
 
 use super::error::WorkbenchError;
 use super::jobs::{Job, Progress};
@@ -43,13 +44,6 @@ pub const DEFAULT_ADDRESS: &str = "127.0.0.1:1294";
 pub const DEFAULT_TIMEOUT_S: f64 = 60.0;
 /// How many of the conversation's last lines the panel keeps.
 const TRANSCRIPT_LINES: usize = 60;
-
-/// One pose of the plan: its id and the legs commanded for it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PlannedPose {
-    pub id: PoseId,
-    pub legs: [f64; LEGS],
-}
 
 /// What became of a pose, as the panel lists it.
 #[derive(Debug, Clone, PartialEq)]
@@ -77,6 +71,8 @@ pub struct Failure {
     pub usable: bool,
     /// The user aborted it (`AbortE()`).
     pub aborted: bool,
+    /// The server stopped the run on its own (an error event: an emergency stop, say).
+    pub stopped: bool,
 }
 
 impl Failure {
@@ -93,6 +89,13 @@ impl Failure {
             server,
             usable,
             aborted: e.is_abort(),
+            stopped: matches!(
+                e,
+                LiveError::Client {
+                    error: crate::ippdme::ClientError::Stopped { .. },
+                    ..
+                }
+            ),
         }
     }
 
@@ -103,6 +106,7 @@ impl Failure {
             server: None,
             usable: true,
             aborted: false,
+            stopped: false,
         }
     }
 
@@ -224,8 +228,8 @@ pub struct MeasureState {
     pub plan_source: Option<String>,
     /// The plan's index of the pose to measure next.
     pub next: usize,
-    /// Run through `sh -c` to move the robot, `{pose}` and `{l1}` … `{l6}` filled in;
-    /// empty for none (the user moves the robot).
+    /// Run through `sh -c` to move the robot, `{pose}` and `{l1}` … `{l6}` filled in, each
+    /// one quoted word (`crate::measure::moves`); empty for none (the user moves the robot).
     pub move_command: String,
     /// The model that predicts the platform, fixed when the base is measured so that a
     /// run cleared by the poses arriving does not change it half-way.
@@ -287,8 +291,14 @@ impl Default for MeasureState {
 }
 
 /// Runs a move command to its end, or kills it when the job is cancelled (Abort).
-fn run_move_command(line: &str, p: &Progress) -> Result<(), Failure> {
-    moves::run_move_command(line, &|| p.cancelled()).map_err(|e| Failure::local(e.to_string()))
+fn run_move_command(
+    template: &MoveTemplate,
+    pose: &PlannedPose,
+    p: &Progress,
+) -> Result<(), Failure> {
+    template
+        .run(&pose.move_values(), &|| p.cancelled())
+        .map_err(|e| Failure::local(e.to_string()))
 }
 
 /// The name of a live set is `measured live on ADDRESS (I++ DME), N poses`.
@@ -432,11 +442,19 @@ impl MeasureState {
             .collect()
     }
 
-    /// The move command for the next pose, when there is a command and a pose.
-    pub fn next_move_line(&self) -> Option<String> {
+    /// The move command, checked (`None` when there is none): a plan of target poses gives
+    /// its template `{x}` … `{c}` too.
+    pub fn move_template(&self) -> Option<Result<MoveTemplate, TemplateError>> {
         let template = self.move_command.trim();
+        let targets = self.plan.iter().any(|p| p.target.is_some());
+        (!template.is_empty()).then(|| MoveTemplate::parse(template, targets))
+    }
+
+    /// The move command line for the next pose, or why the command cannot be used; `None`
+    /// without a command or a pose.
+    pub fn next_move_line(&self) -> Option<Result<String, TemplateError>> {
         let pose = self.next_pose()?;
-        (!template.is_empty()).then(|| move_line(template, &pose.id, &pose.legs))
+        Some(self.move_template()?.map(|t| t.line(&pose.move_values())))
     }
 
     fn idle(&self) -> Result<(), WorkbenchError> {
@@ -542,6 +560,7 @@ impl MeasureState {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::LEGS;
 
     #[test]
     fn nothing_starts_without_a_session_or_a_plan() {
@@ -562,7 +581,9 @@ mod tests {
         let plan: Vec<PlannedPose> = (1..=4)
             .map(|i| PlannedPose {
                 id: PoseId::from(i),
+                line: None,
                 legs: [300.0; LEGS],
+                target: None,
             })
             .collect();
         for id in [1, 3] {

@@ -142,7 +142,15 @@ impl MeasureState {
                     p.set(*index);
                 }
             };
-            let outcome = work(&mut session, &mut on_event).map_err(|e| Failure::of(&e));
+            let outcome = work(&mut session, &mut on_event).map_err(|e| {
+                let f = Failure::of(&e);
+                if !f.usable {
+                    // The conversation cannot go on, but the link may still carry the
+                    // commands that end the session (AbortE, ClearAllErrors, EndSession).
+                    session.close_after(&e);
+                }
+                f
+            });
             let transcript = last_lines(&session);
             let session = match &outcome {
                 Err(f) if !f.usable => SessionBack::Gone,
@@ -240,15 +248,31 @@ impl MeasureState {
                 "no pose to move to: choose a plan first",
             ));
         };
-        let Some(line) = self.next_move_line() else {
-            return Err(WorkbenchError::needs(
-                "give a move command first ({pose} and {l1} … {l6} are filled in)",
-            ));
+        let template = match self.move_template() {
+            Some(Ok(t)) => t,
+            Some(Err(e)) => return Err(WorkbenchError::needs(e.to_string())),
+            None => {
+                return Err(WorkbenchError::needs(
+                    "give a move command first ({pose} and {l1} … {l6} are filled in)",
+                ));
+            }
         };
+        // The model may have changed since the plan was checked (identified, or another
+        // set-up): the pose is checked again before the robot is sent there.
+        if let Some(prediction) = &self.prediction
+            && let Some(why) =
+                crate::measure::plan::pose_problem(&pose, &prediction.robot, &self.setup)
+        {
+            return Err(WorkbenchError::needs(format!(
+                "pose {}: {why}; the robot was not moved",
+                pose.id
+            )));
+        }
         let activity = Activity::Moving(pose.id.clone());
         let job = Job::spawn(activity.describe(), 0, wake, move |p| {
+            let line = template.line(&pose.move_values());
             eprintln!("pose {}: running the move command '{line}'", pose.id);
-            let outcome = run_move_command(&line, p).map(|()| Done::Moved(pose.id));
+            let outcome = run_move_command(&template, &pose, p).map(|()| Done::Moved(pose.id));
             Ok(Finished {
                 session: SessionBack::Untouched,
                 transcript: Vec::new(),

@@ -3,10 +3,11 @@
 //! poses put into the document's calibration set (after a crash, the restored set).
 
 use crate::io;
+use crate::measure::plan::{PlannedPose, check_plan, plan_of_rows};
 use crate::model::Pose;
 use crate::ui::request::SetRole;
 use crate::ui::state::error::WorkbenchError;
-use crate::ui::state::measure::{MeasurePoll, Note, PlannedPose, Prediction, Step};
+use crate::ui::state::measure::{MeasurePoll, Note, Prediction, Step};
 use std::path::Path;
 
 use super::Workbench;
@@ -75,19 +76,12 @@ impl Workbench {
     /// Takes the plan to measure from a plan CSV (legs, or commanded poses made legs by the
     /// prediction model).
     pub fn load_measure_plan(&mut self, path: &Path) -> Result<(), WorkbenchError> {
-        let rows = io::read_plan(path)?;
+        let rows = io::read_plan_rows(path)?;
         let model = self.measuring_model()?;
-        let plan = rows
-            .into_iter()
-            .map(|(id, c)| PlannedPose {
-                id,
-                legs: match c {
-                    io::Commanded::Legs(l) => l,
-                    io::Commanded::Pose(p) => model.robot.commanded_legs(&p),
-                },
-            })
-            .collect();
-        self.measure.set_plan(plan, path.display().to_string())
+        let plan = plan_of_rows(rows, &model.robot);
+        let source = path.display().to_string();
+        check_plan(&source, &plan, &model.robot, &self.measure.setup)?;
+        self.measure.set_plan(plan, source)
     }
 
     /// Takes the Analysis planner's poses (ids 1…N, as its exports number them) as the
@@ -100,15 +94,16 @@ impl Workbench {
             .as_ref()
             .map(|p| p.targets.clone())
             .ok_or_else(|| WorkbenchError::needs("plan the poses first (Analysis tab)"))?;
-        let plan = targets
+        let plan: Vec<PlannedPose> = targets
             .iter()
             .enumerate()
-            .map(|(i, t)| PlannedPose {
-                id: crate::measurement::PoseId::from(i + 1),
-                legs: model.robot.commanded_legs(t),
+            .map(|(i, t)| {
+                PlannedPose::of_target(crate::measurement::PoseId::from(i + 1), *t, &model.robot)
             })
             .collect();
-        self.measure.set_plan(plan, "the Analysis planner".into())
+        let source = "the Analysis planner".to_string();
+        check_plan(&source, &plan, &model.robot, &self.measure.setup)?;
+        self.measure.set_plan(plan, source)
     }
 
     /// Where the prediction model puts the platform at the next pose: the ghost in 3D.
