@@ -214,6 +214,8 @@ pub struct Client {
     timeout: Duration,
     /// Lines read for the transaction under way (for the timeout's message and the limit).
     received: usize,
+    /// The length of the last line read (bytes), for the data limit.
+    last_length: usize,
     /// A command sent whose transaction was given up before its `%`: the server may still
     /// carry it out, so `AbortE()` goes first when the session is cleared or ended.
     unfinished: Option<Tag>,
@@ -299,6 +301,7 @@ impl Client {
             next_tag: 0,
             timeout,
             received: 0,
+            last_length: 0,
             unfinished: None,
             stale: None,
             closing: false,
@@ -381,6 +384,7 @@ impl Client {
                     line.pop();
                 }
                 self.received += 1;
+                self.last_length = line.len();
                 if line.len() > MAX_LINE {
                     return Err(ClientError::LineTooLong {
                         command: command.to_string(),
@@ -451,19 +455,32 @@ impl Client {
             .iter()
             .position(|b| !(32..=126).contains(b))
             .map(|i| (i, line[i]));
-        let text = String::from_utf8_lossy(&line).into_owned();
+        let Some((i, byte)) = bad else {
+            // Printable ASCII is UTF-8 as it is.
+            let text = String::from_utf8_lossy(&line).into_owned();
+            self.note(format!("< {}", shorten(&text)));
+            return Ok(text);
+        };
+        // Shown with each byte that is not printable ASCII written \xHH, as it came.
+        let text: String = line
+            .iter()
+            .map(|&b| {
+                if (32..=126).contains(&b) {
+                    char::from(b).to_string()
+                } else {
+                    format!("\\x{b:02X}")
+                }
+            })
+            .collect();
         self.note(format!("< {}", shorten(&text)));
-        match bad {
-            None => Ok(text),
-            Some((i, byte)) => Err(ClientError::Malformed {
-                command: command.to_string(),
-                line: shorten(&text),
-                error: SyntaxError {
-                    column: i + 1,
-                    reason: format!("character 0x{byte:02X} is not printable ASCII"),
-                },
-            }),
-        }
+        Err(ClientError::Malformed {
+            command: command.to_string(),
+            line: shorten(&text),
+            error: SyntaxError {
+                column: i + 1,
+                reason: format!("character 0x{byte:02X} is not printable ASCII"),
+            },
+        })
     }
 
     fn timeout_error(&self, command: &str) -> ClientError {
@@ -608,11 +625,13 @@ impl Client {
             self.unfinished = Some(tag);
             self.stale = Some(tag);
         }
-        let reply = result?;
-        if self.abort_requested() && command.name != "ClearAllErrors" {
+        // An AbortE() sent meanwhile ends the transaction, whether the server answered it
+        // with "Transaction aborted" or let it finish.
+        let complete = matches!(result, Ok(_) | Err(ClientError::Server { .. }));
+        if complete && self.abort_requested() && command.name != "ClearAllErrors" {
             return Err(ClientError::Aborted { command: line });
         }
-        Ok(reply)
+        result
     }
 
     fn send(&mut self, line: &str) -> Result<(), ClientError> {
@@ -655,7 +674,7 @@ impl Client {
         loop {
             let r = self.next_response(line, deadline)?;
             if r.tag != tag {
-                let text = self.transcript.back().cloned().unwrap_or_default();
+                let text = self.last_received();
                 let phase = if acked {
                     Phase::Running
                 } else {
@@ -667,7 +686,7 @@ impl Client {
             match r.kind {
                 ResponseKind::Ack => acked = true,
                 ResponseKind::Data(items) => {
-                    data_bytes += self.transcript.back().map_or(0, String::len);
+                    data_bytes += self.last_length;
                     if reply.data.len() >= max_data {
                         return Err(self.too_much(line, format!("more than {max_data} data lines")));
                     }
@@ -700,7 +719,7 @@ impl Client {
     fn finish_abort(&mut self, command: &str, deadline: Instant) -> Result<(), ClientError> {
         loop {
             let r = self.next_response(command, deadline)?;
-            let text = self.transcript.back().cloned().unwrap_or_default();
+            let text = self.last_received();
             // Lines of the aborted transaction may still arrive: they are over.
             if matches!(r.tag, Tag::Command(_)) {
                 continue;
@@ -741,6 +760,12 @@ impl Client {
             key: format!("{key}(..)"),
             line: shorten(&line),
         }
+    }
+
+    /// The last line received, as the server sent it (shortened).
+    fn last_received(&self) -> String {
+        let last = self.transcript.back().map_or("", String::as_str);
+        last.strip_prefix("< ").unwrap_or(last).to_string()
     }
 
     fn last_command(&self) -> String {

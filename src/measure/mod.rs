@@ -528,6 +528,8 @@ impl LiveSession {
         let n = program.normal;
         let clearance = self.setup.clearance_mm;
         let tolerance = self.setup.point_tolerance();
+        // A server that reports the tip's centre reports each touch this far along IJK.
+        let tip = self.setup.tip_radius_mm;
         let of = program.features.iter().map(Vec::len).sum();
         let mut index = 0;
         let mut touched: [Vec<Vector3<f64>>; 3] = Default::default();
@@ -543,7 +545,7 @@ impl LiveSession {
                     c.goto(&(t.point + n * clearance))?;
                 }
                 let checked = match c.pt_meas(&t.point, &t.ijk) {
-                    Ok(p) => check_touch(&p, &t.point, tolerance).map(|()| p),
+                    Ok(p) => check_touch(&p, &(t.point + t.ijk * tip), tolerance).map(|()| p),
                     // A whole reply whose data cannot be taken: the touch failed, the
                     // conversation did not.
                     Err(e @ ClientError::BadData { .. }) => Err(e.to_string()),

@@ -231,6 +231,7 @@ fn a_stop_or_a_broken_reply_ends_the_run_with_nothing_of_the_pose_written() {
         let b = bench(3);
         let o = with_fault(&b, fault, 1);
         let error = error_line(&o.run);
+        eprintln!("{fault:?}: {error}\n  sent after it: {:?}", o.after_fault);
         assert_eq!(o.run.code, Some(1), "{fault:?}: {}", o.run.stderr);
         assert!(error.contains(says), "{fault:?}: {error}");
         assert!(error.contains("pose 2"), "{fault:?}: {error}");
@@ -262,6 +263,7 @@ fn a_bad_point_fails_the_touch_and_is_never_written_as_good() {
             .lines()
             .find(|l| l.starts_with("pose 2: probing again"))
             .unwrap_or_else(|| panic!("{fault:?}: {}", o.run.stderr));
+        eprintln!("{fault:?}: {again}");
         assert!(again.contains(says), "{fault:?}: {again}");
         assert!(
             o.run.stderr.contains("on the second probing"),
@@ -301,6 +303,10 @@ fn a_flood_of_data_lines_leaves_the_client_small_with_one_message() {
         1,
         "{}",
         o.run.stderr
+    );
+    eprintln!(
+        "flood: {error}\n  peak resident {} kB; sent after it: {:?}",
+        o.run.peak_kb, o.after_fault
     );
     assert!(
         o.run.peak_kb > 0 && o.run.peak_kb < 300_000,
@@ -367,7 +373,7 @@ fn shell_code_in_a_pose_id_runs_nothing() {
         plan.push_str(&format!("\"{id}\"{rest}\n"));
     }
     std::fs::write(&b.plan, plan).unwrap();
-    let log = b.dir.path().join("ids");
+    let log = b.dir.path().join("ids.log");
     let cmm = b.cmm("ids");
     let mut c = hexcal();
     c.current_dir(b.dir.path())
