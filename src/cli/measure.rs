@@ -53,21 +53,12 @@ pub struct MeasureArgs {
     #[arg(long)]
     pub resume: bool,
     /// Longest wait for one command's reply (s, at most a day).
-    #[arg(long, value_name = "SECONDS", default_value_t = 60.0, value_parser = seconds)]
+    #[arg(long, value_name = "SECONDS", default_value_t = 60.0)]
     pub timeout: f64,
 }
 
 /// The longest `--timeout`: a reply later than a day is no reply.
 const MAX_TIMEOUT_S: f64 = 86_400.0;
-
-fn seconds(text: &str) -> Result<f64, String> {
-    match text.trim().parse::<f64>() {
-        Ok(s) if s.is_finite() && s > 0.0 && s <= MAX_TIMEOUT_S => Ok(s),
-        _ => Err(format!(
-            "expected a positive number of seconds, at most {MAX_TIMEOUT_S} (a day)"
-        )),
-    }
-}
 
 fn move_robot(template: Option<&MoveTemplate>, pose: &PlannedPose) -> Result<()> {
     let id = &pose.id;
@@ -98,6 +89,12 @@ fn move_robot(template: Option<&MoveTemplate>, pose: &PlannedPose) -> Result<()>
 }
 
 pub fn run(a: MeasureArgs) -> Result<()> {
+    if !(a.timeout.is_finite() && a.timeout > 0.0 && a.timeout <= MAX_TIMEOUT_S) {
+        bail!(
+            "--timeout: expected a positive number of seconds, at most {MAX_TIMEOUT_S} (a day), found {}",
+            a.timeout
+        );
+    }
     let doc = read_robot(&a.robot)?;
     let robot = doc.robot;
     let plan = plan_of_rows(io::read_plan_rows(&a.plan)?, &robot);

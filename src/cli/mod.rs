@@ -68,6 +68,8 @@ pub enum Command {
     Features(features::FeaturesArgs),
     /// Build one platform frame per pose from probed features and write a measurement CSV.
     Frames(frames::FramesArgs),
+    /// Measure a calibration live on a CMM over I++ DME, pose by pose (the robot moved by a
+    /// command or by you).
     Measure(measure::MeasureArgs),
     /// ISO 9283 positional repeatability of repeated positions (points CSV).
     Repeatability(repeatability::RepeatabilityArgs),

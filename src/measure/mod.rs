@@ -524,7 +524,7 @@ impl LiveSession {
         program: &PlateProgram,
         stage: &Stage,
         on_event: &mut dyn FnMut(&LiveEvent),
-    ) -> Result<Result<[Vec<Vector3<f64>>; 3], String>, ClientError> {
+    ) -> Result<Result<Touched, String>, ClientError> {
         let n = program.normal;
         let clearance = self.setup.clearance_mm;
         let tolerance = self.setup.point_tolerance();
@@ -532,7 +532,7 @@ impl LiveSession {
         let tip = self.setup.tip_radius_mm;
         let of = program.features.iter().map(Vec::len).sum();
         let mut index = 0;
-        let mut touched: [Vec<Vector3<f64>>; 3] = Default::default();
+        let mut touched: Touched = Default::default();
         let c = &mut self.client;
         for (k, feature) in program.features.iter().enumerate() {
             if k > 0 {
@@ -631,6 +631,9 @@ impl LiveSession {
         }
     }
 }
+
+/// The points touched on a plate: its plane, its centre hole's wall, its marker hole's.
+type Touched = [Vec<Vector3<f64>>; 3];
 
 /// Whether a touched point is where it was sent, within `tolerance` (mm): a point farther
 /// off is another surface, or no touch at all, and is never built into a feature.

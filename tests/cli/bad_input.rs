@@ -1331,7 +1331,7 @@ fn measure_refuses_a_bad_plan_command_or_setup_before_it_moves_anything() {
         MeasureCase {
             name: "an open quote",
             plan: &[],
-            move_command: "echo 'a {pose}",
+            move_command: "echo {pose} 'a",
             flags: &[],
             setup: None,
             needles: needles(&["quotes are not closed"]),

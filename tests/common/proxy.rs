@@ -20,6 +20,8 @@ pub enum Fault {
     DoubledData,
     /// `X(nan)` in the data line.
     NotFinite,
+    /// The data line's Y moved by 1.5 mm: near its target, off the plate's face.
+    OffPlane,
     /// The data line sent this many times, and the `%` never.
     Flood(usize),
     /// `TAG # X(1, ` instead of the data line.
@@ -51,8 +53,9 @@ impl Proxy {
 }
 
 /// A proxy in front of `upstream` that injects `fault` into the replies of the `PtMeas`
-/// commands numbered `first .. first + count` (1-based, in the order sent).
-pub fn proxy(upstream: &str, fault: Fault, first: usize, count: usize) -> Proxy {
+/// commands numbered `touches` (1-based, in the order sent).
+pub fn proxy(upstream: &str, fault: Fault, touches: &[usize]) -> Proxy {
+    let touches = touches.to_vec();
     let listener = TcpListener::bind("127.0.0.1:0").unwrap();
     let address = listener.local_addr().unwrap().to_string();
     let sent = Arc::new(Mutex::new(Vec::new()));
@@ -78,7 +81,7 @@ pub fn proxy(upstream: &str, fault: Fault, first: usize, count: usize) -> Proxy 
                     let text = String::from_utf8_lossy(&line).trim_end().to_string();
                     if text.contains("PtMeas(") {
                         pt_meas += 1;
-                        if (first..first + count).contains(&pt_meas) {
+                        if touches.contains(&pt_meas) {
                             faulty.lock().unwrap().push(text[..5].to_string());
                         }
                     }
@@ -155,9 +158,10 @@ fn inject(fault: Fault, tag: &str, kind: &str, text: &str, line: &[u8]) -> Injec
         Fault::ErrorEvent if kind == "&" => {
             Injected::Bytes([line.to_vec(), event(2, "0006", "Collision")].concat())
         }
-        Fault::WildPoint if data => Injected::Bytes(with_x(text, |x| format!("{}", x + 586.0))),
+        Fault::WildPoint if data => Injected::Bytes(with(text, "X(", |x| format!("{}", x + 586.0))),
+        Fault::OffPlane if data => Injected::Bytes(with(text, "Y(", |y| format!("{}", y + 1.5))),
         Fault::DoubledData if data => Injected::Bytes(line.repeat(2)),
-        Fault::NotFinite if data => Injected::Bytes(with_x(text, |_| "nan".into())),
+        Fault::NotFinite if data => Injected::Bytes(with(text, "X(", |_| "nan".into())),
         Fault::Flood(n) if data => Injected::Flood(line.to_vec(), n),
         Fault::Malformed if data => Injected::Silence(format!("{tag} # X(1, \r\n").into_bytes()),
         Fault::OtherTag if kind == "%" => Injected::Bytes(
@@ -190,10 +194,10 @@ fn inject(fault: Fault, tag: &str, kind: &str, text: &str, line: &[u8]) -> Injec
     }
 }
 
-/// `text` with the number in its `X(..)` replaced by `f(x)`, as a line.
-fn with_x(text: &str, f: impl Fn(f64) -> String) -> Vec<u8> {
-    let start = text.find("X(").unwrap() + 2;
+/// `text` with the number in its `key` (`X(`, `Y(`) replaced by `f(value)`, as a line.
+fn with(text: &str, key: &str, f: impl Fn(f64) -> String) -> Vec<u8> {
+    let start = text.find(key).unwrap() + key.len();
     let end = start + text[start..].find(')').unwrap();
-    let x: f64 = text[start..end].trim().parse().unwrap();
-    format!("{}{}{}\r\n", &text[..start], f(x), &text[end..]).into_bytes()
+    let v: f64 = text[start..end].trim().parse().unwrap();
+    format!("{}{}{}\r\n", &text[..start], f(v), &text[end..]).into_bytes()
 }

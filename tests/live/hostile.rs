@@ -154,9 +154,7 @@ fn error_line(r: &Run) -> &str {
         .unwrap_or("")
 }
 
-/// Runs the plan of 3 poses with `fault` on pose 2's first touch (`count` touches), then
-/// `--resume` straight to the CMM; returns the faulty run, the files it left and what the
-/// client sent after the fault.
+/// What a run with a fault left: the run, the files, and what the client sent after it.
 struct Outcome {
     run: Run,
     m: String,
@@ -164,9 +162,13 @@ struct Outcome {
     after_fault: Vec<String>,
 }
 
-fn with_fault(b: &Bench, fault: Fault, count: usize) -> Outcome {
+/// Runs the plan of 3 poses through a proxy that injects `fault` into pose 2's touches
+/// (`touches`, counted from its first).
+fn with_fault(b: &Bench, fault: Fault, touches: &[usize]) -> Outcome {
     let cmm = b.cmm(&format!("{fault:?}"));
-    let p = proxy(&cmm.address, fault, first_touch_of_pose(2), count);
+    let first = first_touch_of_pose(2);
+    let touches: Vec<usize> = touches.iter().map(|k| first + k).collect();
+    let p = proxy(&cmm.address, fault, &touches);
     let run = b.measure(&p.address, false);
     // The proxy's log is complete once the client has gone.
     std::thread::sleep(Duration::from_millis(100));
@@ -229,7 +231,7 @@ fn a_stop_or_a_broken_reply_ends_the_run_with_nothing_of_the_pose_written() {
         (Fault::Trickle, "did not end within 3 s (2 line(s) received"),
     ] {
         let b = bench(3);
-        let o = with_fault(&b, fault, 1);
+        let o = with_fault(&b, fault, &[0]);
         let error = error_line(&o.run);
         eprintln!("{fault:?}: {error}\n  sent after it: {:?}", o.after_fault);
         assert_eq!(o.run.code, Some(1), "{fault:?}: {}", o.run.stderr);
@@ -248,14 +250,25 @@ fn a_stop_or_a_broken_reply_ends_the_run_with_nothing_of_the_pose_written() {
 
 #[test]
 fn a_bad_point_fails_the_touch_and_is_never_written_as_good() {
-    for (fault, says) in [
-        (Fault::WildPoint, "from its target (the set-up allows"),
-        (Fault::DoubledData, "2 data lines for one touch"),
-        (Fault::NotFinite, "X(nan) is not a number"),
+    // A touch that fails its check ends the probing at once, so the second probing's first
+    // touch is the next; a plane's flatness is judged when the plate is done.
+    for (fault, says, both) in [
+        (
+            Fault::WildPoint,
+            "from its target (the set-up allows",
+            [0, 1],
+        ),
+        (Fault::DoubledData, "2 data lines for one touch", [0, 1]),
+        (Fault::NotFinite, "X(nan) is not a number", [0, 1]),
+        (
+            Fault::OffPlane,
+            "above the set-up's limit of 100.0 µm",
+            [0, per_plate()],
+        ),
     ] {
         // Once: the pose is probed again and measured on the second probing.
         let b = bench(3);
-        let o = with_fault(&b, fault, 1);
+        let o = with_fault(&b, fault, &[0]);
         assert_eq!(o.run.code, Some(0), "{fault:?}: {}", o.run.stderr);
         let again = o
             .run
@@ -273,7 +286,7 @@ fn a_bad_point_fails_the_touch_and_is_never_written_as_good() {
         assert_eq!(b.rows(), 3);
         // On both probings: left out and reported, the others written.
         let b = bench(3);
-        let o = with_fault(&b, fault, 2);
+        let o = with_fault(&b, fault, &both);
         assert_eq!(o.run.code, Some(1), "{fault:?}: {}", o.run.stderr);
         let error = error_line(&o.run);
         assert!(
@@ -290,7 +303,7 @@ fn a_bad_point_fails_the_touch_and_is_never_written_as_good() {
 #[test]
 fn a_flood_of_data_lines_leaves_the_client_small_with_one_message() {
     let b = bench(3);
-    let o = with_fault(&b, Fault::Flood(3_000_000), 1);
+    let o = with_fault(&b, Fault::Flood(3_000_000), &[0]);
     assert_eq!(o.run.code, Some(1), "{}", o.run.stderr);
     let error = error_line(&o.run);
     assert!(error.contains("the transaction is given up"), "{error}");

@@ -499,8 +499,7 @@ fn an_emergency_stop_in_a_pose_is_shown_in_red_and_clear_errors_lets_the_run_go_
     let hostile = proxy(
         &cmm.server.address(),
         Fault::EmergencyStop,
-        per_plate + 1,
-        1,
+        &[per_plate + 1],
     );
     let plan = plan(&cmm, 2);
     let mut h = harness(demo_app());
