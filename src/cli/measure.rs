@@ -15,7 +15,7 @@ use hexcal::io;
 use hexcal::measure::moves::MoveTemplate;
 use hexcal::measure::plan::{PlannedPose, check_plan, plan_of_rows};
 use hexcal::measure::record::{LiveRecord, RecordedPose};
-use hexcal::measure::{LiveEvent, LiveSession, PoseOutcome};
+use hexcal::measure::{DEFAULT_TIMEOUT_S, LiveEvent, LiveSession, PoseOutcome, reply_timeout};
 
 use super::common::read_robot;
 
@@ -53,12 +53,9 @@ pub struct MeasureArgs {
     #[arg(long)]
     pub resume: bool,
     /// Longest wait for one command's reply (s, at most a day).
-    #[arg(long, value_name = "SECONDS", default_value_t = 60.0)]
+    #[arg(long, value_name = "SECONDS", default_value_t = DEFAULT_TIMEOUT_S)]
     pub timeout: f64,
 }
-
-/// The longest `--timeout`: a reply later than a day is no reply.
-const MAX_TIMEOUT_S: f64 = 86_400.0;
 
 fn move_robot(template: Option<&MoveTemplate>, pose: &PlannedPose) -> Result<()> {
     let id = &pose.id;
@@ -89,12 +86,7 @@ fn move_robot(template: Option<&MoveTemplate>, pose: &PlannedPose) -> Result<()>
 }
 
 pub fn run(a: MeasureArgs) -> Result<()> {
-    if !(a.timeout.is_finite() && a.timeout > 0.0 && a.timeout <= MAX_TIMEOUT_S) {
-        bail!(
-            "--timeout: expected a positive number of seconds, at most {MAX_TIMEOUT_S} (a day), found {}",
-            a.timeout
-        );
-    }
+    let timeout = reply_timeout(a.timeout).map_err(|e| anyhow!("--timeout: {e}"))?;
     let doc = read_robot(&a.robot)?;
     let robot = doc.robot;
     let plan = plan_of_rows(io::read_plan_rows(&a.plan)?, &robot);
@@ -147,12 +139,7 @@ pub fn run(a: MeasureArgs) -> Result<()> {
         env!("CARGO_PKG_VERSION"),
         a.cmm
     );
-    let mut session = LiveSession::open(
-        &a.cmm,
-        a.tool.as_deref(),
-        setup,
-        Duration::from_secs_f64(a.timeout),
-    )?;
+    let mut session = LiveSession::open(&a.cmm, a.tool.as_deref(), setup, timeout)?;
     eprintln!("connected to {}", session.info.describe());
     let outcome = measure_all(
         &a,

@@ -40,8 +40,7 @@ use crate::ui::format::capitalised;
 
 /// The I++ DME port on this machine: where `hexcal simulate --serve-ippdme 1294` listens.
 pub const DEFAULT_ADDRESS: &str = "127.0.0.1:1294";
-/// The longest wait for one command's reply, as `hexcal measure --timeout` defaults it.
-pub const DEFAULT_TIMEOUT_S: f64 = 60.0;
+pub use crate::measure::DEFAULT_TIMEOUT_S;
 /// How many of the conversation's last lines the panel keeps.
 const TRANSCRIPT_LINES: usize = 60;
 
@@ -468,14 +467,8 @@ impl MeasureState {
     }
 
     fn timeout(&self) -> Result<Duration, WorkbenchError> {
-        if self.timeout_s.is_finite() && self.timeout_s > 0.0 {
-            Ok(Duration::from_secs_f64(self.timeout_s))
-        } else {
-            Err(WorkbenchError::needs(format!(
-                "the timeout must be a positive number of seconds, not {}",
-                self.timeout_s
-            )))
-        }
+        crate::measure::reply_timeout(self.timeout_s)
+            .map_err(|e| WorkbenchError::needs(format!("the timeout: {e}")))
     }
 
     fn ready_to_probe(&self) -> Result<(), WorkbenchError> {
