@@ -5,7 +5,6 @@
 
 use std::io::BufRead as _;
 use std::path::PathBuf;
-use std::time::Duration;
 
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
