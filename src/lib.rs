@@ -35,6 +35,7 @@
 pub mod analysis;
 pub mod calib;
 pub mod cmm;
+pub mod controller;
 pub mod io;
 pub mod ippdme;
 pub mod measure;

@@ -83,7 +83,8 @@ pub fn run(a: IdentifyArgs) -> Result<()> {
         eprintln!("wrote results to {}", path.display());
     }
     if let Some(path) = &a.out_robot {
-        io::write_robot(path, run.robot(), &doc.extra, &run.robot_file_comment())?;
+        let extra = io::naming_nominal(&doc.extra, &a.robot, path);
+        io::write_robot(path, run.robot(), &extra, &run.robot_file_comment())?;
         eprintln!("wrote calibrated robot to {}", path.display());
     }
     Ok(())

@@ -14,11 +14,13 @@ mod options;
 
 mod clearance;
 mod compensate;
+mod deploy;
 mod features;
 mod fk;
 mod frames;
 mod identify;
 mod ik;
+mod import;
 mod measure;
 mod plan;
 mod repeatability;
@@ -81,6 +83,10 @@ pub enum Command {
     Report(report::ReportArgs),
     /// A correction table of commanded legs over a grid of poses, for controllers without the model.
     Table(table::TableArgs),
+    /// Give a calibrated robot to a controller (LinuxCNC's genhexkins).
+    Deploy(deploy::DeployArgs),
+    /// A robot file from a controller's config (LinuxCNC's genhexkins).
+    Import(import::ImportArgs),
 }
 
 pub fn run(cli: Cli) -> Result<()> {
@@ -98,6 +104,8 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Plan(a)) => plan::run(a),
         Some(Command::Report(a)) => report::run(a),
         Some(Command::Table(a)) => table::run(a),
+        Some(Command::Deploy(a)) => deploy::run(a),
+        Some(Command::Import(a)) => import::run(a),
         #[cfg(feature = "gui")]
         None => window::run(cli.window),
         #[cfg(not(feature = "gui"))]

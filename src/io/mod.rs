@@ -10,6 +10,7 @@ mod atomic;
 pub mod csv_files;
 mod error;
 pub mod features;
+pub mod linuxcnc;
 pub mod live;
 pub mod qif;
 pub mod report;
@@ -25,5 +26,8 @@ pub use csv_files::{
     write_poses, write_session_targets, write_targets,
 };
 pub use error::FileError;
-pub use robot_file::{RobotDocument, parse_robot, read_robot, robot_to_toml, write_robot};
+pub use robot_file::{
+    CALIBRATED_FROM, RobotDocument, naming_nominal, parse_robot, read_robot, robot_to_toml,
+    write_robot,
+};
 pub use text::read_text;

@@ -314,3 +314,44 @@ pub fn write_robot(
 ) -> Result<(), FileError> {
     write_atomic(path, robot_to_toml(robot, extra, comment).as_bytes())
 }
+
+/// The optional key of a calibrated robot file that names the robot file it was identified
+/// from (docs/FORMATS.md, "Robot file"): the controller's nominal kinematics, and what
+/// `deploy` and `compensate --poses` default to.
+pub const CALIBRATED_FROM: &str = "calibrated_from";
+
+impl RobotDocument {
+    /// The robot file this one was calibrated from, when it names one: relative to the
+    /// folder of `path`, this file's own.
+    pub fn calibrated_from(&self, path: &Path) -> Option<std::path::PathBuf> {
+        let name = self.extra.get(CALIBRATED_FROM)?.as_str()?;
+        let named = Path::new(name);
+        Some(if named.is_absolute() {
+            named.to_path_buf()
+        } else {
+            path.parent().unwrap_or(Path::new(".")).join(named)
+        })
+    }
+}
+
+/// `extra` with [`CALIBRATED_FROM`] naming `nominal`, for a robot file written to `out`:
+/// relative to `out`'s folder when `nominal` lies below it, else absolute, so the name
+/// still resolves when the two are moved together.
+pub fn naming_nominal(extra: &toml::Table, nominal: &Path, out: &Path) -> toml::Table {
+    let absolute = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+    let nominal_abs = absolute(nominal);
+    let out_dir = absolute(
+        out.parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new(".")),
+    );
+    let name = nominal_abs
+        .strip_prefix(&out_dir)
+        .map_or_else(|_| nominal_abs.clone(), Path::to_path_buf);
+    let mut extra = extra.clone();
+    extra.insert(
+        CALIBRATED_FROM.into(),
+        toml::Value::String(name.to_string_lossy().into_owned()),
+    );
+    extra
+}

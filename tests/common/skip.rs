@@ -1,7 +1,8 @@
 //! The one skip rule of the tests that need something from the machine (a GPU adapter, an X
-//! display, a C++ compiler): without it they print `SKIPPED <what>: <why>` on the terminal and
-//! pass, so a laptop without Vulkan can run `cargo test`; under CI (`CI` set and not `false` or
-//! `0`, as `.ci/run` sets it) the same lack fails the test, since CI provides all three.
+//! display, a C++ compiler, LinuxCNC): without it they print `SKIPPED <what>: <why>` on the
+//! terminal and pass, so a laptop without Vulkan can run `cargo test`; under CI (`CI` set and
+//! not `false` or `0`, as `.ci/run` sets it) the same lack fails the test, since CI provides
+//! them all.
 
 use std::io::Write as _;
 

@@ -9,6 +9,7 @@
 mod common;
 
 mod hostile;
+mod linuxcnc;
 mod measure;
 mod nist;
 mod server;

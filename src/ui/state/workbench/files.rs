@@ -32,8 +32,16 @@ impl Workbench {
 
     pub fn save_calibrated(&mut self, path: &Path) -> Result<(), WorkbenchError> {
         let run = self.run()?;
-        let extra = &self.robot_entry()?.doc.extra;
-        io::write_robot(path, run.robot(), extra, &run.robot_file_comment())?;
+        let entry = self.robot_entry()?;
+        let source = Path::new(&entry.source);
+        // A nominal robot read from a file is named in the calibrated one, so that deploying
+        // it finds the controller's kinematics; the built-in demo's has no file to name.
+        let extra = if source.is_file() {
+            io::naming_nominal(&entry.doc.extra, source, path)
+        } else {
+            entry.doc.extra.clone()
+        };
+        io::write_robot(path, run.robot(), &extra, &run.robot_file_comment())?;
         self.wrote(path);
         Ok(())
     }
