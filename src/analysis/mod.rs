@@ -3,6 +3,7 @@
 //! over the workspace ([`clearance`]), and which poses to measure so that identification
 //! determines the 42 parameters best ([`plan`]).
 
+pub mod accuracy;
 pub mod clearance;
 pub mod plan;
 pub mod repeatability;

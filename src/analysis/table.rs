@@ -3,6 +3,7 @@
 //! (`IK_cal(target) − δl_cal`, as `hexcal compensate`) and their difference from what the
 //! nominal model would command. A controller looks up or interpolates the corrections.
 
+use crate::controller::poses::pose_to_command;
 use crate::model::{LEGS, Pose, Robot};
 
 /// One axis of the grid: from `min` to `max` in `steps` equal steps (mm or rad); a single
@@ -46,6 +47,28 @@ pub struct TableRow {
     pub correction: [f64; LEGS],
 }
 
+/// The poses of `grid`, x varying fastest, one at a time (a grid may hold millions).
+pub fn grid_poses(grid: &Grid) -> impl Iterator<Item = Pose> {
+    let axes: Vec<Vec<f64>> = grid.iter().map(GridAxis::values).collect();
+    let mut idx = Some([0usize; 6]);
+    std::iter::from_fn(move || {
+        let at = idx?;
+        let pose = Pose::from_array(std::array::from_fn(|k| axes[k][at[k]]));
+        let mut next = at;
+        let mut k = 0;
+        while k < 6 {
+            next[k] += 1;
+            if next[k] < axes[k].len() {
+                break;
+            }
+            next[k] = 0;
+            k += 1;
+        }
+        idx = (k < 6).then_some(next);
+        Some(pose)
+    })
+}
+
 /// The table over every grid pose whose calibrated joint-to-joint legs lie in the stroke, and
 /// the number of grid poses left out because they do not.
 pub fn correction_table(
@@ -53,14 +76,10 @@ pub fn correction_table(
     calibrated: &Robot,
     grid: &Grid,
 ) -> (Vec<TableRow>, usize) {
-    let axes: Vec<Vec<f64>> = grid.iter().map(GridAxis::values).collect();
     let mut rows = Vec::new();
     let mut skipped = 0;
-    let mut idx = [0usize; 6];
-    loop {
-        let target = Pose::from_array(std::array::from_fn(|k| axes[k][idx[k]]));
+    for target in grid_poses(grid) {
         let legs = calibrated.commanded_legs(&target);
-        // The stroke limits the joint-to-joint lengths (docs/FORMATS.md).
         if calibrated
             .legs_outside_stroke(&calibrated.inverse_kinematics(&target))
             .is_empty()
@@ -74,18 +93,35 @@ pub fn correction_table(
         } else {
             skipped += 1;
         }
-        // Odometer order: x fastest.
-        let mut k = 0;
-        while k < 6 {
-            idx[k] += 1;
-            if idx[k] < axes[k].len() {
-                break;
-            }
-            idx[k] = 0;
-            k += 1;
-        }
-        if k == 6 {
-            break;
+    }
+    (rows, skipped)
+}
+
+/// One row of `table --poses`: a target and the pose to command to a controller running
+/// the nominal kinematics so that the calibrated robot arrives there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PoseTableRow {
+    pub target: Pose,
+    pub command: Pose,
+}
+
+/// The poses to command over `grid` (docs/FORMATS.md, "Controllers that take poses"): the
+/// targets inside the stroke whose pose the controller's forward kinematics reaches, and how
+/// many were left out.
+pub fn pose_table(
+    controller: &Robot,
+    calibrated: &Robot,
+    grid: &Grid,
+) -> (Vec<PoseTableRow>, usize) {
+    let mut rows = Vec::new();
+    let mut skipped = 0;
+    for target in grid_poses(grid) {
+        let inside = calibrated
+            .legs_outside_stroke(&calibrated.inverse_kinematics(&target))
+            .is_empty();
+        match pose_to_command(calibrated, controller, &target) {
+            Ok((command, _)) if inside => rows.push(PoseTableRow { target, command }),
+            _ => skipped += 1,
         }
     }
     (rows, skipped)

@@ -12,7 +12,7 @@ use clap::Args;
 use hexcal::cmm::probing::ProbeSetup;
 use hexcal::io;
 use hexcal::measure::moves::MoveTemplate;
-use hexcal::measure::plan::{PlannedPose, check_plan, plan_of_rows};
+use hexcal::measure::plan::{PlannedPose, check_plan, check_straight_moves, plan_of_rows};
 use hexcal::measure::record::{LiveRecord, RecordedPose};
 use hexcal::measure::{DEFAULT_TIMEOUT_S, LiveEvent, LiveSession, PoseOutcome, reply_timeout};
 
@@ -101,6 +101,9 @@ pub fn run(a: MeasureArgs) -> Result<()> {
         .map(|t| MoveTemplate::parse(t, targets))
         .transpose()?;
     check_plan(&a.plan.display().to_string(), &plan, &robot, &setup)?;
+    if template.as_ref().is_some_and(MoveTemplate::commands_pose) {
+        check_straight_moves(&a.plan.display().to_string(), &plan, &robot)?;
+    }
     // Nothing already saved is overwritten without --resume.
     if !a.resume {
         for p in std::iter::once(&a.out).chain(a.features.iter()) {
@@ -223,7 +226,10 @@ fn measure_all(
         move_robot(template, pose)?;
         match session.measure_pose(id, &pose.legs, robot, &mut on_event)? {
             PoseOutcome::Measured(p) => {
-                record.poses.push(RecordedPose::from(p.as_ref()));
+                record.poses.push(RecordedPose {
+                    target: pose.target,
+                    ..RecordedPose::from(p.as_ref())
+                });
                 record
                     .write(&a.out, a.features.as_deref(), comment)
                     .map_err(|e| anyhow!(e))

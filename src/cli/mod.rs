@@ -12,6 +12,7 @@ mod common;
 mod legs;
 mod options;
 
+mod accuracy;
 mod clearance;
 mod compensate;
 mod deploy;
@@ -75,6 +76,8 @@ pub enum Command {
     Measure(measure::MeasureArgs),
     /// ISO 9283 positional repeatability of repeated positions (points CSV).
     Repeatability(repeatability::RepeatabilityArgs),
+    /// ISO 9283 pose accuracy of measured poses commanded as targets (cmd_x … cmd_gamma).
+    Accuracy(accuracy::AccuracyArgs),
     /// How the legs' clearance reaches the platform at a pose.
     Clearance(clearance::ClearanceArgs),
     /// Choose calibration poses that determine the 42 parameters best (D-optimal).
@@ -100,6 +103,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Frames(a)) => frames::run(a),
         Some(Command::Measure(a)) => measure::run(a),
         Some(Command::Repeatability(a)) => repeatability::run(a),
+        Some(Command::Accuracy(a)) => accuracy::run(a),
         Some(Command::Clearance(a)) => clearance::run(a),
         Some(Command::Plan(a)) => plan::run(a),
         Some(Command::Report(a)) => report::run(a),

@@ -13,7 +13,9 @@ use std::sync::atomic::AtomicBool;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
-use hexcal::analysis::plan::{Instrument, Plan, PlanOptions, PlanSetup, instrument_noise, plan};
+use hexcal::analysis::plan::{
+    CandidateBox, Instrument, Plan, PlanOptions, PlanSetup, instrument_noise, plan,
+};
 use hexcal::calib::ModelParts;
 use hexcal::io::analysis::{PlanJson, write_json};
 use hexcal::io::{self};
@@ -44,6 +46,12 @@ pub struct PlanArgs {
     /// Number of candidate poses drawn from the workspace box.
     #[arg(long, default_value_t = 10_000, value_name = "N")]
     pub candidates: usize,
+    /// The box around home the candidates are drawn from: half-widths in x and y, in z
+    /// (mm), the largest tilt |α|, |β| and yaw |γ| (degrees). Default 40,40,26,46, cut to
+    /// the stroke; a smaller box for a controller given poses, whose straight moves between
+    /// far poses can leave the stroke.
+    #[arg(long = "box", value_name = "XY,Z,TILT,YAW", value_parser = parse_box)]
+    pub region: Option<CandidateBox>,
     /// Write the plan and its predicted quality as JSON.
     #[arg(long, value_name = "OUT.json")]
     pub json: Option<PathBuf>,
@@ -69,6 +77,33 @@ pub struct PlanArgs {
     /// The instrument's noise, σ per axis (mm). Default 0.0006 for cmm, 0.005 otherwise.
     #[arg(long, value_name = "MM", allow_hyphen_values = true)]
     pub noise: Option<f64>,
+}
+
+/// `--box`: four non-negative numbers, mm and degrees.
+fn parse_box(s: &str) -> Result<CandidateBox, String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|w| w.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("expected XY,Z,TILT,YAW (mm, mm, °, °), found '{s}'"))?;
+    let [xy, z, tilt, yaw] = v[..] else {
+        return Err(format!(
+            "expected four numbers XY,Z,TILT,YAW (mm, mm, °, °), found {} in '{s}'",
+            v.len()
+        ));
+    };
+    if let Some(bad) = v.iter().find(|x| !(x.is_finite() && **x >= 0.0)) {
+        return Err(format!(
+            "each half-width must be a finite, non-negative number, found {bad}"
+        ));
+    }
+    Ok(CandidateBox {
+        xy_mm: xy,
+        z_mm: z,
+        tilt_rad: tilt.to_radians(),
+        yaw_rad: yaw.to_radians(),
+        ..CandidateBox::default()
+    })
 }
 
 fn parse_instrument(s: &str) -> Result<Instrument, String> {
@@ -203,6 +238,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
         seed: a.seed,
         noise: instrument_noise(a.instrument, noise_mm, &robot),
         setup,
+        region: a.region.unwrap_or_default(),
         ..PlanOptions::default()
     };
     let started = std::time::Instant::now();

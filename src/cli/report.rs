@@ -9,9 +9,11 @@ use std::sync::atomic::{AtomicBool, AtomicUsize};
 use anyhow::{Context, Result};
 use clap::Args;
 
+use hexcal::analysis::accuracy::accuracy;
 use hexcal::analysis::clearance::{ClearanceModel, MapValue, Slice, clearance_at, clearance_map};
 use hexcal::analysis::plan::{PlanOptions, plan};
 use hexcal::analysis::repeatability::repeatability_by_pose;
+use hexcal::io::accuracy::read_commanded_poses;
 use hexcal::io::{self};
 use hexcal::measurement::PoseId;
 use hexcal::report::{Analyses, Calibration, html};
@@ -33,6 +35,10 @@ pub struct ReportArgs {
     /// Repeatability points CSV (cycle,x,y,z[,pose]).
     #[arg(long)]
     pub points: Option<PathBuf>,
+    /// Measurement CSV of poses commanded as targets (cmd_x … cmd_gamma), for ISO 9283 pose
+    /// accuracy after deployment.
+    #[arg(long, value_name = "M.csv")]
+    pub accuracy: Option<PathBuf>,
     /// Also plan the next calibration (13 poses from 10,000 candidates).
     #[arg(long)]
     pub plan: bool,
@@ -62,6 +68,16 @@ pub fn run(a: ReportArgs) -> Result<()> {
             Some((
                 p.display().to_string(),
                 repeatability_by_pose(&grouped).with_context(|| format!("{}", p.display()))?,
+            ))
+        }
+        None => None,
+    };
+    let deployed = match &a.accuracy {
+        Some(p) => {
+            let rows = read_commanded_poses(p)?;
+            Some((
+                p.display().to_string(),
+                accuracy(&rows).with_context(|| format!("{}", p.display()))?,
             ))
         }
         None => None,
@@ -109,6 +125,7 @@ pub fn run(a: ReportArgs) -> Result<()> {
     };
     let analyses = Analyses {
         repeatability: points.as_ref().map(|(n, r)| (n.as_str(), r.as_slice())),
+        accuracy: deployed.as_ref().map(|(n, r)| (n.as_str(), r)),
         clearance: Some(&at),
         map: Some(&map),
         plan: planned.as_ref(),

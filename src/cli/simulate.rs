@@ -93,11 +93,12 @@ pub struct SimulateArgs {
     /// x,y,z,alpha,beta,gamma for frames), or `random`. Default: the platform origin.
     #[arg(long, value_name = "X,Y,Z|random", allow_hyphen_values = true)]
     pub tool: Option<String>,
-    /// Tracker experiment: standard deviation of each leg's scale error, a fraction
-    /// (0.0005) or in ppm (500ppm).
+    /// Tracker experiment or --serve-ippdme: standard deviation of each leg's scale error,
+    /// a fraction (0.0005) or in ppm (500ppm).
     #[arg(long, value_name = "S")]
     pub scale_error: Option<String>,
-    /// Tracker experiment: standard deviation of each leg's quadratic error (1/mm).
+    /// Tracker experiment or --serve-ippdme: standard deviation of each leg's quadratic
+    /// error (1/mm).
     #[arg(long, value_name = "Q")]
     pub quadratic_error: Option<f64>,
     /// Tracker experiment: N calibration poses with a gross position error (an occluded
@@ -137,13 +138,11 @@ pub struct SimulateArgs {
 
 /// What --serve-ippdme leaves no room for: a tracker experiment, and the files of a CMM
 /// experiment besides truth.toml.
-const SERVE_CONFLICTS: [&str; 12] = [
+const SERVE_CONFLICTS: [&str; 10] = [
     "tracker",
     "sessions",
     "instrument_distance",
     "tool",
-    "scale_error",
-    "quadratic_error",
     "gross",
     "gross_size",
     "position_noise",
@@ -172,8 +171,9 @@ impl SimulateArgs {
             || self.sessions.is_some()
             || self.instrument_distance.is_some()
             || self.tool.is_some()
-            || self.scale_error.is_some()
-            || self.quadratic_error.is_some()
+            // A served CMM takes leg errors too; only without it do they make a tracker.
+            || (self.serve_ippdme.is_none()
+                && (self.scale_error.is_some() || self.quadratic_error.is_some()))
             || self.gross.is_some()
             || self.gross_size.is_some()
             || self.position_noise.is_some()
@@ -334,7 +334,11 @@ fn serve_ippdme(
     if state.exists() {
         io::live::read_robot_state(&state)?;
     }
-    let simulator = Simulator::new(&doc.robot, options, a.seed)
+    let mut simulator = Simulator::new(&doc.robot, options, a.seed)
+        .with_context(|| format!("{}: simulation failed", a.robot.display()))?;
+    let (scale, quadratic) = leg_errors(a)?;
+    simulator
+        .draw_leg_errors(scale, quadratic)
         .with_context(|| format!("{}: simulation failed", a.robot.display()))?;
     std::fs::create_dir_all(&a.out_dir)
         .with_context(|| format!("{}: cannot create the directory", a.out_dir.display()))?;
@@ -355,6 +359,16 @@ fn serve_ippdme(
         .serve(&listener)
         .with_context(|| format!("--serve-ippdme: accepting on {addr} failed"))?;
     Ok(())
+}
+
+/// `--scale-error` and `--quadratic-error` (none given: 0).
+fn leg_errors(a: &SimulateArgs) -> Result<(f64, f64)> {
+    let scale = match &a.scale_error {
+        None => 0.0,
+        Some(s) => parse_scale(s)?,
+    };
+    let quadratic = non_negative("--quadratic-error", a.quadratic_error.unwrap_or(0.0))?;
+    Ok((scale, quadratic))
 }
 
 /// The commanded legs from the robot-state file, read at each call: none while the file
@@ -446,6 +460,7 @@ fn run_tracker(a: &SimulateArgs, doc: &io::RobotDocument, base: SimOptions) -> R
     if a.noise_free {
         sim = sim.noise_free();
     }
+    let (scale_error, quadratic_error) = leg_errors(a)?;
     let options = TrackerOptions {
         sim,
         target: if points {
@@ -463,11 +478,8 @@ fn run_tracker(a: &SimulateArgs, doc: &io::RobotDocument, base: SimOptions) -> R
             None => ToolChoice::None,
             Some(t) => parse_tool(t, !points)?,
         },
-        scale_error: match &a.scale_error {
-            None => 0.0,
-            Some(s) => parse_scale(s)?,
-        },
-        quadratic_error: non_negative("--quadratic-error", a.quadratic_error.unwrap_or(0.0))?,
+        scale_error,
+        quadratic_error,
         gross: a.gross.unwrap_or(0),
         gross_mm: non_negative("--gross-size", a.gross_size.unwrap_or(defaults.gross_mm))?,
     };

@@ -7,8 +7,9 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 use clap::Args;
 
-use hexcal::analysis::table::GridAxis;
+use hexcal::analysis::table::{Grid, GridAxis, pose_table};
 use hexcal::io::{self};
+use hexcal::model::Robot;
 
 use super::common::read_robot;
 
@@ -37,6 +38,10 @@ pub struct TableArgs {
     /// The table CSV to write.
     #[arg(long)]
     pub out: PathBuf,
+    /// For a controller that takes poses (running --nominal's kinematics): each target's pose
+    /// to command (cmd_x … cmd_gamma) instead of legs.
+    #[arg(long)]
+    pub poses: bool,
 }
 
 fn parse_axis(flag: &str, s: Option<&str>, default: GridAxis) -> Result<GridAxis> {
@@ -91,6 +96,9 @@ pub fn run(a: TableArgs) -> Result<()> {
     if count > 5_000_000 {
         bail!("the grid has {count} poses; at most 5,000,000");
     }
+    if a.poses {
+        return write_pose_table(&a, &nominal, &calibrated, &grid);
+    }
     let (rows, skipped) = correction_table(&nominal, &calibrated, &grid);
     if rows.is_empty() {
         bail!(
@@ -108,14 +116,48 @@ pub fn run(a: TableArgs) -> Result<()> {
     );
     io::write_correction_table(&a.out, &rows, &comment)?;
     eprintln!(
-        "wrote {} grid poses to {}{}",
-        rows.len(),
-        a.out.display(),
+        "{}",
+        wrote(rows.len(), &a.out, skipped, "outside the stroke")
+    );
+    Ok(())
+}
+
+fn wrote(rows: usize, out: &std::path::Path, skipped: usize, why: &str) -> String {
+    format!(
+        "wrote {rows} grid poses to {}{}",
+        out.display(),
         if skipped > 0 {
-            format!(" ({skipped} outside the stroke left out)")
+            format!(" ({skipped} {why} left out)")
         } else {
             String::new()
         }
+    )
+}
+
+fn write_pose_table(a: &TableArgs, nominal: &Robot, calibrated: &Robot, grid: &Grid) -> Result<()> {
+    let (rows, skipped) = pose_table(nominal, calibrated, grid);
+    if rows.is_empty() {
+        bail!(
+            "{}: no grid pose is inside the stroke and reachable by {}'s forward kinematics; choose the grid around home",
+            a.calibrated.display(),
+            a.nominal.display()
+        );
+    }
+    let comment = format!(
+        "Pose table by hexcal {}: for each target (x..gamma) the pose to command (cmd_x..cmd_gamma) to a controller running {} so that {} arrives there, mm and rad",
+        env!("CARGO_PKG_VERSION"),
+        a.nominal.display(),
+        a.calibrated.display()
+    );
+    io::write_pose_table(&a.out, &rows, &comment)?;
+    eprintln!(
+        "{}",
+        wrote(
+            rows.len(),
+            &a.out,
+            skipped,
+            "outside the stroke or unreachable"
+        )
     );
     Ok(())
 }

@@ -7,6 +7,7 @@ use serde::Serialize;
 
 use super::FileError;
 use super::atomic::write_atomic;
+use crate::analysis::accuracy::Accuracy;
 use crate::analysis::clearance::{ClearanceAtPose, MonteCarlo};
 use crate::analysis::plan::{DesignQuality, Plan};
 use crate::analysis::repeatability::Repeatability;
@@ -200,6 +201,66 @@ impl PlanJson {
                 }
             }),
             sessions: (p.setup.sessions > 1).then(|| p.sessions.clone()),
+        }
+    }
+}
+
+/// One target of `hexcal accuracy --json` (docs/FORMATS.md, "Accuracy after deployment"):
+/// the contract's keys, the angles null for a point measurement and `rp_mm` null below
+/// three cycles, then the extensions.
+#[derive(Debug, Serialize)]
+pub struct AccuracyPoseJson {
+    pub pose: String,
+    pub n: usize,
+    pub ap_mm: f64,
+    pub apx_mm: f64,
+    pub apy_mm: f64,
+    pub apz_mm: f64,
+    pub apa_rad: Option<f64>,
+    pub apb_rad: Option<f64>,
+    pub apc_rad: Option<f64>,
+    pub rp_mm: Option<f64>,
+    /// Extensions: the commanded pose (x, y, z, α, β, γ) and the barycentre of the measured
+    /// positions.
+    pub commanded: [f64; 6],
+    pub barycentre: [f64; 3],
+}
+
+/// `hexcal accuracy --json`: every target in the order of its first row, mean and worst AP.
+#[derive(Debug, Serialize)]
+pub struct AccuracyJson {
+    pub poses: Vec<AccuracyPoseJson>,
+    pub mean_ap_mm: f64,
+    pub worst_ap_mm: f64,
+}
+
+impl AccuracyJson {
+    pub fn new(a: &Accuracy) -> Self {
+        let poses = a
+            .poses
+            .iter()
+            .map(|p| {
+                let angle = |k: usize| p.ap_angle_rad.map(|v| v[k]);
+                AccuracyPoseJson {
+                    pose: p.pose.to_string(),
+                    n: p.n,
+                    ap_mm: p.ap_mm,
+                    apx_mm: p.ap_axis_mm[0],
+                    apy_mm: p.ap_axis_mm[1],
+                    apz_mm: p.ap_axis_mm[2],
+                    apa_rad: angle(0),
+                    apb_rad: angle(1),
+                    apc_rad: angle(2),
+                    rp_mm: p.rp_mm,
+                    commanded: p.commanded.to_array(),
+                    barycentre: [p.barycentre.x, p.barycentre.y, p.barycentre.z],
+                }
+            })
+            .collect();
+        Self {
+            poses,
+            mean_ap_mm: a.mean_ap_mm,
+            worst_ap_mm: a.worst_ap_mm,
         }
     }
 }

@@ -22,7 +22,7 @@ use crate::model::{FkResult, LEGS, Pose, Robot};
 pub const ORTHONORMAL_TOLERANCE: f64 = 2e-6;
 
 const LEG_COLUMNS: [&str; 6] = ["l1", "l2", "l3", "l4", "l5", "l6"];
-const CMD_COLUMNS: [&str; 6] = [
+pub(crate) const CMD_COLUMNS: [&str; 6] = [
     "cmd_x",
     "cmd_y",
     "cmd_z",
@@ -31,17 +31,17 @@ const CMD_COLUMNS: [&str; 6] = [
     "cmd_gamma",
 ];
 const POSE_COLUMNS: [&str; 6] = ["x", "y", "z", "alpha", "beta", "gamma"];
-const ROTATION_COLUMNS: [&str; 9] = [
+pub(crate) const ROTATION_COLUMNS: [&str; 9] = [
     "r11", "r12", "r13", "r21", "r22", "r23", "r31", "r32", "r33",
 ];
 
 /// A CSV table with its header indexed by name.
-struct Table<'a> {
+pub(crate) struct Table<'a> {
     path: &'a Path,
     columns: HashMap<String, usize>,
     /// Line of the header row (after any leading comments).
-    header_line: usize,
-    rows: Vec<(usize, csv::StringRecord)>,
+    pub(crate) header_line: usize,
+    pub(crate) rows: Vec<(usize, csv::StringRecord)>,
 }
 
 impl<'a> Table<'a> {
@@ -50,7 +50,7 @@ impl<'a> Table<'a> {
         Self::parse(path, &text, what)
     }
 
-    fn parse(path: &'a Path, text: &str, what: &str) -> Result<Self, FileError> {
+    pub(crate) fn parse(path: &'a Path, text: &str, what: &str) -> Result<Self, FileError> {
         let mut reader = csv::ReaderBuilder::new()
             .comment(Some(b'#'))
             .trim(csv::Trim::All)
@@ -97,16 +97,16 @@ impl<'a> Table<'a> {
         })
     }
 
-    fn has(&self, name: &str) -> bool {
+    pub(crate) fn has(&self, name: &str) -> bool {
         self.columns.contains_key(name)
     }
 
-    fn has_all(&self, names: &[&str]) -> bool {
+    pub(crate) fn has_all(&self, names: &[&str]) -> bool {
         names.iter().all(|n| self.has(n))
     }
 
     /// The first of `names` missing from the header, as an error.
-    fn require(&self, names: &[&str], expected: &str) -> Result<(), FileError> {
+    pub(crate) fn require(&self, names: &[&str], expected: &str) -> Result<(), FileError> {
         match names.iter().find(|n| !self.has(n)) {
             None => Ok(()),
             Some(n) => Err(FileError::new(
@@ -118,7 +118,7 @@ impl<'a> Table<'a> {
         }
     }
 
-    fn cell<'r>(&self, rec: &'r csv::StringRecord, name: &str) -> &'r str {
+    pub(crate) fn cell<'r>(&self, rec: &'r csv::StringRecord, name: &str) -> &'r str {
         self.columns
             .get(name)
             .and_then(|&i| rec.get(i))
@@ -133,7 +133,7 @@ impl<'a> Table<'a> {
         })
     }
 
-    fn numbers<const N: usize>(
+    pub(crate) fn numbers<const N: usize>(
         &self,
         line: usize,
         rec: &csv::StringRecord,
@@ -147,7 +147,7 @@ impl<'a> Table<'a> {
     }
 
     /// Pose ids of every row, refusing duplicates.
-    fn pose_ids(&self) -> Result<Vec<PoseId>, FileError> {
+    pub(crate) fn pose_ids(&self) -> Result<Vec<PoseId>, FileError> {
         self.require(&["pose"], "a 'pose' id column")?;
         let mut seen: HashMap<PoseId, usize> = HashMap::new();
         let mut out = Vec::with_capacity(self.rows.len());
@@ -444,6 +444,30 @@ pub fn write_correction_table(
     write_atomic(path, s.as_bytes())
 }
 
+/// Writes `table --poses` (docs/FORMATS.md, "Controllers that take poses"): the target's
+/// `x … gamma`, then `cmd_x … cmd_gamma`, the pose to command.
+pub fn write_pose_table(
+    path: &Path,
+    rows: &[crate::analysis::table::PoseTableRow],
+    comment: &str,
+) -> Result<(), FileError> {
+    let mut s = String::new();
+    for line in comment.lines() {
+        let _ = writeln!(s, "# {line}");
+    }
+    s.push_str("pose,x,y,z,alpha,beta,gamma,cmd_x,cmd_y,cmd_z,cmd_alpha,cmd_beta,cmd_gamma\n");
+    for (i, r) in rows.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "{},{},{}",
+            i + 1,
+            join(&r.target.to_array()),
+            join(&r.command.to_array())
+        );
+    }
+    write_atomic(path, s.as_bytes())
+}
+
 /// Reads a legs CSV (`pose,l1..l6`).
 pub fn read_legs(path: &Path) -> Result<Vec<(PoseId, [f64; LEGS])>, FileError> {
     let t = Table::read(path, "a legs CSV (pose, l1..l6)")?;
@@ -579,11 +603,45 @@ pub fn write_measurements(
     write_atomic(path, s.as_bytes())
 }
 
-/// What a plan row commands: recorded leg lengths, or a pose for the nominal controller.
+/// What a plan row commands: recorded leg lengths, or a pose for the nominal controller;
+/// a pose measured from a plan of target poses has both, the legs the model commanded for
+/// its target (docs/FORMATS.md, "Live measurement").
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Commanded {
     Legs([f64; LEGS]),
     Pose(Pose),
+    Target { legs: [f64; LEGS], target: Pose },
+}
+
+/// The commanded columns of a measurement CSV written from a plan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PlanColumns {
+    /// `l1 … l6`.
+    Legs,
+    /// `cmd_x … cmd_gamma`.
+    Pose,
+    /// `l1 … l6` then `cmd_x … cmd_gamma`: a plan of target poses, measured.
+    LegsAndTarget,
+}
+
+impl PlanColumns {
+    /// The columns that hold every row of `rows`.
+    pub fn of(rows: &[(PoseId, Commanded, Pose)]) -> PlanColumns {
+        if !rows.is_empty()
+            && rows
+                .iter()
+                .all(|(_, c, _)| matches!(c, Commanded::Target { .. }))
+        {
+            PlanColumns::LegsAndTarget
+        } else if rows
+            .iter()
+            .all(|(_, c, _)| !matches!(c, Commanded::Pose(_)))
+        {
+            PlanColumns::Legs
+        } else {
+            PlanColumns::Pose
+        }
+    }
 }
 
 /// One row of a plan: its line in the file, its pose id and what it commands.
@@ -594,8 +652,8 @@ pub struct PlanRow {
     pub commanded: Commanded,
 }
 
-/// Reads a plan (`pose` and `l1..l6`, or the `cmd_*` columns), as `hexcal frames` joins
-/// it to the features by pose id.
+/// Reads a plan (`pose` and `l1..l6`, or the `cmd_*` columns, or a targets CSV's
+/// `x..gamma`), as `hexcal frames` joins it to the features by pose id.
 pub fn read_plan(path: &Path) -> Result<Vec<(PoseId, Commanded)>, FileError> {
     Ok(read_plan_rows(path)?
         .into_iter()
@@ -606,16 +664,26 @@ pub fn read_plan(path: &Path) -> Result<Vec<(PoseId, Commanded)>, FileError> {
 /// [`read_plan`] with each row's line, for messages that name it (`hexcal measure`'s check
 /// of the whole plan before the first move).
 pub fn read_plan_rows(path: &Path) -> Result<Vec<PlanRow>, FileError> {
-    let t = Table::read(path, "a plan CSV (pose, l1..l6 or cmd_x..cmd_gamma)")?;
+    let t = Table::read(
+        path,
+        "a plan CSV (pose, l1..l6 or cmd_x..cmd_gamma, or a targets CSV)",
+    )?;
     let ids = t.pose_ids()?;
     let legs = t.has_all(&LEG_COLUMNS);
+    // A targets CSV (`hexcal plan`'s, `compensate --poses`'s) is a plan of target poses as
+    // it stands: its x..gamma are what to command when no cmd_* columns say otherwise.
+    let pose_columns = if !legs && !t.has_all(&CMD_COLUMNS) && t.has_all(&POSE_COLUMNS) {
+        &POSE_COLUMNS
+    } else {
+        &CMD_COLUMNS
+    };
     if !legs {
         if LEG_COLUMNS.iter().any(|c| t.has(c)) {
             t.require(&LEG_COLUMNS, "all of the commanded legs l1..l6")?;
         }
         t.require(
-            &CMD_COLUMNS,
-            "commanded legs l1..l6 or a commanded pose cmd_x..cmd_gamma",
+            pose_columns,
+            "commanded legs l1..l6 or a commanded pose cmd_x..cmd_gamma (or x..gamma)",
         )?;
     }
     t.rows
@@ -627,7 +695,7 @@ pub fn read_plan_rows(path: &Path) -> Result<Vec<PlanRow>, FileError> {
                 positive_legs(path, *line, &l)?;
                 Commanded::Legs(l)
             } else {
-                Commanded::Pose(Pose::from_array(t.numbers(*line, rec, &CMD_COLUMNS)?))
+                Commanded::Pose(Pose::from_array(t.numbers(*line, rec, pose_columns)?))
             };
             Ok(PlanRow {
                 line: *line,
@@ -654,30 +722,40 @@ pub fn measured_plan_csv(rows: &[(PoseId, Commanded, Pose)], comment: &str) -> S
     for line in comment.lines() {
         let _ = writeln!(s, "# {line}");
     }
-    let legs = rows.iter().all(|(_, c, _)| matches!(c, Commanded::Legs(_)));
-    s.push_str(measured_plan_header(legs));
+    let columns = PlanColumns::of(rows);
+    s.push_str(measured_plan_header(columns));
     s.push('\n');
-    s.push_str(&measured_plan_rows(rows));
+    s.push_str(&measured_plan_rows(rows, columns));
     s
 }
 
-/// The header line of a measurement CSV written from a plan (no line end): legs, or the
-/// commanded pose.
-pub fn measured_plan_header(legs: bool) -> &'static str {
-    if legs {
-        "pose,l1,l2,l3,l4,l5,l6,x,y,z,r11,r12,r13,r21,r22,r23,r31,r32,r33"
-    } else {
-        "pose,cmd_x,cmd_y,cmd_z,cmd_alpha,cmd_beta,cmd_gamma,x,y,z,r11,r12,r13,r21,r22,r23,r31,r32,r33"
+/// The header line of a measurement CSV written from a plan (no line end).
+pub fn measured_plan_header(columns: PlanColumns) -> &'static str {
+    match columns {
+        PlanColumns::Legs => "pose,l1,l2,l3,l4,l5,l6,x,y,z,r11,r12,r13,r21,r22,r23,r31,r32,r33",
+        PlanColumns::Pose => {
+            "pose,cmd_x,cmd_y,cmd_z,cmd_alpha,cmd_beta,cmd_gamma,x,y,z,r11,r12,r13,r21,r22,r23,r31,r32,r33"
+        }
+        PlanColumns::LegsAndTarget => {
+            "pose,l1,l2,l3,l4,l5,l6,cmd_x,cmd_y,cmd_z,cmd_alpha,cmd_beta,cmd_gamma,x,y,z,r11,r12,r13,r21,r22,r23,r31,r32,r33"
+        }
     }
 }
 
-/// The rows of [`measured_plan_csv`], each ending its line (what `--resume` appends).
-pub fn measured_plan_rows(rows: &[(PoseId, Commanded, Pose)]) -> String {
+/// The rows of [`measured_plan_csv`] under `columns`' header, each ending its line (what
+/// `--resume` appends).
+pub fn measured_plan_rows(rows: &[(PoseId, Commanded, Pose)], columns: PlanColumns) -> String {
     let mut s = String::new();
     for (id, c, m) in rows {
-        let cmd = match c {
-            Commanded::Legs(l) => join(l),
-            Commanded::Pose(p) => join(&p.to_array()),
+        let cmd = match (c, columns) {
+            (Commanded::Legs(l) | Commanded::Target { legs: l, .. }, PlanColumns::Legs) => join(l),
+            (Commanded::Target { legs, target }, PlanColumns::LegsAndTarget) => {
+                format!("{},{}", join(legs), join(&target.to_array()))
+            }
+            (Commanded::Pose(p) | Commanded::Target { target: p, .. }, _) => join(&p.to_array()),
+            // A row without the columns' commands is not written under them (PlanColumns::of
+            // never mixes them).
+            (Commanded::Legs(l), _) => join(l),
         };
         let r = m.rotation();
         let rot: Vec<f64> = (0..3)

@@ -410,20 +410,28 @@ impl LinuxCncConfig {
         let mut robot = nominal;
         robot.leg_min = stroke.0;
         robot.leg_max = stroke.1;
-        let mut notes = Vec::new();
+        // One line for all joints: a config's HOME_OFFSETs are often one rounded value.
+        let mut off = Vec::new();
         for (i, strut) in struts.iter().enumerate() {
-            let section = format!("JOINT_{i}");
-            if let Some(offset) = self.ini_number(&section, "HOME_OFFSET")? {
+            if let Some(offset) = self.ini_number(&format!("JOINT_{i}"), "HOME_OFFSET")? {
                 let diff = offset * k - strut;
                 if diff.abs() > 1e-3 {
-                    notes.push(format!(
-                        "{} = {offset} is {:+.4} mm from the strut length at [TRAJ]HOME ({})",
-                        ini_key(&section, "HOME_OFFSET"),
-                        diff,
-                        genhex.units.write(*strut)
-                    ));
+                    off.push((i, diff));
                 }
             }
+        }
+        let mut notes = Vec::new();
+        if !off.is_empty() {
+            let (lo, hi) = off
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (_, d)| {
+                    (lo.min(*d), hi.max(*d))
+                });
+            let joints: Vec<String> = off.iter().map(|(i, _)| i.to_string()).collect();
+            notes.push(format!(
+                "[JOINT_n]HOME_OFFSET of joints {} are {lo:+.4} to {hi:+.4} mm from the strut lengths at [TRAJ]HOME",
+                joints.join(", ")
+            ));
         }
         Ok((robot, notes))
     }

@@ -5,6 +5,7 @@
 //! and what was expected; nothing here panics on user data. Every writer goes through
 //! [`write_atomic`], so a failed write never leaves a partial file or replaces a good one.
 
+pub mod accuracy;
 pub mod analysis;
 mod atomic;
 pub mod csv_files;
@@ -19,11 +20,11 @@ mod text;
 
 pub use atomic::write_atomic;
 pub use csv_files::{
-    Commanded, MeasurementFile, PlanRow, PointRow, csv_field, measured_plan_csv,
+    Commanded, MeasurementFile, PlanColumns, PlanRow, PointRow, csv_field, measured_plan_csv,
     measured_plan_header, measured_plan_rows, parse_measurements, parse_points, read_legs,
     read_measurements, read_plan, read_plan_rows, read_points, read_targets,
     write_correction_table, write_legs, write_measured_plan, write_measurements, write_points,
-    write_poses, write_session_targets, write_targets,
+    write_pose_table, write_poses, write_session_targets, write_targets,
 };
 pub use error::FileError;
 pub use robot_file::{

@@ -210,6 +210,15 @@ impl MoveTemplate {
         Ok(MoveTemplate { parts })
     }
 
+    /// Whether the command is given the target pose (`{x}` … `{c}`): the controller then
+    /// chooses the path, for LinuxCNC's `G0` and pose controllers the straight line in pose
+    /// space ([`super::plan::check_straight_moves`]).
+    pub fn commands_pose(&self) -> bool {
+        self.parts
+            .iter()
+            .any(|p| matches!(p, Part::Value(Placeholder::Target(_))))
+    }
+
     /// The command line for `values`, each placeholder one shell word.
     pub fn line(&self, values: &MoveValues) -> String {
         self.parts

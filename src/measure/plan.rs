@@ -5,6 +5,12 @@
 //! would be found only after the robot or the probe had been sent there. [`check_plan`] finds
 //! every such row at once and says each in one line, so that `hexcal measure` and the
 //! window's Measure tab refuse the same plans in the same words.
+//!
+//! A move command given the target pose (`{x}` … `{c}`) hands the path to the controller,
+//! and LinuxCNC's `G0` in world mode, like the pose controllers of hexapod vendors, goes
+//! along the straight line in pose space. Between two poses inside the stroke that line can
+//! leave it (the reachable poses are no convex set): [`check_straight_moves`] follows it from
+//! home through the plan, so that hexcal says so before the controller stops the machine.
 
 use nalgebra::{Matrix4, Vector3};
 
@@ -17,6 +23,13 @@ use super::moves::MoveValues;
 
 /// How many bad rows one message lists before it counts the rest.
 const LISTED: usize = 20;
+
+/// The steps a straight move is followed in: at most this far apart in position (mm) and
+/// in each angle (rad), so that a leg's excursion between steps is far below a micrometre's
+/// worth of stroke margin lost; and at most [`MAX_STEPS`] of them.
+const STEP_MM: f64 = 0.25;
+const STEP_RAD: f64 = 0.0025;
+const MAX_STEPS: usize = 20_000;
 
 /// One pose of a plan: its id, where it came from and what the robot is commanded.
 #[derive(Debug, Clone, PartialEq)]
@@ -36,6 +49,7 @@ impl PlannedPose {
         let (legs, target) = match row.commanded {
             Commanded::Legs(l) => (l, None),
             Commanded::Pose(p) => (robot.commanded_legs(&p), Some(p)),
+            Commanded::Target { legs, target } => (legs, Some(target)),
         };
         PlannedPose {
             id: row.id,
@@ -161,6 +175,76 @@ fn xyz(p: &Vector3<f64>) -> String {
     format!("({:.3}, {:.3}, {:.3})", p.x, p.y, p.z)
 }
 
+/// Why the straight move in pose space from `from` to `to` cannot be made, or `None`: the
+/// leg that goes farthest out of the stroke on the way, at its farthest.
+pub fn straight_move_problem(from: &Pose, to: &Pose, robot: &Robot) -> Option<String> {
+    let (a, b) = (from.to_array(), to.to_array());
+    let position = (to.position - from.position).norm() / STEP_MM;
+    let angle = (3..6).map(|k| (b[k] - a[k]).abs()).fold(0.0, f64::max) / STEP_RAD;
+    let steps = (position.max(angle).ceil() as usize).clamp(1, MAX_STEPS);
+    // (how far out, leg, length) of the worst point.
+    let mut worst: Option<(f64, usize, f64)> = None;
+    for s in 0..=steps {
+        let t = s as f64 / steps as f64;
+        let p = Pose::from_array(std::array::from_fn(|k| a[k] + t * (b[k] - a[k])));
+        let legs = robot.inverse_kinematics(&p);
+        for (i, l) in legs.iter().enumerate() {
+            let out = (robot.leg_min - l).max(l - robot.leg_max);
+            if out > 0.0 && worst.is_none_or(|(w, _, _)| out > w) {
+                worst = Some((out, i, *l));
+            }
+        }
+    }
+    worst.map(|(_, i, l)| {
+        format!(
+            "leg {} reaches {l:.3} mm on the straight move in pose space, outside the stroke {}–{} mm",
+            i + 1,
+            robot.leg_min,
+            robot.leg_max
+        )
+    })
+}
+
+/// For a move command given the target pose: every straight move of the plan in pose space,
+/// from home to the first target and from each to the next, inside the stroke; `source`
+/// names the plan in the message. Rows without a target (legs) are moved to by legs, which
+/// a controller interpolates inside the stroke; the move after one starts from it.
+pub fn check_straight_moves(
+    source: &str,
+    plan: &[PlannedPose],
+    robot: &Robot,
+) -> Result<(), PlanError> {
+    let mut from = (robot.home, "home".to_string());
+    let mut problems = Vec::new();
+    for p in plan {
+        let here = match p.target {
+            Some(t) => t,
+            None => {
+                let fk = robot.forward_kinematics_commanded(&p.legs);
+                if !fk.converged {
+                    // pose_problem says so; the next move starts from nowhere known.
+                    continue;
+                }
+                fk.pose
+            }
+        };
+        if p.target.is_some()
+            && let Some(why) = straight_move_problem(&from.0, &here, robot)
+        {
+            problems.push(format!("{}: from {}, {why}", p.place(), from.1));
+        }
+        from = (here, format!("pose {}", p.id));
+    }
+    if problems.is_empty() {
+        return Ok(());
+    }
+    Err(PlanError {
+        plan: source.to_string(),
+        count: problems.len(),
+        problems: problems.into_iter().take(LISTED).collect(),
+    })
+}
+
 /// Checks the whole plan (and the base's probe path) before anything moves; `source` names
 /// the plan in the message.
 pub fn check_plan(
@@ -243,5 +327,40 @@ mod tests {
                 .any(|p| p.contains("outside the work volume")),
             "{e}"
         );
+    }
+
+    fn target(id: usize, p: [f64; 6], robot: &Robot) -> PlannedPose {
+        PlannedPose::of_target(PoseId::from(id), Pose::from_array(p), robot)
+    }
+
+    /// A pose of `hexcal plan` at the edge of the workspace, inside the stroke at both ends
+    /// of the move from home, which LinuxCNC refused half-way ("Exceeded NEGATIVE soft limit
+    /// on joint 2"): hexcal names the same leg before anything moves.
+    #[test]
+    fn a_straight_move_that_leaves_the_stroke_between_good_poses_is_named() {
+        let robot = crate::sspm_robot();
+        let edge = [
+            35.491577609791435,
+            34.10063579976742,
+            78.87121384924627,
+            -0.09598020803727053,
+            -0.33969652888500024,
+            -0.7959850972466086,
+        ];
+        let near = [2.0, -3.0, 104.0, 0.02, -0.01, 0.03];
+        let plan = [target(1, near, &robot), target(2, edge, &robot)];
+        assert!(check_plan("p.csv", &plan, &robot, &ProbeSetup::default()).is_ok());
+        let e = check_straight_moves("p.csv", &plan, &robot).unwrap_err();
+        assert_eq!(e.count, 1, "{e}");
+        let text = &e.problems[0];
+        assert!(
+            text.starts_with("pose 2: from pose 1, leg 3 reaches 8")
+                && text.contains("outside the stroke 85–130 mm"),
+            "{text}"
+        );
+        assert!(check_straight_moves("p.csv", &plan[..1], &robot).is_ok());
+        // Legs alone are moved to by legs: no straight line in pose space to follow.
+        let legs = [pose(1, robot.commanded_legs(&Pose::from_array(edge)))];
+        assert!(check_straight_moves("p.csv", &legs, &robot).is_ok());
     }
 }

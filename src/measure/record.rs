@@ -12,7 +12,7 @@ use nalgebra::Vector3;
 
 use super::{BaseMeasurement, PoseMeasured, features_of_base};
 use crate::cmm::Feature;
-use crate::io::{self, Commanded, FileError};
+use crate::io::{self, Commanded, FileError, PlanColumns};
 use crate::measurement::{Measurement, PoseId};
 use crate::model::{LEGS, Pose, Robot};
 
@@ -21,18 +21,32 @@ use crate::model::{LEGS, Pose, Robot};
 pub struct RecordedPose {
     pub id: PoseId,
     pub commanded_legs: [f64; LEGS],
+    /// The target pose the legs were commanded for, in a plan of target poses.
+    pub target: Option<Pose>,
     /// `base_from_platform` as measured.
     pub measured: Pose,
     pub features: Vec<Feature>,
 }
 
 impl RecordedPose {
+    /// What was commanded, as M records it: the legs, and the target they were for.
+    pub fn commanded(&self) -> Commanded {
+        match self.target {
+            Some(target) => Commanded::Target {
+                legs: self.commanded_legs,
+                target,
+            },
+            None => Commanded::Legs(self.commanded_legs),
+        }
+    }
+
     /// A pose read back from a measurement set (a file, or the window's restored set): its
     /// frame without the features it was built from, which are not in the set.
     pub fn without_features(m: &Measurement) -> Self {
         RecordedPose {
             id: m.id.clone(),
             commanded_legs: m.commanded_legs,
+            target: None,
             measured: m.measured,
             features: Vec::new(),
         }
@@ -44,6 +58,7 @@ impl From<&PoseMeasured> for RecordedPose {
         RecordedPose {
             id: p.id.clone(),
             commanded_legs: p.commanded_legs,
+            target: None,
             measured: p.measured.pose,
             features: p.features.clone(),
         }
@@ -64,6 +79,8 @@ pub struct LiveRecord {
 #[derive(Debug, Clone, Default, PartialEq)]
 struct Kept {
     measurements: Option<String>,
+    /// The commanded columns of the kept M, which the rows appended follow.
+    columns: Option<PlanColumns>,
     features: Option<String>,
     poses: usize,
     base: bool,
@@ -130,12 +147,14 @@ impl LiveRecord {
         let rows = |poses: &[RecordedPose]| -> Vec<(PoseId, Commanded, Pose)> {
             poses
                 .iter()
-                .map(|p| (p.id.clone(), Commanded::Legs(p.commanded_legs), p.measured))
+                .map(|p| (p.id.clone(), p.commanded(), p.measured))
                 .collect()
         };
-        let text = match &self.kept.measurements {
-            Some(kept) => format!("{kept}{}", io::measured_plan_rows(&rows(new))),
-            None => io::measured_plan_csv(&rows(&self.poses), comment),
+        let text = match (&self.kept.measurements, self.kept.columns) {
+            (Some(kept), Some(columns)) => {
+                format!("{kept}{}", io::measured_plan_rows(&rows(new), columns))
+            }
+            _ => io::measured_plan_csv(&rows(&self.poses), comment),
         };
         io::write_atomic(out, text.as_bytes())
     }
@@ -152,7 +171,9 @@ impl LiveRecord {
         let mut record = LiveRecord::default();
         if out.exists() {
             let text = io::read_text(out, "a measurement CSV")?;
-            check_header(out, &text, io::measured_plan_header(true))?;
+            let kinds = [PlanColumns::Legs, PlanColumns::LegsAndTarget];
+            let headers = kinds.map(io::measured_plan_header);
+            let columns = kinds[check_header(out, &text, &headers)?];
             let m = io::parse_measurements(&text, out, robot)?;
             record.poses = m
                 .measurements
@@ -160,13 +181,14 @@ impl LiveRecord {
                 .map(RecordedPose::without_features)
                 .collect();
             record.kept.measurements = Some(ended(text));
+            record.kept.columns = Some(columns);
             record.kept.poses = record.poses.len();
         }
         let Some(f) = features.filter(|f| f.exists()) else {
             return Ok(record);
         };
         let text = io::read_text(f, "a features CSV")?;
-        check_header(f, &text, io::features::FEATURES_HEADER)?;
+        check_header(f, &text, &[io::features::FEATURES_HEADER])?;
         let file = io::features::parse_features_csv(&text, f)?;
         let mut base = Vec::new();
         for feature in file.features {
@@ -194,26 +216,28 @@ impl LiveRecord {
     }
 }
 
-/// Refuses to append to a file whose header is not the one hexcal writes: the new rows
-/// would not line up with its columns.
-fn check_header(path: &Path, text: &str, expected: &str) -> Result<(), FileError> {
+/// Refuses to append to a file whose header is none of those hexcal writes: the new rows
+/// would not line up with its columns. Returns which of `expected` it is.
+fn check_header(path: &Path, text: &str, expected: &[&str]) -> Result<usize, FileError> {
     let found = text
         .lines()
         .enumerate()
         .find(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
+    let expected_text = expected.join("' or '");
+    let expected = |l: &str| expected.iter().position(|e| l.trim_end() == *e);
     match found {
-        Some((_, l)) if l.trim_end() == expected => Ok(()),
+        Some((_, l)) if expected(l).is_some() => Ok(expected(l).unwrap_or(0)),
         Some((n, l)) => Err(FileError::new(
             path,
             format!(
-                "--resume appends to a file hexcal measure wrote, with the header '{expected}'; this one has '{}'",
+                "--resume appends to a file hexcal measure wrote, with the header '{expected_text}'; this one has '{}'",
                 l.trim_end()
             ),
         )
         .at_line(n + 1)),
         None => Err(FileError::new(
             path,
-            format!("--resume: the file has no header (expected '{expected}')"),
+            format!("--resume: the file has no header (expected '{expected_text}')"),
         )),
     }
 }

@@ -1,11 +1,12 @@
 //! The analyses made beside a calibration as tables every front end renders: the
-//! repeatability of each pose (ISO 9283), the legs' clearance at a pose and the quality of
-//! a calibration plan. The command
+//! repeatability of each pose (ISO 9283), the pose accuracy of commanded targets (ISO 9283),
+//! the legs' clearance at a pose and the quality of a calibration plan. The command
 //! line, the report and the Analysis tab each show some of the columns, with these names,
 //! units and digits.
 
 use super::table::{Cell, Column, Row, Table};
-use super::units::{DEGREE, MM, Number, PLAIN, UM};
+use super::units::{DEGREE, MM, MRAD, Number, PLAIN, UM, Unit};
+use crate::analysis::accuracy::Accuracy;
 use crate::analysis::clearance::ClearanceAtPose;
 use crate::analysis::plan::{DesignQuality, Plan, part_groups};
 use crate::analysis::repeatability::Repeatability;
@@ -163,4 +164,131 @@ pub fn plan_parts(p: &Plan) -> Option<Table> {
 /// `hexcal frames` and the import wizard show them alike.
 pub fn check_figure(mm: f64) -> Cell {
     Cell::Number(Number::new(mm, UM, 3))
+}
+
+/// The unit and digits of an accuracy table's lengths: µm (to 0.001) when its largest length
+/// is below 1 mm, as a deployed precision robot's errors are, else mm (to 0.0001), so that a
+/// robot missing by centimetres does not print five-digit micrometres.
+pub fn accuracy_length(a: &Accuracy) -> (Unit, usize) {
+    let largest = a
+        .poses
+        .iter()
+        .flat_map(|p| {
+            p.ap_axis_mm
+                .iter()
+                .map(|v| v.abs())
+                .chain([p.ap_mm, p.rp_mm.unwrap_or(0.0)])
+        })
+        .fold(0.0, f64::max);
+    if largest < 1.0 { (UM, 3) } else { (MM, 4) }
+}
+
+/// The figures of [`accuracy`]'s table that the command line and the window show (the
+/// commanded pose, a long text, is left to the report and the JSON).
+pub const ACCURACY_FIGURES: [&str; 9] = [
+    "n", "AP", "AP x", "AP y", "AP z", "AP a", "AP b", "AP c", "RP",
+];
+
+/// Per target (ISO 9283): n, AP and its x, y, z parts and RP in [`accuracy_length`]'s unit,
+/// the angle parts in mrad (to 0.001), and the commanded pose. A point measurement's angles
+/// and the RP of a target measured fewer than three times are blank.
+pub fn accuracy(a: &Accuracy) -> Table {
+    let (unit, decimals) = accuracy_length(a);
+    let len = |mm: f64| Cell::Number(Number::new(mm, unit, decimals));
+    let angle =
+        |rad: Option<f64>| rad.map_or(Cell::Blank, |r| Cell::Number(Number::new(r, MRAD, 3)));
+    Table {
+        columns: vec![
+            Column::new("pose", None),
+            Column::new("n", None),
+            Column::new("AP", Some(unit)),
+            Column::new("AP x", Some(unit)),
+            Column::new("AP y", Some(unit)),
+            Column::new("AP z", Some(unit)),
+            Column::new("AP a", Some(MRAD)),
+            Column::new("AP b", Some(MRAD)),
+            Column::new("AP c", Some(MRAD)),
+            Column::new("RP", Some(unit)),
+            Column::new("target", None),
+        ],
+        rows: a
+            .poses
+            .iter()
+            .map(|p| {
+                let ang = |k: usize| angle(p.ap_angle_rad.map(|v| v[k]));
+                Row::new(
+                    p.pose.to_string(),
+                    vec![
+                        Cell::Text(p.n.to_string()),
+                        len(p.ap_mm),
+                        len(p.ap_axis_mm[0]),
+                        len(p.ap_axis_mm[1]),
+                        len(p.ap_axis_mm[2]),
+                        ang(0),
+                        ang(1),
+                        ang(2),
+                        p.rp_mm.map_or(Cell::Blank, len),
+                        Cell::Text(p.commanded.describe(3)),
+                    ],
+                )
+            })
+            .collect(),
+    }
+}
+
+/// The line under the accuracy table: mean and worst AP (in the table's unit) and where the
+/// worst is, e.g. `mean AP 1.003 µm, worst AP 2.000 µm at pose 1 (2 targets, 4 rows)`.
+pub fn accuracy_summary(a: &Accuracy) -> String {
+    let (unit, decimals) = accuracy_length(a);
+    let len = |mm: f64| Number::new(mm, unit, decimals).with_unit();
+    let at = a
+        .worst()
+        .map(|w| format!(" at pose {}", w.pose))
+        .unwrap_or_default();
+    format!(
+        "mean AP {}, worst AP {}{at} ({} targets, {} rows)",
+        len(a.mean_ap_mm),
+        len(a.worst_ap_mm),
+        a.poses.len(),
+        a.rows
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::accuracy::{CommandedMeasurement, accuracy as accuracy_of};
+    use crate::measurement::{MeasuredKind, PoseId};
+    use crate::model::Pose;
+
+    fn point(id: &str, cmd_z: f64, z: f64) -> CommandedMeasurement {
+        CommandedMeasurement {
+            id: PoseId::parse(id),
+            commanded: Pose::new(0.0, 0.0, cmd_z, 0.0, 0.0, 0.0),
+            measured: Pose::new(0.0, 0.0, z, 0.0, 0.0, 0.0),
+            kind: MeasuredKind::Point,
+            line: 0,
+        }
+    }
+
+    #[test]
+    fn accuracy_lengths_in_um_below_a_millimetre_else_mm_and_points_blank() {
+        let a = accuracy_of(&[point("1", 100.0, 100.002), point("2", 50.0, 50.0)]).unwrap();
+        let t = accuracy(&a);
+        assert_eq!(t.columns[2].heading(), "AP (µm)");
+        assert_eq!(t.cell("1", "AP").map(Cell::text).as_deref(), Some("2.000"));
+        assert_eq!(t.cell("1", "AP a"), Some(&Cell::Blank));
+        assert_eq!(t.cell("1", "RP"), Some(&Cell::Blank));
+        assert_eq!(
+            accuracy_summary(&a),
+            "mean AP 1.000 µm, worst AP 2.000 µm at pose 1 (2 targets, 2 rows)"
+        );
+        let a = accuracy_of(&[point("1", 100.0, 101.5)]).unwrap();
+        let t = accuracy(&a);
+        assert_eq!(t.columns[2].heading(), "AP (mm)");
+        assert_eq!(
+            t.cell("1", "AP z").map(Cell::text).as_deref(),
+            Some("1.5000")
+        );
+    }
 }

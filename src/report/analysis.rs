@@ -1,5 +1,6 @@
-//! The sections on the analyses made beside the calibration: repeatability (ISO 9283),
-//! clearance at a pose with its worst-case map, and the plan of the next calibration.
+//! The sections on the analyses made beside the calibration: repeatability (ISO 9283), pose
+//! accuracy after deployment (ISO 9283), clearance at a pose with its worst-case map, and the
+//! plan of the next calibration.
 
 use std::fmt::Write as _;
 
@@ -48,6 +49,36 @@ pub fn repeatability(out: &mut String, page: &Page<'_>) {
             "µm",
         ));
     }
+}
+
+/// Pose accuracy of commanded targets (docs/FORMATS.md, "Accuracy after deployment"): what
+/// the deployed robot does where it is sent, beside how well it repeats. A point
+/// measurement's table has no angle columns (they would all be blank).
+pub fn accuracy(out: &mut String, page: &Page<'_>) {
+    let Some((src, a)) = page.analyses.accuracy else {
+        return;
+    };
+    let _ = write!(
+        out,
+        "<h2 id=\"accuracy\">Pose accuracy (ISO 9283)</h2><p>{} targets measured in {} rows of {}; AP is the distance from the commanded position to the barycentre of the measured ones, AP x, y, z its components, AP a, b, c the mean measured angle minus the commanded one, and RP (three or more cycles) as for repeatability.</p>",
+        a.poses.len(),
+        a.rows,
+        esc(src)
+    );
+    let mut names = vec!["n", "AP", "AP x", "AP y", "AP z"];
+    if a.has_angles() {
+        names.extend(["AP a", "AP b", "AP c"]);
+    }
+    names.extend(["RP", "target"]);
+    let shown = analyses::accuracy(a).only(&names);
+    // The commanded pose is a sentence, aligned left.
+    let target = shown.columns.len() - 1;
+    table(out, &shown, &[target]);
+    let _ = write!(
+        out,
+        "<p><b>{}</b>.</p>",
+        esc(&analyses::accuracy_summary(a))
+    );
 }
 
 pub fn clearance(out: &mut String, page: &Page<'_>) {

@@ -47,7 +47,7 @@ pub const SECTIONS: [&str; 9] = [
 type Section = fn(&mut String, &Page<'_>);
 
 /// The body, in order.
-const BODY: [Section; 11] = [
+const BODY: [Section; 12] = [
     calibration::headline,
     calibration::robot,
     calibration::data,
@@ -57,6 +57,7 @@ const BODY: [Section; 11] = [
     calibration::parameters,
     calibration::singular_values,
     analysis::repeatability,
+    analysis::accuracy,
     analysis::clearance,
     analysis::plan,
 ];

@@ -2,6 +2,7 @@
 //! or before one the calibration set's nominal errors) and the analyses made beside it. A
 //! leaf: `mod.rs` builds it and runs the sections over it.
 
+use crate::analysis::accuracy::Accuracy;
 use crate::analysis::clearance::{ClearanceAtPose, ClearanceMap};
 use crate::analysis::plan::Plan;
 use crate::analysis::repeatability::Repeatability;
@@ -27,6 +28,8 @@ pub enum Calibration<'a> {
 pub struct Analyses<'a> {
     /// ISO 9283 repeatability per pose, and the file of points it came from.
     pub repeatability: Option<(&'a str, &'a [Repeatability])>,
+    /// ISO 9283 pose accuracy of commanded targets, and the measurement file it came from.
+    pub accuracy: Option<(&'a str, &'a Accuracy)>,
     pub clearance: Option<&'a ClearanceAtPose>,
     pub map: Option<&'a ClearanceMap>,
     pub plan: Option<&'a Plan>,

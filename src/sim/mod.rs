@@ -175,6 +175,24 @@ impl Simulator {
         })
     }
 
+    /// Gives each true leg a scale and a quadratic error (docs/MODEL.md, non-ideal legs),
+    /// drawn with standard deviations `scale` (a fraction) and `quadratic` (1/mm) from the
+    /// simulator's own random stream, so the same seed and sizes give the same legs.
+    pub fn draw_leg_errors(&mut self, scale: f64, quadratic: f64) -> Result<(), SimError> {
+        for (name, v) in [("scale error", scale), ("quadratic error", quadratic)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(SimError::BadSize(name));
+            }
+        }
+        for i in 0..LEGS {
+            self.truth.leg_scale[i] = gaussian(&mut self.rng, scale);
+        }
+        for i in 0..LEGS {
+            self.truth.leg_quadratic[i] = gaussian(&mut self.rng, quadratic);
+        }
+        Ok(())
+    }
+
     /// `n` target poses drawn uniformly from the workspace box whose nominal commanded legs
     /// lie inside the stroke (less the margin).
     pub fn sample_targets(&mut self, n: usize) -> Result<Vec<Pose>, SimError> {

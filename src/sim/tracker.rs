@@ -233,8 +233,6 @@ fn random_rotation(rng: &mut ChaCha8Rng) -> nalgebra::Matrix3<f64> {
 
 fn check(options: &TrackerOptions, poses: usize) -> Result<(), SimError> {
     for (name, v) in [
-        ("scale error", options.scale_error),
-        ("quadratic error", options.quadratic_error),
         ("gross error size", options.gross_mm),
         ("instrument distance", options.instrument_distance_mm),
     ] {
@@ -272,13 +270,8 @@ pub fn simulate_tracker_experiment(
     check(&options, poses)?;
     let mut simulator = Simulator::new(nominal, options.sim, seed)?;
     simulator.truth = without_rigid_motion(nominal, &simulator.truth);
+    simulator.draw_leg_errors(options.scale_error, options.quadratic_error)?;
     let rng = &mut simulator.rng;
-    for i in 0..LEGS {
-        simulator.truth.leg_scale[i] = gaussian(rng, options.scale_error);
-    }
-    for i in 0..LEGS {
-        simulator.truth.leg_quadratic[i] = gaussian(rng, options.quadratic_error);
-    }
     let frame_target = options.target == MeasuredKind::Frame;
     simulator.truth.tool = match options.tool {
         ToolChoice::None => None,

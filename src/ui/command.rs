@@ -31,6 +31,12 @@ pub enum Command {
     WriteReport,
     /// Commanded legs for a targets CSV (two dialogs: the targets, then the output).
     ExportLegs,
+    /// A robot from a LinuxCNC genhexkins config.
+    ImportLinuxCnc,
+    /// The calibration as LinuxCNC's genhexkins takes it, into a folder.
+    DeployLinuxCnc,
+    /// Poses to command to a controller that takes poses (two dialogs, as ExportLegs).
+    ExportPoses,
     OpenSession,
     SaveSession,
     SaveScreenshot,
@@ -94,6 +100,7 @@ pub const MENUS: &[(&str, &[MenuItem])] = &[
             Do(Command::ImportMeasurements),
             Do(Command::ImportValidation),
             Do(Command::ImportFeatures),
+            Do(Command::ImportLinuxCnc),
             Do(Command::Close(SetRole::Calibration)),
             Do(Command::Close(SetRole::Validation)),
             Separator,
@@ -102,6 +109,8 @@ pub const MENUS: &[(&str, &[MenuItem])] = &[
             Do(Command::ExportJson),
             Do(Command::WriteReport),
             Do(Command::ExportLegs),
+            Do(Command::ExportPoses),
+            Do(Command::DeployLinuxCnc),
             Separator,
             Do(Command::OpenSession),
             Do(Command::SaveSession),
@@ -132,7 +141,7 @@ pub const MENUS: &[(&str, &[MenuItem])] = &[
 
 impl Command {
     /// Every command, for the shortcut handler (and the tests of the table).
-    pub const ALL: [Command; 27] = [
+    pub const ALL: [Command; 30] = [
         Command::NewDemoRobot,
         Command::NewEmpty,
         Command::OpenDemo,
@@ -147,6 +156,9 @@ impl Command {
         Command::ExportJson,
         Command::WriteReport,
         Command::ExportLegs,
+        Command::ImportLinuxCnc,
+        Command::DeployLinuxCnc,
+        Command::ExportPoses,
         Command::OpenSession,
         Command::SaveSession,
         Command::SaveScreenshot,
@@ -247,6 +259,30 @@ impl Command {
                 ),
                 None,
             ),
+            Command::ImportLinuxCnc => (
+                "Import LinuxCNC config…",
+                "Import LinuxCNC config…",
+                Some(
+                    "A robot from a LinuxCNC genhexkins config: its INI and the HAL files it names",
+                ),
+                None,
+            ),
+            Command::DeployLinuxCnc => (
+                "Deploy to LinuxCNC…",
+                "Deploy to LinuxCNC…",
+                Some(
+                    "Into a folder: the calibrated joints as genhexkins setp lines, the INI keys and a compensation table per joint (and a copy of the imported config)",
+                ),
+                None,
+            ),
+            Command::ExportPoses => (
+                "Export compensated poses…",
+                "Export compensated poses…",
+                Some(
+                    "Pick a targets CSV, then where to write the poses to command to a controller that runs the nominal robot's kinematics",
+                ),
+                None,
+            ),
             Command::OpenSession => ("Open session…", "Open session…", None, None),
             Command::SaveSession => (
                 "Save session…",
@@ -315,6 +351,9 @@ impl Command {
             Command::ExportJson => Request::Dialog(Dialog::ExportJson),
             Command::WriteReport => Request::Dialog(Dialog::WriteReport),
             Command::ExportLegs => Request::Dialog(Dialog::ExportLegsTargets),
+            Command::ImportLinuxCnc => Request::Dialog(Dialog::ImportLinuxCnc),
+            Command::DeployLinuxCnc => Request::Dialog(Dialog::DeployLinuxCnc),
+            Command::ExportPoses => Request::Dialog(Dialog::ExportPosesTargets),
             Command::OpenSession => Request::Dialog(Dialog::OpenSession),
             Command::SaveSession => Request::Dialog(Dialog::SaveSession),
             Command::SaveScreenshot => Request::SaveScreenshot,

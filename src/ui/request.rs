@@ -89,6 +89,10 @@ pub enum Dialog {
     OpenPlan,
     SaveFramesCsv,
     ImportPoints,
+    /// A measurement of commanded targets for the Accuracy section.
+    ImportAccuracy,
+    /// The same targets measured earlier, to compare with.
+    ImportAccuracyEarlier,
     ExportPlanTargets,
     ExportPlanLegs,
     WriteReport,
@@ -96,6 +100,12 @@ pub enum Dialog {
     /// The Measure tab's plan and probe set-up.
     MeasurePlan,
     OpenProbeSetup,
+    ImportLinuxCnc,
+    /// The folder a LinuxCNC deployment goes into.
+    DeployLinuxCnc,
+    /// Choose the targets, then where the poses go ([`Dialog::ExportPosesOut`]).
+    ExportPosesTargets,
+    ExportPosesOut(PathBuf),
 }
 
 /// Whether a dialog picks one file, several, or a file to write (with its default name).
@@ -104,6 +114,8 @@ pub enum DialogKind {
     Open,
     OpenMany,
     Save(&'static str),
+    /// A folder to write into.
+    Folder,
 }
 
 /// How a dialog looks.
@@ -189,6 +201,18 @@ impl Dialog {
                 &["csv"],
                 Open,
             ),
+            Dialog::ImportAccuracy => (
+                "Import a measurement of commanded targets (cmd_x … cmd_gamma)",
+                "Measurement CSV",
+                &["csv"],
+                Open,
+            ),
+            Dialog::ImportAccuracyEarlier => (
+                "Import an earlier measurement of the same targets (before deploying)",
+                "Measurement CSV",
+                &["csv"],
+                Open,
+            ),
             Dialog::ExportPlanTargets => (
                 "Export planned targets",
                 "Targets CSV",
@@ -220,6 +244,30 @@ impl Dialog {
                 Open,
             ),
             Dialog::OpenProbeSetup => ("Open probe set-up", "Probe set-up", &["toml"], Open),
+            Dialog::ImportLinuxCnc => (
+                "Import LinuxCNC config (its INI file)",
+                "LinuxCNC INI",
+                &["ini"],
+                Open,
+            ),
+            Dialog::DeployLinuxCnc => (
+                "Deploy to LinuxCNC: the folder to write into",
+                "Folder",
+                &[],
+                DialogKind::Folder,
+            ),
+            Dialog::ExportPosesTargets => (
+                "Targets CSV (pose,x,y,z,alpha,beta,gamma)",
+                "Targets CSV",
+                &["csv"],
+                Open,
+            ),
+            Dialog::ExportPosesOut(_) => (
+                "Write poses to command",
+                "Targets CSV",
+                &["csv"],
+                Save("compensated-poses.csv"),
+            ),
         };
         DialogSpec {
             title,
@@ -240,6 +288,7 @@ mod tests {
             Dialog::SaveCalibrated,
             Dialog::ExportJson,
             Dialog::ExportLegsOut(PathBuf::new()),
+            Dialog::ExportPosesOut(PathBuf::new()),
             Dialog::SaveScreenshot,
             Dialog::SaveSession,
             Dialog::SaveLabelMap,

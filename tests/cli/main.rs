@@ -8,8 +8,10 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod accuracy;
 mod analysis;
 mod bad_input;
+mod controller;
 mod features;
 mod real_setups;
 mod report;

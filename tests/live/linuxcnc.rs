@@ -21,7 +21,7 @@ fn ok(out: &std::process::Output, what: &str) -> String {
     stderr
 }
 
-fn available(what: &str) -> bool {
+pub(super) fn available(what: &str) -> bool {
     match linuxcnc::missing() {
         None => true,
         Some(why) => {
@@ -99,7 +99,7 @@ fn linuxcncs_hexapod_sample_imports_and_deploys_back_to_its_own_values() {
 }
 
 /// `hexcal ARGS` in the sandbox, which must succeed.
-fn run(s: &Sandbox, args: &[&str]) -> String {
+pub(super) fn run(s: &Sandbox, args: &[&str]) -> String {
     ok(&s.run(args), &args.join(" "))
 }
 

@@ -39,6 +39,11 @@ impl Drop for SimulatedCmm {
 }
 
 pub(super) fn serve(dir: &Path, state: &Path, seed: u64) -> SimulatedCmm {
+    serve_with(dir, state, seed, &[])
+}
+
+/// [`serve`] with more of `simulate`'s options for the true robot.
+pub(super) fn serve_with(dir: &Path, state: &Path, seed: u64, options: &[&str]) -> SimulatedCmm {
     let mut child = hexcal()
         .args([
             "simulate",
@@ -47,6 +52,7 @@ pub(super) fn serve(dir: &Path, state: &Path, seed: u64) -> SimulatedCmm {
             "--seed",
             &seed.to_string(),
         ])
+        .args(options)
         .arg("--robot")
         .arg(robot())
         .arg("--robot-state")

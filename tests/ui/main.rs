@@ -9,7 +9,9 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod accuracy;
 mod analysis;
+mod controller;
 mod document;
 mod import;
 mod measure;

@@ -552,3 +552,61 @@ fn an_emergency_stop_in_a_pose_is_shown_in_red_and_clear_errors_lets_the_run_go_
     );
     assert_eq!(wb.measure.record.poses.len(), 1);
 }
+
+/// A plan of target poses (a targets CSV as `hexcal plan` writes) measured live: each pose
+/// lands where the nominal model's legs put the true robot, and "Their accuracy" gives the
+/// Analysis tab the distance of each from its target.
+#[test]
+fn a_plan_of_target_poses_measured_live_gives_their_accuracy() {
+    let cmm = cmm(0, None);
+    let home = Workbench::demo().robot().unwrap().home.to_array();
+    let mut t = String::from("pose,x,y,z,alpha,beta,gamma\n");
+    for (k, d) in [[0.0, 0.0, 0.0], [4.0, -3.0, 5.0], [-5.0, 2.0, -4.0]]
+        .iter()
+        .enumerate()
+    {
+        t.push_str(&format!(
+            "T{k},{},{},{},{},{},{}\n",
+            home[0] + d[0],
+            home[1] + d[1],
+            home[2] + d[2],
+            home[3] + 0.01 * d[0],
+            home[4],
+            home[5] - 0.01 * d[2]
+        ));
+    }
+    let plan = cmm.state.with_file_name("targets.csv");
+    std::fs::write(&plan, t).unwrap();
+    let mut wb = Workbench::demo();
+    wb.measure.address = cmm.server.address();
+    wb.measure.move_command = cmm.move_command();
+    wb.load_measure_plan(&plan).unwrap();
+    wb.measure.connect(|| {}).unwrap();
+    wb.wait_measure();
+    measure_base(&mut wb);
+    assert!(!wb.live_targets_measured(), "nothing measured yet");
+    wb.measure.measure_rest(|| {}).unwrap();
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while wb.measure.busy() {
+        assert!(Instant::now() < deadline, "the plan did not finish");
+        wb.wait_measure();
+    }
+    assert!(wb.measure.failure.is_none(), "{:?}", wb.measure.failure);
+    assert!(wb.live_targets_measured());
+    wb.put_live_accuracy().unwrap();
+    let a = &wb.analysis.accuracy.as_ref().unwrap().result;
+    assert_eq!(a.poses.len(), 3);
+    for (p, r) in a.poses.iter().zip(&wb.measure.record.poses) {
+        let target = r.target.unwrap();
+        assert_eq!(p.commanded, target);
+        let off = (r.measured.position - target.position).norm();
+        assert!((p.ap_mm - off).abs() < 1e-9, "{} against {off}", p.ap_mm);
+        // The nominal model's error on the simulated robot: tenths of a millimetre.
+        assert!((0.01..2.0).contains(&p.ap_mm), "{}", p.ap_mm);
+    }
+    let last = wb.notes.items.last().unwrap().text.clone();
+    assert!(
+        last.starts_with("Accuracy of") && last.contains("mean AP"),
+        "{last}"
+    );
+}

@@ -24,10 +24,14 @@ impl HexcalApp {
         let (tx, rx) = channel();
         let spec = dialog.spec();
         std::thread::spawn(move || {
-            let d = rfd::FileDialog::new()
-                .set_title(spec.title)
-                .add_filter(spec.filter, spec.extensions);
+            let d = rfd::FileDialog::new().set_title(spec.title);
+            let d = if spec.extensions.is_empty() {
+                d
+            } else {
+                d.add_filter(spec.filter, spec.extensions)
+            };
             let picked = match spec.kind {
+                DialogKind::Folder => d.pick_folder().map(|p| vec![p]),
                 DialogKind::Open => d.pick_file().map(|p| vec![p]),
                 DialogKind::OpenMany => d.add_filter("All files", &["*"]).pick_files(),
                 DialogKind::Save(name) => d.set_file_name(name).save_file().map(|p| vec![p]),
@@ -74,6 +78,10 @@ impl HexcalApp {
             Dialog::ImportPoints => self.wb.analysis.load_points(&path).map(|()| {
                 self.tab = Tab::Analysis;
             }),
+            Dialog::ImportAccuracy => self.wb.analysis.load_accuracy(&path).map(|()| {
+                self.tab = Tab::Analysis;
+            }),
+            Dialog::ImportAccuracyEarlier => self.wb.analysis.load_accuracy_earlier(&path),
             Dialog::ExportPlanTargets => self
                 .wb
                 .analysis
@@ -101,6 +109,13 @@ impl HexcalApp {
                 Ok(())
             }
             Dialog::ExportLegsOut(targets) => self.wb.export_legs(&targets, &path),
+            Dialog::ImportLinuxCnc => self.wb.import_linuxcnc(&path),
+            Dialog::DeployLinuxCnc => self.wb.deploy_linuxcnc(&path),
+            Dialog::ExportPosesTargets => {
+                self.open_dialog(Dialog::ExportPosesOut(path.clone()));
+                Ok(())
+            }
+            Dialog::ExportPosesOut(targets) => self.wb.export_compensated_poses(&targets, &path),
             Dialog::SaveScreenshot => match self.pending_screenshot_save.take() {
                 Some(img) => write_png(&path, &img).map(|()| self.wb.wrote(&path)),
                 None => Err(WorkbenchError::needs("no screenshot was taken")),

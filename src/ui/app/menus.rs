@@ -72,9 +72,11 @@ impl HexcalApp {
     fn enabled(&self, c: Command) -> bool {
         match c {
             Command::Close(role) => self.wb.doc.set(role).is_some(),
-            Command::SaveCalibrated | Command::ExportTable | Command::ExportJson => {
-                self.wb.doc.result.is_some()
-            }
+            Command::SaveCalibrated
+            | Command::ExportTable
+            | Command::ExportJson
+            | Command::DeployLinuxCnc
+            | Command::ExportPoses => self.wb.doc.result.is_some(),
             Command::Identify => self.wb.job.is_none(),
             Command::CancelIdentify => self.wb.job.is_some(),
             _ => true,

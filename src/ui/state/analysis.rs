@@ -1,15 +1,17 @@
 //! The Analysis tab's state: the paper's Sec. 4 for the loaded robot. A repeatability run
-//! (ISO 9283) of an imported points file; the clearance model (per-leg backlash and joint
+//! (ISO 9283) of an imported points file; the pose accuracy (ISO 9283) of a measurement of
+//! commanded targets, as after deploying a calibration; the clearance model (per-leg backlash and joint
 //! clearance) and a Monte Carlo draw at the jog pose; worst-case maps over a slice of the
 //! workspace; calibration pose planning for any instrument (the CMM, a tracker's points,
 //! frames; sessions, model parts, the target's place, the instrument's noise). Maps, Monte
 //! Carlo and planning run as [`Job`]s off the UI thread with progress and cancel; the numbers
-//! are those of `hexcal repeatability`, `hexcal clearance` and `hexcal plan`. No egui here:
+//! are those of `hexcal repeatability`, `hexcal accuracy`, `hexcal clearance` and `hexcal plan`. No egui here:
 //! `views::analysis` draws it.
 
 use std::path::Path;
 use std::sync::atomic::Ordering;
 
+use crate::analysis::accuracy::{Accuracy, accuracy};
 use crate::analysis::clearance::{
     ClearanceAtPose, ClearanceMap, ClearanceModel, MapValue, MonteCarlo, Slice, clearance_at,
     clearance_map, monte_carlo,
@@ -59,6 +61,35 @@ impl RepeatabilitySet {
     }
 }
 
+/// A measurement of commanded targets and its pose accuracy.
+#[derive(Debug, Clone)]
+pub struct AccuracySet {
+    pub name: String,
+    /// The measurement CSV as read, kept for sessions.
+    pub text: String,
+    pub result: Accuracy,
+}
+
+impl AccuracySet {
+    /// Reads a measurement CSV of commanded targets (`cmd_x … cmd_gamma`) and computes the
+    /// accuracy of each target.
+    pub fn parse(text: &str, name: String) -> Result<Self, WorkbenchError> {
+        let rows = io::accuracy::parse_commanded_poses(text, Path::new(&name))?;
+        let result =
+            accuracy(&rows).map_err(|e| WorkbenchError::analysis_in(format!("{name}: "), e))?;
+        eprintln!(
+            "read {} rows of {} targets from {name}",
+            result.rows,
+            result.poses.len()
+        );
+        Ok(Self {
+            name,
+            text: text.to_string(),
+            result,
+        })
+    }
+}
+
 /// Which slice a map covers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SliceKind {
@@ -70,6 +101,9 @@ pub enum SliceKind {
 pub struct AnalysisState {
     pub repeatability: Option<RepeatabilitySet>,
     pub selected: usize,
+    pub accuracy: Option<AccuracySet>,
+    /// The same targets measured earlier (before deploying), to compare with.
+    pub accuracy_earlier: Option<AccuracySet>,
     pub show_cloud: bool,
     pub cloud_magnification: f32,
     pub model: ClearanceModel,
@@ -115,6 +149,8 @@ impl AnalysisState {
         Self {
             repeatability: None,
             selected: 0,
+            accuracy: None,
+            accuracy_earlier: None,
             show_cloud: true,
             cloud_magnification: 2000.0,
             model: ClearanceModel::default(),
@@ -169,6 +205,26 @@ impl AnalysisState {
         self.repeatability = Some(set);
         self.selected = 0;
         self.inputs_generation += 1;
+    }
+
+    /// Reads a measurement CSV of commanded targets; on failure the current one stays.
+    pub fn load_accuracy(&mut self, path: &Path) -> Result<(), WorkbenchError> {
+        let text = io::read_text(path, "a measurement CSV of commanded target poses")?;
+        self.load_accuracy_text(&text, path.display().to_string())
+    }
+
+    pub fn load_accuracy_text(&mut self, text: &str, name: String) -> Result<(), WorkbenchError> {
+        self.accuracy = Some(AccuracySet::parse(text, name)?);
+        self.inputs_generation += 1;
+        Ok(())
+    }
+
+    /// Reads the earlier measurement to compare with; on failure the current one stays.
+    pub fn load_accuracy_earlier(&mut self, path: &Path) -> Result<(), WorkbenchError> {
+        let text = io::read_text(path, "a measurement CSV of commanded target poses")?;
+        self.accuracy_earlier = Some(AccuracySet::parse(&text, path.display().to_string())?);
+        self.inputs_generation += 1;
+        Ok(())
     }
 
     pub fn clearance_at(

@@ -46,6 +46,15 @@ pub struct Session {
     pub points_name: Option<String>,
     #[serde(default)]
     pub points_csv: Option<String>,
+    /// The Analysis tab's accuracy measurement (commanded targets).
+    #[serde(default)]
+    pub accuracy_name: Option<String>,
+    #[serde(default)]
+    pub accuracy_csv: Option<String>,
+    #[serde(default)]
+    pub accuracy_earlier_name: Option<String>,
+    #[serde(default)]
+    pub accuracy_earlier_csv: Option<String>,
     #[serde(default)]
     pub backlash_mm: Option<[f64; LEGS]>,
     #[serde(default)]

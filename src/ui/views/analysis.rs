@@ -1,11 +1,13 @@
 //! The Analysis tab: the paper's Sec. 4 for the loaded robot. Repeatability (ISO 9283) of an
-//! imported points file (drawn in 3D as a magnified cloud around its barycentre); the legs'
+//! imported points file (drawn in 3D as a magnified cloud around its barycentre); pose
+//! accuracy (ISO 9283) of a measurement of commanded targets, before and after; the legs'
 //! clearance at the jog pose (per-leg backlash and joint clearance, worst cases, the 64
 //! corners, leg angles, a Monte Carlo draw); worst-case maps over a slice of the workspace
 //! as a heat map with the jog pose marked (click to jog there); and calibration pose
 //! planning (the planned poses drawn as ghost platforms). A view over
 //! [`AnalysisState`]; its long work runs as jobs, one section a file.
 
+mod accuracy;
 mod clearance;
 mod map;
 mod plan;
@@ -32,6 +34,9 @@ pub fn panel(
     egui::CollapsingHeader::new("Repeatability (ISO 9283)")
         .default_open(true)
         .show(ui, |ui| repeatability::section(ui, a, requests));
+    egui::CollapsingHeader::new("Accuracy (ISO 9283)")
+        .default_open(true)
+        .show(ui, |ui| accuracy::section(ui, a, requests));
     egui::CollapsingHeader::new("Clearance at the jog pose")
         .default_open(true)
         .show(ui, |ui| clearance::section(ui, a, robot, jog, wake.clone()));

@@ -393,6 +393,17 @@ fn results(
             }
         }
     });
+    if measured > 0
+        && wb.live_targets_measured()
+        && ui
+            .button("Their accuracy")
+            .on_hover_text(
+                "ISO 9283 pose accuracy of the targets measured, in the Analysis tab (as hexcal accuracy)",
+            )
+            .clicked()
+    {
+        act(wb.put_live_accuracy());
+    }
     if (1..crate::calib::MIN_POSES).contains(&measured) {
         ui.weak(format!(
             "Identify runs on them from {} poses on.",

@@ -407,7 +407,7 @@ impl MeasureState {
             .record
             .poses
             .iter()
-            .map(|p| (p.id.clone(), Commanded::Legs(p.commanded_legs), p.measured))
+            .map(|p| (p.id.clone(), p.commanded(), p.measured))
             .collect();
         let comment = format!(
             "Measured live by hexcal {} on {} (I++ DME)",
@@ -583,6 +583,7 @@ mod tests {
             m.record.poses.push(RecordedPose {
                 id: PoseId::from(id),
                 commanded_legs: [300.0; LEGS],
+                target: None,
                 measured: Pose::new(0.0, 0.0, 100.0, 0.0, 0.0, 0.0),
                 features: Vec::new(),
             });

@@ -259,14 +259,31 @@ impl MeasureState {
         };
         // The model may have changed since the plan was checked (identified, or another
         // set-up): the pose is checked again before the robot is sent there.
-        if let Some(prediction) = &self.prediction
-            && let Some(why) =
-                crate::measure::plan::pose_problem(&pose, &prediction.robot, &self.setup)
-        {
-            return Err(WorkbenchError::needs(format!(
-                "pose {}: {why}; the robot was not moved",
-                pose.id
-            )));
+        if let Some(prediction) = &self.prediction {
+            let robot = &prediction.robot;
+            let mut why = crate::measure::plan::pose_problem(&pose, robot, &self.setup);
+            // Given the pose, the controller goes along the straight line from where the
+            // plan's previous pose left it (home before the first).
+            if why.is_none()
+                && template.commands_pose()
+                && let Some(to) = pose.target
+            {
+                let from = self.next.checked_sub(1).and_then(|i| self.plan.get(i));
+                let from_pose = from.and_then(|p| p.target).unwrap_or(robot.home);
+                why =
+                    crate::measure::plan::straight_move_problem(&from_pose, &to, robot).map(|w| {
+                        match from {
+                            Some(p) => format!("from pose {}, {w}", p.id),
+                            None => format!("from home, {w}"),
+                        }
+                    });
+            }
+            if let Some(why) = why {
+                return Err(WorkbenchError::needs(format!(
+                    "pose {}: {why}; the robot was not moved",
+                    pose.id
+                )));
+            }
         }
         let activity = Activity::Moving(pose.id.clone());
         let job = Job::spawn(activity.describe(), 0, wake, move |p| {
@@ -514,7 +531,10 @@ impl MeasureState {
                     PoseOutcome::Measured(p) => {
                         let line = p.quality.describe();
                         note(format!("Pose {}: {line}", p.id));
-                        let recorded = RecordedPose::from(p.as_ref());
+                        let recorded = RecordedPose {
+                            target: self.plan.get(index).and_then(|planned| planned.target),
+                            ..RecordedPose::from(p.as_ref())
+                        };
                         match self.record.poses.iter_mut().find(|r| r.id == recorded.id) {
                             Some(r) => *r = recorded,
                             None => self.record.poses.push(recorded),

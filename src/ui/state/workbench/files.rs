@@ -6,7 +6,7 @@ use crate::calib::{CalibrationRun, Method};
 use crate::io;
 use crate::report::{Analyses, Calibration};
 use crate::ui::request::SetRole;
-use crate::ui::state::analysis::RepeatabilitySet;
+use crate::ui::state::analysis::{AccuracySet, RepeatabilitySet};
 use crate::ui::state::document::{Document, RobotEntry};
 use crate::ui::state::error::WorkbenchError;
 use crate::ui::state::session::{SESSION_FORMAT, Session};
@@ -16,7 +16,7 @@ use std::path::Path;
 use super::Workbench;
 
 impl Workbench {
-    fn run(&self) -> Result<&CalibrationRun, WorkbenchError> {
+    pub(super) fn run(&self) -> Result<&CalibrationRun, WorkbenchError> {
         self.doc
             .result
             .as_ref()
@@ -36,7 +36,7 @@ impl Workbench {
         let source = Path::new(&entry.source);
         // A nominal robot read from a file is named in the calibrated one, so that deploying
         // it finds the controller's kinematics; the built-in demo's has no file to name.
-        let extra = if source.is_file() {
+        let extra = if source.is_file() && source.extension().is_some_and(|e| e == "toml") {
             io::naming_nominal(&entry.doc.extra, source, path)
         } else {
             entry.doc.extra.clone()
@@ -84,6 +84,7 @@ impl Workbench {
                 .repeatability
                 .as_ref()
                 .map(|s| (s.name.as_str(), s.results.as_slice())),
+            accuracy: None,
             clearance: clearance.as_ref(),
             map: a.map.as_ref(),
             plan: a.plan.as_ref(),
@@ -172,6 +173,18 @@ impl Workbench {
             magnification: self.view.magnification,
             points_name: self.analysis.repeatability.as_ref().map(|r| r.name.clone()),
             points_csv: self.analysis.repeatability.as_ref().map(|r| r.text.clone()),
+            accuracy_name: self.analysis.accuracy.as_ref().map(|a| a.name.clone()),
+            accuracy_csv: self.analysis.accuracy.as_ref().map(|a| a.text.clone()),
+            accuracy_earlier_name: self
+                .analysis
+                .accuracy_earlier
+                .as_ref()
+                .map(|a| a.name.clone()),
+            accuracy_earlier_csv: self
+                .analysis
+                .accuracy_earlier
+                .as_ref()
+                .map(|a| a.text.clone()),
             backlash_mm: Some(self.analysis.model.backlash_mm),
             joint_clearance_mm: Some(self.analysis.model.joint_clearance_mm),
         }
@@ -233,6 +246,14 @@ impl Workbench {
             ),
             None => None,
         };
+        let accuracy_set = |csv: &Option<String>, name: &Option<String>| match csv {
+            Some(csv) => AccuracySet::parse(csv, name.clone().unwrap_or_else(|| "accuracy".into()))
+                .map(Some)
+                .map_err(in_session),
+            None => Ok(None),
+        };
+        let accuracy = accuracy_set(&s.accuracy_csv, &s.accuracy_name)?;
+        let accuracy_earlier = accuracy_set(&s.accuracy_earlier_csv, &s.accuracy_earlier_name)?;
         let mut clearance = crate::analysis::clearance::ClearanceModel::default();
         if let (Some(b), Some(u)) = (s.backlash_mm, s.joint_clearance_mm) {
             clearance.backlash_mm = b;
@@ -277,6 +298,8 @@ impl Workbench {
         if let Some(p) = points {
             self.analysis.set_repeatability(p);
         }
+        self.analysis.accuracy = accuracy;
+        self.analysis.accuracy_earlier = accuracy_earlier;
         self.analysis.model = clearance;
         self.settings = s.identify.unwrap_or_default().settings(method);
         self.view.camera = s.camera;

@@ -202,6 +202,28 @@ impl Workbench {
         self.put_live_poses()
     }
 
+    /// Whether the poses measured live were commanded as targets (a plan of target poses),
+    /// so that their accuracy can be judged.
+    pub fn live_targets_measured(&self) -> bool {
+        self.measure.record.poses.iter().any(|p| p.target.is_some())
+    }
+
+    /// Puts the poses measured live into the Analysis tab's accuracy section, as if their
+    /// measurement CSV were imported there.
+    pub fn put_live_accuracy(&mut self) -> Result<(), WorkbenchError> {
+        let Some((text, name)) = self.measure.measurement_csv() else {
+            return Err(WorkbenchError::needs("no pose is measured yet"));
+        };
+        self.analysis.load_accuracy_text(&text, name.clone())?;
+        if let Some(a) = &self.analysis.accuracy {
+            self.notes.info(format!(
+                "Accuracy of {name} (Analysis tab): {}",
+                crate::present::analyses::accuracy_summary(&a.result)
+            ));
+        }
+        Ok(())
+    }
+
     /// Whether the calibration set is the one measured live now.
     pub fn live_poses_in_document(&self) -> bool {
         self.doc

@@ -10,6 +10,7 @@
 //! identification and the model check; `live` the Measure tab's jobs; `files` what is
 //! written and the sessions.
 
+mod controller;
 mod files;
 mod identify;
 mod live;
@@ -118,6 +119,9 @@ pub struct Workbench {
     /// The CMM features import wizard, while it is open. It belongs to the document: a
     /// new document or the demo closes it.
     pub import: Option<ImportWizard>,
+    /// The LinuxCNC config the robot was imported from: Deploy to LinuxCNC writes a copy of
+    /// it, and takes its units and home offsets.
+    pub linuxcnc_config: Option<std::path::PathBuf>,
 }
 
 impl Workbench {
@@ -147,6 +151,7 @@ impl Workbench {
             notes: Notifications::default(),
             measure: MeasureState::default(),
             import: None,
+            linuxcnc_config: None,
         };
         wb.measurements_changed();
         wb
@@ -245,7 +250,9 @@ impl Workbench {
     /// not fit the new robot are kept and marked.
     pub fn open_robot(&mut self, path: &Path) -> Result<(), WorkbenchError> {
         let text = io::read_text(path, "a robot file (TOML)")?;
-        self.load_robot_text(text, path.display().to_string())
+        self.load_robot_text(text, path.display().to_string())?;
+        self.linuxcnc_config = None;
+        Ok(())
     }
 
     pub fn load_robot_text(&mut self, text: String, name: String) -> Result<(), WorkbenchError> {

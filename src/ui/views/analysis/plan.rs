@@ -12,7 +12,7 @@ use crate::ui::format::count;
 use crate::ui::request::{Dialog, Request};
 use crate::ui::state::analysis::AnalysisState;
 
-use super::widgets::progress_row;
+use super::widgets::{progress_row, table_grid};
 
 pub(super) fn section(
     ui: &mut egui::Ui,
@@ -241,20 +241,5 @@ fn plan_parts_table(ui: &mut egui::Ui, p: &Plan) {
     let Some(parts) = analyses::plan_parts(p) else {
         return;
     };
-    egui::Grid::new("plan-parts")
-        .striped(true)
-        .num_columns(parts.columns.len())
-        .show(ui, |ui| {
-            for c in &parts.columns {
-                ui.label(egui::RichText::new(c.heading()).strong());
-            }
-            ui.end_row();
-            for r in &parts.rows {
-                ui.label(r.label.as_str());
-                for cell in &r.cells {
-                    ui.monospace(cell.text());
-                }
-                ui.end_row();
-            }
-        });
+    table_grid(ui, "plan-parts", &parts);
 }

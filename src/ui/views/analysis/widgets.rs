@@ -1,8 +1,31 @@
 //! What the Analysis tab's sections share: a job's row (its progress bar, or a spinner when it
-//! has no fraction, and its cancel button) and the bars of a histogram.
+//! has no fraction, and its cancel button), a table as a grid and the bars of a histogram.
 
 use eframe::egui;
 use egui_plot::Bar;
+
+use crate::present::Table;
+
+/// A table as a striped grid: the headings with their units, the label, then the cells as
+/// numbers.
+pub(super) fn table_grid(ui: &mut egui::Ui, id: &str, t: &Table) {
+    egui::Grid::new(id)
+        .striped(true)
+        .num_columns(t.columns.len())
+        .show(ui, |ui| {
+            for c in &t.columns {
+                ui.label(egui::RichText::new(c.heading()).strong());
+            }
+            ui.end_row();
+            for r in &t.rows {
+                ui.label(r.label.as_str());
+                for cell in &r.cells {
+                    ui.monospace(cell.text());
+                }
+                ui.end_row();
+            }
+        });
+}
 
 pub(super) fn progress_row(
     ui: &mut egui::Ui,

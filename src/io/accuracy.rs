@@ -1,0 +1,227 @@
+//! The measurement CSV of poses commanded as targets (docs/FORMATS.md, "Measurement CSV" and
+//! "Accuracy after deployment"): per row its `pose` id, the commanded pose `cmd_x …
+//! cmd_gamma` and the measured frame (`x, y, z` and `r11..r33` or `alpha, beta, gamma`) or
+//! point (`x, y, z` alone), as `hexcal measure` writes for a plan of target poses. Leg
+//! columns are ignored: accuracy compares where the robot was sent with where it went, so
+//! it needs no robot model and reads no legs.
+//!
+//! The table itself is read by `csv_files`' reader (header by name, `#` comments, each bad
+//! cell named by file, line and column).
+
+use std::path::Path;
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::FileError;
+use super::csv_files::{CMD_COLUMNS, ORTHONORMAL_TOLERANCE, ROTATION_COLUMNS, Table};
+use super::text::read_text;
+use crate::analysis::accuracy::CommandedMeasurement;
+use crate::measurement::MeasuredKind;
+use crate::model::Pose;
+use crate::model::pose::orthonormality_error;
+
+const WHAT: &str = "a measurement CSV of commanded target poses (pose, cmd_x … cmd_gamma, x, y, z[, r11..r33 or alpha, beta, gamma])";
+
+const ANGLE_COLUMNS: [&str; 3] = ["alpha", "beta", "gamma"];
+
+/// Reads every row of a measurement CSV of commanded target poses, in file order: its id, its
+/// commanded pose and what was measured. A file without all six `cmd_*` columns (legs alone
+/// say nothing of the target they were meant for) is refused with one message naming them.
+pub fn read_commanded_poses(path: &Path) -> Result<Vec<CommandedMeasurement>, FileError> {
+    let text = read_text(path, WHAT)?;
+    parse_commanded_poses(&text, path)
+}
+
+/// [`read_commanded_poses`] on text already in memory; `path` is only used in messages.
+pub fn parse_commanded_poses(
+    text: &str,
+    path: &Path,
+) -> Result<Vec<CommandedMeasurement>, FileError> {
+    if text.trim().is_empty() {
+        return Err(FileError::new(
+            path,
+            format!("the file is empty, expected {WHAT}"),
+        ));
+    }
+    let t = Table::parse(path, text, WHAT)?;
+    let ids = t.pose_ids()?;
+    let missing: Vec<&str> = CMD_COLUMNS.iter().copied().filter(|c| !t.has(c)).collect();
+    if !missing.is_empty() {
+        return Err(FileError::new(
+            path,
+            format!(
+                "missing from the header ({}); accuracy needs the commanded pose cmd_x … cmd_gamma of every row, as `hexcal measure` writes for a plan of target poses",
+                missing.join(", ")
+            ),
+        )
+        .field("columns 'cmd_x' … 'cmd_gamma'")
+        .at_line(t.header_line));
+    }
+    t.require(&["x", "y", "z"], "the measured position x, y, z")?;
+    let kind = measured_kind(&t)?;
+    let use_matrix = t.has_all(&ROTATION_COLUMNS);
+    t.rows
+        .iter()
+        .zip(ids)
+        .map(|((line, rec), id)| {
+            let line = *line;
+            let commanded = Pose::from_array(t.numbers(line, rec, &CMD_COLUMNS)?);
+            let position = Vector3::from(t.numbers(line, rec, &["x", "y", "z"])?);
+            let measured = match kind {
+                MeasuredKind::Point => Pose {
+                    position,
+                    angles: Vector3::zeros(),
+                },
+                MeasuredKind::Frame if use_matrix => {
+                    let m = Matrix3::from_row_slice(&t.numbers(line, rec, &ROTATION_COLUMNS)?);
+                    let (err, det) = orthonormality_error(&m);
+                    if err > ORTHONORMAL_TOLERANCE || det <= 0.0 {
+                        return Err(FileError::new(
+                            path,
+                            format!(
+                                "the rotation matrix is not a rotation: max |RᵀR − I| = {err:.2e} (tolerance {ORTHONORMAL_TOLERANCE:e}), det = {det:.6}"
+                            ),
+                        )
+                        .field("columns 'r11'..'r33'")
+                        .at_line(line));
+                    }
+                    Pose::from_position_rotation(position, &m)
+                }
+                MeasuredKind::Frame => Pose {
+                    position,
+                    angles: Vector3::from(t.numbers(line, rec, &ANGLE_COLUMNS)?),
+                },
+            };
+            Ok(CommandedMeasurement {
+                id,
+                commanded,
+                measured,
+                kind,
+                line,
+            })
+        })
+        .collect()
+}
+
+/// A frame when the header has any rotation column, a point when it has none; a partial set
+/// is a damaged file, refused naming the first missing column (as identification reads it).
+fn measured_kind(t: &Table<'_>) -> Result<MeasuredKind, FileError> {
+    let any_matrix = ROTATION_COLUMNS.iter().any(|c| t.has(c));
+    let any_angle = ANGLE_COLUMNS.iter().any(|c| t.has(c));
+    if !(any_matrix || any_angle) {
+        return Ok(MeasuredKind::Point);
+    }
+    if t.has_all(&ROTATION_COLUMNS) {
+        return Ok(MeasuredKind::Frame);
+    }
+    if any_matrix || !any_angle {
+        t.require(
+            &ROTATION_COLUMNS,
+            "a measured rotation r11..r33 (or alpha, beta, gamma)",
+        )?;
+    } else {
+        t.require(
+            &ANGLE_COLUMNS,
+            "measured angles alpha, beta, gamma (or r11..r33)",
+        )?;
+    }
+    Ok(MeasuredKind::Frame)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<Vec<CommandedMeasurement>, FileError> {
+        parse_commanded_poses(text, Path::new("m.csv"))
+    }
+
+    #[test]
+    fn frames_points_and_ignored_legs() {
+        let rows = parse(
+            "# a comment\n\
+             pose,l1,l2,l3,l4,l5,l6,cmd_x,cmd_y,cmd_z,cmd_alpha,cmd_beta,cmd_gamma,x,y,z,alpha,beta,gamma\n\
+             1,1,1,1,1,1,1,0,0,100,0,0,0.5,0.1,0,100,0.001,0,0.5\n",
+        )
+        .unwrap();
+        assert_eq!(rows.len(), 1);
+        assert_eq!(rows[0].line, 3);
+        assert_eq!(rows[0].kind, MeasuredKind::Frame);
+        assert_eq!(rows[0].commanded, Pose::new(0.0, 0.0, 100.0, 0.0, 0.0, 0.5));
+        assert_eq!(
+            rows[0].measured,
+            Pose::new(0.1, 0.0, 100.0, 0.001, 0.0, 0.5)
+        );
+
+        let rows = parse(
+            "pose,cmd_x,cmd_y,cmd_z,cmd_alpha,cmd_beta,cmd_gamma,x,y,z\n1,0,0,100,0,0,0,1,2,3\n",
+        )
+        .unwrap();
+        assert_eq!(rows[0].kind, MeasuredKind::Point);
+        assert_eq!(rows[0].measured.position, Vector3::new(1.0, 2.0, 3.0));
+    }
+
+    #[test]
+    fn a_rotation_matrix_is_read_as_poses_are() {
+        let r = Pose::new(0.0, 0.0, 0.0, 0.01, -0.02, 0.03).rotation();
+        let cells: Vec<String> = (0..3)
+            .flat_map(|i| (0..3).map(move |j| format!("{}", r[(i, j)])))
+            .collect();
+        let text = format!(
+            "pose,x,y,z,r11,r12,r13,r21,r22,r23,r31,r32,r33,cmd_x,cmd_y,cmd_z,cmd_alpha,cmd_beta,cmd_gamma\n\
+             7,1,2,3,{},0,0,100,0,0,0\n",
+            cells.join(",")
+        );
+        let rows = parse(&text).unwrap();
+        let a = rows[0].measured.angles;
+        assert!((a - Vector3::new(0.01, -0.02, 0.03)).norm() < 1e-12, "{a}");
+        // Not a rotation: refused at its line and columns.
+        let bad = text.replacen(",1,2,3,", ",1,2,3,2", 1);
+        let e = parse(&bad).unwrap_err();
+        assert_eq!(e.line, Some(2));
+        assert!(e.to_string().contains("not a rotation"), "{e}");
+    }
+
+    #[test]
+    fn a_file_without_the_commanded_pose_is_refused_naming_the_columns() {
+        let e =
+            parse("# legs only\npose,l1,l2,l3,l4,l5,l6,x,y,z\n1,1,1,1,1,1,1,0,0,0\n").unwrap_err();
+        assert_eq!(e.line, Some(2));
+        let msg = e.to_string();
+        assert!(
+            msg.starts_with("m.csv:2: columns 'cmd_x' … 'cmd_gamma'"),
+            "{msg}"
+        );
+        assert!(
+            msg.contains("cmd_x, cmd_y, cmd_z, cmd_alpha, cmd_beta, cmd_gamma"),
+            "{msg}"
+        );
+        // One of them missing: named among the missing.
+        let e = parse("pose,cmd_x,cmd_y,cmd_z,cmd_alpha,cmd_gamma,x,y,z\n1,0,0,0,0,0,0,0,0\n")
+            .unwrap_err();
+        assert!(e.to_string().contains("(cmd_beta)"), "{e}");
+    }
+
+    #[test]
+    fn bad_cells_partial_rotations_and_empty_files_are_refused() {
+        let head = "pose,cmd_x,cmd_y,cmd_z,cmd_alpha,cmd_beta,cmd_gamma,x,y,z";
+        let e = parse(&format!(
+            "{head}\n1,0,0,100,0,0,0,0,0,100\n2,0,0,100,0,nan,0,0,0,1\n"
+        ))
+        .unwrap_err();
+        assert_eq!(
+            (e.line, e.field.as_deref()),
+            (Some(3), Some("column 'cmd_beta'"))
+        );
+        let e = parse(&format!("{head},alpha,beta\n1,0,0,100,0,0,0,0,0,100,0,0\n")).unwrap_err();
+        assert_eq!(e.field.as_deref(), Some("column 'gamma'"));
+        let e = parse(&format!("{head},r11\n1,0,0,100,0,0,0,0,0,100,1\n")).unwrap_err();
+        assert_eq!(e.field.as_deref(), Some("column 'r12'"));
+        assert!(parse(" \n").unwrap_err().to_string().contains("empty"));
+        let e = parse(&format!(
+            "{head}\n1,0,0,100,0,0,0,0,0,100\n1,0,0,100,0,0,0,0,0,1\n"
+        ))
+        .unwrap_err();
+        assert!(e.to_string().contains("duplicate pose id"), "{e}");
+    }
+}

@@ -1,0 +1,110 @@
+//! The Analysis tab's accuracy section (ISO 9283 pose accuracy): a measurement of commanded
+//! targets, as `hexcal measure` writes for a plan of target poses after deploying a
+//! calibration; its table and summary as `hexcal accuracy` prints them, and AP per target as
+//! bars, beside an earlier measurement of the same targets (before deploying) when one is
+//! loaded to compare with.
+
+use eframe::egui;
+use egui_plot::{Bar, BarChart, Legend, Plot};
+
+use crate::analysis::accuracy::Accuracy;
+use crate::present::analyses;
+use crate::ui::request::{Dialog, Request};
+use crate::ui::state::analysis::AnalysisState;
+
+use super::widgets::table_grid;
+
+const NOW: egui::Color32 = egui::Color32::from_rgb(110, 200, 120);
+const EARLIER: egui::Color32 = egui::Color32::from_rgb(150, 150, 160);
+
+pub(super) fn section(ui: &mut egui::Ui, a: &mut AnalysisState, requests: &mut Vec<Request>) {
+    ui.horizontal(|ui| {
+        if ui
+            .button("Import measurement…")
+            .on_hover_text(
+                "A measurement CSV of commanded targets (cmd_x … cmd_gamma), as Measure writes for a plan of target poses",
+            )
+            .clicked()
+        {
+            requests.push(Request::Dialog(Dialog::ImportAccuracy));
+        }
+        if a.accuracy.is_some()
+            && ui
+                .button("Compare with earlier…")
+                .on_hover_text("The same targets measured before (before deploying the calibration)")
+                .clicked()
+        {
+            requests.push(Request::Dialog(Dialog::ImportAccuracyEarlier));
+        }
+    });
+    let Some(set) = &a.accuracy else {
+        ui.label("No accuracy measurement yet: measure a plan of target poses, then import it.");
+        return;
+    };
+    ui.small(format!("from {}", set.name));
+    ui.label(analyses::accuracy_summary(&set.result));
+    let earlier = a.accuracy_earlier.as_ref();
+    if let Some(e) = earlier {
+        ui.label(
+            egui::RichText::new(format!(
+                "earlier ({}): {}",
+                e.name,
+                analyses::accuracy_summary(&e.result)
+            ))
+            .color(EARLIER),
+        );
+    }
+    let table = analyses::accuracy(&set.result).only(&analyses::ACCURACY_FIGURES);
+    table_grid(ui, "accuracy-table", &table);
+    ap_chart(ui, &set.result, earlier.map(|e| &e.result));
+}
+
+/// AP per target, in the unit of the larger of the two measurements; an earlier measurement's
+/// bar stands beside the target it shares (the same commanded pose).
+fn ap_chart(ui: &mut egui::Ui, now: &Accuracy, earlier: Option<&Accuracy>) {
+    let (unit, _) = earlier
+        .map(analyses::accuracy_length)
+        .into_iter()
+        .chain([analyses::accuracy_length(now)])
+        .min_by(|x, y| x.0.scale.total_cmp(&y.0.scale))
+        .unwrap_or(analyses::accuracy_length(now));
+    let bars = |acc: &Accuracy, shift: f64| -> Vec<Bar> {
+        now.poses
+            .iter()
+            .enumerate()
+            .filter_map(|(i, target)| {
+                acc.poses
+                    .iter()
+                    .find(|p| p.commanded == target.commanded)
+                    .map(|p| {
+                        Bar::new(i as f64 + shift, p.ap_mm * unit.scale)
+                            .width(0.4)
+                            .name(target.pose.to_string())
+                    })
+            })
+            .collect()
+    };
+    let names: Vec<String> = now.poses.iter().map(|p| p.pose.to_string()).collect();
+    ui.small(format!("AP per target ({})", unit.symbol));
+    Plot::new("accuracy-ap")
+        .height(140.0)
+        .allow_scroll(false)
+        .allow_drag(false)
+        .legend(Legend::default())
+        .x_axis_formatter(move |mark, _| {
+            let i = mark.value.round();
+            if (mark.value - i).abs() < 1e-6 && i >= 0.0 {
+                names.get(i as usize).cloned().unwrap_or_default()
+            } else {
+                String::new()
+            }
+        })
+        .show(ui, |p| {
+            if let Some(e) = earlier {
+                p.bar_chart(BarChart::new("earlier", bars(e, -0.2)).color(EARLIER));
+                p.bar_chart(BarChart::new("now", bars(now, 0.2)).color(NOW));
+            } else {
+                p.bar_chart(BarChart::new("AP", bars(now, 0.0)).color(NOW));
+            }
+        });
+}
