@@ -330,11 +330,17 @@ impl Deployment {
     /// The sentence every front end says after writing a deployment of `files` files to
     /// `dir`.
     pub fn summary(&self, files: usize, dir: &str, from: HomeReadingsFrom) -> String {
+        // A precision stage's figure, in µm; below a nanometre the digits say nothing.
+        let um = self.interpolation_error_mm * 1e3;
+        let within = if um < 0.001 {
+            "below 0.001 µm".to_string()
+        } else {
+            format!("{um:.3} µm")
+        };
         format!(
-            "deployed to LinuxCNC ({}): {files} files in {dir}; home readings {}; compensation tables interpolate to {:.1e} mm",
+            "deployed to LinuxCNC ({}): {files} files in {dir}; home readings {}; the compensation tables follow the leg model to {within}",
             self.genhex.units.name,
             from.describe(),
-            self.interpolation_error_mm
         )
     }
 }

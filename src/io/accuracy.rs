@@ -10,19 +10,13 @@
 
 use std::path::Path;
 
-use nalgebra::{Matrix3, Vector3};
-
 use super::FileError;
-use super::csv_files::{CMD_COLUMNS, ORTHONORMAL_TOLERANCE, ROTATION_COLUMNS, Table};
+use super::csv_files::{CMD_COLUMNS, Table};
 use super::text::read_text;
 use crate::analysis::accuracy::CommandedMeasurement;
-use crate::measurement::MeasuredKind;
 use crate::model::Pose;
-use crate::model::pose::orthonormality_error;
 
 const WHAT: &str = "a measurement CSV of commanded target poses (pose, cmd_x … cmd_gamma, x, y, z[, r11..r33 or alpha, beta, gamma])";
-
-const ANGLE_COLUMNS: [&str; 3] = ["alpha", "beta", "gamma"];
 
 /// Reads every row of a measurement CSV of commanded target poses, in file order: its id, its
 /// commanded pose and what was measured. A file without all six `cmd_*` columns (legs alone
@@ -58,40 +52,14 @@ pub fn parse_commanded_poses(
         .at_line(t.header_line));
     }
     t.require(&["x", "y", "z"], "the measured position x, y, z")?;
-    let kind = measured_kind(&t)?;
-    let use_matrix = t.has_all(&ROTATION_COLUMNS);
+    let kind = t.measured_kind()?;
     t.rows
         .iter()
         .zip(ids)
         .map(|((line, rec), id)| {
             let line = *line;
             let commanded = Pose::from_array(t.numbers(line, rec, &CMD_COLUMNS)?);
-            let position = Vector3::from(t.numbers(line, rec, &["x", "y", "z"])?);
-            let measured = match kind {
-                MeasuredKind::Point => Pose {
-                    position,
-                    angles: Vector3::zeros(),
-                },
-                MeasuredKind::Frame if use_matrix => {
-                    let m = Matrix3::from_row_slice(&t.numbers(line, rec, &ROTATION_COLUMNS)?);
-                    let (err, det) = orthonormality_error(&m);
-                    if err > ORTHONORMAL_TOLERANCE || det <= 0.0 {
-                        return Err(FileError::new(
-                            path,
-                            format!(
-                                "the rotation matrix is not a rotation: max |RᵀR − I| = {err:.2e} (tolerance {ORTHONORMAL_TOLERANCE:e}), det = {det:.6}"
-                            ),
-                        )
-                        .field("columns 'r11'..'r33'")
-                        .at_line(line));
-                    }
-                    Pose::from_position_rotation(position, &m)
-                }
-                MeasuredKind::Frame => Pose {
-                    position,
-                    angles: Vector3::from(t.numbers(line, rec, &ANGLE_COLUMNS)?),
-                },
-            };
+            let measured = t.measured_pose(line, rec, kind)?;
             Ok(CommandedMeasurement {
                 id,
                 commanded,
@@ -103,34 +71,12 @@ pub fn parse_commanded_poses(
         .collect()
 }
 
-/// A frame when the header has any rotation column, a point when it has none; a partial set
-/// is a damaged file, refused naming the first missing column (as identification reads it).
-fn measured_kind(t: &Table<'_>) -> Result<MeasuredKind, FileError> {
-    let any_matrix = ROTATION_COLUMNS.iter().any(|c| t.has(c));
-    let any_angle = ANGLE_COLUMNS.iter().any(|c| t.has(c));
-    if !(any_matrix || any_angle) {
-        return Ok(MeasuredKind::Point);
-    }
-    if t.has_all(&ROTATION_COLUMNS) {
-        return Ok(MeasuredKind::Frame);
-    }
-    if any_matrix || !any_angle {
-        t.require(
-            &ROTATION_COLUMNS,
-            "a measured rotation r11..r33 (or alpha, beta, gamma)",
-        )?;
-    } else {
-        t.require(
-            &ANGLE_COLUMNS,
-            "measured angles alpha, beta, gamma (or r11..r33)",
-        )?;
-    }
-    Ok(MeasuredKind::Frame)
-}
-
 #[cfg(test)]
 mod tests {
+    use nalgebra::Vector3;
+
     use super::*;
+    use crate::measurement::MeasuredKind;
 
     fn parse(text: &str) -> Result<Vec<CommandedMeasurement>, FileError> {
         parse_commanded_poses(text, Path::new("m.csv"))

@@ -31,6 +31,7 @@ pub(crate) const CMD_COLUMNS: [&str; 6] = [
     "cmd_gamma",
 ];
 const POSE_COLUMNS: [&str; 6] = ["x", "y", "z", "alpha", "beta", "gamma"];
+const ANGLE_COLUMNS: [&str; 3] = ["alpha", "beta", "gamma"];
 pub(crate) const ROTATION_COLUMNS: [&str; 9] = [
     "r11", "r12", "r13", "r21", "r22", "r23", "r31", "r32", "r33",
 ];
@@ -147,6 +148,69 @@ impl<'a> Table<'a> {
     }
 
     /// Pose ids of every row, refusing duplicates.
+    /// What a measurement file measured: a frame when the header has any rotation column
+    /// (`r11..r33` or `alpha, beta, gamma`), a point (`x, y, z` alone, docs/FORMATS.md, point
+    /// measurements) when it has none; a partial set is a damaged file, refused naming the
+    /// first missing column.
+    pub(crate) fn measured_kind(&self) -> Result<MeasuredKind, FileError> {
+        let any_matrix = ROTATION_COLUMNS.iter().any(|c| self.has(c));
+        let any_angle = ANGLE_COLUMNS.iter().any(|c| self.has(c));
+        if !(any_matrix || any_angle) {
+            return Ok(MeasuredKind::Point);
+        }
+        if self.has_all(&ROTATION_COLUMNS) {
+            return Ok(MeasuredKind::Frame);
+        }
+        if any_matrix || !any_angle {
+            self.require(
+                &ROTATION_COLUMNS,
+                "a measured rotation r11..r33 (or alpha, beta, gamma)",
+            )?;
+        } else {
+            self.require(
+                &ANGLE_COLUMNS,
+                "measured angles alpha, beta, gamma (or r11..r33)",
+            )?;
+        }
+        Ok(MeasuredKind::Frame)
+    }
+
+    /// The measured pose of a row of a measurement file of `kind`: `x, y, z` and the rotation
+    /// `r11..r33` (checked to be one) or the angles; a point's angles are zero and unused.
+    pub(crate) fn measured_pose(
+        &self,
+        line: usize,
+        rec: &csv::StringRecord,
+        kind: MeasuredKind,
+    ) -> Result<Pose, FileError> {
+        let position = Vector3::from(self.numbers(line, rec, &["x", "y", "z"])?);
+        if kind == MeasuredKind::Point {
+            return Ok(Pose {
+                position,
+                angles: Vector3::zeros(),
+            });
+        }
+        if !self.has_all(&ROTATION_COLUMNS) {
+            return Ok(Pose {
+                position,
+                angles: Vector3::from(self.numbers(line, rec, &ANGLE_COLUMNS)?),
+            });
+        }
+        let m = Matrix3::from_row_slice(&self.numbers(line, rec, &ROTATION_COLUMNS)?);
+        let (err, det) = orthonormality_error(&m);
+        if err > ORTHONORMAL_TOLERANCE || det <= 0.0 {
+            return Err(FileError::new(
+                self.path,
+                format!(
+                    "the rotation matrix is not a rotation: max |RᵀR − I| = {err:.2e} (tolerance {ORTHONORMAL_TOLERANCE:e}), det = {det:.6}"
+                ),
+            )
+            .field("columns 'r11'..'r33'")
+            .at_line(line));
+        }
+        Ok(Pose::from_position_rotation(position, &m))
+    }
+
     pub(crate) fn pose_ids(&self) -> Result<Vec<PoseId>, FileError> {
         self.require(&["pose"], "a 'pose' id column")?;
         let mut seen: HashMap<PoseId, usize> = HashMap::new();
@@ -251,31 +315,7 @@ pub fn parse_measurements(
         )?;
     }
     t.require(&["x", "y", "z"], "the measured position x, y, z")?;
-    let use_matrix = t.has_all(&ROTATION_COLUMNS);
-    let any_rotation = ROTATION_COLUMNS
-        .iter()
-        .chain(["alpha", "beta", "gamma"].iter())
-        .any(|c| t.has(c));
-    // Only x, y, z: one point fixed to the platform (docs/FORMATS.md, point measurements).
-    let kind = if any_rotation {
-        MeasuredKind::Frame
-    } else {
-        MeasuredKind::Point
-    };
-    if !use_matrix && any_rotation {
-        let partial = ROTATION_COLUMNS.iter().any(|c| t.has(c));
-        if partial || !["alpha", "beta", "gamma"].iter().any(|c| t.has(c)) {
-            t.require(
-                &ROTATION_COLUMNS,
-                "a measured rotation r11..r33 (or alpha, beta, gamma)",
-            )?;
-        } else {
-            t.require(
-                &["alpha", "beta", "gamma"],
-                "measured angles alpha, beta, gamma (or r11..r33)",
-            )?;
-        }
-    }
+    let kind = t.measured_kind()?;
 
     let mut measurements = Vec::with_capacity(t.rows.len());
     let mut outside = Vec::new();
@@ -288,34 +328,7 @@ pub fn parse_measurements(
             robot.commanded_legs(&cmd)
         };
         positive_legs(path, line, &commanded_legs)?;
-        let position = Vector3::from(t.numbers(line, rec, &["x", "y", "z"])?);
-        let measured = if kind == MeasuredKind::Point {
-            Pose {
-                position,
-                angles: Vector3::zeros(),
-            }
-        } else if use_matrix {
-            let r = t.numbers(line, rec, &ROTATION_COLUMNS)?;
-            let m = Matrix3::from_row_slice(&r);
-            let (err, det) = orthonormality_error(&m);
-            if err > ORTHONORMAL_TOLERANCE || det <= 0.0 {
-                return Err(FileError::new(
-                    path,
-                    format!(
-                        "the rotation matrix is not a rotation: max |RᵀR − I| = {err:.2e} (tolerance {ORTHONORMAL_TOLERANCE:e}), det = {det:.6}"
-                    ),
-                )
-                .field("columns 'r11'..'r33'")
-                .at_line(line));
-            }
-            Pose::from_position_rotation(position, &m)
-        } else {
-            let [a, b, g] = t.numbers(line, rec, &["alpha", "beta", "gamma"])?;
-            Pose {
-                position,
-                angles: Vector3::new(a, b, g),
-            }
-        };
+        let measured = t.measured_pose(line, rec, kind)?;
         let real = robot.geometric_from_commanded(&commanded_legs);
         if !robot.legs_outside_stroke(&real).is_empty() {
             outside.push(format!("{id} (line {line})"));

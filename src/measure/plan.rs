@@ -110,6 +110,20 @@ pub struct PlanError {
     pub count: usize,
 }
 
+impl PlanError {
+    /// `Ok` when there are no problems, else the error that lists the first of them.
+    fn unless_empty(source: &str, problems: Vec<String>) -> Result<(), PlanError> {
+        if problems.is_empty() {
+            return Ok(());
+        }
+        Err(PlanError {
+            plan: source.to_string(),
+            count: problems.len(),
+            problems: problems.into_iter().take(LISTED).collect(),
+        })
+    }
+}
+
 /// Why the robot or the probe cannot be sent to `pose`, or `None` when both can: the legs
 /// inside the stroke, forward kinematics converging, and (with a work volume in the set-up)
 /// every point of the platform's probe path inside it, the robot standing where the set-up
@@ -235,14 +249,7 @@ pub fn check_straight_moves(
         }
         from = (here, format!("pose {}", p.id));
     }
-    if problems.is_empty() {
-        return Ok(());
-    }
-    Err(PlanError {
-        plan: source.to_string(),
-        count: problems.len(),
-        problems: problems.into_iter().take(LISTED).collect(),
-    })
+    PlanError::unless_empty(source, problems)
 }
 
 /// Checks the whole plan (and the base's probe path) before anything moves; `source` names
@@ -261,14 +268,7 @@ pub fn check_plan(
             pose_problem(p, robot, setup).map(|why| format!("{}: {why}", p.place()))
         }))
         .collect();
-    if problems.is_empty() {
-        return Ok(());
-    }
-    Err(PlanError {
-        plan: source.to_string(),
-        count: problems.len(),
-        problems: problems.into_iter().take(LISTED).collect(),
-    })
+    PlanError::unless_empty(source, problems)
 }
 
 #[cfg(test)]

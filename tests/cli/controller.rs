@@ -326,9 +326,8 @@ fn bad_linuxcnc_configs_are_refused_naming_file_line_and_key_and_nothing_is_writ
         .commanded_legs(&back.home)
         .map(|x| x.to_string())
         .join(",");
-    ok(
-        &s,
-        &[
+    let deploy = |out: &'static str| {
+        [
             "deploy",
             "linuxcnc",
             "--robot",
@@ -336,11 +335,12 @@ fn bad_linuxcnc_configs_are_refused_naming_file_line_and_key_and_nothing_is_writ
             "--config",
             "m.ini",
             "--home-legs",
-            &h,
+            h.as_str(),
             "--out",
-            "dep",
-        ],
-    );
+            out,
+        ]
+    };
+    ok(&s, &deploy("dep"));
     assert_eq!(s.read("dep/k.hal"), s.read("k.hal"));
     // The folder the copy would overwrite is refused when a config file has a name of ours.
     s.write("genhexkins.hal", s.read("k.hal"));
@@ -349,21 +349,7 @@ fn bad_linuxcnc_configs_are_refused_naming_file_line_and_key_and_nothing_is_writ
         s.read_string("m.ini")
             .replace("HALFILE = k.hal", "HALFILE = genhexkins.hal"),
     );
-    let e = refused(
-        &s,
-        &[
-            "deploy",
-            "linuxcnc",
-            "--robot",
-            "r.toml",
-            "--config",
-            "m.ini",
-            "--home-legs",
-            &h,
-            "--out",
-            "dep2",
-        ],
-    );
+    let e = refused(&s, &deploy("dep2"));
     assert!(e.contains("genhexkins.hal") && e.contains("rename"), "{e}");
     assert!(!s.exists("dep2"));
 }

@@ -374,6 +374,50 @@ fn plan_path_and_stroke_are_checked_before_the_first_move() {
     assert!(!b.out.exists());
 }
 
+/// A plan of target poses from `hexcal plan`'s default box, each inside the stroke, and a
+/// move command given the pose (as LinuxCNC's `G0` takes it): the straight move from home to
+/// the first leaves the stroke on the way, so nothing runs and the leg is named; with the legs
+/// (which a controller interpolates inside the stroke) the same plan is not refused for it.
+#[test]
+fn a_straight_move_in_pose_space_that_leaves_the_stroke_is_refused_before_the_first_move() {
+    let dir = tempfile::tempdir().unwrap();
+    let plan = dir.path().join("plan.csv");
+    std::fs::write(
+        &plan,
+        "pose,x,y,z,alpha,beta,gamma\n1,35.491577609791435,34.10063579976742,78.87121384924627,-0.09598020803727053,-0.33969652888500024,-0.7959850972466086\n",
+    )
+    .unwrap();
+    let moved = dir.path().join("moved");
+    let measure = |command: &str| {
+        let mut c = hexcal();
+        c.arg("measure")
+            .arg("--robot")
+            .arg(robot())
+            .arg("--plan")
+            .arg(&plan)
+            .args(["--cmm", "127.0.0.1:1"])
+            .arg("--out")
+            .arg(dir.path().join("m.csv"))
+            .args(["--move-command", command]);
+        run(c)
+    };
+    let r = measure(&format!("touch '{}' X{{x}} C{{c}}", moved.display()));
+    assert_eq!(r.code, Some(1), "{}", r.stderr);
+    assert!(
+        r.stderr.contains("nothing was moved")
+            && r.stderr
+                .contains("line 2 (pose 1): from home, leg 3 reaches 8")
+            && r.stderr.contains("on the straight move in pose space"),
+        "{}",
+        r.stderr
+    );
+    assert!(!moved.exists(), "the move command ran");
+    // Given the legs, the move is the controller's in leg space: the plan goes on to connect
+    // (and fails there, with nothing listening).
+    let r = measure(&format!("touch '{}' {{l1}}", moved.display()));
+    assert!(!r.stderr.contains("straight move"), "{}", r.stderr);
+}
+
 #[test]
 fn shell_code_in_a_pose_id_runs_nothing() {
     let ids = ["1;touch X", "$(touch X)", "`touch X`", "1|touch X", "a b>X"];

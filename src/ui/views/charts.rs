@@ -144,14 +144,7 @@ pub fn charts(ui: &mut egui::Ui, doc: &Document) {
                 .legend(Legend::default())
                 .allow_scroll(false)
                 .y_axis_label(unit)
-                .x_axis_formatter(move |mark, _| {
-                    let i = mark.value.round();
-                    if (mark.value - i).abs() < 1e-6 && i >= 0.0 {
-                        ids.get(i as usize).cloned().unwrap_or_default()
-                    } else {
-                        String::new()
-                    }
-                })
+                .x_axis_formatter(id_axis(ids))
                 .show(ui, |plot| {
                     for c in charts {
                         plot.bar_chart(c);
@@ -204,6 +197,21 @@ fn log_plot(
                 plot.line(Line::new(curve.y_label, points).color(color));
             });
     });
+}
+
+/// An x axis of bars at 0, 1, 2 …, each mark named by its pose id and the marks between
+/// them left blank.
+pub(crate) fn id_axis(
+    ids: Vec<String>,
+) -> impl Fn(egui_plot::GridMark, &std::ops::RangeInclusive<f64>) -> String {
+    move |mark, _| {
+        let i = mark.value.round();
+        if (mark.value - i).abs() < 1e-6 && i >= 0.0 {
+            ids.get(i as usize).cloned().unwrap_or_default()
+        } else {
+            String::new()
+        }
+    }
 }
 
 #[cfg(test)]

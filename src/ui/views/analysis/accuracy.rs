@@ -13,6 +13,7 @@ use crate::ui::request::{Dialog, Request};
 use crate::ui::state::analysis::AnalysisState;
 
 use super::widgets::table_grid;
+use crate::ui::views::charts::id_axis;
 
 const NOW: egui::Color32 = egui::Color32::from_rgb(110, 200, 120);
 const EARLIER: egui::Color32 = egui::Color32::from_rgb(150, 150, 160);
@@ -91,14 +92,8 @@ fn ap_chart(ui: &mut egui::Ui, now: &Accuracy, earlier: Option<&Accuracy>) {
         .allow_scroll(false)
         .allow_drag(false)
         .legend(Legend::default())
-        .x_axis_formatter(move |mark, _| {
-            let i = mark.value.round();
-            if (mark.value - i).abs() < 1e-6 && i >= 0.0 {
-                names.get(i as usize).cloned().unwrap_or_default()
-            } else {
-                String::new()
-            }
-        })
+        .y_axis_label(unit.symbol)
+        .x_axis_formatter(id_axis(names))
         .show(ui, |p| {
             if let Some(e) = earlier {
                 p.bar_chart(BarChart::new("earlier", bars(e, -0.2)).color(EARLIER));
