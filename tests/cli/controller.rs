@@ -45,24 +45,15 @@ fn calibrated(s: &Sandbox) -> Robot {
 }
 
 fn targets(s: &Sandbox, home: &Pose) -> Vec<Pose> {
-    let h = home.to_array();
-    let poses: Vec<Pose> = [
-        [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-        [5.0, -4.0, 6.0, 0.03, -0.02, 0.06],
-        [-7.0, 3.0, -5.0, -0.05, 0.04, -0.03],
-    ]
-    .iter()
-    .map(|d| Pose::from_array(std::array::from_fn(|k| h[k] + d[k])))
-    .collect();
-    let mut t = String::from("pose,x,y,z,alpha,beta,gamma\n");
-    for (i, p) in poses.iter().enumerate() {
-        let a = p.to_array();
-        t.push_str(&format!(
-            "t{i},{},{},{},{},{},{}\n",
-            a[0], a[1], a[2], a[3], a[4], a[5]
-        ));
-    }
-    s.write("targets.csv", t);
+    let poses = fixtures::about(
+        home,
+        &[
+            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [5.0, -4.0, 6.0, 0.03, -0.02, 0.06],
+            [-7.0, 3.0, -5.0, -0.05, 0.04, -0.03],
+        ],
+    );
+    fixtures::write_targets(&s.path("targets.csv"), "t", &poses);
     poses
 }
 

@@ -5,7 +5,8 @@
 
 use std::path::{Path, PathBuf};
 
-use hexcal::model::Robot;
+use hexcal::measurement::PoseId;
+use hexcal::model::{Pose, Robot};
 
 /// The package's root.
 pub fn root() -> &'static Path {
@@ -53,4 +54,23 @@ pub fn binary_bytes() -> Vec<u8> {
             (x >> 56) as u8
         })
         .collect()
+}
+
+/// The poses `home + d` for each offset `d` (x y z in mm, α β γ in rad).
+pub fn about(home: &Pose, offsets: &[[f64; 6]]) -> Vec<Pose> {
+    let h = home.to_array();
+    offsets
+        .iter()
+        .map(|d| Pose::from_array(std::array::from_fn(|k| h[k] + d[k])))
+        .collect()
+}
+
+/// Writes `poses` to `path` as a targets CSV, their ids `{prefix}0`, `{prefix}1`, ….
+pub fn write_targets(path: &Path, prefix: &str, poses: &[Pose]) {
+    let rows: Vec<(PoseId, Pose)> = poses
+        .iter()
+        .enumerate()
+        .map(|(i, p)| (PoseId::parse(&format!("{prefix}{i}")), *p))
+        .collect();
+    hexcal::io::write_targets(path, &rows).expect("write the targets");
 }

@@ -78,28 +78,34 @@ pub fn drop_file(h: &mut H, path: &Path) {
     h.run();
 }
 
-/// The texts of the error notifications.
-pub fn error_texts(h: &H) -> Vec<String> {
+/// The texts of the notifications `keep` takes, oldest first.
+fn note_texts(
+    h: &H,
+    keep: impl Fn(&hexcal::ui::state::workbench::Notification) -> bool,
+) -> Vec<String> {
     h.state()
         .wb
         .notes
         .items
         .iter()
-        .filter(|n| n.error)
+        .filter(|n| keep(n))
         .map(|n| n.text.clone())
         .collect()
 }
 
+/// The texts of every notification, oldest first.
+pub fn notes(h: &H) -> Vec<String> {
+    note_texts(h, |_| true)
+}
+
+/// The texts of the error notifications.
+pub fn error_texts(h: &H) -> Vec<String> {
+    note_texts(h, |n| n.error)
+}
+
 /// The texts of the warning notifications (data kept aside, undetermined parameters).
 pub fn warning_texts(h: &H) -> Vec<String> {
-    h.state()
-        .wb
-        .notes
-        .items
-        .iter()
-        .filter(|n| n.warning)
-        .map(|n| n.text.clone())
-        .collect()
+    note_texts(h, |n| n.warning)
 }
 
 /// Steps the harness until identification has finished (no job running and a result), and

@@ -104,17 +104,16 @@ pub(super) fn run(s: &Sandbox, args: &[&str]) -> String {
 }
 
 fn targets(home: &Pose) -> Vec<Pose> {
-    let h = home.to_array();
-    [
-        [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-        [4.0, -3.0, 5.0, 0.02, -0.03, 0.05],
-        [-6.0, 2.0, -4.0, -0.04, 0.01, -0.06],
-        [2.0, 5.0, 8.0, 0.05, 0.04, 0.0],
-        [-3.0, -5.0, -8.0, 0.0, -0.05, 0.08],
-    ]
-    .iter()
-    .map(|d| Pose::from_array(std::array::from_fn(|k| h[k] + d[k])))
-    .collect()
+    crate::common::fixtures::about(
+        home,
+        &[
+            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [4.0, -3.0, 5.0, 0.02, -0.03, 0.05],
+            [-6.0, 2.0, -4.0, -0.04, 0.01, -0.06],
+            [2.0, 5.0, 8.0, 0.05, 0.04, 0.0],
+            [-3.0, -5.0, -8.0, 0.0, -0.05, 0.08],
+        ],
+    )
 }
 
 fn legs_csv(path: &Path) -> Vec<[f64; LEGS]> {
@@ -219,15 +218,7 @@ fn linuxcnc_runs_a_deployed_calibration_as_hexcal_compensates() {
     );
 
     let poses = targets(&cal.home);
-    let mut t = String::from("pose,x,y,z,alpha,beta,gamma\n");
-    for (i, p) in poses.iter().enumerate() {
-        let a = p.to_array();
-        t.push_str(&format!(
-            "{i},{},{},{},{},{},{}\n",
-            a[0], a[1], a[2], a[3], a[4], a[5]
-        ));
-    }
-    s.write("targets.csv", t);
+    crate::common::fixtures::write_targets(&s.path("targets.csv"), "", &poses);
     run(
         &s,
         &[

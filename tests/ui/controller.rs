@@ -7,17 +7,7 @@ use egui_kittest::kittest::{NodeT as _, Queryable};
 use hexcal::ui::request::Dialog;
 
 use crate::common::cli::Sandbox;
-use crate::common::ui::{click, demo_app, harness};
-
-fn notes(h: &crate::common::ui::H) -> Vec<String> {
-    h.state()
-        .wb
-        .notes
-        .items
-        .iter()
-        .map(|n| n.text.clone())
-        .collect()
-}
+use crate::common::ui::{click, demo_app, harness, notes};
 
 #[test]
 fn deploy_and_compensated_poses_write_what_the_command_line_writes() {

@@ -16,19 +16,9 @@ use hexcal::ui::state::document::{DEMO_MEASUREMENTS_NAME, DEMO_ROBOT_NAME};
 
 use crate::common::fixtures::jugglebot;
 use crate::common::ui::{
-    CTRL, H, choose, click, click_tab, demo_app, error_texts, harness, wait_for_result,
+    CTRL, choose, click, click_tab, demo_app, error_texts, harness, notes, wait_for_result,
     warning_texts,
 };
-
-fn notes(h: &H) -> Vec<String> {
-    h.state()
-        .wb
-        .notes
-        .items
-        .iter()
-        .map(|n| n.text.clone())
-        .collect()
-}
 
 #[test]
 fn from_the_demo_a_user_calibrates_a_robot_of_another_size() {
