@@ -110,6 +110,7 @@ fn compensated_poses_make_the_nominal_controller_command_compensates_legs() {
             worst = worst.max((commanded[i] - l[i]).abs());
         }
     }
+    eprintln!("compensated poses through the nominal IK: {worst:.1e} mm from compensate's legs");
     assert!(
         worst < 1e-8,
         "the controller commands {worst} mm off compensate's legs"
