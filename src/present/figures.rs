@@ -1,10 +1,12 @@
 //! The series the charts draw: position error per pose (before, after, held out) on the
 //! calibration and the validation set, the singular values and the cost per iteration.
 //! The front ends choose colours and layout by the series' kind; names, units and values
-//! come from here.
+//! come from here, and whether the bars stand on a logarithmic axis: when one series is
+//! tens of times smaller than another (a 50 mm before, a 0.5 mm after), a linear axis
+//! would leave the small one invisible (docs/FORMATS.md, "Units people read").
 
 use super::run::Presentation;
-use super::units::{UM, Unit};
+use super::units::{ErrorScale, Unit};
 use crate::calib::PoseError;
 
 /// Which errors a series holds.
@@ -34,37 +36,77 @@ pub struct PoseSeries<'a> {
 }
 
 impl PoseSeries<'_> {
-    /// The values in the figure's unit ([`POSE_FIGURE_UNIT`]).
-    pub fn values(&self) -> Vec<f64> {
+    /// The values in `unit` (the figure's).
+    pub fn values(&self, unit: Unit) -> Vec<f64> {
         self.errors
             .iter()
-            .map(|e| e.position_mm * POSE_FIGURE_UNIT.scale)
+            .map(|e| e.position_mm * unit.scale)
             .collect()
+    }
+
+    fn largest_mm(&self) -> f64 {
+        self.errors
+            .iter()
+            .map(|e| e.position_mm)
+            .filter(|v| v.is_finite())
+            .fold(0.0, f64::max)
     }
 }
 
-/// The unit of the per-pose figures.
-pub const POSE_FIGURE_UNIT: Unit = UM;
+/// A series whose largest bar is below this fraction of the figure's largest puts the
+/// figure on a logarithmic axis.
+pub const LOG_BELOW: f64 = 0.1;
 
 /// Position error per pose of one set: its title and the series side by side, labelled by
 /// the first series' pose ids.
 #[derive(Debug, Clone)]
 pub struct PoseFigure<'a> {
     pub title: &'static str,
+    /// The unit of the largest error ([`ErrorScale`]): µm on a precision stage, mm on a
+    /// metre-size robot.
     pub unit: Unit,
+    /// Bars on log₁₀ of the values: some series is below [`LOG_BELOW`] of the largest.
+    pub log: bool,
     pub series: Vec<PoseSeries<'a>>,
 }
 
 impl<'a> PoseFigure<'a> {
+    /// The figure of `series`, its unit and axis chosen from their values.
+    pub fn new(title: &'static str, series: Vec<PoseSeries<'a>>) -> Self {
+        let largest: Vec<f64> = series.iter().map(PoseSeries::largest_mm).collect();
+        let top = largest.iter().copied().fold(0.0, f64::max);
+        Self {
+            title,
+            unit: ErrorScale::of(top).position,
+            log: top > 0.0 && largest.iter().any(|l| *l < LOG_BELOW * top),
+            series,
+        }
+    }
+
     /// The calibration set's figure of a set not identified yet: its nominal errors alone.
     pub fn before(errors: &'a [PoseError]) -> Self {
-        Self {
-            title: "Position error per calibration pose",
-            unit: POSE_FIGURE_UNIT,
-            series: vec![PoseSeries {
+        Self::new(
+            "Position error per calibration pose",
+            vec![PoseSeries {
                 kind: SeriesKind::Before,
                 errors,
             }],
+        )
+    }
+
+    /// The bottom of a logarithmic axis (log₁₀ of the figure's unit): the decade below the
+    /// smallest positive value, so that every bar stands above it.
+    pub fn log_floor(&self) -> f64 {
+        let smallest = self
+            .series
+            .iter()
+            .flat_map(|s| s.values(self.unit))
+            .filter(|v| v.is_finite() && *v > 0.0)
+            .fold(f64::INFINITY, f64::min);
+        if smallest.is_finite() {
+            smallest.log10().floor()
+        } else {
+            0.0
         }
     }
 
@@ -91,27 +133,31 @@ impl<'a> Presentation<'a> {
     /// The calibration set: before, after and, when cross-validated, held out.
     pub fn calibration_figure(&self) -> PoseFigure<'a> {
         let run = self.run;
-        let mut f = PoseFigure::before(&run.calibration.before);
-        f.series.push(PoseSeries {
-            kind: SeriesKind::After,
-            errors: &run.calibration.after,
-        });
+        let mut series = vec![
+            PoseSeries {
+                kind: SeriesKind::Before,
+                errors: &run.calibration.before,
+            },
+            PoseSeries {
+                kind: SeriesKind::After,
+                errors: &run.calibration.after,
+            },
+        ];
         if let Some(cv) = &run.cross_validation {
-            f.series.push(PoseSeries {
+            series.push(PoseSeries {
                 kind: SeriesKind::HeldOut,
                 errors: &cv.errors,
             });
         }
-        f
+        PoseFigure::new("Position error per calibration pose", series)
     }
 
     /// The validation set, before and after, when there is one.
     pub fn validation_figure(&self) -> Option<PoseFigure<'a>> {
         let v = self.run.validation.as_ref()?;
-        Some(PoseFigure {
-            title: "Position error per validation pose",
-            unit: POSE_FIGURE_UNIT,
-            series: vec![
+        Some(PoseFigure::new(
+            "Position error per validation pose",
+            vec![
                 PoseSeries {
                     kind: SeriesKind::Before,
                     errors: &v.before,
@@ -121,7 +167,7 @@ impl<'a> Presentation<'a> {
                     errors: &v.after,
                 },
             ],
-        })
+        ))
     }
 
     /// The singular values of the weighted identification Jacobian, largest first.

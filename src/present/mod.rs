@@ -27,10 +27,10 @@ mod table;
 mod tables;
 pub mod units;
 
-pub use figures::{Curve, POSE_FIGURE_UNIT, PoseFigure, PoseSeries, SeriesKind};
+pub use figures::{Curve, LOG_BELOW, PoseFigure, PoseSeries, SeriesKind};
 pub use model::{Gauge, Legs, Outliers, Paragraph, RegisteredBefore, SCALE_FLAG_SIGMAS};
 pub use run::Presentation;
 pub use sentences::{Source, data_sentence, units_note};
 pub use table::{Cell, Column, Row, Table};
 pub use tables::{MAX_LISTED_OUTLIERS, angle, error_table, position};
-pub use units::{Number, Unit};
+pub use units::{ErrorScale, Number, Unit};

@@ -7,9 +7,7 @@
 use super::run::Presentation;
 use super::table::{Cell, Column, Row, Table};
 use super::tables::MAX_LISTED_OUTLIERS;
-use super::units::{
-    self, DEGREE, MM, MRAD, Number, PLAIN, PPM, PPM_PER_MM, UM, significant as sig,
-};
+use super::units::{self, DEGREE, MM, MRAD, Number, PLAIN, PPM, PPM_PER_MM, significant as sig};
 use crate::calib::identify::{HUBER_K, OUTLIER_LIMIT};
 use crate::calib::setup::{PART_NAMES, Param};
 use crate::calib::{ModelChoice, summarize};
@@ -315,8 +313,12 @@ impl Presentation<'_> {
             "Cross-validation: {} folds by pose (the pose in row i, counted from 0, is in fold i mod {}); each fold is predicted by the model identified without it. Held out: {} rms, {} max position error.",
             cv.folds,
             cv.folds,
-            Number::new(held.rms_position_mm, UM, 2).with_unit(),
-            Number::new(held.max_position_mm, UM, 2).with_unit()
+            self.error_scale()
+                .position(held.rms_position_mm)
+                .with_unit(),
+            self.error_scale()
+                .position(held.max_position_mm)
+                .with_unit()
         );
         let fitted_rms = summarize(&self.run.calibration.after).rms_position_mm;
         if fitted_rms > 0.0 {

@@ -5,7 +5,7 @@
 //! changes in one place.
 
 use super::run::Presentation;
-use super::units::{MM, Number, PLAIN, UM};
+use super::units::{ErrorScale, MM, Number, PLAIN};
 use crate::calib::identify::HUBER_K;
 
 /// Where a set of figures comes from: `calibrated on measurements.csv (13 poses)`.
@@ -35,11 +35,12 @@ pub fn data_sentence(poses: usize, role: &str, source: &str) -> String {
     format!("{poses} {role} poses from {source}.")
 }
 
-/// The report's note on its units, under the title.
-pub fn units_note(model_section: bool) -> String {
+/// The report's note on its units, under the title: the errors in `scale`'s units.
+pub fn units_note(scale: &ErrorScale, model_section: bool) -> String {
     format!(
-        "Units: {} and mrad in tables and charts, {} and rad in the files{}.",
-        UM.symbol,
+        "Units: {} and {} in tables and charts, {} and rad in the files{}.",
+        scale.position.symbol,
+        scale.angle.symbol,
         MM.symbol,
         if model_section {
             "; the Model section's parameters in ppm, ppm/mm, mm and degrees, as each column says"
@@ -179,8 +180,8 @@ impl<'a> Presentation<'a> {
         Some(format!(
             "cross-validation ({} folds): held-out poses {} rms, {} max position error",
             cv.folds,
-            Number::new(s.rms_position_mm, UM, 2).with_unit(),
-            Number::new(s.max_position_mm, UM, 2).with_unit()
+            self.error_scale().position(s.rms_position_mm).with_unit(),
+            self.error_scale().position(s.max_position_mm).with_unit()
         ))
     }
 
@@ -271,7 +272,8 @@ impl<'a> Presentation<'a> {
     /// validation set and held out.
     pub fn headline(&self) -> Vec<(&'static str, Number)> {
         let run = self.run;
-        let worst = |mm: f64| Number::new(mm, UM, 2);
+        let scale = self.error_scale();
+        let worst = |mm: f64| scale.position(mm);
         let mut cards = vec![
             (
                 "worst position error before",

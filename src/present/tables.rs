@@ -3,7 +3,7 @@
 
 use super::run::Presentation;
 use super::table::{Cell, Column, Row, Table};
-use super::units::{self, MM, MRAD, Number, PLAIN, PPM, SIGMA, UM};
+use super::units::{self, ErrorScale, MM, Number, PLAIN, PPM, SIGMA, UM};
 use crate::calib::setup::Param;
 use crate::calib::{ErrorSummary, PARAMETERS, SessionFrames, params};
 
@@ -11,28 +11,30 @@ use crate::calib::{ErrorSummary, PARAMETERS, SessionFrames, params};
 /// more poses than that are outliers, the noise model rather than the poses is the finding.
 pub const MAX_LISTED_OUTLIERS: usize = 25;
 
-/// A position error, µm to 0.01.
-pub fn position(mm: f64) -> Cell {
-    Cell::Number(Number::new(mm, UM, 2))
+/// A position error in `scale`'s unit.
+pub fn position(scale: &ErrorScale, mm: f64) -> Cell {
+    Cell::Number(scale.position(mm))
 }
 
-/// An angle error, mrad to 0.0001; blank for a point measurement, which has none.
-pub fn angle(rad: Option<f64>) -> Cell {
-    rad.map_or(Cell::Blank, |r| Cell::Number(Number::new(r, MRAD, 4)))
+/// An angle error in `scale`'s unit; blank for a point measurement, which has none.
+pub fn angle(scale: &ErrorScale, rad: Option<f64>) -> Cell {
+    rad.map_or(Cell::Blank, |r| Cell::Number(scale.angle(r)))
 }
 
 /// The error table's columns and one row per (label, detail, errors): max and rms position
-/// and angle.
+/// and angle, all in the unit the largest of them calls for.
 pub fn error_table(
     rows: impl IntoIterator<Item = (String, Option<String>, ErrorSummary)>,
 ) -> Table {
+    let rows: Vec<_> = rows.into_iter().collect();
+    let scale = ErrorScale::of_all(rows.iter().map(|(_, _, s)| s.max_position_mm));
     Table {
         columns: vec![
             Column::new("", None),
-            Column::new("max position", Some(UM)).short("max pos"),
-            Column::new("rms position", Some(UM)).short("rms pos"),
-            Column::new("max angle", Some(MRAD)),
-            Column::new("rms angle", Some(MRAD)),
+            Column::new("max position", Some(scale.position)).short("max pos"),
+            Column::new("rms position", Some(scale.position)).short("rms pos"),
+            Column::new("max angle", Some(scale.angle)),
+            Column::new("rms angle", Some(scale.angle)),
         ],
         rows: rows
             .into_iter()
@@ -41,10 +43,10 @@ pub fn error_table(
                 ..Row::new(
                     label,
                     vec![
-                        position(s.max_position_mm),
-                        position(s.rms_position_mm),
-                        angle(s.max_angle_rad),
-                        angle(s.rms_angle_rad),
+                        position(&scale, s.max_position_mm),
+                        position(&scale, s.rms_position_mm),
+                        angle(&scale, s.max_angle_rad),
+                        angle(&scale, s.rms_angle_rad),
                     ],
                 )
             })
@@ -73,16 +75,18 @@ impl Presentation<'_> {
         }))
     }
 
-    /// Each calibration pose's position and angle error before and after.
+    /// Each calibration pose's position and angle error before and after, in the run's
+    /// [`Self::error_scale`].
     pub fn per_pose(&self) -> Table {
         let set = &self.run.calibration;
+        let scale = self.error_scale();
         Table {
             columns: vec![
                 Column::new("pose", None),
-                Column::new("position before", Some(UM)),
-                Column::new("position after", Some(UM)),
-                Column::new("angle before", Some(MRAD)),
-                Column::new("angle after", Some(MRAD)),
+                Column::new("position before", Some(scale.position)),
+                Column::new("position after", Some(scale.position)),
+                Column::new("angle before", Some(scale.angle)),
+                Column::new("angle after", Some(scale.angle)),
             ],
             rows: set
                 .before
@@ -92,10 +96,10 @@ impl Presentation<'_> {
                     Row::new(
                         b.id.to_string(),
                         vec![
-                            position(b.position_mm),
-                            position(a.position_mm),
-                            angle(b.angle_rad),
-                            angle(a.angle_rad),
+                            position(&scale, b.position_mm),
+                            position(&scale, a.position_mm),
+                            angle(&scale, b.angle_rad),
+                            angle(&scale, a.angle_rad),
                         ],
                     )
                 })
@@ -103,33 +107,62 @@ impl Presentation<'_> {
         }
     }
 
-    /// The paper's 42: nominal and identified in mm, the change and σ in µm.
+    /// The paper's 42: nominal in mm, identified in mm to the last digit of its σ, the
+    /// change and σ in µm, or in mm where the largest σ reaches a millimetre (a metre-size
+    /// robot), σ to two significant digits and the change to σ's last digit.
     pub fn parameters(&self) -> Table {
         let old = params::to_vector(self.nominal);
         let new = params::to_vector(&self.id().robot);
         let std = &self.id().std_dev;
+        let largest = (0..PARAMETERS)
+            .map(|k| std[k])
+            .filter(|s| s.is_finite())
+            .fold(0.0, f64::max);
+        let change_unit = if largest >= 1.0 { MM } else { UM };
         Table {
             columns: vec![
                 Column::new("parameter", None).short("param"),
                 Column::new("nominal", Some(MM)),
                 Column::new("identified", Some(MM)),
-                Column::new("change", Some(UM)),
-                Column::new("σ", Some(UM)),
+                Column::new("change", Some(change_unit)),
+                Column::new("σ", Some(change_unit)),
             ],
             rows: (0..PARAMETERS)
                 .map(|k| {
+                    // The identified value's digits stop where its σ's do, never past the
+                    // nominal's four.
+                    let identified = Number::to_sigma(new[k], std[k], MM);
                     Row::new(
                         params::parameter_name(k),
                         vec![
                             Cell::Number(Number::new(old[k], MM, 4)),
-                            Cell::Number(Number::new(new[k], MM, 4)),
-                            Cell::Number(Number::new(new[k] - old[k], UM, 2).signed()),
-                            Cell::Number(Number::new(std[k], UM, 2)),
+                            Cell::Number(Number {
+                                decimals: identified.decimals.min(4),
+                                ..identified
+                            }),
+                            Cell::Number(
+                                Number::to_sigma(new[k] - old[k], std[k], change_unit).signed(),
+                            ),
+                            Cell::Number(Number::to_sigma(std[k], std[k], change_unit)),
                         ],
                     )
                 })
                 .collect(),
         }
+    }
+
+    /// The unit and digits of the run's errors: from the largest position error of the
+    /// calibration and validation sets, before and after, so that every table of the run
+    /// reads in one unit.
+    pub fn error_scale(&self) -> ErrorScale {
+        let run = self.run;
+        let sets = std::iter::once(&run.calibration).chain(run.validation.as_ref());
+        ErrorScale::of_all(sets.flat_map(|s| {
+            [
+                s.summary_before().max_position_mm,
+                s.summary_after().max_position_mm,
+            ]
+        }))
     }
 
     /// The parameters beyond the 42 (leg scale in ppm, quadratic terms in ppm/mm, each
@@ -180,12 +213,13 @@ impl Presentation<'_> {
     pub fn outliers(&self) -> Table {
         let id = self.id();
         let after = &self.run.calibration.after;
+        let scale = self.error_scale();
         Table {
             columns: vec![
                 Column::new("pose", None),
                 Column::new("standardized residual", Some(SIGMA)),
                 Column::new("weight (0–1)", None).short("weight"),
-                Column::new("position error after", Some(UM)),
+                Column::new("position error after", Some(scale.position)),
             ],
             rows: id
                 .outliers
@@ -194,7 +228,7 @@ impl Presentation<'_> {
                     let error = after
                         .iter()
                         .find(|e| e.id == o.id)
-                        .map_or(Cell::Blank, |e| position(e.position_mm));
+                        .map_or(Cell::Blank, |e| position(&scale, e.position_mm));
                     Row::new(
                         o.id.to_string(),
                         vec![

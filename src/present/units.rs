@@ -24,6 +24,11 @@ pub const MM: Unit = Unit {
     symbol: "mm",
     scale: 1.0,
 };
+/// Errors of a robot that misses by metres.
+pub const M: Unit = Unit {
+    symbol: "m",
+    scale: 1e-3,
+};
 /// Angle errors (from rad).
 pub const MRAD: Unit = Unit {
     symbol: "mrad",
@@ -142,6 +147,58 @@ pub fn sigma_decimals(sigma: f64) -> usize {
         (1.0 - sigma.log10().floor()).clamp(0.0, 8.0) as usize
     } else {
         4
+    }
+}
+
+/// How a set of errors reads at the robot's scale (docs/FORMATS.md, "Units people read"): the
+/// unit and decimals of its positions and angles, chosen once for a whole table from its
+/// largest position error, so that a column never mixes units. Below 1 mm (a precision
+/// stage) µm to 0.01 and mrad to 0.0001; from 1 mm (a metre-size robot, its errors
+/// millimetres) mm to 0.01 and mrad to 0.01; from 1 m, m to 0.0001. Nothing is lost in the
+/// small class and no noise digit is shown in the large ones.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ErrorScale {
+    pub position: Unit,
+    pub position_decimals: usize,
+    pub angle: Unit,
+    pub angle_decimals: usize,
+}
+
+impl ErrorScale {
+    /// The scale for errors whose largest position error is `largest_mm` (a NaN or none:
+    /// the small class).
+    pub fn of(largest_mm: f64) -> Self {
+        let (position, position_decimals, angle_decimals) = if largest_mm >= 1000.0 {
+            (M, 4, 2)
+        } else if largest_mm >= 1.0 {
+            (MM, 2, 2)
+        } else {
+            (UM, 2, 4)
+        };
+        Self {
+            position,
+            position_decimals,
+            angle: MRAD,
+            angle_decimals,
+        }
+    }
+
+    /// The scale of the largest of `errors_mm`.
+    pub fn of_all(errors_mm: impl IntoIterator<Item = f64>) -> Self {
+        Self::of(
+            errors_mm
+                .into_iter()
+                .filter(|v| v.is_finite())
+                .fold(0.0, f64::max),
+        )
+    }
+
+    pub fn position(&self, mm: f64) -> Number {
+        Number::new(mm, self.position, self.position_decimals)
+    }
+
+    pub fn angle(&self, rad: f64) -> Number {
+        Number::new(rad, self.angle, self.angle_decimals)
     }
 }
 

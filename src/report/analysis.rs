@@ -150,6 +150,7 @@ pub fn plan(out: &mut String, page: &Page<'_>) {
             ),
         ],
         "µm",
+        None,
     ));
     let rows: Vec<Vec<String>> = p
         .targets

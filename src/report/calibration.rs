@@ -12,14 +12,21 @@ use crate::model::LEGS;
 use crate::present::units::UM;
 use crate::present::{Number, PoseFigure, data_sentence, error_table};
 
-/// Bar charts of a per-pose figure, in its unit.
+/// Bar charts of a per-pose figure, in its unit, on its logarithmic axis when it has one.
 fn pose_chart(out: &mut String, f: &PoseFigure<'_>) {
     let series: Vec<(&str, &str, Vec<f64>)> = f
         .series
         .iter()
-        .map(|s| (s.kind.name(), colour(s.kind), s.values()))
+        .map(|s| (s.kind.name(), colour(s.kind), s.values(f.unit)))
         .collect();
-    out.push_str(&svg::bars(f.title, &f.labels(), &series, f.unit.symbol));
+    let log = f.log.then(|| f.log_floor());
+    out.push_str(&svg::bars(
+        f.title,
+        &f.labels(),
+        &series,
+        f.unit.symbol,
+        log,
+    ));
 }
 
 fn card(out: &mut String, label: &str, n: &Number) {
@@ -43,7 +50,9 @@ pub fn headline(out: &mut String, page: &Page<'_>) {
         None => card(
             out,
             "worst position error before",
-            &Number::new(summarize(page.before()).max_position_mm, UM, 2),
+            &page
+                .error_scale()
+                .position(summarize(page.before()).max_position_mm),
         ),
     }
     if let Some((_, r)) = &page.analyses.repeatability {

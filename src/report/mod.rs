@@ -87,7 +87,10 @@ fn opening(s: &mut String, page: &Page<'_>) {
         t = esc(&title),
         style = markup::STYLE,
         v = env!("CARGO_PKG_VERSION"),
-        units = esc(&units_note(page.beyond_the_paper().is_some())),
+        units = esc(&units_note(
+            &page.error_scale(),
+            page.beyond_the_paper().is_some()
+        )),
     );
 }
 

@@ -8,7 +8,7 @@ use crate::analysis::plan::Plan;
 use crate::analysis::repeatability::Repeatability;
 use crate::calib::{CalibrationRun, PoseError};
 use crate::model::Robot;
-use crate::present::Presentation;
+use crate::present::{ErrorScale, Presentation};
 
 /// What the report says of the calibration.
 #[derive(Debug, Clone, Copy)]
@@ -56,6 +56,15 @@ impl<'a> Page<'a> {
     /// section, and notes elsewhere point to it.
     pub fn beyond_the_paper(&self) -> Option<Presentation<'a>> {
         self.run().filter(Presentation::beyond_the_paper)
+    }
+
+    /// The unit and digits of the page's errors: the run's, or before one those of the
+    /// nominal errors.
+    pub fn error_scale(&self) -> ErrorScale {
+        match self.run() {
+            Some(p) => p.error_scale(),
+            None => ErrorScale::of_all(self.before().iter().map(|e| e.position_mm)),
+        }
     }
 
     /// The calibration set's "before": with frames or a tool, the instruments registered.

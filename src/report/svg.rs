@@ -71,7 +71,18 @@ fn y_axis(
     map: impl Fn(f64) -> f64,
     tick_label: impl Fn(f64) -> String,
 ) {
-    for t in ticks(lo, hi, 5) {
+    y_axis_at(s, &ticks(lo, hi, 5), label, map, tick_label);
+}
+
+/// A y axis with ticks at `at` (in the axis' coordinate), each labelled by `tick_label`.
+fn y_axis_at(
+    s: &mut String,
+    at: &[f64],
+    label: &str,
+    map: impl Fn(f64) -> f64,
+    tick_label: impl Fn(f64) -> String,
+) {
+    for &t in at {
         let y = map(t);
         let _ = write!(
             s,
@@ -90,25 +101,42 @@ fn y_axis(
     );
 }
 
-/// Grouped bars: one group per label, one bar per series `(name, colour, values)`.
+/// Grouped bars: one group per label, one bar per series `(name, colour, values)`. With
+/// `log_floor` (log₁₀ of the axis' bottom) the bars stand on a logarithmic axis from there,
+/// its ticks at whole decades.
 pub fn bars(
     title: &str,
     labels: &[String],
     series: &[(&str, &str, Vec<f64>)],
     y_label: &str,
+    log_floor: Option<f64>,
 ) -> String {
     let mut s = String::new();
     open(&mut s, title);
-    let hi = series
+    let top = series
         .iter()
         .flat_map(|(_, _, v)| v.iter().copied())
         .filter(|v| v.is_finite())
         .fold(0.0f64, f64::max)
-        .max(1e-300)
-        * 1.05;
+        .max(1e-300);
     let plot_h = H - TOP - BOTTOM;
-    let y = |v: f64| TOP + plot_h * (1.0 - v / hi);
-    y_axis(&mut s, 0.0, hi, y_label, y, fmt_tick);
+    // The axis runs from lo to hi in the values' own unit, or in log₁₀ of them.
+    let (lo, hi, at): (f64, f64, Box<dyn Fn(f64) -> f64>) = match log_floor {
+        Some(floor) => (
+            floor,
+            top.log10().ceil().max(floor + 1.0),
+            Box::new(|v: f64| v.max(1e-300).log10()),
+        ),
+        None => (0.0, top * 1.05, Box::new(|v: f64| v)),
+    };
+    let y = |t: f64| TOP + plot_h * (1.0 - (t - lo) / (hi - lo));
+    match log_floor {
+        Some(_) => {
+            let decades: Vec<f64> = (lo as i32..=hi as i32).map(f64::from).collect();
+            y_axis_at(&mut s, &decades, y_label, y, |t| fmt_tick(10f64.powf(t)));
+        }
+        None => y_axis(&mut s, lo, hi, y_label, y, fmt_tick),
+    }
     let n = labels.len().max(1);
     let group = (W - LEFT - RIGHT) / n as f64;
     let bw = group * 0.8 / series.len().max(1) as f64;
@@ -118,11 +146,11 @@ pub fn bars(
                 continue;
             }
             let x = LEFT + group * i as f64 + group * 0.1 + bw * k as f64;
+            let y0 = y(at(*v).max(lo));
             let _ = write!(
                 s,
                 r#"<rect x="{x:.1}" y="{y0:.1}" width="{bw:.1}" height="{h:.1}" fill="{color}"><title>{l}: {v:.4}</title></rect>"#,
-                y0 = y(*v),
-                h = (plot_h - (y(*v) - TOP)).max(0.0),
+                h = (plot_h - (y0 - TOP)).max(0.0),
                 l = esc(&labels[i.min(labels.len().saturating_sub(1))])
             );
         }

@@ -2,7 +2,7 @@
 //! them, every figure with its unit. A leaf module: it uses nothing else of `ui`; the
 //! units and decimals of a run's figures are `present`'s, so the window reads as the summary.
 
-use crate::present;
+use crate::present::{self, ErrorScale};
 
 /// A message as a sentence on screen: its first letter upper-case (errors are written
 /// lower-case, as the command line prints them after `error: `).
@@ -13,18 +13,21 @@ pub fn capitalised(s: &str) -> String {
         .unwrap_or_default()
 }
 
-/// A position error in mm as µm (no unit: tables put it in the header), to the decimals
-/// the summary and the report show it with (`present::position`).
-pub fn um(mm: f64) -> String {
-    present::position(mm).text()
+/// A position error in mm in `scale`'s unit (no unit: tables put it in the header), to the
+/// decimals the summary and the report show it with (`present::position`).
+pub fn position(scale: &ErrorScale, mm: f64) -> String {
+    present::position(scale, mm).text()
 }
 
 /// A position and angle error with units, e.g. `12.34 µm, 0.0567 mrad`; no angle for a
 /// point measurement.
-pub fn error_pair(position_mm: f64, angle_rad: Option<f64>) -> String {
-    let position = present::position(position_mm).with_unit();
+pub fn error_pair(scale: &ErrorScale, position_mm: f64, angle_rad: Option<f64>) -> String {
+    let position = present::position(scale, position_mm).with_unit();
     match angle_rad {
-        Some(_) => format!("{position}, {}", present::angle(angle_rad).with_unit()),
+        Some(_) => format!(
+            "{position}, {}",
+            present::angle(scale, angle_rad).with_unit()
+        ),
         None => position,
     }
 }
@@ -72,7 +75,16 @@ mod tests {
 
     #[test]
     fn units_are_on_the_pair() {
-        assert_eq!(error_pair(0.0123, Some(0.0004)), "12.30 µm, 0.4000 mrad");
+        let small = ErrorScale::of(0.5);
+        assert_eq!(
+            error_pair(&small, 0.0123, Some(0.0004)),
+            "12.30 µm, 0.4000 mrad"
+        );
+        // A metre-size robot's errors read in mm, its angles to 0.01 mrad.
+        assert_eq!(
+            error_pair(&ErrorScale::of(52.9), 3.80647, Some(0.0111388)),
+            "3.81 mm, 11.14 mrad"
+        );
         assert_eq!(count(1, "pose", "poses"), "1 pose");
         assert_eq!(count(3, "pose", "poses"), "3 poses");
     }

@@ -64,7 +64,7 @@ fn the_report_has_every_section_and_is_self_contained() {
     for bad in ["<script", "src=\"http", "href=\"http", "<link"] {
         assert!(!html.contains(bad), "the page contains {bad}");
     }
-    assert!(!html.contains("NaN") && !html.contains("inf µm"));
+    assert!(!html.contains("NaN") && !html.contains("inf mm"));
     // The headline numbers are the identification's (the demo: 347.78 → 7.00 µm).
     assert!(
         html.contains("347.78 µm") && html.contains("7.00 µm"),
@@ -129,21 +129,22 @@ fn the_jugglebot_report_shows_the_leg_scales_and_the_held_out_errors() {
     let q1: f64 = cell(&legs, "1", "quadratic q (ppm/mm)").parse().unwrap();
     assert!(q1.is_finite());
 
-    let errors = table_with(&html, "rms position (µm)");
-    let after: f64 = cell(&errors, "after", "rms position (µm)").parse().unwrap();
+    // A metre-size robot missing by millimetres: its errors read in mm.
+    let errors = table_with(&html, "rms position (mm)");
+    let after: f64 = cell(&errors, "after", "rms position (mm)").parse().unwrap();
     let held: f64 = cell(
         &errors,
         "cross-validated, held out (4 folds)",
-        "rms position (µm)",
+        "rms position (mm)",
     )
     .parse()
     .unwrap();
     // About 0.6 mm fitted and 0.67 mm held out (motion capture σ 0.3 mm).
-    assert!((400.0..800.0).contains(&after), "after {after} µm");
-    assert!(held > after && held < 1.5 * after, "held out {held} µm");
+    assert!((0.4..0.8).contains(&after), "after {after} mm");
+    assert!(held > after && held < 1.5 * after, "held out {held} mm");
     assert!(html.contains("cross-validated (held out)"), "headline card");
     assert!(html.contains("Noise model (a priori"));
-    assert!(!html.contains("NaN") && !html.contains("inf µm"));
+    assert!(!html.contains("NaN") && !html.contains("inf mm"));
     for (open, close) in [("<svg", "</svg>"), ("<table", "</table>"), ("<tr", "</tr>")] {
         assert_eq!(html.matches(open).count(), html.matches(close).count());
     }
@@ -209,8 +210,8 @@ fn a_validation_session_not_calibrated_is_noted_once() {
     );
     let note = "session 'b' was not in the calibration set, so its frame was fitted alone";
     assert_eq!(html.matches(note).count(), 1);
-    let errors = table_with(&html, "rms position (µm)");
-    assert!(!cell(&errors, "validation after", "rms position (µm)").is_empty());
+    let errors = table_with(&html, "rms position (mm)");
+    assert!(!cell(&errors, "validation after", "rms position (mm)").is_empty());
 }
 
 /// The paper's model and options give the paper's report: no model section, and the
@@ -300,7 +301,7 @@ fn a_point_measurement_report_leaves_the_angles_blank() {
             &dir.path().join(format!("{name}.html")),
         );
         assert!(!html.contains("NaN"), "{name}: NaN in the page");
-        let errors = table_with(&html, "rms position (µm)");
+        let errors = table_with(&html, "rms position (mm)");
         assert_eq!(errors.len(), 4, "{name}: before, after, cross-validated");
         for row in &errors[1..] {
             assert!(!row[1].is_empty() && row[1].parse::<f64>().is_ok());

@@ -15,7 +15,8 @@ use eframe::egui::{self, Key, accesskit::Role};
 use egui_kittest::kittest::Queryable;
 use hexcal::calib::{self, Method};
 use hexcal::model::Pose;
-use hexcal::ui::format::um;
+use hexcal::present::ErrorScale;
+use hexcal::ui::format::position;
 use hexcal::ui::state::document::{
     DEMO_MEASUREMENTS, DEMO_MEASUREMENTS_NAME, DEMO_ROBOT, DEMO_ROBOT_NAME,
 };
@@ -343,7 +344,11 @@ fn identify_button_produces_the_results_table() {
         after.max_position_mm
     );
     assert!(before.max_position_mm > 10.0 * after.max_position_mm);
-    let (before_max, after_max) = (um(before.max_position_mm), um(after.max_position_mm));
+    let scale = ErrorScale::of(before.max_position_mm);
+    let (before_max, after_max) = (
+        position(&scale, before.max_position_mm),
+        position(&scale, after.max_position_mm),
+    );
 
     assert!(h.query_by_label("No results yet.").is_none());
     h.get_by_label("max pos (µm)");
@@ -545,7 +550,11 @@ fn session_round_trip_restores_data_and_results() {
     // The restored results are what the Identify tab shows.
     click_tab(&mut h, "Identify");
     h.get_by_label("max pos (µm)");
-    assert!(h.query_by_label(&um(after.max_position_mm)).is_some());
+    let scale = h.state().wb.doc.error_scale();
+    assert!(
+        h.query_by_label(&position(&scale, after.max_position_mm))
+            .is_some()
+    );
     assert!(
         h.query_by_label_contains("ik-residual · 10 poses")
             .is_some()

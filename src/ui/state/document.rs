@@ -12,6 +12,7 @@ use crate::calib::{self, CalibrationRun, NamedData, PoseError, check_fit};
 use crate::io::{self, RobotDocument};
 use crate::measurement::Measurement;
 use crate::model::Robot;
+use crate::present::{ErrorScale, Presentation};
 
 use super::super::format::error_pair;
 use super::super::request::SetRole;
@@ -377,9 +378,23 @@ impl Document {
         Ok((robot, named, validation))
     }
 
+    /// The unit and digits of the document's errors: the run's once identified, else those
+    /// of the calibration set's nominal errors.
+    pub fn error_scale(&self) -> ErrorScale {
+        match (self.result.as_ref(), self.robot()) {
+            (Some(run), Some(nominal)) => Presentation::new(run, nominal).error_scale(),
+            _ => ErrorScale::of_all(
+                self.calibration_fitted()
+                    .into_iter()
+                    .flat_map(|f| f.before.iter().map(|e| e.position_mm)),
+            ),
+        }
+    }
+
     /// Calibration pose `j`'s errors as people read them: `before: 12.30 µm, 0.4000 mrad`
     /// and, once identified, `after: …` (the pose table and the 3D view's box show these).
     pub fn pose_error_lines(&self, j: usize) -> Vec<String> {
+        let scale = self.error_scale();
         let before = self.calibration_fitted().and_then(|f| f.before.get(j));
         let after = self
             .result
@@ -388,7 +403,7 @@ impl Document {
         [("before", before), ("after", after)]
             .into_iter()
             .filter_map(|(name, e)| {
-                e.map(|e| format!("{name}: {}", error_pair(e.position_mm, e.angle_rad)))
+                e.map(|e| format!("{name}: {}", error_pair(&scale, e.position_mm, e.angle_rad)))
             })
             .collect()
     }

@@ -33,16 +33,19 @@ pub fn aggregate(values: &[f64], max_bars: usize) -> Vec<(usize, usize, f64)> {
         .collect()
 }
 
-/// One series' bars, `offset` from each group's place, `width` wide; a group holding a pose
-/// that `outlier` marks takes the outlier colour.
+/// One series' bars, `offset` from each group's place, `width` wide, in the figure's unit
+/// (on log₁₀ from its floor when the figure is logarithmic); a group holding a pose that
+/// `outlier` marks takes the outlier colour.
 fn bars(
+    figure: &PoseFigure<'_>,
     series: &PoseSeries<'_>,
     max_bars: usize,
     (offset, width): (f64, f64),
     outlier: &dyn Fn(&PoseError) -> bool,
 ) -> (Vec<Bar>, usize) {
     let errors = series.errors;
-    let values = series.values();
+    let values = series.values(figure.unit);
+    let floor = figure.log_floor();
     let groups = aggregate(&values, max_bars);
     let per = groups.first().map_or(1, |g| g.1 - g.0 + 1);
     let bars = groups
@@ -54,7 +57,14 @@ fn bars(
             } else {
                 format!("{} … {}", errors[first].id, errors[last].id)
             };
-            let bar = Bar::new(k as f64 + offset, v).width(width).name(name);
+            let bar = if figure.log {
+                // egui_plot has no logarithmic axis: the bar spans log₁₀ from the floor.
+                Bar::new(k as f64 + offset, v.max(1e-300).log10() - floor).base_offset(floor)
+            } else {
+                Bar::new(k as f64 + offset, v)
+            }
+            .width(width)
+            .name(name);
             // A group holding an outlier takes its colour: the bar to look at first.
             if errors[first..=last].iter().any(outlier) {
                 bar.fill(OUTLIER)
@@ -114,7 +124,7 @@ pub fn charts(ui: &mut egui::Ui, doc: &Document) {
                 } else {
                     &|_| false
                 };
-                let (b, p) = bars(s, max_bars, (offset, width * 0.95), marks);
+                let (b, p) = bars(&figure, s, max_bars, (offset, width * 0.95), marks);
                 per = p;
                 charts.push(BarChart::new(s.kind.name(), b).color(colour(s.kind)));
             }
@@ -129,6 +139,9 @@ pub fn charts(ui: &mut egui::Ui, doc: &Document) {
             } else {
                 format!("{} ({unit})", figure.title)
             };
+            if figure.log {
+                title.push_str(", log scale");
+            }
             if outliers.is_some_and(|o| !o.is_empty()) {
                 title.push_str("; outliers in magenta");
             }
@@ -139,17 +152,20 @@ pub fn charts(ui: &mut egui::Ui, doc: &Document) {
                 .step_by(per)
                 .map(|e| e.id.to_string())
                 .collect();
-            Plot::new("per-pose")
+            let mut plot = Plot::new("per-pose")
                 .height(plot_h)
                 .legend(Legend::default())
                 .allow_scroll(false)
                 .y_axis_label(unit)
-                .x_axis_formatter(id_axis(ids))
-                .show(ui, |plot| {
-                    for c in charts {
-                        plot.bar_chart(c);
-                    }
-                });
+                .x_axis_formatter(id_axis(ids));
+            if figure.log {
+                plot = plot.y_axis_formatter(decade_axis);
+            }
+            plot.show(ui, |plot| {
+                for c in charts {
+                    plot.bar_chart(c);
+                }
+            });
         });
         let Some(p) = run else { return };
         let side = width * 0.25 - 8.0;
@@ -197,6 +213,16 @@ fn log_plot(
                 plot.line(Line::new(curve.y_label, points).color(color));
             });
     });
+}
+
+/// A y axis on log₁₀ of the values: each whole decade named by its value (`0.1`, `1`,
+/// `10`), the marks between them blank.
+fn decade_axis(mark: egui_plot::GridMark, _: &std::ops::RangeInclusive<f64>) -> String {
+    let k = mark.value.round();
+    if (mark.value - k).abs() > 1e-6 {
+        return String::new();
+    }
+    crate::present::units::significant(10f64.powf(k), 1)
 }
 
 /// An x axis of bars at 0, 1, 2 …, each mark named by its pose id and the marks between

@@ -6,10 +6,9 @@ use eframe::egui;
 
 use super::super::colors::{CAUTION, OUTLIER, WARN};
 use super::super::command::Command;
-use super::super::format::um;
+use super::super::format::position;
 use super::super::request::{Request, SetRole};
 use super::super::state::{DataSet, Workbench};
-use crate::present::units::UM;
 
 pub fn data(
     ui: &mut egui::Ui,
@@ -167,12 +166,13 @@ fn pose_table(ui: &mut egui::Ui, wb: &mut Workbench) {
     let outlier = |id: &crate::measurement::PoseId| {
         run.is_some_and(|r| r.identification.outliers.iter().any(|o| o.id == *id))
     };
+    let scale = wb.doc.error_scale();
     let mut clicked = None;
     let row_h = ui.text_style_height(&egui::TextStyle::Body) + ui.spacing().item_spacing.y;
     let widths = [90.0, 100.0, 100.0];
     ui.horizontal(|ui| {
-        let before = format!("before ({})", UM.symbol);
-        let after = format!("after ({})", UM.symbol);
+        let before = format!("before ({})", scale.position.symbol);
+        let after = format!("after ({})", scale.position.symbol);
         for (h, w) in ["pose", &before, &after].iter().zip(widths) {
             ui.add_sized(
                 [w, row_h],
@@ -210,11 +210,13 @@ fn pose_table(ui: &mut egui::Ui, wb: &mut Workbench) {
                     }
                     ui.add_sized(
                         [widths[1], row_h],
-                        egui::Label::new(egui::RichText::new(um(e.position_mm)).monospace()),
+                        egui::Label::new(
+                            egui::RichText::new(position(&scale, e.position_mm)).monospace(),
+                        ),
                     );
                     let a = after
                         .and_then(|a| a.get(j))
-                        .map_or_else(|| "–".to_string(), |a| um(a.position_mm));
+                        .map_or_else(|| "–".to_string(), |a| position(&scale, a.position_mm));
                     ui.add_sized(
                         [widths[2], row_h],
                         egui::Label::new(egui::RichText::new(a).monospace()),
