@@ -364,6 +364,22 @@ impl ModelChoice {
         }
     }
 
+    /// The line a front end shows when the comparison behind a plain run
+    /// ([`super::run::ModelCheck`]) chose other parts than the run's: that the held-out
+    /// poses support them, and the [`Self::sentence`] on why.
+    pub fn hint(&self) -> String {
+        format!(
+            "The held-out poses support other model parts. {}",
+            self.sentence()
+        )
+    }
+
+    /// The flag that identifies with the chosen parts, `--model joints,scale,quadratic`:
+    /// what the command line prints to run next (the window ticks them instead).
+    pub fn model_flag(&self) -> String {
+        format!("--model {}", self.candidates[self.chosen].name())
+    }
+
     /// The chosen candidate's full fit and cross-validation, once.
     pub(crate) fn take_fit(&mut self) -> Option<(Identification, CrossValidation)> {
         self.fit.take()

@@ -25,6 +25,9 @@ pub use metrics::{
     ErrorSummary, PoseError, compensation_errors, pose_errors, pose_errors_in, summarize,
 };
 pub use params::{PARAMETERS, ParameterSet};
-pub use run::{CalibrationRun, NamedData, RunError, SetErrors};
+pub use run::{
+    CalibrationRun, MODEL_CHECK_STARTED, ModelCheck, NamedData, RunError, SetErrors,
+    UNEXPLAINED_VARIANCE,
+};
 pub use settings::{IdentifySettings, SettingsError};
 pub use setup::{Layout, ModelParts, SessionFrames};

@@ -3,16 +3,60 @@
 //! what it was computed from (robot, calibration set, validation set), so whoever shows its
 //! figures can say which data they belong to, and it can tell when a validation set gets
 //! worse after calibration, the usual sign that it was measured on another machine or
-//! session.
+//! session. After a run whose residuals no noise explains, it says whether the model
+//! comparison should follow ([`CalibrationRun::model_check`]), so that the window and the
+//! command line run the same comparison on the same runs.
 
 use std::time::Instant;
 
-use super::choice::ModelChoice;
+use super::choice::{ModelChoice, choose_model, default_folds};
 use super::cross::{CrossValidation, cross_validate, errors_after, errors_under};
 use super::identify::{CalibError, Identification, IdentifyOptions, identify_with_progress};
 use super::metrics::{ErrorSummary, PoseError, pose_errors, summarize};
+use super::setup::ModelParts;
 use crate::measurement::Measurement;
 use crate::model::Robot;
+
+/// A run's residuals this many times the variance its noise model predicts are what no
+/// noise explains: the model comparison may find the part that does.
+pub const UNEXPLAINED_VARIANCE: f64 = 4.0;
+
+/// What a front end says while the comparison runs (the window with an ellipsis beside a
+/// spinner, the command line on stderr with the candidates' count).
+pub const MODEL_CHECK_STARTED: &str =
+    "the residuals are beyond the noise model: comparing the model parts";
+
+/// The model comparison behind a run whose parts were given and whose variance factor is
+/// above [`UNEXPLAINED_VARIANCE`]: `--model auto`'s candidates, cross-validated on the run's
+/// calibration poses with its options and folds. Made by [`CalibrationRun::model_check`] and
+/// run apart from it (the window on a helper thread, once the result shows), so that every
+/// front end compares on the same runs, with the same folds, and advises alike.
+#[derive(Debug, Clone, Copy)]
+pub struct ModelCheck {
+    /// The run's options; the candidates replace its parts.
+    pub options: IdentifyOptions,
+    /// The run's `--cross-validate K`, else the default of `--model auto` for its poses.
+    pub folds: usize,
+    /// The parts the run fitted: the comparison advises only when it chooses others.
+    pub used: ModelParts,
+}
+
+impl ModelCheck {
+    /// Compares the candidates on `data` (the run's calibration poses) from `nominal`;
+    /// `progress(done, total)` counts the fits and returns false to cancel. The choice when it
+    /// differs from the run's parts (its [`ModelChoice::hint`] and
+    /// [`ModelChoice::model_flag`] are what a front end shows), `None` when the run's parts
+    /// were the comparison's too.
+    pub fn run(
+        &self,
+        nominal: &Robot,
+        data: &[Measurement],
+        progress: &mut dyn FnMut(usize, usize) -> bool,
+    ) -> Result<Option<ModelChoice>, CalibError> {
+        let choice = choose_model(nominal, data, &self.options, self.folds, progress)?;
+        Ok((choice.parts() != self.used).then_some(choice))
+    }
+}
 
 /// A named set of measured poses: where they came from, and the poses.
 #[derive(Debug, Clone, Copy)]
@@ -264,6 +308,25 @@ impl CalibrationRun {
             after,
         });
         Ok(())
+    }
+
+    /// The comparison to run behind this run, when its parts were given (not chosen by
+    /// `--model auto`) and its residuals are beyond what its noise model explains (variance
+    /// factor above [`UNEXPLAINED_VARIANCE`]); `None` otherwise.
+    pub fn model_check(&self) -> Option<ModelCheck> {
+        if self.model_choice.is_some()
+            || self.identification.variance_factor <= UNEXPLAINED_VARIANCE
+        {
+            return None;
+        }
+        Some(ModelCheck {
+            options: self.options,
+            folds: self
+                .options
+                .folds
+                .unwrap_or_else(|| default_folds(self.identification.poses)),
+            used: self.options.parts,
+        })
     }
 
     /// The calibrated model.

@@ -1,9 +1,12 @@
-//! `hexcal identify`: the 42 parameters from measured poses (and, with `--model`, the parts
-//! real set-ups add), through the calibration run every front end shares
+//! `hexcal identify`: the paper's 42 parameters from measured poses (and, with `--model`, the
+//! parts real set-ups add), through the calibration run every front end shares
 //! (`calib::CalibrationRun`), so the figures printed here are the ones the window and the
 //! report show, laid out from the same `present::Presentation`. The summary on stdout is
 //! part of the contract (docs/FORMATS.md); the validation warning goes to stderr for that
-//! reason, and what only the new options produce is printed only when they are used.
+//! reason, and what only the new options produce is printed only when they are used. As in
+//! the window, a set that does not fit the robot is refused before any fit, and a run its
+//! noise model cannot explain is followed by the model comparison, whose advice ends the
+//! summary.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -17,7 +20,10 @@ use hexcal::io::{self};
 use hexcal::model::Robot;
 use hexcal::present::Presentation;
 
-use super::common::{calibrate, fixed_table, print_stdout, read_measurements, read_robot};
+use super::common::{
+    calibrate, check_model, fixed_table, model_hint, print_stdout, read_fitting_measurements,
+    read_robot,
+};
 use super::options::IdentificationArgs;
 
 #[derive(Args, Debug)]
@@ -44,9 +50,12 @@ pub struct IdentifyArgs {
 pub fn run(a: IdentifyArgs) -> Result<()> {
     let doc = read_robot(&a.robot)?;
     let nominal = &doc.robot;
-    let data = read_measurements(&a.measurements, nominal)?;
+    let data = read_fitting_measurements(&a.measurements, nominal)?;
     let validation = match &a.validate {
-        Some(p) => Some((p.display().to_string(), read_measurements(p, nominal)?)),
+        Some(p) => Some((
+            p.display().to_string(),
+            read_fitting_measurements(p, nominal)?,
+        )),
         None => None,
     };
     let options = a
@@ -73,7 +82,12 @@ pub fn run(a: IdentifyArgs) -> Result<()> {
         run.identification.iterations, run.elapsed_ms
     );
 
-    print_stdout(&identification_summary(nominal, &run));
+    let mut summary = identification_summary(nominal, &run);
+    if let Some(choice) = check_model(&run, nominal, &data) {
+        summary.push('\n');
+        summary.push_str(&model_hint(&choice));
+    }
+    print_stdout(&summary);
     if let Some(w) = run.validation_warning() {
         eprintln!("warning: {w}");
     }

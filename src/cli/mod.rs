@@ -44,7 +44,9 @@ mod window;
     version,
     about = "Calibrate a 6-SPS precision hexapod from CMM measurements (Zhang & Du, 2013)",
     long_about = "Calibrate a 6-SPS precision hexapod from CMM measurements, after Zhang & Du \
-                  (2013). Units are mm and rad in every file; summaries show µm and mrad."
+                  (2013), or from a laser tracker's or motion capture's. Units are mm and rad \
+                  in every file; summaries show the units people read (µm or mm, mrad or \
+                  degrees, ppm for a leg scale)."
 )]
 pub struct Cli {
     #[command(subcommand)]
@@ -56,7 +58,8 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
-    /// Identify the 42 parameters from measured poses and report errors before and after.
+    /// Identify the model's parameters (the joints, and the parts --model adds) from
+    /// measured poses and report errors before and after.
     Identify(identify::IdentifyArgs),
     /// Commanded legs that put the calibrated robot on each target: IK(target) − leg_offsets.
     Compensate(compensate::CompensateArgs),
@@ -80,7 +83,8 @@ pub enum Command {
     Accuracy(accuracy::AccuracyArgs),
     /// How the legs' clearance reaches the platform at a pose.
     Clearance(clearance::ClearanceArgs),
-    /// Choose calibration poses that determine the 42 parameters best (D-optimal).
+    /// Choose calibration poses that determine the parameters --model names best
+    /// (D-optimal).
     Plan(plan::PlanArgs),
     /// Write a self-contained HTML report of a calibration.
     Report(report::ReportArgs),

@@ -54,6 +54,8 @@ const DEFAULT: IdentifySettings = IdentifySettings::DEFAULT;
 /// `#[command(flatten)]` into a subcommand's (or the window's) arguments.
 #[derive(Args, Debug, Clone)]
 pub struct IdentificationArgs {
+    /// How the residuals are formed: through forward kinematics (the paper's loop) or as
+    /// inverse kinematics at the measured poses.
     #[arg(long, value_enum, default_value_t = MethodArg::of(DEFAULT.method))]
     pub method: MethodArg,
     /// Row weighting of the least-squares problem.

@@ -1,7 +1,9 @@
 //! `hexcal report`: a self-contained HTML report of a calibration: the same calibration
 //! run as `identify` (with the same identification options, parsed by `options`), with
 //! repeatability, clearance at home, a worst-case map and, on request, the plan of the next
-//! calibration. The page itself is `report::html`, made from the run.
+//! calibration. The page itself is `report::html`, made from the run. As `identify` does, it
+//! refuses a set that does not fit the robot before any fit, and after a run its noise model
+//! cannot explain it prints the model comparison's advice on stdout.
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicUsize};
@@ -18,7 +20,9 @@ use hexcal::io::{self};
 use hexcal::measurement::PoseId;
 use hexcal::report::{Analyses, Calibration, html};
 
-use super::common::{calibrate, read_measurements, read_robot};
+use super::common::{
+    calibrate, check_model, model_hint, print_stdout, read_fitting_measurements, read_robot,
+};
 use super::options::IdentificationArgs;
 
 #[derive(Args, Debug)]
@@ -52,12 +56,15 @@ pub struct ReportArgs {
 pub fn run(a: ReportArgs) -> Result<()> {
     let doc = read_robot(&a.robot)?;
     let robot = &doc.robot;
-    let data = read_measurements(&a.measurements, robot)?;
+    let data = read_fitting_measurements(&a.measurements, robot)?;
     let options = a
         .identification
         .options(robot, data.len(), &a.measurements)?;
     let validation = match &a.validate {
-        Some(p) => Some((p.display().to_string(), read_measurements(p, robot)?)),
+        Some(p) => Some((
+            p.display().to_string(),
+            read_fitting_measurements(p, robot)?,
+        )),
         None => None,
     };
     let points = match &a.points {
@@ -94,6 +101,7 @@ pub fn run(a: ReportArgs) -> Result<()> {
     if let Some(w) = run.validation_warning() {
         eprintln!("warning: {w}");
     }
+    let advice = check_model(&run, robot, &data);
     let model = ClearanceModel::default();
     let at = clearance_at(robot, &robot.home, &model)
         .with_context(|| format!("{}: clearance at home", a.robot.display()))?;
@@ -135,5 +143,8 @@ pub fn run(a: ReportArgs) -> Result<()> {
         html(robot, Calibration::Run(&run), &analyses).as_bytes(),
     )?;
     eprintln!("wrote {}", a.out.display());
+    if let Some(choice) = advice {
+        print_stdout(&model_hint(&choice));
+    }
     Ok(())
 }

@@ -24,15 +24,19 @@ pub struct TableArgs {
     /// Grid along x, MIN:MAX:STEP (mm); default home ±15 mm in 5 mm steps.
     #[arg(long, allow_hyphen_values = true)]
     pub x: Option<String>,
+    /// Grid along y, MIN:MAX:STEP (mm); default home ±15 mm in 5 mm steps.
     #[arg(long, allow_hyphen_values = true)]
     pub y: Option<String>,
+    /// Grid along z, MIN:MAX:STEP (mm); default home ±15 mm in 5 mm steps.
     #[arg(long, allow_hyphen_values = true)]
     pub z: Option<String>,
-    /// Grid along α, β, γ, MIN:MAX:STEP (rad); default the home orientation.
+    /// Grid along α, MIN:MAX:STEP (rad); default the home orientation's.
     #[arg(long, allow_hyphen_values = true)]
     pub alpha: Option<String>,
+    /// Grid along β, MIN:MAX:STEP (rad); default the home orientation's.
     #[arg(long, allow_hyphen_values = true)]
     pub beta: Option<String>,
+    /// Grid along γ, MIN:MAX:STEP (rad); default the home orientation's.
     #[arg(long, allow_hyphen_values = true)]
     pub gamma: Option<String>,
     /// The table CSV to write.

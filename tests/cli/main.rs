@@ -1,6 +1,6 @@
 //! The command line as a user runs it: the real binary in a sandbox (`common::cli`), its
-//! outputs, its refusals of bad input (one error naming the file, line and what was expected)
-//! and the HTML report.
+//! outputs, its refusals of bad input (one error naming the file, line and what was expected),
+//! its help pages and the HTML report.
 //!
 //! One test crate of five (core, cli, live, ui, gpu), so that `cargo test` links the library
 //! five times; each file of this folder is a module, and `tests/common` is shared by all.
@@ -13,5 +13,6 @@ mod analysis;
 mod bad_input;
 mod controller;
 mod features;
+mod help;
 mod real_setups;
 mod report;

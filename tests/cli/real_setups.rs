@@ -1,7 +1,9 @@
 //! `hexcal identify` on a real machine (issue 10), as a user runs it: the Jugglebot's
 //! motion-capture data with the leg model chosen by `--model`, cross-validated, written as
-//! JSON and as a robot file that loads back with its leg terms; and the new flags' bad
-//! values refused with one message each, nothing written.
+//! JSON and as a robot file that loads back with its leg terms; the new flags' bad values
+//! refused with one message each, nothing written; and what the window says of the same
+//! files said alike (issue 24): the model comparison's advice after a plain run its noise
+//! cannot explain, and data of another robot refused before any fit.
 
 use std::path::PathBuf;
 
@@ -434,4 +436,168 @@ fn model_auto_on_too_few_poses_is_refused() {
         "joints,auto",
     ]);
     assert_one_error(&out, &["loaded robot", "imported"], &["--model", "or auto"]);
+}
+
+/// Issue 24: a plain `identify` on the Jugglebot files with the CMM's default noise leaves a
+/// variance factor of about 97,911; as the window does after the same run, the command line
+/// then compares the model parts and ends the summary with the comparison's sentence and the
+/// command that identifies with the chosen parts. `report` prints the same advice.
+#[test]
+fn a_plain_run_the_noise_cannot_explain_ends_with_the_model_comparisons_advice() {
+    use hexcal::calib::{CalibrationRun, IdentifySettings, NamedData};
+
+    let s = Sandbox::new();
+    let (robot, data) = (jugglebot("robot.toml"), jugglebot("measurements.csv"));
+    let out = s.run(&["identify", "--robot", &robot, "--measurements", &data]);
+    assert_success(&out);
+    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
+
+    // The same run and comparison through the library, as the window makes them.
+    let nominal = hexcal::io::read_robot(std::path::Path::new(&robot))
+        .unwrap()
+        .robot;
+    let poses = hexcal::io::read_measurements(std::path::Path::new(&data), &nominal)
+        .unwrap()
+        .measurements;
+    let run = CalibrationRun::run(
+        &nominal,
+        &robot,
+        NamedData {
+            source: &data,
+            measurements: &poses,
+        },
+        None,
+        &IdentifySettings::DEFAULT
+            .options_for(&nominal, poses.len(), &data)
+            .unwrap(),
+        &mut |_, _| true,
+    )
+    .unwrap();
+    assert!(run.identification.variance_factor > 90_000.0);
+    let check = run.model_check().expect("a plain run beyond its noise");
+    let choice = check
+        .run(&nominal, &poses, &mut |_, _| true)
+        .unwrap()
+        .expect("other parts");
+    assert_eq!(choice.model_flag(), "--model joints,scale,quadratic");
+
+    let hint = choice.hint();
+    assert!(
+        hint.starts_with("The held-out poses support other model parts. Chose joints,scale,quadratic (54 parameters)"),
+        "{hint}"
+    );
+    let lines: Vec<&str> = stdout.lines().collect();
+    let at = lines
+        .iter()
+        .position(|l| *l == hint)
+        .unwrap_or_else(|| panic!("no hint in:\n{stdout}"));
+    assert_eq!(
+        lines[at + 1],
+        format!(
+            "to identify with them: hexcal identify --robot {robot} --measurements {data} --model joints,scale,quadratic"
+        )
+    );
+    // It follows the noise's own sentence, and the summary ends with it.
+    assert!(stdout.contains("is the instrument's noise nearer 0.1877 mm?"));
+    assert_eq!(at + 2, lines.len(), "{stdout}");
+    assert!(
+        stderr.contains("comparing the model parts (variance factor 97910.7): 3 candidates")
+            && stderr.contains("model parts compared in"),
+        "progress on stderr: {stderr}"
+    );
+
+    // `report` runs the same comparison; a --model given is replaced in the command.
+    let out = s.run(&[
+        "report",
+        "--robot",
+        &robot,
+        "--measurements",
+        &data,
+        "--model",
+        "joints",
+        "--out",
+        "r.html",
+    ]);
+    assert_success(&out);
+    let stdout = text(&out.stdout);
+    assert_eq!(
+        stdout,
+        format!(
+            "{hint}\nto identify with them: hexcal report --robot {robot} --measurements {data} --model joints,scale,quadratic --out r.html\n"
+        )
+    );
+
+    // A run the noise explains has no comparison behind it.
+    let out = s.run(&[
+        "identify",
+        "--robot",
+        &robot,
+        "--measurements",
+        &data,
+        "--cmm-noise",
+        "0.3",
+        "--model",
+        "joints,scale,quadratic",
+    ]);
+    assert_success(&out);
+    assert!(!text(&out.stdout).contains("held-out poses support"));
+    assert!(!text(&out.stderr).contains("comparing the model parts"));
+}
+
+/// Issue 24: data measured on another robot get the window's sentence (legs outside the
+/// stroke, by how much, "is this the robot they were measured on?") before any
+/// identification, from `identify` and `report` alike, for the validation set too.
+#[test]
+fn data_of_another_robot_are_refused_before_any_identification() {
+    let s = Sandbox::new();
+    let (sspm, data) = (
+        asset("assets/robots/sspm.toml"),
+        jugglebot("measurements.csv"),
+    );
+    let needles = [
+        data.as_str(),
+        "108 of 108 poses command legs outside the stroke of robot 'sspm' (85–130 mm joint to joint)",
+        "beyond the stroke",
+        "Is this the robot they were measured on?",
+    ];
+    let out = s.run(&[
+        "identify",
+        "--robot",
+        &sspm,
+        "--measurements",
+        &data,
+        "--json",
+        "r.json",
+    ]);
+    let error = assert_one_error(&out, &["loaded robot", "warning:", "imported"], &needles);
+    assert!(!error.contains("forward kinematics"), "{error}");
+    assert!(!s.exists("r.json"));
+
+    let out = s.run(&[
+        "report",
+        "--robot",
+        &sspm,
+        "--measurements",
+        &data,
+        "--out",
+        "r.html",
+    ]);
+    assert_one_error(&out, &["loaded robot", "warning:", "imported"], &needles);
+    assert!(!s.exists("r.html"));
+
+    // The calibration set fits; the validation set does not.
+    let out = s.run(&[
+        "identify",
+        "--robot",
+        &sspm,
+        "--measurements",
+        &asset("assets/datasets/sspm-demo/measurements.csv"),
+        "--validate",
+        &data,
+    ]);
+    assert_one_error(
+        &out,
+        &["loaded robot", "warning:", "imported"],
+        &[data.as_str(), "Is this the robot they were measured on?"],
+    );
 }

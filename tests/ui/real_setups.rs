@@ -181,9 +181,29 @@ fn the_window_chooses_the_jugglebots_model_parts_from_the_data() {
         parts.scale && parts.quadratic && !parts.base_frame,
         "{parts:?}"
     );
+    assert!(h.query_by_label(&hint.hint()).is_some(), "{}", hint.hint());
+
+    // Issue 24: the command line, after the same plain run, prints the same sentence and the
+    // command that identifies with the same parts.
+    let out = Command::new(env!("CARGO_BIN_EXE_hexcal"))
+        .args(["identify", "--robot"])
+        .arg(jugglebot("robot.toml"))
+        .arg("--measurements")
+        .arg(jugglebot("measurements.csv"))
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<&str> = stdout.lines().collect();
+    let at = lines
+        .iter()
+        .position(|l| *l == hint.hint())
+        .unwrap_or_else(|| panic!("the window's hint {:?} not in:\n{stdout}", hint.hint()));
     assert!(
-        h.query_by_label_contains("The held-out poses support other model parts")
-            .is_some()
+        lines[at + 1].ends_with(" --model joints,scale,quadratic")
+            && lines[at + 1].ends_with(&hint.model_flag()),
+        "{}",
+        lines[at + 1]
     );
 
     // "Choose from the data" does the comparison and the run in one job.

@@ -12,7 +12,7 @@ use crate::ui::state::jobs::Job;
 use crate::ui::state::settings::IdentifySettings;
 use crate::ui::state::view::{FitTarget, default_magnification};
 
-use super::{UNEXPLAINED_VARIANCE, Workbench};
+use super::Workbench;
 
 impl Workbench {
     /// Starts identification on a background thread; `wake` is called on every report so
@@ -125,36 +125,29 @@ impl Workbench {
     }
 
     /// The comparison after a plain run whose residuals are well beyond its noise model
-    /// (variance factor above [`UNEXPLAINED_VARIANCE`]): in the background, so the result
-    /// shows at once and the hint follows when the folds are done.
+    /// ([`CalibrationRun::model_check`], as the command line runs it): in the background, so
+    /// the result shows at once and the hint follows when the folds are done.
     fn start_model_check(&mut self, run: &CalibrationRun) {
-        if run.model_choice.is_some() || run.identification.variance_factor <= UNEXPLAINED_VARIANCE
-        {
+        let Some(check) = run.model_check() else {
             return;
-        }
+        };
         let Ok((robot, calibration, _)) = self.doc.identification_inputs() else {
             return;
         };
         let nominal = robot.robot().clone();
         let data = calibration.measurements.to_vec();
-        let folds = run
-            .options
-            .folds
-            .unwrap_or_else(|| calib::choice::default_folds(data.len()));
-        let options = run.options;
         let what = format!("comparing the model parts on {}", calibration.source);
         self.model_check = Some(Job::spawn(
             what,
             0,
             || {},
             move |p| {
-                Ok(
-                    choose_model(&nominal, &data, &options, folds, &mut |done, _| {
+                Ok(check
+                    .run(&nominal, &data, &mut |done, _| {
                         p.set(done);
                         !p.cancelled()
                     })
-                    .map_err(|e| choice_failed("model check".into(), e))?,
-                )
+                    .map_err(|e| choice_failed("model check".into(), e))?)
             },
         ));
     }
@@ -170,15 +163,13 @@ impl Workbench {
         true
     }
 
-    fn finish_model_check(&mut self, outcome: Result<ModelChoice, WorkbenchError>) {
+    fn finish_model_check(&mut self, outcome: Result<Option<ModelChoice>, WorkbenchError>) {
         match outcome {
-            Ok(choice) => {
-                let used = self.doc.result.as_ref().map(|r| r.options.parts);
-                if used.is_some_and(|u| u != choice.parts()) {
-                    eprintln!("model check: {}", choice.sentence());
-                    self.model_hint = Some(choice);
-                }
+            Ok(Some(choice)) => {
+                eprintln!("model check: {}", choice.sentence());
+                self.model_hint = Some(choice);
             }
+            Ok(None) => eprintln!("model check: the run's parts are the comparison's too"),
             Err(e) => eprintln!("model check stopped: {e}"),
         }
     }

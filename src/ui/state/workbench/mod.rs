@@ -106,8 +106,9 @@ pub struct Workbench {
     /// Identification running in the background.
     pub job: Option<Job<CalibrationRun>>,
     /// After a plain run that its noise model cannot explain: the model comparison, run in
-    /// the background to tell whether a part explains the residuals.
-    pub model_check: Option<Job<ModelChoice>>,
+    /// the background to tell whether a part explains the residuals (its choice when it
+    /// differs from the run's parts).
+    pub model_check: Option<Job<Option<ModelChoice>>>,
     /// What that comparison found, for the result it was run on.
     pub model_hint: Option<ModelChoice>,
     pub notes: Notifications,
@@ -504,7 +505,3 @@ impl Workbench {
         self.jog_legs(cmd);
     }
 }
-
-/// A run's residuals this many times the variance its noise model predicts are what no
-/// noise explains: the model comparison may find the part that does.
-pub const UNEXPLAINED_VARIANCE: f64 = 4.0;

@@ -7,7 +7,7 @@
 
 use eframe::egui;
 
-use crate::calib::ModelChoice;
+use crate::calib::{MODEL_CHECK_STARTED, ModelChoice};
 use crate::present::{Presentation, Table};
 
 use super::super::super::colors::{CAUTION, OUTLIER, WARN};
@@ -137,18 +137,12 @@ fn model_hint(ui: &mut egui::Ui, wb: &mut Workbench, requests: &mut Vec<Request>
     if wb.model_check.is_some() {
         ui.horizontal(|ui| {
             ui.spinner();
-            ui.small("the residuals are beyond the noise model: comparing the model parts…");
+            ui.small(format!("{MODEL_CHECK_STARTED}…"));
         });
         return;
     }
     let Some(choice) = &wb.model_hint else { return };
-    ui.colored_label(
-        CAUTION,
-        format!(
-            "The held-out poses support other model parts. {}",
-            choice.sentence()
-        ),
-    );
+    ui.colored_label(CAUTION, choice.hint());
     if ui
         .button(format!(
             "Identify with {}",
