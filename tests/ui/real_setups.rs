@@ -370,3 +370,120 @@ fn the_window_the_summary_and_the_report_show_one_run_alike() {
         "the gauge in the report"
     );
 }
+
+/// Issue 24: a metre-size robot's figures at its scale. The Jugglebot identified with the
+/// paper's model in the window, by `hexcal identify` and by `hexcal report`: errors in mm to
+/// 0.01, δl1's change and σ in mm with σ to two significant digits, the same text in each;
+/// the per-pose chart on a log axis, where every "after" bar of the report's SVG stands at
+/// least a few pixels tall. The demo's figures stay in µm.
+#[test]
+fn the_jugglebot_reads_in_millimetres_to_its_sigmas_digits_in_every_front_end() {
+    let mut h = harness(demo_app());
+    choose(&mut h, Dialog::OpenRobot, &jugglebot("robot.toml"));
+    choose(
+        &mut h,
+        Dialog::ImportMeasurements,
+        &jugglebot("measurements.csv"),
+    );
+    click_tab(&mut h, "Identify");
+    identify(&mut h);
+    let run = h.state().wb.doc.result.clone().unwrap();
+    let nominal = h.state().wb.robot().unwrap().clone();
+    let p = Presentation::new(&run, &nominal);
+    let number = |t: &hexcal::present::Table, row: &str, column: &str| {
+        *t.cell(row, column)
+            .and_then(|c| c.number())
+            .unwrap_or_else(|| panic!("no {column} of {row}"))
+    };
+    let before = number(&p.errors(), "before", "max position");
+    assert_eq!(before.unit.symbol, "mm");
+    assert_eq!(before.text(), "52.93");
+    let change = number(&p.parameters(), "δl1", "change");
+    let sigma = number(&p.parameters(), "δl1", "σ");
+    assert_eq!(
+        (change.text(), sigma.text()),
+        ("-34.7".into(), "3.4".into())
+    );
+    assert!(p.calibration_figure().log, "52.9 mm before, 3.8 mm after");
+
+    // The window.
+    let shown = |text: &str| h.query_all_by_label(text).next().is_some();
+    assert!(
+        shown("max pos (mm)") && shown("52.93"),
+        "before in the window"
+    );
+
+    // The summary and the report.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir().unwrap();
+    let page = dir.path().join("j.html");
+    let run_hexcal = |args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_hexcal"))
+            .current_dir(root)
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let files = [
+        "--robot",
+        "assets/datasets/jugglebot/robot.toml",
+        "--measurements",
+        "assets/datasets/jugglebot/measurements.csv",
+    ];
+    let stdout = run_hexcal(&[&["identify"][..], &files].concat());
+    let line = |first: &str| -> Vec<String> {
+        stdout
+            .lines()
+            .map(|l| l.split_whitespace().map(str::to_string).collect::<Vec<_>>())
+            .find(|w| w.first().map(String::as_str) == Some(first))
+            .unwrap_or_else(|| panic!("no line '{first}' in {stdout}"))
+    };
+    assert_eq!(line("(mm)"), ["(mm)", "(mm)", "(mrad)", "(mrad)"]);
+    assert_eq!(line("before")[1], before.text());
+    assert_eq!(line("δl1")[3..5], [change.text(), sigma.text()]);
+    let page_arg = page.display().to_string();
+    run_hexcal(&[&["report"][..], &files, &["--out", &page_arg]].concat());
+    let html = std::fs::read_to_string(&page).unwrap();
+    let errors = table_with(&html, "max position (mm)");
+    assert_eq!(cell(&errors, "before", "max position (mm)"), before.text());
+    let params = table_with(&html, "σ (mm)");
+    assert_eq!(cell(&params, "δl1", "σ (mm)"), sigma.text());
+    // The per-pose chart: the "after" bars (the second colour of the first chart) tall
+    // enough to see beside before bars 14× higher.
+    let chart = &html[html.find("Position error per calibration pose").unwrap()..];
+    let chart = &chart[..chart.find("</svg>").unwrap()];
+    // The legend names the colour: `<rect … fill="C"/><text …>after</text>`.
+    let legend = &chart[..chart.find(">after</text>").expect("an after legend")];
+    let fill = &legend[legend.rfind("fill=\"").unwrap() + 6..];
+    let after_colour = &fill[..fill.find('"').unwrap()];
+    let heights: Vec<f64> = chart
+        .split("<rect ")
+        .filter(|r| r.contains(&format!("fill=\"{after_colour}\"><title>")))
+        .filter_map(|r| {
+            let h = r.split("height=\"").nth(1)?;
+            h[..h.find('"')?].parse().ok()
+        })
+        .collect();
+    assert_eq!(heights.len(), 108, "one after bar a pose");
+    let lowest = heights.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(lowest >= 3.0, "the lowest after bar is {lowest} px");
+
+    // The demo stays in µm, its figures as they were.
+    let demo = run_hexcal(&[
+        "identify",
+        "--robot",
+        "assets/robots/sspm.toml",
+        "--measurements",
+        "assets/datasets/sspm-demo/measurements.csv",
+    ]);
+    assert!(
+        demo.contains("before                          347.78          274.04          4.0797"),
+        "{demo}"
+    );
+}
