@@ -123,6 +123,28 @@ pub fn calibrate(
     )?)
 }
 
+/// A point given on the command line as `x,y,z` (mm) after `flag`, e.g. `--pivot`.
+pub fn parse_point(flag: &str, s: &str) -> Result<nalgebra::Vector3<f64>> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        bail!(
+            "{flag}: expected three numbers x,y,z (mm), found {} in '{s}'",
+            parts.len()
+        );
+    }
+    let mut v = nalgebra::Vector3::zeros();
+    for (k, p) in parts.iter().enumerate() {
+        v[k] = match p.parse::<f64>() {
+            Ok(x) if x.is_finite() => x,
+            _ => bail!(
+                "{flag}: value {} ('{p}') is not a finite number; expected x,y,z (mm)",
+                k + 1
+            ),
+        };
+    }
+    Ok(v)
+}
+
 /// A pose given on the command line as `x,y,z,alpha,beta,gamma` (mm, rad) after `flag`.
 pub fn parse_pose(flag: &str, s: &str) -> Result<hexcal::model::Pose> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();

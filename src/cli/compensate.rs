@@ -39,7 +39,7 @@ pub fn run(a: CompensateArgs) -> Result<()> {
         if a.controller.is_some() {
             bail!("--controller: only with --poses (the legs need no controller's kinematics)");
         }
-        return super::legs::write_legs_for_targets(&a.robot, &a.targets, &a.out);
+        return super::legs::write_legs_for_targets(&a.robot, &a.targets, &a.out, None);
     }
     let doc = read_robot(&a.robot)?;
     let controller = controller_robot(&doc, &a.robot, a.controller.as_deref())?;

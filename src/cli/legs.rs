@@ -1,6 +1,7 @@
 //! Targets to commanded legs, what `ik` and `compensate` both do: the arithmetic
 //! (`IK_model(target) − leg_offsets`) is the same whether the robot file is nominal or
-//! calibrated, so the two subcommands differ only in their help texts.
+//! calibrated, so the two subcommands differ only in their help texts. `ik --pivot` gives
+//! the targets as poses of a pivot frame; they become platform poses here first.
 
 use std::path::Path;
 
@@ -8,13 +9,21 @@ use anyhow::Result;
 
 use hexcal::io;
 use hexcal::measurement::PoseId;
-use hexcal::model::LEGS;
+use hexcal::model::{LEGS, Pose};
+use nalgebra::Vector3;
 
 use super::common::read_robot;
 
 /// Reads `robot` and `targets`, writes the commanded legs of every target to `out`, and
-/// warns (without failing) about the targets whose legs leave the stroke.
-pub fn write_legs_for_targets(robot: &Path, targets: &Path, out: &Path) -> Result<()> {
+/// warns (without failing) about the targets whose legs leave the stroke. With a `pivot`
+/// (platform frame, mm) each target is the pivot frame's pose and the platform's is
+/// `target · platform_from_pivot⁻¹` ([`Pose::from_pivot_frame`]).
+pub fn write_legs_for_targets(
+    robot: &Path,
+    targets: &Path,
+    out: &Path,
+    pivot: Option<&Vector3<f64>>,
+) -> Result<()> {
     let doc = read_robot(robot)?;
     let r = &doc.robot;
     let targets = io::read_targets(targets)?;
@@ -22,7 +31,11 @@ pub fn write_legs_for_targets(robot: &Path, targets: &Path, out: &Path) -> Resul
     let legs: Vec<(PoseId, [f64; LEGS])> = targets
         .iter()
         .map(|(id, t)| {
-            let geometric = r.inverse_kinematics(t);
+            let platform = match pivot {
+                Some(c) => Pose::from_pivot_frame(t, c),
+                None => *t,
+            };
+            let geometric = r.inverse_kinematics(&platform);
             if !r.legs_outside_stroke(&geometric).is_empty() {
                 outside.push(id.to_string());
             }

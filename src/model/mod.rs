@@ -6,5 +6,5 @@ pub mod pose;
 pub mod robot;
 
 pub use kinematics::{FkFailure, FkOptions, FkResult};
-pub use pose::Pose;
+pub use pose::{Axes, Pose};
 pub use robot::{LEGS, Robot, Tool};

@@ -3,7 +3,9 @@
 //! `R = Rot(z,γ) Rot(y,β) Rot(x,α)` (docs/MODEL.md, "Frames and pose"). Everything that turns
 //! angles into matrices and back lives here so the convention is written down once: the
 //! error model needs `∂R/∂α, ∂R/∂β, ∂R/∂γ` (Eq. 9) and forward kinematics needs the map
-//! `E` from Euler-angle rates to the base-frame angular velocity.
+//! `E` from Euler-angle rates to the base-frame angular velocity. Jogging about a pivot
+//! point (PI's `SPI`) and the pivot frame of `hexcal ik --pivot` are here too, so the window
+//! and the command line turn the platform the same way.
 
 use nalgebra::{Matrix3, Rotation3, Vector3, Vector6};
 
@@ -76,6 +78,97 @@ impl Pose {
 
     pub fn is_finite(&self) -> bool {
         self.to_array().iter().all(|v| v.is_finite())
+    }
+
+    /// Where a point given in the platform frame (mm) is in the base frame: `p + R·point`.
+    pub fn point_in_base(&self, point: &Vector3<f64>) -> Vector3<f64> {
+        self.position + self.rotation() * point
+    }
+
+    /// The pose of the pivot frame, `base_from_platform · platform_from_pivot` with
+    /// `platform_from_pivot` the translation by `pivot` (platform frame, mm): the pivot's
+    /// position in the base frame and the platform's orientation (the angles unchanged).
+    pub fn pivot_frame(&self, pivot: &Vector3<f64>) -> Pose {
+        Pose {
+            position: self.point_in_base(pivot),
+            angles: self.angles,
+        }
+    }
+
+    /// The platform pose whose pivot frame is `frame` (inverse of [`Pose::pivot_frame`]):
+    /// `base_from_platform = frame · platform_from_pivot⁻¹`, i.e. the same orientation and
+    /// `p = p_frame − R·pivot`. With a zero pivot it is `frame` itself, bit for bit.
+    pub fn from_pivot_frame(frame: &Pose, pivot: &Vector3<f64>) -> Pose {
+        Pose {
+            position: frame.position - frame.rotation() * pivot,
+            angles: frame.angles,
+        }
+    }
+
+    /// The platform pose after a jog increment about a pivot point.
+    ///
+    /// `pivot` is a point fixed to the platform (platform frame, mm; PI's `SPI`), `rotation`
+    /// a rotation vector (axis × angle, rad) about an axis through the pivot and
+    /// `translation` a move of the pivot (mm), both expressed in `axes`: the base frame's
+    /// (`R' = exp([ω]×) R`, pivot moved by `t`) or the platform's own at the pivot
+    /// (`R' = R exp([ω]×)`, pivot moved by `R t`, `R` before the increment). The new
+    /// position is then `p' = c' − R'·pivot` with `c'` the pivot's new place in the base
+    /// frame, so a pure rotation leaves the pivot where it was (to rounding: `R'` is taken
+    /// back from the Euler angles stored, so the pose reproduces `c'` as it will be
+    /// evaluated). A pure translation keeps the angles bit for bit.
+    pub fn jogged_about(
+        &self,
+        pivot: &Vector3<f64>,
+        axes: Axes,
+        translation: &Vector3<f64>,
+        rotation: &Vector3<f64>,
+    ) -> Pose {
+        let r = self.rotation();
+        let turn = *Rotation3::new(*rotation).matrix();
+        let (moved, turned) = match axes {
+            Axes::Base => (*translation, turn * r),
+            Axes::Platform => (r * translation, r * turn),
+        };
+        if *rotation == Vector3::zeros() {
+            // Nothing turns: no round trip through a matrix, so the angles stay exact.
+            return Pose {
+                position: self.position + moved,
+                angles: self.angles,
+            };
+        }
+        let centre = self.point_in_base(pivot) + moved;
+        let angles = euler_from_rotation(&turned);
+        Pose {
+            position: centre - rotation_from_euler(&angles) * pivot,
+            angles,
+        }
+    }
+}
+
+/// The axes a jog increment is given in: the base frame's or the platform's own (the
+/// tool's, when the pivot is the tool point).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Axes {
+    #[default]
+    Base,
+    Platform,
+}
+
+impl Axes {
+    /// The name sessions store.
+    pub fn name(self) -> &'static str {
+        match self {
+            Axes::Base => "base",
+            Axes::Platform => "platform",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "base" => Some(Axes::Base),
+            "platform" => Some(Axes::Platform),
+            _ => None,
+        }
     }
 }
 
@@ -221,6 +314,104 @@ mod tests {
             let r = *Rotation3::new(w).matrix();
             assert_relative_eq!(log_rotation(&r), w, max_relative = 1e-9, epsilon = 1e-20);
         }
+    }
+
+    /// Poses, pivots and increments spread over a hexapod's range: tilts to 30°, pivots a
+    /// few hundred mm from the platform origin.
+    fn jog_cases() -> Vec<(Pose, Vector3<f64>, Vector3<f64>)> {
+        let mut cases = Vec::new();
+        for (i, pose) in [
+            Pose::new(0.0, 0.0, 100.0, 0.0, 0.0, 0.0),
+            Pose::new(12.0, -7.5, 96.0, 0.2, -0.3, 0.5),
+            Pose::new(-30.0, 40.0, 250.0, -0.5, 0.45, -2.9),
+            Pose::new(3.0, 2.0, 1000.0, 0.01, 1.2, 3.0),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            for pivot in [
+                Vector3::new(0.0, 0.0, 0.0),
+                Vector3::new(30.0, -20.0, 15.0),
+                Vector3::new(-250.0, 400.0, 800.0),
+            ] {
+                for w in [
+                    Vector3::x() * 5f64.to_radians(),
+                    Vector3::y() * (-0.001f64).to_radians(),
+                    Vector3::z() * 45f64.to_radians(),
+                    Vector3::new(0.1, -0.2, 0.3 + i as f64 * 0.01),
+                ] {
+                    cases.push((pose, pivot, w));
+                }
+            }
+        }
+        cases
+    }
+
+    #[test]
+    fn jogging_about_a_pivot_keeps_it_fixed_in_the_base_frame() {
+        let mut worst: f64 = 0.0;
+        for axes in [Axes::Base, Axes::Platform] {
+            for (pose, pivot, w) in jog_cases() {
+                let before = pose.point_in_base(&pivot);
+                // Many small steps as well as one large one: errors must not build up.
+                let mut p = pose;
+                for _ in 0..100 {
+                    p = p.jogged_about(&pivot, axes, &Vector3::zeros(), &(w * 0.01));
+                    worst = worst.max((p.point_in_base(&pivot) - before).norm());
+                }
+                let once = pose.jogged_about(&pivot, axes, &Vector3::zeros(), &w);
+                worst = worst.max((once.point_in_base(&pivot) - before).norm());
+                // The platform did turn, by the increment, about the chosen axes.
+                let expected = match axes {
+                    Axes::Base => *Rotation3::new(w).matrix() * pose.rotation(),
+                    Axes::Platform => pose.rotation() * *Rotation3::new(w).matrix(),
+                };
+                assert_relative_eq!(once.rotation(), expected, epsilon = 1e-12);
+            }
+        }
+        eprintln!("pivot drift under rotation increments: at most {worst:.2e} mm");
+        assert!(worst < 1e-9, "the pivot moved {worst} mm");
+    }
+
+    #[test]
+    fn euler_increments_are_turns_about_the_right_axes() {
+        // α is applied first (innermost): a turn about the platform's x axis; γ last: a turn
+        // about the base z axis. Jogging about the platform origin shows both.
+        let pose = Pose::new(1.0, 2.0, 100.0, 0.2, -0.3, 0.5);
+        let o = Vector3::zeros();
+        let a = pose.jogged_about(&o, Axes::Platform, &o, &(Vector3::x() * 0.1));
+        assert_relative_eq!(a.angles, Vector3::new(0.3, -0.3, 0.5), epsilon = 1e-14);
+        let g = pose.jogged_about(&o, Axes::Base, &o, &(Vector3::z() * 0.1));
+        assert_relative_eq!(g.angles, Vector3::new(0.2, -0.3, 0.6), epsilon = 1e-14);
+        assert_eq!(a.position, pose.position);
+    }
+
+    #[test]
+    fn translations_move_the_pivot_along_the_chosen_axes() {
+        let pose = Pose::new(1.0, 2.0, 100.0, 0.2, -0.3, 0.5);
+        let pivot = Vector3::new(30.0, -20.0, 15.0);
+        let t = Vector3::new(1.0, 0.0, 0.0);
+        let base = pose.jogged_about(&pivot, Axes::Base, &t, &Vector3::zeros());
+        assert_eq!(base.angles, pose.angles);
+        assert_eq!(base.position, pose.position + t);
+        let tool = pose.jogged_about(&pivot, Axes::Platform, &t, &Vector3::zeros());
+        assert_relative_eq!(
+            tool.position - pose.position,
+            pose.rotation() * t,
+            epsilon = 1e-14
+        );
+    }
+
+    #[test]
+    fn the_pivot_frame_round_trips() {
+        let pose = Pose::new(12.0, -7.5, 96.0, 0.2, -0.3, 0.5);
+        let pivot = Vector3::new(-250.0, 400.0, 800.0);
+        let frame = pose.pivot_frame(&pivot);
+        assert_eq!(frame.angles, pose.angles);
+        assert_relative_eq!(frame.position, pose.point_in_base(&pivot));
+        let back = Pose::from_pivot_frame(&frame, &pivot);
+        assert_relative_eq!(back.position, pose.position, epsilon = 1e-12);
+        assert_eq!(Pose::from_pivot_frame(&pose, &Vector3::zeros()), pose);
     }
 
     #[test]

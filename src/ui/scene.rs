@@ -8,7 +8,7 @@ use glam::{Mat3, Mat4, Vec3};
 
 use crate::cmm::{Feature, Geometry, MeasuredPose, Role};
 use crate::measurement::PoseId;
-use crate::model::{LEGS, Pose, Robot};
+use crate::model::{Axes, LEGS, Pose, Robot};
 use crate::render::{Instance, OrbitCamera, Scene};
 
 use super::colors::{
@@ -398,6 +398,31 @@ pub fn add_ghost_platforms(s: &mut Scene, robot: &Robot, poses: &[Pose]) {
     }
 }
 
+/// The jog's pivot: a magenta marker at the point α, β, γ turn about (`pivot` in the
+/// platform frame, mm) and a short cross along the axes the steps use (the base's or the
+/// platform's), so the user sees both what stays put and which way + goes.
+pub fn add_pivot(
+    s: &mut Scene,
+    robot: &Robot,
+    pose: &Pose,
+    pivot: &nalgebra::Vector3<f64>,
+    axes: Axes,
+) {
+    let size = robot_size(robot);
+    let c = v3(&pose.point_in_base(pivot));
+    let colour = srgb(230, 80, 220, 1.0);
+    s.markers.push(Instance::sphere(c, size * 0.014, colour));
+    let r = match axes {
+        Axes::Base => Mat3::IDENTITY,
+        Axes::Platform => Mat3::from_mat4(world_from_pose(pose)),
+    };
+    let arm = size * 0.07;
+    for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
+        let d = r * axis * arm;
+        s.line(c - d, c + d, colour);
+    }
+}
+
 /// The points a live measurement's probe touched, in the base frame: the base plate's in
 /// the import preview's blue, the platform's in its orange, drawn as they arrive.
 pub fn add_touched_points(s: &mut Scene, points: &[(nalgebra::Vector3<f64>, bool)], size: f32) {
@@ -694,6 +719,28 @@ mod tests {
         assert_eq!(leg_color(-0.1), warn);
         assert_ne!(leg_color(0.5), warn);
         assert_ne!(leg_color(0.97), warn);
+    }
+
+    #[test]
+    fn the_pivot_marker_sits_at_the_pivot_and_its_cross_follows_the_axes() {
+        let robot = sspm();
+        let pose = Pose::new(5.0, -3.0, 100.0, 0.0, 0.0, std::f64::consts::FRAC_PI_2);
+        let pivot = nalgebra::Vector3::new(10.0, 0.0, 20.0);
+        let mut base = Scene::default();
+        add_pivot(&mut base, &robot, &pose, &pivot, Axes::Base);
+        assert_eq!(base.markers.len(), 1);
+        // γ = 90°: the platform's x is the base's y, so the pivot is at (5, 7, 120).
+        let at = base.markers[0].translation();
+        assert!((at - Vec3::new(5.0, 7.0, 120.0)).length() < 1e-4, "{at}");
+        let mut tool = Scene::default();
+        add_pivot(&mut tool, &robot, &pose, &pivot, Axes::Platform);
+        // The first arm is along x: the base's x, or the platform's (the base's y).
+        let arm = |s: &Scene| {
+            let p = |k: usize| Vec3::from_slice(&s.lines[k].position[..3]);
+            (p(1) - p(0)).normalize()
+        };
+        assert!((arm(&base) - Vec3::X).length() < 1e-5);
+        assert!((arm(&tool) - Vec3::Y).length() < 1e-5);
     }
 
     #[test]

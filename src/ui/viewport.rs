@@ -187,6 +187,10 @@ fn scene_key(wb: &Workbench) -> u64 {
         v.to_bits().hash(&mut h);
     }
     (wb.jog.model == super::state::jog::JogModel::Calibrated).hash(&mut h);
+    for v in wb.jog.pivot.iter() {
+        v.to_bits().hash(&mut h);
+    }
+    (wb.jog.axes == crate::model::Axes::Platform).hash(&mut h);
     (wb.view.show as u8).hash(&mut h);
     wb.view.magnification.to_bits().hash(&mut h);
     wb.view.selected.hash(&mut h);
@@ -230,6 +234,7 @@ fn world_scene(
         aspect,
     };
     let mut scene = build_scene(&input);
+    super::scene::add_pivot(&mut scene, robot, &wb.jog.pose, &wb.jog.pivot, wb.jog.axes);
     let a = &wb.analysis;
     if a.visible {
         let size = robot_size(robot);

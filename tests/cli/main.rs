@@ -13,5 +13,6 @@ mod analysis;
 mod bad_input;
 mod controller;
 mod features;
+mod ik;
 mod real_setups;
 mod report;

@@ -14,6 +14,7 @@ mod analysis;
 mod controller;
 mod document;
 mod import;
+mod jog;
 mod measure;
 mod real_setups;
 mod workbench;

@@ -1,9 +1,13 @@
 //! The jogged robot: a pose and the commanded legs that produce it, driven in pose or
-//! leg-length mode on the nominal or the calibrated model. A request that would leave the
-//! stroke, or that forward kinematics cannot solve, leaves the robot where it was and says
-//! why. No egui here.
+//! leg-length mode on the nominal or the calibrated model. In pose mode α, β, γ turn about a
+//! pivot point fixed to the platform (the tool point by default, as PI's `SPI` sets it) and
+//! the steps go along and about the base's or the platform's axes
+//! ([`Pose::jogged_about`]). A request that would leave the stroke, or that forward
+//! kinematics cannot solve, leaves the robot where it was and says why. No egui here.
 
-use crate::model::{FkOptions, LEGS, Pose, Robot};
+use nalgebra::Vector3;
+
+use crate::model::{Axes, FkOptions, LEGS, Pose, Robot};
 
 /// Which model the jog panel drives.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -44,6 +48,19 @@ pub struct JogState {
     pub fk_iterations: Option<usize>,
     /// Why the last request was refused, if it was.
     pub message: Option<String>,
+    /// The point α, β, γ turn about, in the platform frame (mm).
+    pub pivot: Vector3<f64>,
+    /// The axes the steps go along and about.
+    pub axes: Axes,
+}
+
+/// Where the pivot starts: the tool's point when the robot has a tool (what a tracker or a
+/// probe sees, and what a user wants to stay put), else the platform origin.
+pub fn default_pivot(robot: &Robot) -> Vector3<f64> {
+    robot
+        .tool
+        .map(|t| t.position())
+        .unwrap_or_else(Vector3::zeros)
 }
 
 impl Default for JogState {
@@ -56,6 +73,8 @@ impl Default for JogState {
             step: 3,
             fk_iterations: None,
             message: None,
+            pivot: Vector3::zeros(),
+            axes: Axes::Base,
         }
     }
 }
@@ -63,9 +82,41 @@ impl Default for JogState {
 impl JogState {
     /// At `robot`'s home pose.
     pub fn at_home(robot: &Robot) -> Self {
-        let mut j = Self::default();
+        let mut j = Self {
+            pivot: default_pivot(robot),
+            ..Self::default()
+        };
         j.reset(robot);
         j
+    }
+
+    /// The pivot frame's pose in the base frame: the pivot's position and the platform's
+    /// orientation (what the pose fields show, and what `hexcal ik --pivot` takes).
+    pub fn pivot_frame(&self) -> Pose {
+        self.pose.pivot_frame(&self.pivot)
+    }
+
+    /// Puts the pivot frame at `frame` (the platform follows), within the same limits as
+    /// [`JogState::jog_to`].
+    pub fn jog_pivot_frame_to(&mut self, robot: &Robot, frame: Pose) -> bool {
+        self.jog_to(robot, Pose::from_pivot_frame(&frame, &self.pivot))
+    }
+
+    /// Steps coordinate `k` (x, y, z in mm; α, β, γ in rad as a turn about the pivot) by
+    /// `delta`, along or about [`JogState::axes`], within the same limits as
+    /// [`JogState::jog_to`].
+    pub fn jog_step(&mut self, robot: &Robot, k: usize, delta: f64) -> bool {
+        let mut translation = Vector3::zeros();
+        let mut rotation = Vector3::zeros();
+        match k {
+            0..3 => translation[k] = delta,
+            3..6 => rotation[k - 3] = delta,
+            _ => return false,
+        }
+        let pose = self
+            .pose
+            .jogged_about(&self.pivot, self.axes, &translation, &rotation);
+        self.jog_to(robot, pose)
     }
 
     /// Moves to `pose` if every leg stays inside the stroke; otherwise keeps the last valid
@@ -119,5 +170,55 @@ impl JogState {
         self.legs = robot.commanded_legs(&robot.home);
         self.message = None;
         self.fk_iterations = None;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Tool;
+
+    fn demo() -> Robot {
+        crate::io::parse_robot(
+            super::super::document::DEMO_ROBOT,
+            std::path::Path::new("sspm.toml"),
+        )
+        .expect("the demo robot")
+        .robot
+    }
+
+    #[test]
+    fn the_pivot_starts_at_the_tool_point_or_the_platform_origin() {
+        let mut robot = demo();
+        assert_eq!(JogState::at_home(&robot).pivot, Vector3::zeros());
+        robot.tool = Some(Tool::Point(Vector3::new(30.0, -20.0, 15.0)));
+        assert_eq!(
+            JogState::at_home(&robot).pivot,
+            Vector3::new(30.0, -20.0, 15.0)
+        );
+    }
+
+    #[test]
+    fn a_turn_step_keeps_the_pivot_and_a_refused_one_keeps_the_pose() {
+        let robot = demo();
+        let mut jog = JogState::at_home(&robot);
+        jog.pivot = Vector3::new(10.0, 5.0, 20.0);
+        let before = jog.pivot_frame().position;
+        for axes in [Axes::Base, Axes::Platform] {
+            jog.axes = axes;
+            for k in 3..6 {
+                assert!(jog.jog_step(&robot, k, 1f64.to_radians()));
+                assert!((jog.pivot_frame().position - before).norm() < 1e-9);
+            }
+        }
+        assert_eq!(jog.legs, robot.commanded_legs(&jog.pose));
+        let kept = jog.pose;
+        assert!(!jog.jog_step(&robot, 3, 80f64.to_radians()));
+        assert_eq!(jog.pose, kept);
+        assert!(
+            jog.message
+                .as_deref()
+                .is_some_and(|m| m.starts_with("Refused"))
+        );
     }
 }

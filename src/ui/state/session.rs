@@ -1,6 +1,6 @@
 //! Sessions, recent files and the recovery file. A session holds the robot's and the
 //! measurement files' contents (not only their paths, so it survives the files moving),
-//! the method, the view and the Analysis tab's inputs. The recovery file is the same
+//! the method, the view, the jog's pivot and axes and the Analysis tab's inputs. The recovery file is the same
 //! session, written atomically whenever the document changes and removed on a clean exit:
 //! finding one at start-up means the last run crashed or was killed, and the window offers
 //! it back. No egui here.
@@ -59,6 +59,13 @@ pub struct Session {
     pub backlash_mm: Option<[f64; LEGS]>,
     #[serde(default)]
     pub joint_clearance_mm: Option<[f64; LEGS]>,
+    /// The jog's pivot in the platform frame (mm); sessions from before it was kept have
+    /// none and take the robot's default (its tool point, else the platform origin).
+    #[serde(default)]
+    pub jog_pivot_mm: Option<[f64; 3]>,
+    /// The axes the jog steps in: "base" or "platform" (none: "base").
+    #[serde(default)]
+    pub jog_axes: Option<String>,
 }
 
 impl Session {

@@ -1,14 +1,16 @@
 //! The Jog tab: drive the nominal or calibrated model by pose or by leg lengths, with the
 //! legs against the stroke, the Jacobian's condition number and the forward kinematics'
-//! iterations. A view over [`JogState`] and the two models.
+//! iterations. In pose mode the fields are the pivot frame's pose, the steps go along and
+//! about the base's or the platform's axes, and α, β, γ turn about the pivot. A view over
+//! [`JogState`] and the two models.
 
 use eframe::egui;
 
-use crate::model::{LEGS, Pose, Robot};
+use crate::model::{Axes, LEGS, Robot};
 
 use super::super::colors::{leg_color, linear_to_color32, stroke_fraction};
 use super::super::command::Command;
-use super::super::state::jog::{JOG_STEPS, JogMode, JogModel, JogState};
+use super::super::state::jog::{JOG_STEPS, JogMode, JogModel, JogState, default_pivot};
 
 /// The tab over the jog state, with the nominal and (once identified) calibrated models.
 pub fn jog(
@@ -68,62 +70,24 @@ pub fn jog(
             .response
             .labelled_by(label.id);
     });
+    if jog.mode == JogMode::Pose {
+        ui.horizontal(|ui| {
+            ui.label("Axes:");
+            ui.selectable_value(&mut jog.axes, Axes::Base, "Base")
+                .on_hover_text("− and + step along and about the base frame's axes");
+            ui.selectable_value(&mut jog.axes, Axes::Platform, "Platform / tool")
+                .on_hover_text(
+                    "− and + step along and about the platform's own axes, at the pivot",
+                );
+        });
+    }
     ui.separator();
     let (_, step_mm, step_deg) = JOG_STEPS[jog.step];
     match jog.mode {
         JogMode::Pose => {
-            let mut values = jog.pose.to_array();
-            let mut changed = false;
-            egui::Grid::new("jog-pose")
-                .num_columns(4)
-                .striped(true)
-                .show(ui, |ui| {
-                    for (k, name) in ["x", "y", "z", "α", "β", "γ"].iter().enumerate() {
-                        let angle = k >= 3;
-                        let (unit, step) = if angle {
-                            ("°", step_deg)
-                        } else {
-                            ("mm", step_mm)
-                        };
-                        let label = ui.label(format!("{name} ({unit})"));
-                        let mut shown = if angle {
-                            values[k].to_degrees()
-                        } else {
-                            values[k]
-                        };
-                        if ui
-                            .small_button("−")
-                            .on_hover_text(format!("−{step} {unit}"))
-                            .clicked()
-                        {
-                            shown -= step;
-                            changed = true;
-                        }
-                        let r = ui
-                            .add(
-                                egui::DragValue::new(&mut shown)
-                                    .speed(step.max(0.001))
-                                    .max_decimals(4)
-                                    .min_decimals(3),
-                            )
-                            .labelled_by(label.id);
-                        changed |= r.changed();
-                        if ui
-                            .small_button("+")
-                            .on_hover_text(format!("+{step} {unit}"))
-                            .clicked()
-                        {
-                            shown += step;
-                            changed = true;
-                        }
-                        values[k] = if angle { shown.to_radians() } else { shown };
-                        ui.end_row();
-                    }
-                });
-            if changed {
-                let robot = model(jog);
-                jog.jog_to(robot, Pose::from_array(values));
-            }
+            let robot = model(jog);
+            pose_grid(ui, jog, robot, step_mm, step_deg);
+            pivot_row(ui, jog, nominal);
         }
         JogMode::Legs => {
             let mut legs = jog.legs;
@@ -202,4 +166,103 @@ pub fn jog(
         Some(n) => ui.label(format!("Forward kinematics: {n} iterations")),
         None => ui.label("Forward kinematics: not needed (pose commanded)"),
     };
+}
+
+/// x, y, z and α, β, γ of the pivot frame (the pivot in the base frame, the platform's
+/// angles), each with − and + steps along or about the chosen axes. A typed or dragged value
+/// sets that coordinate of the pivot frame, so an angle turns about the pivot too.
+fn pose_grid(ui: &mut egui::Ui, jog: &mut JogState, robot: &Robot, step_mm: f64, step_deg: f64) {
+    let frame = jog.pivot_frame();
+    let mut values = frame.to_array();
+    // A step (coordinate, mm or rad) or new values of the pivot frame.
+    let mut step = None;
+    let mut typed = false;
+    egui::Grid::new("jog-pose")
+        .num_columns(4)
+        .striped(true)
+        .show(ui, |ui| {
+            for (k, name) in ["x", "y", "z", "α", "β", "γ"].iter().enumerate() {
+                let angle = k >= 3;
+                let (unit, size) = if angle {
+                    ("°", step_deg)
+                } else {
+                    ("mm", step_mm)
+                };
+                // Steps in the panel's units, degrees for the angles; the core's in rad.
+                let delta = if angle { size.to_radians() } else { size };
+                let label = ui.label(format!("{name} ({unit})"));
+                let mut shown = if angle {
+                    values[k].to_degrees()
+                } else {
+                    values[k]
+                };
+                if ui
+                    .small_button("−")
+                    .on_hover_text(format!("−{size} {unit}"))
+                    .clicked()
+                {
+                    step = Some((k, -delta));
+                }
+                let r = ui
+                    .add(
+                        egui::DragValue::new(&mut shown)
+                            .speed(size.max(0.001))
+                            .max_decimals(4)
+                            .min_decimals(3),
+                    )
+                    .labelled_by(label.id);
+                if r.changed() {
+                    values[k] = if angle { shown.to_radians() } else { shown };
+                    typed = true;
+                }
+                if ui
+                    .small_button("+")
+                    .on_hover_text(format!("+{size} {unit}"))
+                    .clicked()
+                {
+                    step = Some((k, delta));
+                }
+                ui.end_row();
+            }
+        });
+    if let Some((k, delta)) = step {
+        jog.jog_step(robot, k, delta);
+    } else if typed {
+        jog.jog_pivot_frame_to(robot, crate::model::Pose::from_array(values));
+    }
+}
+
+/// The pivot in the platform frame (mm), and a button that puts it back at the tool point
+/// (or the platform origin). Moving the pivot moves nothing else.
+fn pivot_row(ui: &mut egui::Ui, jog: &mut JogState, nominal: &Robot) {
+    ui.horizontal(|ui| {
+        ui.label("Pivot (platform frame, mm):");
+        for (k, name) in ["x", "y", "z"].iter().enumerate() {
+            let label = ui.label(format!("pivot {name}"));
+            ui.add(
+                egui::DragValue::new(&mut jog.pivot[k])
+                    .speed(0.1)
+                    .min_decimals(3)
+                    .max_decimals(4),
+            )
+            .labelled_by(label.id);
+        }
+    });
+    let (name, place) = match nominal.tool {
+        Some(_) => ("Pivot at the tool", "the robot file's tool point"),
+        None => (
+            "Pivot at the platform origin",
+            "the platform frame's origin",
+        ),
+    };
+    if ui
+        .button(name)
+        .on_hover_text(format!("Put the pivot back at {place}"))
+        .clicked()
+    {
+        jog.pivot = default_pivot(nominal);
+    }
+    ui.small(
+        "x, y, z are the pivot's position in the base frame; α, β, γ turn the platform about it.",
+    );
 }

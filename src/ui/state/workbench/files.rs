@@ -1,9 +1,11 @@
 //! What the workbench writes and reads back: the calibrated robot, the JSON, the report, the
 //! residual table and compensated legs (each written to a temporary file, then renamed), and
-//! the session that restores the document, the settings and the Analysis tab.
+//! the session that restores the document, the settings, the jog's pivot and axes and the
+//! Analysis tab.
 
 use crate::calib::{CalibrationRun, Method};
 use crate::io;
+use crate::model::Axes;
 use crate::report::{Analyses, Calibration};
 use crate::ui::request::SetRole;
 use crate::ui::state::analysis::{AccuracySet, RepeatabilitySet};
@@ -11,6 +13,7 @@ use crate::ui::state::document::{Document, RobotEntry};
 use crate::ui::state::error::WorkbenchError;
 use crate::ui::state::session::{SESSION_FORMAT, Session};
 use crate::ui::state::settings::SavedSettings;
+use nalgebra::Vector3;
 use std::path::Path;
 
 use super::Workbench;
@@ -187,6 +190,8 @@ impl Workbench {
                 .map(|a| a.text.clone()),
             backlash_mm: Some(self.analysis.model.backlash_mm),
             joint_clearance_mm: Some(self.analysis.model.joint_clearance_mm),
+            jog_pivot_mm: Some(self.jog.pivot.into()),
+            jog_axes: Some(self.jog.axes.name().into()),
         }
     }
 
@@ -263,6 +268,26 @@ impl Workbench {
                     .field("keys 'backlash_mm', 'joint_clearance_mm'")
             })?;
         }
+        let axes = match s.jog_axes.as_deref() {
+            None => Axes::Base,
+            Some(a) => Axes::parse(a).ok_or_else(|| {
+                io::FileError::new(
+                    origin,
+                    format!("key 'jog_axes': expected \"base\" or \"platform\", found \"{a}\""),
+                )
+            })?,
+        };
+        let pivot = match s.jog_pivot_mm {
+            Some(p) if p.iter().all(|v| v.is_finite()) => Some(Vector3::from(p)),
+            Some(_) => {
+                return Err(io::FileError::new(
+                    origin,
+                    "key 'jog_pivot_mm': expected three finite numbers (mm)",
+                )
+                .into());
+            }
+            None => None,
+        };
         let mut doc = Document {
             robot,
             ..Document::empty()
@@ -305,6 +330,10 @@ impl Workbench {
         self.view.camera = s.camera;
         self.view.magnification = s.magnification.clamp(1.0, 10_000.0);
         self.view.fit = None;
+        if let Some(p) = pivot {
+            self.jog.pivot = p;
+        }
+        self.jog.axes = axes;
         if s.identified && self.doc.identification_inputs().is_ok() {
             // Identification is deterministic and takes milliseconds: run it again rather
             // than trusting stored numbers.
