@@ -14,5 +14,6 @@ mod bad_input;
 mod controller;
 mod features;
 mod help;
+mod ik;
 mod real_setups;
 mod report;
