@@ -694,7 +694,8 @@ fn draw_overlays(
     if !has_overlay {
         return;
     }
-    // Error colour legend, top right.
+    // Error colour legend, top right, in the unit of the largest error it spans.
+    let legend_unit = crate::present::ErrorScale::of(f64::from(scale_max_mm)).position;
     let w = 200.0;
     let bar = egui::Rect::from_min_size(
         egui::pos2(rect.right() - w - 16.0, rect.top() + 34.0),
@@ -704,7 +705,8 @@ fn draw_overlays(
         bar.left_top() - egui::vec2(0.0, 4.0),
         egui::Align2::LEFT_BOTTOM,
         format!(
-            "position error (µm), arrows ×{}",
+            "position error ({}), arrows ×{}",
+            legend_unit.symbol,
             format_magnification(wb.view.magnification)
         ),
         font.clone(),
@@ -729,15 +731,11 @@ fn draw_overlays(
         (0.5, egui::Align2::CENTER_TOP),
         (1.0, egui::Align2::RIGHT_TOP),
     ] {
-        let um = scale_max_mm * t * 1000.0;
+        let v = f64::from(scale_max_mm * t) * legend_unit.scale;
         painter.text(
             egui::pos2(bar.left() + t * w, bar.bottom() + 3.0),
             align,
-            if scale_max_mm >= 0.1 {
-                format!("{um:.0}")
-            } else {
-                format!("{um:.1}")
-            },
+            crate::present::units::significant(v, 3),
             font.clone(),
             text,
         );

@@ -381,8 +381,8 @@ fn identify_button_produces_the_results_table() {
         .unwrap_or_else(|| panic!("no 'Identification finished' notification in {notes:?}"));
     assert!(
         done.contains(&format!(
-            "after {:.1} µm worst",
-            after.max_position_mm * 1e3
+            "after {} worst",
+            scale.position(after.max_position_mm).with_unit()
         )),
         "{done}"
     );

@@ -220,15 +220,21 @@ impl Workbench {
                 } else {
                     format!(", {} outliers", id.outliers.len())
                 };
+                // In the unit the run's tables use, so the status line reads as they do.
+                let scale = crate::present::ErrorScale::of_all([
+                    before.max_position_mm,
+                    after.max_position_mm,
+                ]);
+                let figure = |mm: f64| scale.position(mm).with_unit();
                 let mut notes = vec![(
                     format!(
-                        "Identification of {} finished in {} iterations: position error before {:.1} µm worst, {:.1} µm rms; after {:.1} µm worst, {:.1} µm rms{outliers}",
+                        "Identification of {} finished in {} iterations: position error before {} worst, {} rms; after {} worst, {} rms{outliers}",
                         run.calibration.source,
                         id.iterations,
-                        before.max_position_mm * 1e3,
-                        before.rms_position_mm * 1e3,
-                        after.max_position_mm * 1e3,
-                        after.rms_position_mm * 1e3
+                        figure(before.max_position_mm),
+                        figure(before.rms_position_mm),
+                        figure(after.max_position_mm),
+                        figure(after.rms_position_mm)
                     ),
                     false,
                 )];
