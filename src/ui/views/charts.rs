@@ -217,7 +217,7 @@ fn log_plot(
 
 /// A y axis on log₁₀ of the values: each whole decade named by its value (`0.1`, `1`,
 /// `10`), the marks between them blank.
-fn decade_axis(mark: egui_plot::GridMark, _: &std::ops::RangeInclusive<f64>) -> String {
+pub(crate) fn decade_axis(mark: egui_plot::GridMark, _: &std::ops::RangeInclusive<f64>) -> String {
     let k = mark.value.round();
     if (mark.value - k).abs() > 1e-6 {
         return String::new();

@@ -13,7 +13,8 @@ use crate::ui::request::{Dialog, Request};
 use crate::ui::state::analysis::AnalysisState;
 
 use super::widgets::table_grid;
-use crate::ui::views::charts::id_axis;
+use crate::present::LOG_BELOW;
+use crate::ui::views::charts::{decade_axis, id_axis};
 
 const NOW: egui::Color32 = egui::Color32::from_rgb(110, 200, 120);
 const EARLIER: egui::Color32 = egui::Color32::from_rgb(150, 150, 160);
@@ -61,7 +62,9 @@ pub(super) fn section(ui: &mut egui::Ui, a: &mut AnalysisState, requests: &mut V
 }
 
 /// AP per target, in the unit of the larger of the two measurements; an earlier measurement's
-/// bar stands beside the target it shares (the same commanded pose).
+/// bar stands beside the target it shares (the same commanded pose). On a log axis when one
+/// measurement is below a tenth of the other (before and after deploying), as the per-pose
+/// charts are, so that both read.
 fn ap_chart(ui: &mut egui::Ui, now: &Accuracy, earlier: Option<&Accuracy>) {
     let (unit, _) = earlier
         .map(analyses::accuracy_length)
@@ -69,6 +72,26 @@ fn ap_chart(ui: &mut egui::Ui, now: &Accuracy, earlier: Option<&Accuracy>) {
         .chain([analyses::accuracy_length(now)])
         .min_by(|x, y| x.0.scale.total_cmp(&y.0.scale))
         .unwrap_or(analyses::accuracy_length(now));
+    let worst = |a: &Accuracy| a.worst_ap_mm * unit.scale;
+    let log = earlier.is_some_and(|e| {
+        let (a, b) = (worst(e), worst(now));
+        a.min(b) > 0.0 && a.min(b) < LOG_BELOW * a.max(b)
+    });
+    let floor = [Some(now), earlier]
+        .into_iter()
+        .flatten()
+        .flat_map(|a| a.poses.iter().map(|p| p.ap_mm * unit.scale))
+        .filter(|v| *v > 0.0)
+        .fold(f64::INFINITY, f64::min)
+        .log10()
+        .floor();
+    let height = |v: f64| {
+        if log {
+            (v.max(1e-300).log10() - floor, floor)
+        } else {
+            (v, 0.0)
+        }
+    };
     let bars = |acc: &Accuracy, shift: f64| -> Vec<Bar> {
         now.poses
             .iter()
@@ -78,7 +101,9 @@ fn ap_chart(ui: &mut egui::Ui, now: &Accuracy, earlier: Option<&Accuracy>) {
                     .iter()
                     .find(|p| p.commanded == target.commanded)
                     .map(|p| {
-                        Bar::new(i as f64 + shift, p.ap_mm * unit.scale)
+                        let (h, base) = height(p.ap_mm * unit.scale);
+                        Bar::new(i as f64 + shift, h)
+                            .base_offset(base)
                             .width(0.4)
                             .name(target.pose.to_string())
                     })
@@ -86,20 +111,27 @@ fn ap_chart(ui: &mut egui::Ui, now: &Accuracy, earlier: Option<&Accuracy>) {
             .collect()
     };
     let names: Vec<String> = now.poses.iter().map(|p| p.pose.to_string()).collect();
-    ui.small(format!("AP per target ({})", unit.symbol));
-    Plot::new("accuracy-ap")
+    ui.small(format!(
+        "AP per target ({}{})",
+        unit.symbol,
+        if log { ", log scale" } else { "" }
+    ));
+    let mut plot = Plot::new("accuracy-ap")
         .height(140.0)
         .allow_scroll(false)
         .allow_drag(false)
         .legend(Legend::default())
         .y_axis_label(unit.symbol)
-        .x_axis_formatter(id_axis(names))
-        .show(ui, |p| {
-            if let Some(e) = earlier {
-                p.bar_chart(BarChart::new("earlier", bars(e, -0.2)).color(EARLIER));
-                p.bar_chart(BarChart::new("now", bars(now, 0.2)).color(NOW));
-            } else {
-                p.bar_chart(BarChart::new("AP", bars(now, 0.0)).color(NOW));
-            }
-        });
+        .x_axis_formatter(id_axis(names));
+    if log {
+        plot = plot.y_axis_formatter(decade_axis);
+    }
+    plot.show(ui, |p| {
+        if let Some(e) = earlier {
+            p.bar_chart(BarChart::new("earlier", bars(e, -0.2)).color(EARLIER));
+            p.bar_chart(BarChart::new("now", bars(now, 0.2)).color(NOW));
+        } else {
+            p.bar_chart(BarChart::new("AP", bars(now, 0.0)).color(NOW));
+        }
+    });
 }
