@@ -188,11 +188,21 @@ impl Presentation<'_> {
                 } else {
                     number(old[k])
                 };
+                // The identified value to its σ's last digit and σ to two significant
+                // digits (docs/FORMATS.md, "Units people read"), never finer than listed.
+                let sigma = id.std_dev[k];
+                let to_sigma = |v: f64| {
+                    let n = Number::to_sigma(v, sigma, unit);
+                    Cell::Number(Number {
+                        decimals: n.decimals.min(d),
+                        ..n
+                    })
+                };
                 Row {
-                    flagged: unit == PPM && (new[k] - old[k]).abs() > 3.0 * id.std_dev[k],
+                    flagged: unit == PPM && (new[k] - old[k]).abs() > 3.0 * sigma,
                     ..Row::new(
                         layout.name(k),
-                        vec![nominal, number(new[k]), number(id.std_dev[k])],
+                        vec![nominal, to_sigma(new[k]), to_sigma(sigma)],
                     )
                 }
             })
