@@ -24,6 +24,10 @@ pub struct WindowArgs {
     /// Run identification once the data is loaded.
     #[arg(long)]
     pub identify: bool,
+    /// Plan calibration poses on the Analysis tab once the window is up, with its settings
+    /// (as its Plan poses button does; the time goes to the log).
+    #[arg(long)]
+    pub plan: bool,
     /// Write a PNG of the whole window once the scene (and identification) is complete, then exit.
     #[arg(long, value_name = "OUT.png")]
     pub screenshot: Option<PathBuf>,
@@ -89,6 +93,7 @@ pub fn run(w: WindowArgs) -> Result<()> {
         robot: w.robot,
         measurements: w.measurements,
         identify: w.identify,
+        plan: w.plan,
         screenshot: w.screenshot,
         bench_frames: w.bench_frames,
         bench_baseline: w.bench_baseline,

@@ -521,6 +521,50 @@ fn plan_poses_gives_13_targets_inside_the_stroke_and_exports_them() {
     }
 }
 
+/// The window's planner runs `hexcal plan`'s code for the same options and seed: the
+/// Analysis tab's state as the window starts it (its defaults, 1,000 candidates and seed 7
+/// typed in), planned on its helper thread, writes the very targets file the command line
+/// writes for `--candidates 1000 --seed 7`, byte for byte (issue 24, item 5).
+#[test]
+fn the_windows_planner_gives_the_plan_of_hexcal_plan() {
+    use crate::common::cli::{Sandbox, assert_success};
+    use crate::common::fixtures::sspm_path;
+
+    let s = Sandbox::new();
+    let robot_file = sspm_path().display().to_string();
+    let out = s.run(&[
+        "plan",
+        "--robot",
+        &robot_file,
+        "--candidates",
+        "1000",
+        "--seed",
+        "7",
+        "--out",
+        "cli.csv",
+    ]);
+    assert_success(&out);
+
+    let robot = crate::common::fixtures::sspm();
+    let mut a = AnalysisState::new(Some(&robot));
+    a.plan_options.candidates = 1000;
+    a.plan_options.seed = 7;
+    a.start_plan(&robot, || {});
+    let plan = a
+        .plan_job
+        .take()
+        .expect("a plan job")
+        .wait()
+        .expect("plans");
+    a.plan = Some(plan);
+    a.export_plan_targets(&s.path("window.csv")).unwrap();
+    assert_eq!(
+        s.read_string("window.csv"),
+        s.read_string("cli.csv"),
+        "the window's targets are the command line's"
+    );
+}
+
 /// The planner's choices beyond the paper's CMM, made as a user makes them: a tracker's
 /// points in two sessions, leg scales added to the default parts, the reflector's place and
 /// the tracker's noise; the plan is the library's for that set-up, its sessions alternate,

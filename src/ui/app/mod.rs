@@ -36,6 +36,9 @@ pub struct LaunchOptions {
     pub robot: Option<PathBuf>,
     pub measurements: Option<PathBuf>,
     pub identify: bool,
+    /// `--plan`: plan calibration poses on the Analysis tab once the window is up, as its
+    /// Plan poses button does (the time goes to the log: `planning finished in … s`).
+    pub plan: bool,
     pub screenshot: Option<PathBuf>,
     pub bench_frames: Option<usize>,
     pub bench_baseline: bool,
@@ -97,6 +100,8 @@ pub struct HexcalApp {
     auto_screenshot_requested: bool,
     /// `--identify`: identify once at start, and let scripted runs wait for it.
     wait_for_identify: bool,
+    /// `--plan`: start planning at the first frame.
+    plan_at_start: bool,
     frames: u64,
     bench: Option<Bench>,
     /// 4× multisampling of the 3D view.
@@ -208,6 +213,7 @@ impl HexcalApp {
             auto_screenshot: launch.screenshot.clone(),
             auto_screenshot_requested: false,
             wait_for_identify: launch.identify,
+            plan_at_start: launch.plan,
             frames: 0,
             bench,
             msaa: true,
@@ -220,6 +226,8 @@ impl HexcalApp {
         };
         if launch.identify {
             app.tab = Tab::Identify;
+        } else if launch.plan {
+            app.tab = Tab::Analysis;
         }
         if !launch.import_features.is_empty() {
             app.add_feature_files(&launch.import_features);
@@ -326,7 +334,9 @@ impl HexcalApp {
                 .resizable(true)
                 .default_size(210.0)
                 .min_size(120.0)
-                .show(ui, |ui| views::charts::charts(ui, &self.wb.doc));
+                .show(ui, |ui| {
+                    views::charts::charts(ui, &self.wb.doc, &mut self.wb.shown)
+                });
         }
         egui::CentralPanel::no_frame().show(ui, |ui| match &mut self.wb.import {
             Some(w) => viewport::show_preview(ui, w, self.wb.doc.robot(), self.gpu),
@@ -363,6 +373,7 @@ impl eframe::App for HexcalApp {
         // `--identify`: start identification once the window is up (scripted runs also
         // wait for it before their screenshot or their timing).
         self.waiting_for_identify(&ctx);
+        self.plan_once(&ctx);
         if self.bench_frame(&ctx) {
             // The baseline: the same window and options with an empty central panel.
             egui::CentralPanel::default().show(ui, |_| {});

@@ -1,7 +1,8 @@
 //! Screenshots and scripted runs: Save screenshot… and `--screenshot OUT.png` (the image
 //! egui hands back, written as a PNG), `--bench-frames` (frame times while the camera
 //! orbits, against an empty-window baseline), and `--identify`, which such runs wait for so
-//! that they show the calibrated scene.
+//! that they show the calibrated scene; `--plan`, which starts the planner as its button
+//! does.
 
 use std::path::Path;
 use std::time::Instant;
@@ -35,6 +36,22 @@ impl HexcalApp {
         }
         ctx.request_repaint();
         true
+    }
+
+    /// `--plan`: starts the Analysis tab's planner once, with its settings, as its button
+    /// does; the frames go on meanwhile (what `--bench-frames` times then).
+    pub(super) fn plan_once(&mut self, ctx: &egui::Context) {
+        if !std::mem::take(&mut self.plan_at_start) {
+            return;
+        }
+        let Some(robot) = self.wb.doc.robot().cloned() else {
+            self.wb.notes.error("--plan: no robot to plan for");
+            return;
+        };
+        let waker = ctx.clone();
+        self.wb
+            .analysis
+            .start_plan(&robot, move || waker.request_repaint());
     }
 
     pub(super) fn auto_screenshot(&mut self, ctx: &egui::Context) {

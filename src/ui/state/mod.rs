@@ -13,6 +13,7 @@ pub mod measure;
 pub mod paths;
 pub mod session;
 pub mod settings;
+pub mod shown;
 pub mod view;
 pub mod workbench;
 

@@ -5,11 +5,11 @@
 use eframe::egui;
 use egui_plot::{Bar, BarChart, Legend, Line, Plot, PlotPoints};
 
-use crate::calib::PoseError;
-use crate::present::{Curve, PoseFigure, PoseSeries, Presentation, SeriesKind};
+use crate::present::{Curve, SeriesKind};
 
 use super::super::colors::{AFTER, BEFORE, HELD_OUT, OUTLIER};
 use super::super::state::Document;
+use super::super::state::shown::{Shown, ShownFigure, ShownSeries};
 
 /// The per-pose values grouped into at most `max_bars` bars, each the largest of its
 /// group: (first index, last index, value).
@@ -35,27 +35,24 @@ pub fn aggregate(values: &[f64], max_bars: usize) -> Vec<(usize, usize, f64)> {
 
 /// One series' bars, `offset` from each group's place, `width` wide, in the figure's unit
 /// (on log₁₀ from its floor when the figure is logarithmic); a group holding a pose that
-/// `outlier` marks takes the outlier colour.
+/// the series marks as an outlier takes the outlier colour.
 fn bars(
-    figure: &PoseFigure<'_>,
-    series: &PoseSeries<'_>,
+    figure: &ShownFigure,
+    series: &ShownSeries,
     max_bars: usize,
     (offset, width): (f64, f64),
-    outlier: &dyn Fn(&PoseError) -> bool,
 ) -> (Vec<Bar>, usize) {
-    let errors = series.errors;
-    let values = series.values(figure.unit);
-    let floor = figure.log_floor();
-    let groups = aggregate(&values, max_bars);
+    let floor = figure.log_floor;
+    let groups = aggregate(&series.values, max_bars);
     let per = groups.first().map_or(1, |g| g.1 - g.0 + 1);
     let bars = groups
         .iter()
         .enumerate()
         .map(|(k, &(first, last, v))| {
             let name = if first == last {
-                errors[first].id.to_string()
+                series.ids[first].clone()
             } else {
-                format!("{} … {}", errors[first].id, errors[last].id)
+                format!("{} … {}", series.ids[first], series.ids[last])
             };
             let bar = if figure.log {
                 // egui_plot has no logarithmic axis: the bar spans log₁₀ from the floor.
@@ -66,7 +63,7 @@ fn bars(
             .width(width)
             .name(name);
             // A group holding an outlier takes its colour: the bar to look at first.
-            if errors[first..=last].iter().any(outlier) {
+            if series.outlier[first..=last].iter().any(|o| *o) {
                 bar.fill(OUTLIER)
             } else {
                 bar
@@ -86,17 +83,14 @@ fn colour(kind: SeriesKind) -> egui::Color32 {
 
 /// The per-pose figure, the singular values and the cost, as the run's presentation gives
 /// them (the report draws the same series); before identification, the nominal errors.
-pub fn charts(ui: &mut egui::Ui, doc: &Document) {
-    let Some(f) = doc.calibration_fitted() else {
+/// Drawn from `shown`, made again only when the document changes.
+pub fn charts(ui: &mut egui::Ui, doc: &Document, shown: &mut Shown) {
+    shown.refresh(doc);
+    let Some(figure) = shown.figure() else {
         ui.label("Import measurements to see per-pose errors.");
         return;
     };
-    let run = doc
-        .result
-        .as_ref()
-        .zip(doc.robot())
-        .map(|(r, nominal)| Presentation::new(r, nominal));
-    let figure = run.map_or_else(|| PoseFigure::before(&f.before), |p| p.calibration_figure());
+    let run = shown.run();
     let width = ui.available_width();
     // The panel takes its size from its content: hold the content at the panel's size and
     // the plots inside it, or the panel creeps a few pixels every frame.
@@ -110,21 +104,13 @@ pub fn charts(ui: &mut egui::Ui, doc: &Document) {
             // Each series' bars of a group need at least 3 px to read.
             let n = figure.series.len().max(1);
             let max_bars = ((w / (3.0 * n as f32)) as usize).max(10);
-            let outliers = run.map(|p| &p.id().outliers);
-            let outlier = |e: &PoseError| outliers.is_some_and(|o| o.iter().any(|o| o.id == e.id));
             // The series side by side in each group's 0.7 of the axis.
             let width = 0.7 / n as f64;
             let mut per = 1;
             let mut charts = Vec::new();
             for (i, s) in figure.series.iter().enumerate() {
                 let offset = (i as f64 - (n as f64 - 1.0) / 2.0) * width;
-                // The calibrated model's outliers are marked on its own bars.
-                let marks: &dyn Fn(&PoseError) -> bool = if s.kind == SeriesKind::After {
-                    &outlier
-                } else {
-                    &|_| false
-                };
-                let (b, p) = bars(&figure, s, max_bars, (offset, width * 0.95), marks);
+                let (b, p) = bars(figure, s, max_bars, (offset, width * 0.95));
                 per = p;
                 charts.push(BarChart::new(s.kind.name(), b).color(colour(s.kind)));
             }
@@ -142,16 +128,11 @@ pub fn charts(ui: &mut egui::Ui, doc: &Document) {
             if figure.log {
                 title.push_str(", log scale");
             }
-            if outliers.is_some_and(|o| !o.is_empty()) {
+            if figure.outliers {
                 title.push_str("; outliers in magenta");
             }
             ui.add(egui::Label::new(title).truncate());
-            let ids: Vec<String> = f
-                .before
-                .iter()
-                .step_by(per)
-                .map(|e| e.id.to_string())
-                .collect();
+            let ids: Vec<String> = figure.axis_ids.iter().step_by(per).cloned().collect();
             let mut plot = Plot::new("per-pose")
                 .height(plot_h)
                 .legend(Legend::default())
@@ -167,17 +148,17 @@ pub fn charts(ui: &mut egui::Ui, doc: &Document) {
                 }
             });
         });
-        let Some(p) = run else { return };
+        let Some(r) = run else { return };
         let side = width * 0.25 - 8.0;
         for (id, curve, color) in [
             (
                 "singular",
-                p.singular_values(),
+                &r.singular_values,
                 egui::Color32::from_rgb(150, 200, 120),
             ),
-            ("cost", p.cost(), egui::Color32::from_rgb(220, 120, 200)),
+            ("cost", &r.cost, egui::Color32::from_rgb(220, 120, 200)),
         ] {
-            log_plot(ui, id, &curve, color, (side, plot_h));
+            log_plot(ui, id, curve, color, (side, plot_h));
         }
     });
 }

@@ -33,6 +33,7 @@ use super::jobs::Job;
 use super::jog::{JogModel, JogState};
 use super::measure::MeasureState;
 use super::settings::IdentifySettings;
+use super::shown::Shown;
 use super::view::{FitTarget, OverlayPose, ViewState, default_magnification};
 
 /// A message shown to the user without blocking.
@@ -123,6 +124,9 @@ pub struct Workbench {
     /// The LinuxCNC config the robot was imported from: Deploy to LinuxCNC writes a copy of
     /// it, and takes its units and home offsets.
     pub linuxcnc_config: Option<std::path::PathBuf>,
+    /// The run's tables, sentences and series as the Identify tab and the charts show
+    /// them, made once per change of the document, not every frame.
+    pub shown: Shown,
 }
 
 impl Workbench {
@@ -153,6 +157,7 @@ impl Workbench {
             measure: MeasureState::default(),
             import: None,
             linuxcnc_config: None,
+            shown: Shown::default(),
         };
         wb.measurements_changed();
         wb

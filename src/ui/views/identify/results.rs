@@ -7,47 +7,50 @@
 
 use eframe::egui;
 
-use crate::calib::{MODEL_CHECK_STARTED, ModelChoice};
-use crate::present::{Presentation, Table};
+use crate::calib::MODEL_CHECK_STARTED;
+use crate::present::Table;
 
 use super::super::super::colors::{CAUTION, OUTLIER, WARN};
 use super::super::super::request::Request;
 use super::super::super::state::Workbench;
 use super::super::super::state::settings::IdentifySettings;
+use super::super::super::state::shown::{ShownChoice, ShownRun};
 
-/// The results of the last run, or a line saying there are none yet.
+/// The results of the last run, or a line saying there are none yet; drawn from what
+/// `wb.shown` made when the run arrived.
 pub fn results(ui: &mut egui::Ui, wb: &mut Workbench, requests: &mut Vec<Request>) {
-    let (Some(run), Some(nominal)) = (&wb.doc.result, wb.doc.robot()) else {
+    wb.shown.refresh(&wb.doc);
+    let Some(run) = wb.shown.run() else {
         ui.label("No results yet.");
         return;
     };
-    summary(ui, &Presentation::new(run, nominal));
+    summary(ui, run);
     model_hint(ui, wb, requests);
-    // The details borrow the document while a button may change the settings.
-    let (doc, settings) = (&wb.doc, &mut wb.settings);
-    if let (Some(run), Some(nominal)) = (&doc.result, doc.robot()) {
-        details(ui, &Presentation::new(run, nominal), settings, requests);
+    // The details borrow what is shown while a button may change the settings.
+    let (shown, settings) = (&wb.shown, &mut wb.settings);
+    if let Some(run) = shown.run() {
+        details(ui, run, settings, requests);
     }
 }
 
 /// How the fit went and what it says of the model, above the tables.
-fn summary(ui: &mut egui::Ui, p: &Presentation<'_>) {
-    ui.label(p.status_line());
+fn summary(ui: &mut egui::Ui, p: &ShownRun) {
+    ui.label(p.status_line.as_str());
     errors_table(ui, p);
-    if let Some(w) = p.validation_warning() {
+    if let Some(w) = &p.validation_warning {
         ui.colored_label(WARN, w);
     }
-    ui.label(p.rank_line());
-    if let Some(m) = p.model_line() {
+    ui.label(p.rank_line.as_str());
+    if let Some(m) = &p.model_line {
         ui.small(m);
     }
-    if let Some(g) = p.gauge() {
-        ui.small(g.sentence());
+    if let Some(g) = &p.gauge {
+        ui.small(g);
     }
-    if let Some(b) = p.registered_before() {
-        ui.small(b.line);
+    if let Some(b) = p.registered_before {
+        ui.small(b);
     }
-    for line in p.undetermined_lines() {
+    for line in &p.undetermined {
         ui.colored_label(CAUTION, line);
     }
 }
@@ -55,32 +58,32 @@ fn summary(ui: &mut egui::Ui, p: &Presentation<'_>) {
 /// The outliers, the held-out errors, the notes, the model choice and the parameters.
 fn details(
     ui: &mut egui::Ui,
-    p: &Presentation<'_>,
+    p: &ShownRun,
     settings: &mut IdentifySettings,
     requests: &mut Vec<Request>,
 ) {
     outliers(ui, p, settings, requests);
-    if let Some(cv) = p.cross_validation_line() {
+    if let Some(cv) = &p.cross_validation_line {
         ui.label(cv);
     }
-    for n in p.notes() {
+    for n in &p.notes {
         ui.small(n);
     }
-    if let Some(choice) = &p.run.model_choice {
+    if let Some(choice) = &p.choice {
         ui.separator();
         model_choice(ui, choice);
     }
     ui.separator();
     // The parts a real machine needs come first: they are what the user chose to fit.
-    if let Some(t) = p.extra_parameters() {
+    if let Some(t) = &p.extra_parameters {
         ui.label(egui::RichText::new("Legs, frames and tool").strong());
-        extra_parameter_table(ui, &t);
+        extra_parameter_table(ui, t);
     }
     ui.label(egui::RichText::new("Parameters").strong());
     egui::ScrollArea::vertical()
         .id_salt("params")
         .max_height(320.0)
-        .show(ui, |ui| grid(ui, "param-table", &p.parameters(), false));
+        .show(ui, |ui| grid(ui, "param-table", &p.parameters, false));
 }
 
 /// A table in a striped grid: the headings with their units, the label and the cells.
@@ -112,23 +115,14 @@ fn grid(ui: &mut egui::Ui, id: &str, t: &Table, short: bool) {
 }
 
 /// Before / after on the calibration set and the validation set, each with its source.
-fn errors_table(ui: &mut egui::Ui, p: &Presentation<'_>) {
-    grid(ui, "results", &p.errors(), true);
+fn errors_table(ui: &mut egui::Ui, p: &ShownRun) {
+    grid(ui, "results", &p.errors, true);
     // Whose figures these are: a validation set from another machine looks like a bad
     // calibration unless its source is in sight.
-    for s in p.sources() {
-        ui.small(s.sentence(short_name(s.source)))
-            .on_hover_text(s.source);
+    for s in &p.sources {
+        ui.small(s.sentence.as_str())
+            .on_hover_text(s.source.as_str());
     }
-}
-
-/// The file name of a source, for a narrow column (the whole path is in the tooltip).
-fn short_name(source: &str) -> &str {
-    source
-        .rsplit(['/', '\\'])
-        .next()
-        .filter(|s| !s.is_empty())
-        .unwrap_or(source)
 }
 
 /// When the comparison run after a plain identification chose other parts: one line on it
@@ -160,16 +154,16 @@ fn model_hint(ui: &mut egui::Ui, wb: &mut Workbench, requests: &mut Vec<Request>
 /// of them.
 fn outliers(
     ui: &mut egui::Ui,
-    p: &Presentation<'_>,
+    p: &ShownRun,
     settings: &mut IdentifySettings,
     requests: &mut Vec<Request>,
 ) {
-    let Some(line) = p.outliers_line() else {
+    let Some(line) = &p.outliers_line else {
         return;
     };
-    if p.noise_too_small() {
+    if p.noise_too_small {
         ui.colored_label(CAUTION, line);
-        let suggested = p.suggested_noise();
+        let suggested = &p.suggested_noise;
         if ui
             .button(format!("Use {} and identify again", suggested.with_unit()))
             .clicked()
@@ -180,15 +174,17 @@ fn outliers(
         return;
     }
     ui.colored_label(OUTLIER, line);
-    grid(ui, "outliers", &p.worst_outliers(), true);
+    if let Some(t) = &p.worst_outliers {
+        grid(ui, "outliers", t, true);
+    }
 }
 
 /// How `--model auto` chose the parts: the sentence, the candidates' table with the chosen
 /// row marked, and their cross-validated rms as bars (± one standard error).
-fn model_choice(ui: &mut egui::Ui, choice: &ModelChoice) {
+fn model_choice(ui: &mut egui::Ui, choice: &ShownChoice) {
     ui.label(egui::RichText::new("Model choice").strong());
-    ui.label(choice.sentence());
-    let table = choice.table();
+    ui.label(choice.sentence.as_str());
+    let table = &choice.table;
     egui::Grid::new("model-choice")
         .striped(true)
         .num_columns(table.head.len())
@@ -208,43 +204,36 @@ fn model_choice(ui: &mut egui::Ui, choice: &ModelChoice) {
                 ui.end_row();
             }
         });
-    let (scale, unit) = choice.display_unit();
     let bars: Vec<egui_plot::Bar> = choice
-        .candidates
+        .scores
         .iter()
-        .enumerate()
-        .filter_map(|(i, c)| {
-            let s = c.scores()?;
-            Some(
-                egui_plot::Bar::new(i as f64, s.cv_rms_position_mm * scale)
-                    .width(0.6)
-                    .name(c.name())
-                    .fill(if i == choice.chosen {
-                        CHOSEN
-                    } else {
-                        egui::Color32::GRAY
-                    }),
-            )
+        .map(|s| {
+            egui_plot::Bar::new(s.index as f64, s.rms)
+                .width(0.6)
+                .name(s.name.as_str())
+                .fill(if s.index == choice.chosen {
+                    CHOSEN
+                } else {
+                    egui::Color32::GRAY
+                })
         })
         .collect();
     // One short line per candidate: a plot line cannot be broken by NaN.
     let whiskers: Vec<[[f64; 2]; 2]> = choice
-        .candidates
+        .scores
         .iter()
-        .enumerate()
-        .filter_map(|(i, c)| c.scores().map(|s| (i, s)))
-        .map(|(i, s)| {
-            let (m, e) = (s.cv_rms_position_mm * scale, s.cv_standard_error_mm * scale);
-            [[i as f64, m - e], [i as f64, m + e]]
+        .map(|s| {
+            let (i, m, e) = (s.index as f64, s.rms, s.standard_error);
+            [[i, m - e], [i, m + e]]
         })
         .collect();
-    let names: Vec<String> = choice.candidates.iter().map(|c| c.name()).collect();
+    let names = choice.names.clone();
     egui_plot::Plot::new("model-choice-bars")
         .height(140.0)
         .allow_scroll(false)
         .allow_drag(false)
         .allow_zoom(false)
-        .y_axis_label(format!("cross-validated rms ({unit})"))
+        .y_axis_label(format!("cross-validated rms ({})", choice.unit))
         .x_axis_formatter(move |m, _| {
             let i = m.value.round();
             if (m.value - i).abs() < 1e-6 && i >= 0.0 {
