@@ -27,8 +27,9 @@ fn identify(h: &mut H) {
     wait_for_result(h);
 }
 
-#[test]
-fn a_real_hexapod_is_calibrated_with_leg_scales_and_cross_validation() {
+/// The window with the Jugglebot's robot and data opened as a user opens them, on the
+/// Identify tab.
+fn jugglebot_on_the_identify_tab() -> H {
     let mut h = harness(demo_app());
     choose(&mut h, Dialog::OpenRobot, &jugglebot("robot.toml"));
     choose(
@@ -37,6 +38,12 @@ fn a_real_hexapod_is_calibrated_with_leg_scales_and_cross_validation() {
         &jugglebot("measurements.csv"),
     );
     click_tab(&mut h, "Identify");
+    h
+}
+
+#[test]
+fn a_real_hexapod_is_calibrated_with_leg_scales_and_cross_validation() {
+    let mut h = jugglebot_on_the_identify_tab();
 
     // 1. The paper's model with a CMM's noise: every pose is far beyond it, and the window
     // says the noise model is wrong rather than calling 108 poses bad.
@@ -163,14 +170,7 @@ fn a_tracker_experiment_is_registered_and_its_gross_poses_marked() {
 /// with the chosen row and the sentence.
 #[test]
 fn the_window_chooses_the_jugglebots_model_parts_from_the_data() {
-    let mut h = harness(demo_app());
-    choose(&mut h, Dialog::OpenRobot, &jugglebot("robot.toml"));
-    choose(
-        &mut h,
-        Dialog::ImportMeasurements,
-        &jugglebot("measurements.csv"),
-    );
-    click_tab(&mut h, "Identify");
+    let mut h = jugglebot_on_the_identify_tab();
 
     // A plain run: the residuals are far beyond the noise model, so the comparison runs
     // behind the result (waited for with it) and says which parts explain them.
@@ -378,14 +378,7 @@ fn the_window_the_summary_and_the_report_show_one_run_alike() {
 /// least a few pixels tall. The demo's figures stay in µm.
 #[test]
 fn the_jugglebot_reads_in_millimetres_to_its_sigmas_digits_in_every_front_end() {
-    let mut h = harness(demo_app());
-    choose(&mut h, Dialog::OpenRobot, &jugglebot("robot.toml"));
-    choose(
-        &mut h,
-        Dialog::ImportMeasurements,
-        &jugglebot("measurements.csv"),
-    );
-    click_tab(&mut h, "Identify");
+    let mut h = jugglebot_on_the_identify_tab();
     identify(&mut h);
     let run = h.state().wb.doc.result.clone().unwrap();
     let nominal = h.state().wb.robot().unwrap().clone();
