@@ -651,7 +651,7 @@ fn draw_overlays(
         (f.before.get(j), f.data.get(j), targets.get(j))
     {
         let mut lines = vec![format!("pose {}", before.id)];
-        lines.extend(wb.doc.pose_error_lines(j));
+        lines.extend(wb.doc.pose_error_lines(j, &wb.shown.error_scale(&wb.doc)));
         let p = meas.measured.position;
         lines.push(format!(
             "measured at x {:.3}, y {:.3}, z {:.3} mm",

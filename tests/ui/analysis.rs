@@ -3,9 +3,9 @@
 //! Monte Carlo "Run", with the [`AnalysisState`] and the rendered labels checked against the
 //! library's own `repeatability_by_pose`, `clearance_at` and friends computed directly.
 //!
-//! Maps, Monte Carlo draws and plans run on their own threads, and a running job shows a
-//! spinner that repaints every frame, so while one runs the harness is stepped (with short
-//! sleeps and a timeout) instead of `run`.
+//! Maps, Monte Carlo draws and plans run on their own threads, and while one runs the window
+//! looks at it once a second, so the harness is stepped (with short sleeps and a timeout)
+//! instead of `run`.
 //!
 //! [`AnalysisState`]: hexcal::ui::state::analysis::AnalysisState
 // The window and the renderer come with the `gui` feature.
@@ -445,6 +445,34 @@ fn map_centre_is_the_clearance_at_home_and_a_large_map_cancels() {
 }
 
 // ---- 4. calibration plan -------------------------------------------------------------------
+
+/// While the planner works the window draws no frame of its own accord: on a software
+/// renderer each frame takes a core from the plan (egui's spinner asked for every frame,
+/// and the window's plan took twice `hexcal plan`'s time).
+#[test]
+fn the_window_does_not_draw_every_frame_while_it_plans() {
+    let mut h = analysis_tab();
+    // Enough candidates that the plan is still running after the frames below.
+    type_after(&mut h, "candidates", "10000");
+    let by = || By::new().role(Role::Button).label("Plan poses");
+    scroll_into_view(&mut h, by);
+    h.get_all(by()).next().unwrap().click();
+    // The click's frame, and the few egui asks for to lay out and style the new widgets;
+    // then the window is still, though the plan runs on.
+    for _ in 0..10 {
+        h.step();
+        if !h.ctx.requested_repaint_last_pass() {
+            break;
+        }
+    }
+    assert!(analysis(&h).plan_job.is_some(), "the plan is still running");
+    assert!(
+        !h.ctx.requested_repaint_last_pass(),
+        "a frame was asked for at once while planning: {:?}",
+        h.ctx.repaint_causes()
+    );
+    analysis(&h).plan_job.as_ref().unwrap().cancel();
+}
 
 #[test]
 fn plan_poses_gives_13_targets_inside_the_stroke_and_exports_them() {

@@ -38,13 +38,29 @@ fn log_det(f: &Information) -> f64 {
     }
 }
 
-/// What adding `a` to a design with information `f` (Cholesky factor `l`) gains:
-/// `log det(I + a F⁻¹ aᵀ)`.
-fn gain(l: &SMatrix<f64, PARAMETERS, PARAMETERS>, a: &ParameterMatrix) -> f64 {
-    let Some(b) = l.solve_lower_triangular(&a.transpose()) else {
-        return f64::NEG_INFINITY;
-    };
-    let g = nalgebra::Matrix6::identity() + b.transpose() * b;
+/// What adding the rows `a` to a design with information `F` gains:
+/// `log det(I + a F⁻¹ aᵀ)`. `u = L⁻ᵀ` for `F = L Lᵀ`, made once for all the candidates of
+/// a slot, so that `B = L⁻¹ aᵀ` is sums down `u`'s columns (`L⁻¹` is lower triangular: row
+/// `r` has `r + 1` terms) instead of a triangular solve per candidate (that solve was 70 %
+/// of a plan's time). Column `k` of `a` (its six rows' entry for parameter `k`) is six
+/// adjacent numbers, so row `r` of `B` is `Σₖ u[k, r] a[:, k]`, six sums side by side.
+fn gain(u: &Information, a: &ParameterMatrix) -> f64 {
+    let (u, a) = (u.as_slice(), a.as_slice());
+    let mut b = SMatrix::<f64, 6, PARAMETERS>::zeros();
+    for (r, mut br) in b.column_iter_mut().enumerate() {
+        let mut s = [0.0; 6];
+        for (&w, ak) in u[r * PARAMETERS..=r * PARAMETERS + r]
+            .iter()
+            .zip(a.chunks_exact(6))
+        {
+            for (si, x) in s.iter_mut().zip(ak) {
+                *si += w * x;
+            }
+        }
+        br.copy_from_slice(&s);
+    }
+    // b is Bᵀ (6 × 42): I + Bᵀ B is I + b bᵀ.
+    let g = nalgebra::Matrix6::identity() + b * b.transpose();
     match g.cholesky() {
         Some(c) => 2.0 * c.l().diagonal().iter().map(|d| d.ln()).sum::<f64>(),
         None => f64::NEG_INFINITY,
@@ -155,13 +171,16 @@ pub(super) fn plan_paper(
             let mut f = information(&others);
             ridge(&mut f);
             let Some(chol) = f.cholesky() else { continue };
-            let l = chol.l();
-            let current = gain(&l, &rows[design[slot]].1);
+            let Some(l_inv) = chol.l().solve_lower_triangular(&Information::identity()) else {
+                continue;
+            };
+            let u = l_inv.transpose();
+            let current = gain(&u, &rows[design[slot]].1);
             let (best, best_gain) = rows
                 .par_iter()
                 .enumerate()
                 .filter(|(i, _)| !design.contains(i))
-                .map(|(i, (_, a))| (i, gain(&l, a)))
+                .map(|(i, (_, a))| (i, gain(&u, a)))
                 .reduce(
                     || (usize::MAX, f64::NEG_INFINITY),
                     |a, b| {

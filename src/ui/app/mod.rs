@@ -27,6 +27,7 @@ use super::state::Workbench;
 use super::state::paths;
 use super::state::session::{RecentFiles, Recovery, Session};
 use super::viewport;
+
 use super::views::tabs::{self, TabContext, TabEntry};
 use super::views::{self, Tab};
 
@@ -267,7 +268,7 @@ impl HexcalApp {
         self.wb.poll_model_check();
         if self.wb.model_check.is_some() {
             // Its worker has no waker: look again soon, so the hint shows when it is done.
-            ctx.request_repaint_after(std::time::Duration::from_millis(250));
+            ctx.request_repaint_after(views::busy::BUSY_REPAINT);
         }
         for (text, error) in self.wb.analysis.poll() {
             if error {
@@ -285,6 +286,8 @@ impl HexcalApp {
         let ctx = ui.ctx().clone();
         self.frames += 1;
         self.poll_jobs(&ctx);
+        // Once a frame, after the jobs: what a finished run changed is made before any view.
+        self.wb.shown.refresh(&self.wb.doc);
         self.wb.analysis.visible = self.tab == Tab::Analysis && self.wb.import.is_none();
         self.wb.measure.visible = self.tab == Tab::Measure && self.wb.import.is_none();
         self.poll_dialog();
@@ -353,7 +356,7 @@ impl HexcalApp {
             || self.wb.analysis.busy()
             || self.wb.measure.busy()
         {
-            ctx.request_repaint_after(std::time::Duration::from_millis(50));
+            ctx.request_repaint_after(views::busy::BUSY_REPAINT);
         }
     }
 }

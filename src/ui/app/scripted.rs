@@ -5,7 +5,7 @@
 //! does.
 
 use std::path::Path;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use eframe::egui;
 use image::ImageEncoder as _;
@@ -13,16 +13,28 @@ use image::ImageEncoder as _;
 use crate::ui::request::{Dialog, Request};
 use crate::ui::state::WorkbenchError;
 
+use crate::ui::views::Tab;
+
 use super::HexcalApp;
 
+/// How long after start-up `--plan` starts the planner (see [`HexcalApp::plan_once`]).
+const PLAN_AFTER: Duration = Duration::from_secs(3);
+
 impl HexcalApp {
-    /// Scripted runs with `--identify` start identification once and wait for it, so the
-    /// screenshot or the benchmark shows the calibrated scene. True while waiting.
+    /// Scripted runs with `--identify` start identification once and wait for it (and for
+    /// the model comparison it may start), so the screenshot or the benchmark shows the
+    /// calibrated scene. True while waiting.
     pub(super) fn waiting_for_identify(&mut self, ctx: &egui::Context) -> bool {
         if !self.wait_for_identify {
             return false;
         }
         if self.wb.doc.result.is_some() {
+            // A plain run whose data want more parts starts the model comparison: its line
+            // is part of what the run shows, and its work is not a frame's.
+            if self.wb.model_check.is_some() {
+                ctx.request_repaint_after(crate::ui::views::busy::BUSY_REPAINT);
+                return true;
+            }
             self.wait_for_identify = false;
             return false;
         }
@@ -38,12 +50,23 @@ impl HexcalApp {
         true
     }
 
-    /// `--plan`: starts the Analysis tab's planner once, with its settings, as its button
-    /// does; the frames go on meanwhile (what `--bench-frames` times then).
+    /// `--plan`: opens the Analysis tab and starts its planner once, with its settings, as
+    /// its button does; the frames go on meanwhile (what `--bench-frames` times then). It
+    /// waits [`PLAN_AFTER`] as a user would: the first frames (shaders, fonts, the first 3D
+    /// upload) take both cores for a second on a software renderer, and a plan started with
+    /// them takes their time too.
     pub(super) fn plan_once(&mut self, ctx: &egui::Context) {
-        if !std::mem::take(&mut self.plan_at_start) {
+        if !self.plan_at_start {
             return;
         }
+        // The tab first, as a user opens it before clicking its button.
+        self.set_tab(Tab::Analysis);
+        let up = Duration::from_secs_f64(ctx.input(|i| i.time));
+        if up < PLAN_AFTER && self.bench.is_none() {
+            ctx.request_repaint_after(PLAN_AFTER - up);
+            return;
+        }
+        self.plan_at_start = false;
         let Some(robot) = self.wb.doc.robot().cloned() else {
             self.wb.notes.error("--plan: no robot to plan for");
             return;

@@ -9,6 +9,9 @@ use crate::ui::state::workbench::Notification;
 
 use super::HexcalApp;
 
+/// How long a note stays in the status bar (s); errors and warnings stay until closed.
+const NOTE_SECONDS: f64 = 10.0;
+
 impl HexcalApp {
     /// The status bar under the 3D view: the newest message, and all of them on demand.
     pub(super) fn status_bar(&mut self, ui: &mut egui::Ui) {
@@ -22,19 +25,26 @@ impl HexcalApp {
         }
         // Notes fade after a while; errors and warnings stay until closed.
         let times = self.note_times.clone();
-        notes.retain(|n| {
-            n.error
-                || n.warning
-                || times
-                    .iter()
-                    .find(|(id, _)| *id == n.id)
-                    .is_none_or(|(_, t)| now - t < 10.0)
-        });
+        let shown_since = |n: &Notification| {
+            times
+                .iter()
+                .find(|(id, _)| *id == n.id)
+                .map_or(now, |(_, t)| *t)
+        };
+        notes.retain(|n| n.error || n.warning || now - shown_since(n) < NOTE_SECONDS);
         self.note_times
             .retain(|(id, _)| notes.iter().any(|n| n.id == *id));
-        if notes.iter().any(|n| !n.error && !n.warning) {
+        // One frame when the oldest note is due to go, not a frame every half second
+        // meanwhile (on a software renderer those frames cost the work a core).
+        if let Some(first) = notes
+            .iter()
+            .filter(|n| !n.error && !n.warning)
+            .map(shown_since)
+            .reduce(f64::min)
+        {
+            let due = (first + NOTE_SECONDS - now).max(0.0) + 0.05;
             ui.ctx()
-                .request_repaint_after(std::time::Duration::from_millis(500));
+                .request_repaint_after(std::time::Duration::from_secs_f64(due));
         }
         let mut close = None;
         let many = notes.len() > 1;

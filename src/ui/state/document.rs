@@ -392,9 +392,9 @@ impl Document {
     }
 
     /// Calibration pose `j`'s errors as people read them: `before: 12.30 µm, 0.4000 mrad`
-    /// and, once identified, `after: …` (the pose table and the 3D view's box show these).
-    pub fn pose_error_lines(&self, j: usize) -> Vec<String> {
-        let scale = self.error_scale();
+    /// and, once identified, `after: …` (the pose table and the 3D view's box show these),
+    /// in `scale` ([`Document::error_scale`], which the window keeps in its `Shown`).
+    pub fn pose_error_lines(&self, j: usize, scale: &ErrorScale) -> Vec<String> {
         let before = self.calibration_fitted().and_then(|f| f.before.get(j));
         let after = self
             .result
@@ -403,7 +403,7 @@ impl Document {
         [("before", before), ("after", after)]
             .into_iter()
             .filter_map(|(name, e)| {
-                e.map(|e| format!("{name}: {}", error_pair(&scale, e.position_mm, e.angle_rad)))
+                e.map(|e| format!("{name}: {}", error_pair(scale, e.position_mm, e.angle_rad)))
             })
             .collect()
     }

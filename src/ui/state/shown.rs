@@ -7,7 +7,9 @@
 
 use crate::calib::PoseError;
 use crate::calib::choice::ChoiceTable;
-use crate::present::{Curve, Number, PoseFigure, Presentation, SeriesKind, Table, Unit};
+use crate::present::{
+    Curve, ErrorScale, Number, PoseFigure, Presentation, SeriesKind, Table, Unit,
+};
 
 use super::document::Document;
 
@@ -99,6 +101,7 @@ pub struct Shown {
     generation: Option<u64>,
     run: Option<ShownRun>,
     figure: Option<ShownFigure>,
+    error_scale: Option<ErrorScale>,
 }
 
 impl Shown {
@@ -109,6 +112,7 @@ impl Shown {
             return;
         }
         self.generation = Some(doc.generation);
+        self.error_scale = Some(doc.error_scale());
         let p = doc
             .result
             .as_ref()
@@ -126,6 +130,13 @@ impl Shown {
     /// The run's tables and sentences, once identified (after [`Shown::refresh`]).
     pub fn run(&self) -> Option<&ShownRun> {
         self.run.as_ref()
+    }
+
+    /// The unit and digits of the document's errors ([`Document::error_scale`]), for the
+    /// pose table and the 3D view's box (after [`Shown::refresh`]; before it, the document's
+    /// own, made now).
+    pub fn error_scale(&self, doc: &Document) -> ErrorScale {
+        self.error_scale.unwrap_or_else(|| doc.error_scale())
     }
 
     /// The per-pose chart, when the calibration set fits (after [`Shown::refresh`]).

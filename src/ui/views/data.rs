@@ -166,7 +166,8 @@ fn pose_table(ui: &mut egui::Ui, wb: &mut Workbench) {
     let outlier = |id: &crate::measurement::PoseId| {
         run.is_some_and(|r| r.identification.outliers.iter().any(|o| o.id == *id))
     };
-    let scale = wb.doc.error_scale();
+    wb.shown.refresh(&wb.doc);
+    let scale = wb.shown.error_scale(&wb.doc);
     let mut clicked = None;
     let row_h = ui.text_style_height(&egui::TextStyle::Body) + ui.spacing().item_spacing.y;
     let widths = [90.0, 100.0, 100.0];
@@ -244,7 +245,8 @@ fn selected_pose(ui: &mut egui::Ui, wb: &Workbench) {
         .collect();
     ui.label(format!("commanded legs (mm): {}", legs.join(", ")));
     ui.label(format!("measured: {}", meas.measured.describe(4)));
-    for line in wb.doc.pose_error_lines(j) {
+    let scale = wb.shown.error_scale(&wb.doc);
+    for line in wb.doc.pose_error_lines(j, &scale) {
         ui.label(line);
     }
 }

@@ -53,7 +53,7 @@ pub fn identify(ui: &mut egui::Ui, wb: &mut Workbench, requests: &mut Vec<Reques
             requests.push(Request::ChooseModel);
         }
         if let Some(job) = &wb.job {
-            ui.spinner();
+            crate::ui::views::busy::spinner(ui);
             ui.label(format!(
                 "{}, {:.1} s",
                 job.status(),

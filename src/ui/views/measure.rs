@@ -295,7 +295,7 @@ fn steps(
             match fraction {
                 Some(f) => ui.add(egui::ProgressBar::new(f).desired_width(200.0).text(text)),
                 None => {
-                    ui.spinner();
+                    crate::ui::views::busy::spinner(ui);
                     ui.label(text)
                 }
             };

@@ -3,6 +3,7 @@
 //! panel's tabs are drawn from the one table in [`tabs`].
 
 pub mod analysis;
+pub mod busy;
 pub mod charts;
 pub mod data;
 pub mod identify;

@@ -40,7 +40,7 @@ pub(super) fn progress_row(
                 ui.add(egui::ProgressBar::new(f).desired_width(160.0).text(text));
             }
             None => {
-                ui.spinner();
+                crate::ui::views::busy::spinner(ui);
                 ui.label(text);
             }
         }

@@ -130,7 +130,7 @@ fn errors_table(ui: &mut egui::Ui, p: &ShownRun) {
 fn model_hint(ui: &mut egui::Ui, wb: &mut Workbench, requests: &mut Vec<Request>) {
     if wb.model_check.is_some() {
         ui.horizontal(|ui| {
-            ui.spinner();
+            crate::ui::views::busy::spinner(ui);
             ui.small(format!("{MODEL_CHECK_STARTED}…"));
         });
         return;
