@@ -73,6 +73,9 @@ struct Bench {
     done: bool,
     last: Option<Instant>,
     times_ms: Vec<f64>,
+    /// The window's own work of each timed frame (its panels laid out, before the
+    /// renderer): what a run's presentation costs, apart from the rasteriser's share.
+    ui_ms: Vec<f64>,
 }
 
 #[derive(serde::Serialize, serde::Deserialize, Default)]
@@ -201,6 +204,7 @@ impl HexcalApp {
             done: false,
             last: None,
             times_ms: Vec::with_capacity(frames),
+            ui_ms: Vec::with_capacity(frames),
         });
         let mut app = Self {
             wb,
@@ -382,7 +386,11 @@ impl eframe::App for HexcalApp {
             egui::CentralPanel::default().show(ui, |_| {});
             return;
         }
+        let started = Instant::now();
         self.ui_contents(ui);
+        if let Some(b) = self.bench.as_mut().filter(|b| b.last.is_some() && !b.done) {
+            b.ui_ms.push(started.elapsed().as_secs_f64() * 1e3);
+        }
         self.auto_screenshot(&ctx);
     }
 

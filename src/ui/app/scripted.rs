@@ -114,11 +114,12 @@ impl HexcalApp {
         let warmup = 5;
         if !b.done && b.times_ms.len() >= b.frames + warmup {
             b.done = true;
-            let mut t: Vec<f64> = b.times_ms[warmup..].to_vec();
-            t.sort_by(f64::total_cmp);
-            let median = t[t.len() / 2];
-            let p95 = t[((t.len() as f64 * 0.95).ceil() as usize).clamp(1, t.len()) - 1];
-            println!("frames {} median {median:.2} ms p95 {p95:.2} ms", t.len());
+            let (median, p95) = median_p95(&b.times_ms[warmup..]);
+            println!("frames {} median {median:.2} ms p95 {p95:.2} ms", b.frames);
+            if !b.baseline {
+                let (median, p95) = median_p95(b.ui_ms.get(warmup..).unwrap_or_default());
+                println!("ui median {median:.2} ms p95 {p95:.2} ms");
+            }
             ctx.send_viewport_cmd(egui::ViewportCommand::Close);
         }
         ctx.request_repaint();
@@ -155,4 +156,15 @@ pub(super) fn write_png(path: &Path, img: &egui::ColorImage) -> Result<(), Workb
         .write_image(&rgba, w as u32, h as u32, image::ExtendedColorType::Rgba8)
         .map_err(|e| crate::io::FileError::new(path, format!("cannot encode PNG: {e}")))?;
     Ok(crate::io::write_atomic(path, &bytes)?)
+}
+
+/// The median and the 95th percentile of `times` (0 for none).
+fn median_p95(times: &[f64]) -> (f64, f64) {
+    let mut t = times.to_vec();
+    t.sort_by(f64::total_cmp);
+    if t.is_empty() {
+        return (0.0, 0.0);
+    }
+    let p95 = t[((t.len() as f64 * 0.95).ceil() as usize).clamp(1, t.len()) - 1];
+    (t[t.len() / 2], p95)
 }
