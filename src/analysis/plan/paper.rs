@@ -45,17 +45,14 @@ fn log_det(f: &Information) -> f64 {
 /// of a plan's time). Column `k` of `a` (its six rows' entry for parameter `k`) is six
 /// adjacent numbers, so row `r` of `B` is `Σₖ u[k, r] a[:, k]`, six sums side by side.
 fn gain(u: &Information, a: &ParameterMatrix) -> f64 {
-    // Fixed-size pieces, so that the six sums stay in registers whatever the compiler
-    // inlines around them (with slices the plan took 0.56 s or 1.27 s from one build to
-    // the next).
-    let (u, _) = u.as_slice().as_chunks::<PARAMETERS>();
-    let (a, _) = a.as_slice().as_chunks::<6>();
+    let (u, a) = (u.as_slice(), a.as_slice());
     let mut b = SMatrix::<f64, 6, PARAMETERS>::zeros();
-    for (r, (mut br, ur)) in b.column_iter_mut().zip(u).enumerate() {
+    for (r, mut br) in b.column_iter_mut().enumerate() {
         let mut s = [0.0; 6];
-        for (w, ak) in ur[..=r].iter().zip(a) {
-            for i in 0..6 {
-                s[i] += w * ak[i];
+        let ur = &u[r * PARAMETERS..=r * PARAMETERS + r];
+        for (&w, ak) in ur.iter().zip(a.chunks_exact(6)) {
+            for (si, x) in s.iter_mut().zip(ak) {
+                *si += w * x;
             }
         }
         br.copy_from_slice(&s);
