@@ -175,31 +175,7 @@ fn summary(p: &Plan, check_poses: usize) -> String {
     let mut out = String::new();
     let paper = p.setup.is_paper();
     if !paper {
-        let s = &p.setup;
-        let tool = match s.tool {
-            None => "the platform's origin".to_string(),
-            Some(t) => format!(
-                "{} (mm{})",
-                t.to_vec()
-                    .iter()
-                    .map(|v| format!("{v}"))
-                    .collect::<Vec<_>>()
-                    .join(","),
-                if t.to_vec().len() == 6 { ", rad" } else { "" }
-            ),
-        };
-        let _ = writeln!(
-            out,
-            "instrument {}, {} session{}{}, model {}: {} parameters, {} of them in the gauge; noise σ {} µm per axis; target at {tool}",
-            s.instrument.name(),
-            s.sessions,
-            if s.sessions == 1 { "" } else { "s" },
-            if s.sessions > 1 { " in turn" } else { "" },
-            s.parts.names().join(","),
-            p.layout.len(),
-            p.gauge,
-            p.noise.cmm_position_mm * 1e3,
-        );
+        let _ = writeln!(out, "{}", analyses::plan_setup(p));
     }
     let quality =
         analyses::plan_quality(p).only(&["log det F", "max σ", "predicted worst", "predicted rms"]);

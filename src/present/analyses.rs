@@ -101,6 +101,37 @@ pub fn clearance_legs(at: &ClearanceAtPose) -> Table {
     }
 }
 
+/// The set-up a plan was made for, in one line (the command line prints it above the
+/// quality table, the Analysis tab under its button): the instrument, its sessions, the
+/// model parts and their count, the noise, and the target: a point or, as a robot file
+/// writes it, a frame (`x,y,z,α,β,γ (mm, rad)`).
+pub fn plan_setup(p: &Plan) -> String {
+    let s = &p.setup;
+    let tool = match s.tool {
+        None => "the platform's origin".to_string(),
+        Some(t) => {
+            let v = t.to_vec();
+            let numbers: Vec<String> = v.iter().map(|x| format!("{x}")).collect();
+            format!(
+                "{} (mm{})",
+                numbers.join(","),
+                if v.len() == 6 { ", rad" } else { "" }
+            )
+        }
+    };
+    format!(
+        "instrument {}, {} session{}{}, model {}: {} parameters, {} of them in the gauge; noise σ {} µm per axis; target at {tool}",
+        s.instrument.name(),
+        s.sessions,
+        if s.sessions == 1 { "" } else { "s" },
+        if s.sessions > 1 { " in turn" } else { "" },
+        s.parts.names().join(","),
+        p.layout.len(),
+        p.gauge,
+        p.noise.cmm_position_mm * 1e3,
+    )
+}
+
 /// A design's quality, the planned poses against a random choice of as many: log det F (to
 /// 0.01), the noise amplification index σ_min²/σ_max (to 0.001), the largest predicted σ
 /// of the 42 and the predicted 1σ position error, worst and rms over the check poses (µm

@@ -593,6 +593,82 @@ fn the_windows_planner_gives_the_plan_of_hexcal_plan() {
     );
 }
 
+/// A robot whose tool is a frame (`tool = [x, y, z, α, β, γ]`), planned for motion capture:
+/// the window plans the frame as `hexcal plan` does, not only its point, and says so in the
+/// command line's sentence.
+#[test]
+fn the_windows_planner_plans_a_frame_tool_as_hexcal_plan_does() {
+    use crate::common::cli::{Sandbox, assert_success};
+    use hexcal::analysis::plan::Instrument;
+    use hexcal::model::Tool;
+
+    let s = Sandbox::new();
+    let text = std::fs::read_to_string(crate::common::fixtures::sspm_path()).unwrap();
+    s.write(
+        "framed.toml",
+        format!("{text}\ntool = [12.0, -8.0, 20.0, 0.5, -0.3, 0.9]\n"),
+    );
+    let robot = hexcal::io::read_robot(&s.path("framed.toml"))
+        .unwrap()
+        .robot;
+    assert!(
+        matches!(robot.tool, Some(Tool::Frame(_))),
+        "{:?}",
+        robot.tool
+    );
+    let out = s.run(&[
+        "plan",
+        "--robot",
+        "framed.toml",
+        "--instrument",
+        "frames",
+        "--candidates",
+        "600",
+        "--out",
+        "cli.csv",
+    ]);
+    assert_success(&out);
+
+    let plan_in_window = |a: &mut AnalysisState, robot: &hexcal::model::Robot| {
+        a.plan_options.candidates = 600;
+        a.start_plan(robot, || {});
+        a.plan = Some(
+            a.plan_job
+                .take()
+                .expect("a plan job")
+                .wait()
+                .expect("plans"),
+        );
+        a.export_plan_targets(&s.path("window.csv")).unwrap();
+        s.read_string("window.csv")
+    };
+    let mut a = AnalysisState::new(Some(&robot));
+    a.set_plan_instrument(Instrument::Frames, Some(&robot));
+    assert_eq!(
+        a.plan_run_options(&robot).setup.tool,
+        robot.tool,
+        "the window starts from the robot file's tool frame"
+    );
+    assert_eq!(
+        plan_in_window(&mut a, &robot),
+        s.read_string("cli.csv"),
+        "the window's targets are the command line's"
+    );
+    // The frame reaches the plan's set-up, which the window and `hexcal plan` say in one
+    // sentence. (Its angles do not change the design: a fixed turn of the measured frame
+    // turns every pose's orientation rows alike, and the noise is the same about each
+    // axis, so the information is the same.)
+    let shown = hexcal::present::analyses::plan_setup(a.plan.as_ref().unwrap());
+    assert!(
+        shown.ends_with("target at 12,-8,20,0.5,-0.3,0.9 (mm, rad)"),
+        "{shown}"
+    );
+    assert!(
+        crate::common::cli::text(&out.stdout).contains(&shown),
+        "the command line says {shown:?}"
+    );
+}
+
 /// The planner's choices beyond the paper's CMM, made as a user makes them: a tracker's
 /// points in two sessions, leg scales added to the default parts, the reflector's place and
 /// the tracker's noise; the plan is the library's for that set-up, its sessions alternate,
@@ -680,7 +756,7 @@ fn the_planner_plans_for_a_tracker_in_two_sessions() {
     }
     assert!(has_label_containing(
         &h,
-        "points, 2 sessions, model joints,scale,base-frame,tool: 63 parameters, 12 in the gauge; noise σ 4.00 µm; target at 30.0, -20.0, 15.0 mm"
+        "instrument points, 2 sessions in turn, model joints,scale,base-frame,tool: 63 parameters, 12 of them in the gauge; noise σ 4 µm per axis; target at 30,-20,15 (mm)"
     ));
     for row in [
         "leg scale (ppm)",

@@ -20,7 +20,7 @@ use crate::analysis::plan::{Instrument, Plan, PlanOptions, PlanSetup, instrument
 use crate::analysis::repeatability::{Repeatability, repeatability_by_pose};
 use crate::io;
 use crate::measurement::PoseId;
-use crate::model::{LEGS, Pose, Robot};
+use crate::model::{LEGS, Pose, Robot, Tool};
 
 use super::super::format::nice_ceiling;
 use super::error::WorkbenchError;
@@ -132,6 +132,10 @@ pub struct AnalysisState {
     /// Where the measured target sits on the platform (mm, platform frame); all zero is the
     /// platform frame's origin.
     pub plan_tool_mm: [f64; 3],
+    /// The measured frame's angles α, β, γ on the platform (rad) when the tool is a frame
+    /// (a robot file's `tool = [x, y, z, α, β, γ]`, as `hexcal plan` keeps it), else `None`:
+    /// a point.
+    pub plan_tool_angles_rad: Option<[f64; 3]>,
     /// The instrument's σ per axis (mm).
     pub plan_noise_mm: f64,
     pub plan_job: Option<Job<Plan>>,
@@ -170,6 +174,7 @@ impl AnalysisState {
             results_generation: 0,
             plan_options: PlanOptions::default(),
             plan_tool_mm: [0.0; 3],
+            plan_tool_angles_rad: None,
             plan_noise_mm: Instrument::Cmm.default_noise_mm(),
             plan_job: None,
             plan: None,
@@ -308,18 +313,31 @@ impl AnalysisState {
         }
         *setup = PlanSetup::for_instrument(instrument);
         self.plan_noise_mm = instrument.default_noise_mm();
-        self.plan_tool_mm = match robot.and_then(|r| r.tool) {
-            Some(t) if instrument.has_own_frame() => t.position().into(),
-            _ => [0.0; 3],
+        let tool = robot
+            .and_then(|r| r.tool)
+            .filter(|_| instrument.has_own_frame());
+        self.plan_tool_mm = tool.map_or([0.0; 3], |t| t.position().into());
+        self.plan_tool_angles_rad = match tool {
+            Some(Tool::Frame(f)) => Some(f.angles.into()),
+            _ => None,
         };
+    }
+
+    /// The tool the plan is made for: a frame when it has angles, a point off the
+    /// platform's origin, else none (the platform frame itself).
+    pub fn plan_tool(&self) -> Option<Tool> {
+        let [x, y, z] = self.plan_tool_mm;
+        match self.plan_tool_angles_rad {
+            Some([a, b, c]) => Some(Tool::Frame(Pose::new(x, y, z, a, b, c))),
+            None => (self.plan_tool_mm != [0.0; 3])
+                .then(|| Tool::Point(nalgebra::Vector3::new(x, y, z))),
+        }
     }
 
     /// The settings a plan starts with: the setup with the tool, and the instrument's noise.
     pub fn plan_run_options(&self, robot: &Robot) -> PlanOptions {
         let mut options = self.plan_options;
-        let [x, y, z] = self.plan_tool_mm;
-        options.setup.tool = (self.plan_tool_mm != [0.0; 3])
-            .then(|| crate::model::Tool::Point(nalgebra::Vector3::new(x, y, z)));
+        options.setup.tool = self.plan_tool();
         options.noise = instrument_noise(options.setup.instrument, self.plan_noise_mm, robot);
         options
     }

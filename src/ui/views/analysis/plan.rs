@@ -8,7 +8,6 @@ use crate::analysis::plan::{Instrument, Plan};
 use crate::calib::{PARAMETERS, params};
 use crate::model::Robot;
 use crate::present::analyses;
-use crate::ui::format::count;
 use crate::ui::request::{Dialog, Request};
 use crate::ui::state::analysis::AnalysisState;
 
@@ -54,7 +53,7 @@ pub(super) fn section(
     }
     let Some(p) = &a.plan else { return };
     if !p.setup.is_paper() {
-        ui.small(setup_line(p));
+        ui.small(analyses::plan_setup(p));
     }
     egui::Grid::new("plan-table")
         .striped(true)
@@ -203,6 +202,41 @@ fn plan_setup(ui: &mut egui::Ui, a: &mut AnalysisState, robot: &Robot) {
                 .on_hover_text("Where the measured target sits on the platform (platform frame)");
             }
         });
+        tool_frame(ui, a);
+    });
+}
+
+/// The measured frame's angles, for motion capture (or a robot file whose tool is a frame):
+/// a frame on the platform is planned as one, not only its point.
+fn tool_frame(ui: &mut egui::Ui, a: &mut AnalysisState) {
+    let frames = a.plan_options.setup.instrument == Instrument::Frames;
+    if !frames && a.plan_tool_angles_rad.is_none() {
+        return;
+    }
+    ui.horizontal(|ui| {
+        let mut is_frame = a.plan_tool_angles_rad.is_some();
+        if ui
+            .checkbox(&mut is_frame, "tool frame")
+            .on_hover_text("The measured target is a frame on the platform, turned by α, β, γ")
+            .changed()
+        {
+            a.plan_tool_angles_rad = is_frame.then_some([0.0; 3]);
+        }
+        let Some(angles) = a.plan_tool_angles_rad.as_mut() else {
+            return;
+        };
+        for (angle, name) in angles.iter_mut().zip(["α", "β", "γ"]) {
+            let l = ui.label(name);
+            let mut deg = angle.to_degrees();
+            if ui
+                .add(egui::DragValue::new(&mut deg).speed(0.5).suffix("°"))
+                .labelled_by(l.id)
+                .on_hover_text("The frame's angle on the platform (the robot file's, in rad)")
+                .changed()
+            {
+                *angle = deg.to_radians();
+            }
+        }
     });
 }
 
@@ -213,27 +247,6 @@ fn instrument_name(i: Instrument) -> &'static str {
         Instrument::Points => "points (laser tracker)",
         Instrument::Frames => "frames (motion capture)",
     }
-}
-
-/// The set-up of a plan beyond the paper's, in one line.
-fn setup_line(p: &Plan) -> String {
-    let s = &p.setup;
-    let tool = match s.tool {
-        None => "at the platform's origin".to_string(),
-        Some(t) => {
-            let v = t.position();
-            format!("at {:.1}, {:.1}, {:.1} mm", v.x, v.y, v.z)
-        }
-    };
-    format!(
-        "{}, {}, model {}: {} parameters, {} in the gauge; noise σ {:.2} µm; target {tool}",
-        s.instrument.name(),
-        count(s.sessions, "session", "sessions"),
-        s.parts.names().join(","),
-        p.layout.len(),
-        p.gauge,
-        p.noise.cmm_position_mm * 1e3,
-    )
 }
 
 /// The largest σ of the parts beyond the joints, each group in its unit.
