@@ -125,7 +125,7 @@ const TRACKER_NOISE_MM: f64 = 0.002;
 fn tracker_problem(robot: &Robot, n: usize) -> (Vec<Measurement>, IdentifyOptions) {
     let tracker = TrackerOptions {
         sim: SimOptions {
-            cmm_position_mm: TRACKER_NOISE_MM,
+            position_noise_mm: TRACKER_NOISE_MM,
             ..Default::default()
         },
         sessions: 2,
@@ -140,7 +140,7 @@ fn tracker_problem(robot: &Robot, n: usize) -> (Vec<Measurement>, IdentifyOption
     let options = IdentifyOptions {
         parts: ModelParts::ALL,
         noise: NoiseModel {
-            cmm_position_mm: TRACKER_NOISE_MM,
+            position_noise_mm: TRACKER_NOISE_MM,
             ..Default::default()
         },
         ..Default::default()

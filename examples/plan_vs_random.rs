@@ -65,7 +65,7 @@ fn points(nominal: &Robot) {
     let identify_options = IdentifyOptions {
         parts: setup.parts,
         noise: NoiseModel {
-            cmm_position_mm: noise,
+            position_noise_mm: noise,
             ..NoiseModel::default()
         },
         ..IdentifyOptions::default()
@@ -79,7 +79,7 @@ fn points(nominal: &Robot) {
             nominal,
             TrackerOptions {
                 sim: SimOptions {
-                    cmm_position_mm: noise,
+                    position_noise_mm: noise,
                     ..SimOptions::default()
                 },
                 target: MeasuredKind::Point,

@@ -26,11 +26,16 @@ pub struct ClearanceModel {
     pub joint_clearance_mm: [f64; LEGS],
 }
 
+/// The paper's ball-screw backlash ΔB per leg (mm).
+pub const PAPER_BACKLASH_MM: f64 = 0.003;
+/// The paper's range of one spherical joint's clearance ΔU (mm): 2.65–3.45 µm.
+pub const PAPER_JOINT_CLEARANCE_MM: (f64, f64) = (0.00265, 0.00345);
+
 impl Default for ClearanceModel {
-    /// The paper's figures: 0.003 mm backlash and the upper end of 2.65–3.45 µm per joint,
-    /// which gives δ = 9.9 µm.
+    /// The paper's figures: its backlash and the upper end of its joint clearance, which
+    /// gives δ = 9.9 µm.
     fn default() -> Self {
-        Self::uniform(0.003, 0.00345)
+        Self::uniform(PAPER_BACKLASH_MM, PAPER_JOINT_CLEARANCE_MM.1)
     }
 }
 

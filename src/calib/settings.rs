@@ -240,10 +240,13 @@ mod tests {
     fn the_defaults_are_the_papers_and_the_angle_noise_follows_the_robot() {
         let robot = large_robot();
         let o = IdentifySettings::default().to_options(&robot).unwrap();
-        assert_eq!(o.noise.cmm_position_mm, 0.0006);
+        assert_eq!(o.noise.position_noise_mm, 0.0006);
         assert_eq!(o.noise.leg_mm, 0.0091 / 12f64.sqrt());
-        assert_eq!(o.noise.cmm_angle_rad, 0.0006 / robot.platform_radius());
-        assert_ne!(o.noise.cmm_angle_rad, NoiseModel::default().cmm_angle_rad);
+        assert_eq!(o.noise.angle_noise_rad, 0.0006 / robot.platform_radius());
+        assert_ne!(
+            o.noise.angle_noise_rad,
+            NoiseModel::default().angle_noise_rad
+        );
         assert_eq!(o.noise.leg_mm, NoiseModel::default().leg_mm);
         assert!(o.parts.is_joints_only() && !o.robust && o.folds.is_none());
         assert_eq!(
@@ -259,7 +262,10 @@ mod tests {
             angle_noise_rad: Some(0.002),
             ..Default::default()
         };
-        assert_eq!(given.to_options(&robot).unwrap().noise.cmm_angle_rad, 0.002);
+        assert_eq!(
+            given.to_options(&robot).unwrap().noise.angle_noise_rad,
+            0.002
+        );
     }
 
     #[test]

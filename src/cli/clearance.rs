@@ -8,11 +8,14 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
-use hexcal::analysis::clearance::{ClearanceModel, clearance_at, monte_carlo};
+use hexcal::analysis::clearance::{
+    ClearanceModel, PAPER_BACKLASH_MM, PAPER_JOINT_CLEARANCE_MM, clearance_at, monte_carlo,
+};
 use hexcal::io::analysis::{ClearanceJson, write_json};
 use hexcal::present::analyses;
 
-use super::common::{fixed_table, parse_pose, parse_range, print_stdout, read_robot};
+use super::common::{fixed_table, print_stdout, read_robot};
+use super::values::{parse_pose, parse_range, range_text};
 
 #[derive(Args, Debug)]
 pub struct ClearanceArgs {
@@ -29,7 +32,7 @@ pub struct ClearanceArgs {
     /// Ball-screw backlash ΔB per leg (mm).
     #[arg(
         long,
-        default_value_t = 0.003,
+        default_value_t = PAPER_BACKLASH_MM,
         value_name = "MM",
         allow_hyphen_values = true
     )]
@@ -37,7 +40,7 @@ pub struct ClearanceArgs {
     /// Clearance ΔU of one joint (mm): MIN:MAX uses the upper end, one number is exact.
     #[arg(
         long,
-        default_value = "0.00265:0.00345",
+        default_value = range_text(PAPER_JOINT_CLEARANCE_MM),
         value_name = "MIN:MAX",
         allow_hyphen_values = true
     )]

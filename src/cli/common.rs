@@ -1,14 +1,14 @@
 //! What several subcommands share and that knows no subcommand: reading the robot and the
 //! measurements with their stderr lines (and, for identification, refusing a set that does
 //! not fit the robot before any fit), the calibration run and the model comparison behind
-//! it, printing to stdout, and `MIN:MAX` ranges. A leaf, so that subcommand modules depend
+//! it, and printing to stdout (tables too). A leaf, so that subcommand modules depend
 //! on it and never on each other.
 
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::Path;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 
 use hexcal::calib::{
     CalibrationRun, IdentifyOptions, MODEL_CHECK_STARTED, ModelChoice, NamedData, check_fit, choice,
@@ -52,34 +52,6 @@ pub fn read_fitting_measurements(path: &Path, robot: &Robot) -> Result<Vec<Measu
 pub fn print_stdout(text: &str) {
     let mut out = std::io::stdout().lock();
     let _ = out.write_all(text.as_bytes()).and_then(|()| out.flush());
-}
-
-/// `MIN:MAX` or one number (both ends then), non-negative mm; `flag` names the option in
-/// the message.
-pub fn parse_range(flag: &str, s: &str) -> Result<(f64, f64)> {
-    let parse = |t: &str| -> Result<f64> {
-        let v: f64 = t
-            .trim()
-            .parse()
-            .with_context(|| format!("{flag}: expected MIN:MAX in mm, found '{s}'"))?;
-        if !(v.is_finite() && v >= 0.0) {
-            bail!("{flag}: expected non-negative numbers of mm, found '{s}'");
-        }
-        Ok(v)
-    };
-    match s.split_once(':') {
-        Some((a, b)) => {
-            let (lo, hi) = (parse(a)?, parse(b)?);
-            if lo > hi {
-                bail!("{flag}: MIN must not exceed MAX, found '{s}'");
-            }
-            Ok((lo, hi))
-        }
-        None => {
-            let v = parse(s)?;
-            Ok((v, v))
-        }
-    }
 }
 
 /// One calibration run from the files' poses, as every front end makes it: `validation`
@@ -229,50 +201,6 @@ fn shell_word(word: &str) -> String {
     } else {
         format!("'{}'", word.replace('\'', "'\\''"))
     }
-}
-
-/// A point given on the command line as `x,y,z` (mm) after `flag`, e.g. `--pivot`.
-pub fn parse_point(flag: &str, s: &str) -> Result<nalgebra::Vector3<f64>> {
-    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
-    if parts.len() != 3 {
-        bail!(
-            "{flag}: expected three numbers x,y,z (mm), found {} in '{s}'",
-            parts.len()
-        );
-    }
-    let mut v = nalgebra::Vector3::zeros();
-    for (k, p) in parts.iter().enumerate() {
-        v[k] = match p.parse::<f64>() {
-            Ok(x) if x.is_finite() => x,
-            _ => bail!(
-                "{flag}: value {} ('{p}') is not a finite number; expected x,y,z (mm)",
-                k + 1
-            ),
-        };
-    }
-    Ok(v)
-}
-
-/// A pose given on the command line as `x,y,z,alpha,beta,gamma` (mm, rad) after `flag`.
-pub fn parse_pose(flag: &str, s: &str) -> Result<hexcal::model::Pose> {
-    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
-    if parts.len() != 6 {
-        bail!(
-            "{flag}: expected six numbers x,y,z,alpha,beta,gamma (mm, rad), found {} in '{s}'",
-            parts.len()
-        );
-    }
-    let mut v = [0.0; 6];
-    for (k, p) in parts.iter().enumerate() {
-        v[k] = match p.parse::<f64>() {
-            Ok(x) if x.is_finite() => x,
-            _ => bail!(
-                "{flag}: value {} ('{p}') is not a finite number; expected x,y,z,alpha,beta,gamma (mm, rad)",
-                k + 1
-            ),
-        };
-    }
-    Ok(hexcal::model::Pose::from_array(v))
 }
 
 /// A table in fixed-width columns: the label left in `widths[0]` characters and each cell

@@ -13,7 +13,8 @@ use hexcal::io;
 use hexcal::measurement::PoseId;
 use hexcal::model::FkOptions;
 
-use super::common::{parse_pose, read_robot};
+use super::common::read_robot;
+use super::values::parse_pose;
 
 #[derive(Args, Debug)]
 pub struct FkArgs {

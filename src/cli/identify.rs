@@ -24,19 +24,12 @@ use super::common::{
     calibrate, check_model, fixed_table, model_hint, print_stdout, read_fitting_measurements,
     read_robot,
 };
-use super::options::IdentificationArgs;
+use super::options::{IdentificationArgs, InputArgs};
 
 #[derive(Args, Debug)]
 pub struct IdentifyArgs {
-    /// Nominal robot file (TOML).
-    #[arg(long)]
-    pub robot: PathBuf,
-    /// Measurement CSV: commanded legs and measured platform frames.
-    #[arg(long)]
-    pub measurements: PathBuf,
-    /// Validation measurement CSV, evaluated before and after but not used to identify.
-    #[arg(long)]
-    pub validate: Option<PathBuf>,
+    #[command(flatten)]
+    pub input: InputArgs,
     #[command(flatten)]
     pub identification: IdentificationArgs,
     /// Write the identification results as JSON.
@@ -48,10 +41,10 @@ pub struct IdentifyArgs {
 }
 
 pub fn run(a: IdentifyArgs) -> Result<()> {
-    let doc = read_robot(&a.robot)?;
+    let doc = read_robot(&a.input.robot)?;
     let nominal = &doc.robot;
-    let data = read_fitting_measurements(&a.measurements, nominal)?;
-    let validation = match &a.validate {
+    let data = read_fitting_measurements(&a.input.measurements, nominal)?;
+    let validation = match &a.input.validate {
         Some(p) => Some((
             p.display().to_string(),
             read_fitting_measurements(p, nominal)?,
@@ -60,7 +53,7 @@ pub fn run(a: IdentifyArgs) -> Result<()> {
     };
     let options = a
         .identification
-        .options(nominal, data.len(), &a.measurements)?;
+        .options(nominal, data.len(), &a.input.measurements)?;
 
     eprintln!(
         "identification started: {} poses, method {}, {} weighting",
@@ -70,8 +63,8 @@ pub fn run(a: IdentifyArgs) -> Result<()> {
     );
     let run = calibrate(
         nominal,
-        &a.robot,
-        &a.measurements,
+        &a.input.robot,
+        &a.input.measurements,
         &data,
         validation.as_ref(),
         &options,
@@ -97,7 +90,7 @@ pub fn run(a: IdentifyArgs) -> Result<()> {
         eprintln!("wrote results to {}", path.display());
     }
     if let Some(path) = &a.out_robot {
-        let extra = io::naming_nominal(&doc.extra, &a.robot, path);
+        let extra = io::naming_nominal(&doc.extra, &a.input.robot, path);
         io::write_robot(path, run.robot(), &extra, &run.robot_file_comment())?;
         eprintln!("wrote calibrated robot to {}", path.display());
     }

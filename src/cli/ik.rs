@@ -34,10 +34,10 @@ pub struct IkArgs {
 
 pub fn run(a: IkArgs) -> Result<()> {
     if let Some(s) = &a.start {
-        super::common::parse_pose("--start", s)?;
+        super::values::parse_pose("--start", s)?;
     }
     let pivot = match &a.pivot {
-        Some(s) => Some(super::common::parse_point("--pivot", s)?),
+        Some(s) => Some(super::values::parse_point("--pivot", s)?),
         None => None,
     };
     super::legs::write_legs_for_targets(&a.robot, &a.targets, &a.out, pivot.as_ref())

@@ -8,7 +8,7 @@ use clap::{Args, Subcommand};
 
 use hexcal::io::{self, linuxcnc};
 
-use super::common::parse_range;
+use super::values::parse_range;
 
 #[derive(Args, Debug)]
 pub struct ImportArgs {

@@ -1,8 +1,8 @@
 //! The `hexcal` command line (docs/FORMATS.md, "Command line"): the parser, the subcommand enum
 //! and the dispatch to one module per subcommand, each holding its `Args` and its `run`.
 //! What several subcommands need lives in leaf modules that know no subcommand: `common`
-//! (reading the robot and the measurements, stdout, ranges) and `legs` (targets to legs, for
-//! `ik` and `compensate`), so no subcommand depends on another. Messages for people go to
+//! (reading the robot and the measurements, stdout), `values` (what flags take: ranges,
+//! points, poses, tools) and `legs` (targets to legs, for `ik` and `compensate`), so no subcommand depends on another. Messages for people go to
 //! stderr and summaries to stdout; files are written atomically by `io`.
 
 use anyhow::Result;
@@ -11,6 +11,7 @@ use clap::{Parser, Subcommand};
 mod common;
 mod legs;
 mod options;
+mod values;
 
 mod accuracy;
 mod clearance;

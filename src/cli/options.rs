@@ -1,18 +1,33 @@
 //! The identification flags (docs/FORMATS.md, "Identification of real set-ups"): the method, the
 //! weighting, the noise model, the model parts (`--model auto` among them), `--robust` and
 //! `--cross-validate`, one clap struct flattened into `identify`, `report` and the window's
-//! flags. They are the fields of the library's `calib::IdentifySettings`, which holds the
+//! flags, beside `InputArgs`, the files they read. They are the fields of the library's `calib::IdentifySettings`, which holds the
 //! defaults, the checks and the options built from them, so every front end gives the same
 //! flags the same verdict and the same run. A leaf like `common`: the subcommands share it
 //! without depending on each other.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use clap::{Args, ValueEnum};
 
 use hexcal::calib::{IdentifyOptions, IdentifySettings, Method, ModelRequest, Weighting};
 use hexcal::model::Robot;
+
+/// The files an identification reads, flattened into `identify` and `report` so that both
+/// take them with the same names and help.
+#[derive(Args, Debug)]
+pub struct InputArgs {
+    /// Nominal robot file (TOML).
+    #[arg(long)]
+    pub robot: PathBuf,
+    /// Measurement CSV to identify from: commanded legs and measured platform frames.
+    #[arg(long)]
+    pub measurements: PathBuf,
+    /// Validation measurement CSV, evaluated before and after but not identified on.
+    #[arg(long)]
+    pub validate: Option<PathBuf>,
+}
 
 #[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
 pub enum MethodArg {
@@ -76,7 +91,7 @@ pub struct IdentificationArgs {
     /// Model parts to identify: joints[,scale][,quadratic][,base-frame][,tool], or auto
     /// (chosen by cross-validation: the fewest parameters within one standard error of the
     /// best).
-    #[arg(long, default_value = "joints", value_name = "PARTS")]
+    #[arg(long, default_value = IdentifySettings::DEFAULT.parts.names().join(","), value_name = "PARTS")]
     pub model: String,
     /// Down-weight poses the noise model cannot explain (Huber, k = 2, re-weighted).
     #[arg(long)]

@@ -24,6 +24,7 @@ use hexcal::model::{LEGS, Pose, Robot, Tool};
 use hexcal::present::analyses;
 
 use super::common::{fixed_table, print_stdout, read_robot};
+use super::values::{ToolRule, parse_tool};
 
 #[derive(Args, Debug)]
 pub struct PlanArgs {
@@ -74,9 +75,23 @@ pub struct PlanArgs {
     /// frames, else the platform frame's origin.
     #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
     pub tool: Option<String>,
-    /// The instrument's noise, σ per axis (mm). Default 0.0006 for cmm, 0.005 otherwise.
-    #[arg(long, value_name = "MM", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        visible_alias = "cmm-noise",
+        value_name = "MM",
+        allow_hyphen_values = true,
+        help = noise_help()
+    )]
     pub noise: Option<f64>,
+}
+
+/// `--noise`'s help, with the defaults the library chooses.
+fn noise_help() -> String {
+    format!(
+        "The instrument's noise, σ per axis (mm), as identify's --cmm-noise. Default {} for cmm, {} otherwise",
+        Instrument::Cmm.default_noise_mm(),
+        Instrument::Points.default_noise_mm()
+    )
 }
 
 /// `--box`: four non-negative numbers, mm and degrees.
@@ -111,27 +126,14 @@ fn parse_instrument(s: &str) -> Result<Instrument, String> {
 }
 
 /// `--tool`: three numbers, or six for an instrument that measures frames.
-fn parse_tool(s: &str, instrument: Instrument) -> Result<Tool> {
-    let mut v = Vec::new();
-    for (k, p) in s.split(',').map(str::trim).enumerate() {
-        match p.parse::<f64>() {
-            Ok(x) if x.is_finite() => v.push(x),
-            _ => bail!(
-                "--tool: value {} ('{p}') is not a finite number; expected x,y,z (mm)",
-                k + 1
-            ),
-        }
-    }
-    match v.len() {
-        3 => Ok(Tool::Point(nalgebra::Vector3::new(v[0], v[1], v[2]))),
-        6 if instrument == Instrument::Frames => {
-            Ok(Tool::Frame(Pose::from_array(std::array::from_fn(|i| v[i]))))
-        }
-        6 => bail!(
-            "--tool: six numbers give a frame, which only --instrument frames measures; expected x,y,z (mm), found '{s}'"
+fn tool(s: &str, instrument: Instrument) -> Result<Tool> {
+    let rule = ToolRule {
+        expected: "x,y,z (mm)",
+        no_frame: (instrument != Instrument::Frames).then_some(
+            "six numbers give a frame, which only --instrument frames measures; expected x,y,z (mm), found '{s}'",
         ),
-        n => bail!("--tool: expected x,y,z (mm), found {n} numbers in '{s}'"),
-    }
+    };
+    parse_tool(s, &rule)
 }
 
 /// The set-up the flags describe, checked flag by flag.
@@ -156,7 +158,7 @@ fn setup_from(a: &PlanArgs, robot: &Robot) -> Result<PlanSetup> {
         );
     }
     let tool = match &a.tool {
-        Some(s) => Some(parse_tool(s, instrument)?),
+        Some(s) => Some(tool(s, instrument)?),
         // The paper's CMM measures the platform frame itself, whatever the robot file says.
         None if own_frame => robot.tool,
         None => None,

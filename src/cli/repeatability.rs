@@ -13,7 +13,8 @@ use hexcal::io::{self};
 use hexcal::measurement::PoseId;
 use hexcal::present::analyses;
 
-use super::common::{fixed_table, parse_range, print_stdout};
+use super::common::{fixed_table, print_stdout};
+use super::values::parse_range;
 
 #[derive(Args, Debug)]
 pub struct RepeatabilityArgs {

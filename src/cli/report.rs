@@ -23,19 +23,12 @@ use hexcal::report::{Analyses, Calibration, html};
 use super::common::{
     calibrate, check_model, model_hint, print_stdout, read_fitting_measurements, read_robot,
 };
-use super::options::IdentificationArgs;
+use super::options::{IdentificationArgs, InputArgs};
 
 #[derive(Args, Debug)]
 pub struct ReportArgs {
-    /// Nominal robot file (TOML).
-    #[arg(long)]
-    pub robot: PathBuf,
-    /// Measurement CSV to identify from.
-    #[arg(long)]
-    pub measurements: PathBuf,
-    /// Validation measurement CSV (evaluated, not identified on).
-    #[arg(long)]
-    pub validate: Option<PathBuf>,
+    #[command(flatten)]
+    pub input: InputArgs,
     /// Repeatability points CSV (cycle,x,y,z[,pose]).
     #[arg(long)]
     pub points: Option<PathBuf>,
@@ -54,13 +47,13 @@ pub struct ReportArgs {
 }
 
 pub fn run(a: ReportArgs) -> Result<()> {
-    let doc = read_robot(&a.robot)?;
+    let doc = read_robot(&a.input.robot)?;
     let robot = &doc.robot;
-    let data = read_fitting_measurements(&a.measurements, robot)?;
+    let data = read_fitting_measurements(&a.input.measurements, robot)?;
     let options = a
         .identification
-        .options(robot, data.len(), &a.measurements)?;
-    let validation = match &a.validate {
+        .options(robot, data.len(), &a.input.measurements)?;
+    let validation = match &a.input.validate {
         Some(p) => Some((
             p.display().to_string(),
             read_fitting_measurements(p, robot)?,
@@ -91,8 +84,8 @@ pub fn run(a: ReportArgs) -> Result<()> {
     };
     let run = calibrate(
         robot,
-        &a.robot,
-        &a.measurements,
+        &a.input.robot,
+        &a.input.measurements,
         &data,
         validation.as_ref(),
         &options,
@@ -104,7 +97,7 @@ pub fn run(a: ReportArgs) -> Result<()> {
     let advice = check_model(&run, robot, &data);
     let model = ClearanceModel::default();
     let at = clearance_at(robot, &robot.home, &model)
-        .with_context(|| format!("{}: clearance at home", a.robot.display()))?;
+        .with_context(|| format!("{}: clearance at home", a.input.robot.display()))?;
     let map = clearance_map(
         robot,
         &model,
@@ -117,7 +110,7 @@ pub fn run(a: ReportArgs) -> Result<()> {
         &AtomicUsize::new(0),
         &AtomicBool::new(false),
     )
-    .with_context(|| format!("{}: clearance map", a.robot.display()))?;
+    .with_context(|| format!("{}: clearance map", a.input.robot.display()))?;
     let planned = if a.plan {
         Some(
             plan(
@@ -126,7 +119,7 @@ pub fn run(a: ReportArgs) -> Result<()> {
                 &AtomicBool::new(false),
                 &|_, _| {},
             )
-            .with_context(|| format!("{}: planning", a.robot.display()))?,
+            .with_context(|| format!("{}: planning", a.input.robot.display()))?,
         )
     } else {
         None

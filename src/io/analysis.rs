@@ -193,7 +193,7 @@ impl PlanJson {
                     sessions: p.setup.sessions,
                     model: p.setup.parts.names(),
                     tool: p.setup.tool.map(|t| t.to_vec()),
-                    noise_mm: p.noise.cmm_position_mm,
+                    noise_mm: p.noise.position_noise_mm,
                     parameters: p.layout.len(),
                     gauge: p.gauge,
                     part_names: after.clone().map(|k| p.layout.name(k)).collect(),

@@ -128,7 +128,7 @@ pub fn plan_setup(p: &Plan) -> String {
         s.parts.names().join(","),
         p.layout.len(),
         p.gauge,
-        p.noise.cmm_position_mm * 1e3,
+        p.noise.position_noise_mm * 1e3,
     )
 }
 

@@ -276,13 +276,13 @@ impl Presentation<'_> {
         } else {
             format!(
                 ", orientation σ {} {} per axis",
-                sig(noise.cmm_angle_rad * MRAD.scale, 4),
+                sig(noise.angle_noise_rad * MRAD.scale, 4),
                 MRAD.symbol
             )
         };
         format!(
             "Noise model (a priori; --cmm-noise, --angle-noise, --leg-clearance): instrument position σ {} {mm} per axis{angle}; leg clearance band {} {mm} (σ {} {mm}). The variance factor is {} (about 1 when the noise model is right; the residuals are {}× what it explains).",
-            sig(noise.cmm_position_mm, 4),
+            sig(noise.position_noise_mm, 4),
             sig(noise.leg_mm * 12f64.sqrt(), 4),
             sig(noise.leg_mm, 3),
             Number::new(vf, PLAIN, 3).text(),

@@ -56,6 +56,6 @@ impl<'a> Presentation<'a> {
     /// The instrument noise that would explain the residuals: the one assumed times the
     /// square root of the variance factor.
     pub fn suggested_noise_mm(&self) -> f64 {
-        self.run.options.noise.cmm_position_mm * self.id().variance_factor.sqrt()
+        self.run.options.noise.position_noise_mm * self.id().variance_factor.sqrt()
     }
 }

@@ -237,7 +237,7 @@ impl CmmWorld {
         legs: impl LegSource + 'static,
         seed: u64,
     ) -> CmmWorld {
-        let sigma = simulator.options.cmm_position_mm;
+        let sigma = simulator.options.position_noise_mm;
         CmmWorld {
             mcs_from_base: setup.mcs_from_base(),
             base: PlateSolid::new(
@@ -597,7 +597,7 @@ mod tests {
         assert_eq!(a, run());
         let n = (a.len() * 3) as f64;
         let rms = (a.iter().map(|d| d.norm_squared()).sum::<f64>() / n).sqrt();
-        let sigma = SimOptions::default().cmm_position_mm;
+        let sigma = SimOptions::default().position_noise_mm;
         assert!((rms - sigma).abs() < 0.2 * sigma, "{rms} vs {sigma}");
     }
 }

@@ -61,9 +61,9 @@ pub struct SimOptions {
     /// Range the per-leg clearance band `δ_i` is drawn from (mm); `(0, 0)` for none.
     pub clearance_mm: (f64, f64),
     /// CMM position noise per axis, standard deviation (mm).
-    pub cmm_position_mm: f64,
+    pub position_noise_mm: f64,
     /// CMM orientation noise per axis, standard deviation (rad).
-    pub cmm_angle_rad: f64,
+    pub angle_noise_rad: f64,
     pub workspace: Workspace,
 }
 
@@ -75,8 +75,8 @@ impl Default for SimOptions {
             joint_error_mm: 0.08,
             offset_error_mm: 0.1,
             clearance_mm: (0.0083, 0.0099),
-            cmm_position_mm: PAPER_CMM_NOISE_MM,
-            cmm_angle_rad: PAPER_CMM_NOISE_MM / PAPER_PLATE_MM,
+            position_noise_mm: PAPER_CMM_NOISE_MM,
+            angle_noise_rad: PAPER_CMM_NOISE_MM / PAPER_PLATE_MM,
             workspace: Workspace::default(),
         }
     }
@@ -87,8 +87,8 @@ impl SimOptions {
     pub fn noise_free(self) -> Self {
         Self {
             clearance_mm: (0.0, 0.0),
-            cmm_position_mm: 0.0,
-            cmm_angle_rad: 0.0,
+            position_noise_mm: 0.0,
+            angle_noise_rad: 0.0,
             ..self
         }
     }
@@ -140,8 +140,8 @@ impl Simulator {
             ("offset error", options.offset_error_mm),
             ("clearance", options.clearance_mm.0),
             ("clearance", options.clearance_mm.1),
-            ("CMM position noise", options.cmm_position_mm),
-            ("CMM angle noise", options.cmm_angle_rad),
+            ("CMM position noise", options.position_noise_mm),
+            ("CMM angle noise", options.angle_noise_rad),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(SimError::BadSize(name));
@@ -310,8 +310,8 @@ impl Simulator {
                 .reach(&commanded, &clearance, target)
                 .ok_or(SimError::ForwardKinematics { pose: first_id + k })?;
             let o = self.options;
-            let dp = Vector3::from_fn(|_, _| gaussian(&mut self.rng, o.cmm_position_mm));
-            let dw = Vector3::from_fn(|_, _| gaussian(&mut self.rng, o.cmm_angle_rad));
+            let dp = Vector3::from_fn(|_, _| gaussian(&mut self.rng, o.position_noise_mm));
+            let dw = Vector3::from_fn(|_, _| gaussian(&mut self.rng, o.angle_noise_rad));
             let rotation = nalgebra::Rotation3::new(dw).matrix() * platform.rotation();
             let measured = Pose::from_position_rotation(platform.position + dp, &rotation);
             out.push((

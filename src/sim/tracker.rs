@@ -36,8 +36,8 @@ pub enum ToolChoice {
 }
 
 /// What the experiment draws and how it is measured; the joint and offset errors, the
-/// clearance, the workspace and the instrument's noise (`cmm_position_mm`,
-/// `cmm_angle_rad`) are those of `sim`.
+/// clearance, the workspace and the instrument's noise (`position_noise_mm`,
+/// `angle_noise_rad`) are those of `sim`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrackerOptions {
     pub sim: SimOptions,
@@ -389,14 +389,14 @@ impl Run<'_> {
                 .ok_or(SimError::ForwardKinematics { pose: first_id + k })?;
             let seen = target_pose(self.frames.get(session), &platform, s.truth.tool.as_ref());
             let o = self.options.sim;
-            let dp = Vector3::from_fn(|_, _| gaussian(&mut s.rng, o.cmm_position_mm));
+            let dp = Vector3::from_fn(|_, _| gaussian(&mut s.rng, o.position_noise_mm));
             let (measured, kind) = match self.options.target {
                 MeasuredKind::Point => {
                     let p = seen.position + dp;
                     (Pose::new(p.x, p.y, p.z, 0.0, 0.0, 0.0), MeasuredKind::Point)
                 }
                 MeasuredKind::Frame => {
-                    let dw = Vector3::from_fn(|_, _| gaussian(&mut s.rng, o.cmm_angle_rad));
+                    let dw = Vector3::from_fn(|_, _| gaussian(&mut s.rng, o.angle_noise_rad));
                     let rotation = nalgebra::Rotation3::new(dw).matrix() * seen.rotation();
                     (
                         Pose::from_position_rotation(seen.position + dp, &rotation),

@@ -18,7 +18,6 @@
 //! must stay).
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
 use std::process::Output;
 use std::sync::OnceLock;
 
@@ -26,22 +25,18 @@ use serde_json::Value;
 
 use crate::common;
 use crate::common::cli::{Sandbox, assert_success, hexcal, text};
-use crate::common::fixtures::binary_bytes;
+use crate::common::fixtures::{binary_bytes, sspm_path};
 
 /// Lines that may precede the one `error:` line on stderr.
 const INFORMATIONAL: [&str; 5] = ["read ", "loaded robot ", "sweep ", "planned ", "warning: "];
 
-fn robot() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/sspm.toml")
-}
-
 fn robot_arg() -> String {
-    robot().to_str().expect("UTF-8 path").to_string()
+    sspm_path().to_str().expect("UTF-8 path").to_string()
 }
 
 /// The robot file as TOML.
 fn robot_toml() -> toml::Table {
-    let text = std::fs::read_to_string(robot()).expect("read the robot file");
+    let text = std::fs::read_to_string(sspm_path()).expect("read the robot file");
     text.parse::<toml::Table>().expect("the robot file is TOML")
 }
 
@@ -824,7 +819,7 @@ fn clearance_refuses_an_impossible_monte_carlo_count() {
 
 /// The robot file with every `leg_offsets` entry set to `offset` (mm).
 fn robot_with_offsets(s: &Sandbox, name: &str, offset: f64) -> String {
-    let text = std::fs::read_to_string(robot()).expect("robot file");
+    let text = std::fs::read_to_string(sspm_path()).expect("robot file");
     let line = format!(
         "leg_offsets = [{offset:?}, {offset:?}, {offset:?}, {offset:?}, {offset:?}, {offset:?}]"
     );

@@ -577,48 +577,17 @@ fn commanded_legs_outside_the_stroke_warn_naming_the_pose() {
 }
 
 #[test]
-fn fk_that_does_not_converge_names_the_pose() {
-    // A row that does not converge is an error naming the pose, and nothing is written;
-    // `--allow-unconverged` writes every row, with `converged = false` and `nan` for those.
+fn fk_allow_unconverged_writes_every_row() {
+    // Without the flag such a row is refused (BAD_LEGS); with it every row is written, with
+    // `converged = false` and `nan` for those that did not converge.
     let s = Sandbox::with_robot();
     s.write(
         "legs.csv",
         "pose,l1,l2,l3,l4,l5,l6\n1,10,10,10,300,300,300\n2,100,100,100,100,100,100\n",
     );
-    let out = s.run(&[
-        "fk",
-        "--robot",
-        "robot.toml",
-        "--legs",
-        "legs.csv",
-        "--out",
-        "P.csv",
-    ]);
-    let stderr = text(&out.stderr);
-    assert!(!out.status.success(), "{stderr}");
-    assert!(!stderr.contains("panicked"), "{stderr}");
-    let errors: Vec<&str> = stderr.lines().filter(|l| l.starts_with("error:")).collect();
-    assert_eq!(errors.len(), 1, "{stderr}");
-    assert_eq!(stderr.lines().last(), Some(errors[0]), "{stderr}");
-    assert!(errors[0].contains("legs.csv"), "{stderr}");
-    assert!(errors[0].contains("did not converge"), "{stderr}");
-    assert!(errors[0].contains("pose 1"), "{stderr}");
-    assert!(!errors[0].contains("pose 2"), "{stderr}");
-    assert!(
-        !s.exists("P.csv"),
-        "nothing is written without --allow-unconverged"
-    );
-
-    let out = s.run(&[
-        "fk",
-        "--robot",
-        "robot.toml",
-        "--legs",
-        "legs.csv",
-        "--out",
-        "P.csv",
-        "--allow-unconverged",
-    ]);
+    let mut fk = FK.to_vec();
+    fk.push("--allow-unconverged");
+    let out = s.run(&fk);
     let stderr = text(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     assert!(
@@ -726,50 +695,55 @@ fn targets_missing_gamma_are_refused_by_compensate_and_ik() {
     );
 }
 
-#[test]
-fn fk_negative_leg_length() {
-    let s = Sandbox::with_robot();
-    s.write(
-        "legs.csv",
+/// The fk command every bad-legs case runs.
+const FK: [&str; 7] = [
+    "fk",
+    "--robot",
+    "robot.toml",
+    "--legs",
+    "legs.csv",
+    "--out",
+    "P.csv",
+];
+
+/// `fk --legs` files that are refused, and what their one error must contain.
+const BAD_LEGS: &[(&str, &str, &[&str])] = &[
+    (
+        "a negative leg length",
         "pose,l1,l2,l3,l4,l5,l6\n1,110,110,110,110,110,110\n2,110,-110,110,110,110,110\n",
-    );
-    let out = s.run(&[
-        "fk",
-        "--robot",
-        "robot.toml",
-        "--legs",
-        "legs.csv",
-        "--out",
-        "P.csv",
-    ]);
-    assert_one_error(&out, &["legs.csv:3:", "column 'l2'", "positive"]);
-    s.assert_not_written(&["P.csv"]);
-}
+        &["legs.csv:3:", "column 'l2'", "positive"],
+    ),
+    (
+        "a negative leg length in the first row",
+        "pose,l1,l2,l3,l4,l5,l6\n1,110,110,-110,110,110,110\n",
+        &["legs.csv:2:", "positive"],
+    ),
+    (
+        "a row that does not converge",
+        "pose,l1,l2,l3,l4,l5,l6\n1,10,10,10,300,300,300\n2,100,100,100,100,100,100\n",
+        &["legs.csv", "did not converge", "pose 1"],
+    ),
+];
 
 #[test]
-fn fk_negative_leg_length_keeps_an_existing_output() {
-    let s = Sandbox::with_robot();
-    s.write(
-        "legs.csv",
-        "pose,l1,l2,l3,l4,l5,l6\n1,110,110,110,110,110,110\n",
+fn bad_fk_legs_are_refused_keeping_an_existing_output() {
+    run_cases(
+        BAD_LEGS,
+        |c| c.0,
+        |(_, legs, want)| {
+            let s = Sandbox::with_robot();
+            s.write(
+                "legs.csv",
+                "pose,l1,l2,l3,l4,l5,l6\n1,110,110,110,110,110,110\n",
+            );
+            assert_success(&s.run(&FK));
+            let good = s.read("P.csv");
+            s.write("legs.csv", legs);
+            let error = assert_one_error(&s.run(&FK), want);
+            assert!(!error.contains("pose 2"), "{error}");
+            assert_eq!(s.read("P.csv"), good, "P.csv was changed");
+        },
     );
-    let fk = [
-        "fk",
-        "--robot",
-        "robot.toml",
-        "--legs",
-        "legs.csv",
-        "--out",
-        "P.csv",
-    ];
-    assert_success(&s.run(&fk));
-    let good = s.read("P.csv");
-    s.write(
-        "legs.csv",
-        "pose,l1,l2,l3,l4,l5,l6\n1,110,110,-110,110,110,110\n",
-    );
-    assert_one_error(&s.run(&fk), &["legs.csv:2:", "positive"]);
-    assert_eq!(s.read("P.csv"), good, "P.csv was changed");
 }
 
 /// `simulate --clearance` values that are refused, and what the error must contain.

@@ -18,7 +18,6 @@
 //! simulated poses, and `hexcal identify` recovers the simulated robot from them.
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
 use std::process::Output;
 use std::sync::OnceLock;
 
@@ -27,7 +26,7 @@ use serde_json::Value;
 use crate::common;
 use crate::common::cli::place;
 use crate::common::cli::{Sandbox, assert_success, hexcal, text};
-use crate::common::fixtures::binary_bytes;
+use crate::common::fixtures::{binary_bytes, sspm_path};
 
 /// Lines that may precede the one `error:` line on stderr.
 const INFORMATIONAL: [&str; 7] = [
@@ -43,16 +42,12 @@ const INFORMATIONAL: [&str; 7] = [
 /// The output of `frames` in every case.
 const OUT: &str = "out.csv";
 
-fn robot() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/sspm.toml")
-}
-
 /// The good inputs, simulated once: file name in a sandbox → bytes.
 fn inputs() -> &'static BTreeMap<&'static str, Vec<u8>> {
     static INPUTS: OnceLock<BTreeMap<&'static str, Vec<u8>>> = OnceLock::new();
     INPUTS.get_or_init(|| {
         let dir = tempfile::tempdir().expect("temporary directory");
-        let robot = robot();
+        let robot = sspm_path();
         let robot = robot.to_str().expect("UTF-8 path");
         for (sub, inch) in [("mm", false), ("inch", true)] {
             let mut args = vec![
@@ -1018,7 +1013,7 @@ fn max_difference(
 }
 
 fn identify_json(s: &Sandbox, measurements: &str, json: &str) -> Value {
-    let robot = robot();
+    let robot = sspm_path();
     let out = s.run(&[
         "identify",
         "--robot",

@@ -4,12 +4,12 @@
 //! (assets/datasets/jugglebot) with the identification options of `identify`, the report says
 //! what the extra model parts came to; point measurements leave the angle cells blank.
 
+use crate::common;
 use crate::common::html::{cell, table_with};
 use std::path::Path;
-use std::process::Command;
 
 fn hexcal(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_hexcal"))
+    common::cli::command()
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .args(args)
         .output()

@@ -5,9 +5,14 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// The binary under test, to be given arguments, a directory and pipes.
+pub fn command() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_hexcal"))
+}
+
 /// Runs `hexcal ARGS` in `dir`.
 pub fn hexcal(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hexcal"))
+    command()
         .args(args)
         .current_dir(dir)
         .output()

@@ -2,6 +2,7 @@
 //! `#[path = "../common/mod.rs"] mod common;`: [`fixtures`] names the files the tests read
 //! (the demo robot, the Jugglebot's data, bytes that are no format); [`cli`] runs the real
 //! binary in a sandbox and checks what it prints; [`html`] reads the report's tables back; [`proxy`] is a hostile I++ DME peer;
+//! [`strategies`] are the shared proptest strategies;
 //! [`linuxcnc`] runs LinuxCNC itself headless with hexcal's driver;
 //! [`ui`] drives the window through egui_kittest; [`skip`] is the one rule for tests that
 //! need a GPU, a display, a C++ compiler or LinuxCNC. No test crate uses every helper.
@@ -13,5 +14,6 @@ pub mod html;
 pub mod linuxcnc;
 pub mod proxy;
 pub mod skip;
+pub mod strategies;
 #[cfg(feature = "gui")]
 pub mod ui;

@@ -7,6 +7,8 @@ use std::path::Path;
 use hexcal::io;
 use proptest::prelude::*;
 
+use crate::common::strategies::{cases, mutated};
+
 const DMIS: &str = "FILNAM/'x'\nUNITS/INCH, ANGDEC\n$$ c\nFA(PL1_MITTE) = FEAT/CIRCLE, INNER, CART, $\n  1.0, 2.0, 3.0, 0, 0, 1, 0.2\nFA(P) = FEAT/POINT, POL, 2.0, 90, 1.0, 0, 0, 1\nFA(E) = FEAT/PLANE, CART, 1, 2, 3, 0, 0, 1\nENDFIL\n";
 const FEATURES_CSV: &str = "pose,feature,x,y,z,i,j,k,d\nbase,base_plane,1,2,3,,,,\n,base_center,0,0,0,,,,4\n7,platform_plane,1,2,3,0,0,1,\n";
 const CALYPSO: &str = "planid\tid\ttype\tactual\tfeatureid\np\tA.X\txValue\t1.5\tA\np\tA.Y\tyValue\t2.5\tA\np\tA.Z\tzValue\t3.5\tA\nEND\n";
@@ -38,14 +40,6 @@ const QIF: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
 "#;
 const LABELS: &str = "base_plane = \"GRUND_EBENE*\"\nplatform_center = \"PL{pose}_MITTE\"\n";
 
-/// `PROPTEST_CASES` if set, else `n`.
-fn cases(n: u32) -> u32 {
-    std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(n)
-}
-
 fn all_parsers(text: &str) {
     let p = Path::new("fuzz.txt");
     let _ = io::features::parse_features(text, p);
@@ -63,26 +57,6 @@ fn all_parsers(text: &str) {
         .expect("the shipped robot parses")
         .robot;
     let _ = io::parse_measurements(text, p, &robot);
-}
-
-/// A valid file with a few random edits: a character replaced, inserted or deleted.
-fn mutated(base: &'static str) -> impl Strategy<Value = String> {
-    let len = base.len();
-    prop::collection::vec((0..len.max(1), 0u8..3, any::<char>()), 1..6).prop_map(move |edits| {
-        let mut chars: Vec<char> = base.chars().collect();
-        for (at, op, c) in edits {
-            let i = at.min(chars.len().saturating_sub(1));
-            match op {
-                0 if !chars.is_empty() => chars[i] = c,
-                1 => chars.insert(i, c),
-                _ if !chars.is_empty() => {
-                    chars.remove(i);
-                }
-                _ => {}
-            }
-        }
-        chars.into_iter().collect()
-    })
 }
 
 proptest! {

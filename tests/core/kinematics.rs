@@ -3,6 +3,7 @@
 //! finite differences of forward kinematics in the 42 parameters.
 
 use crate::common::fixtures::sspm;
+use crate::common::strategies::reachable_pose;
 use approx::assert_relative_eq;
 use hexcal::calib::error_model::pose_sensitivity;
 use hexcal::calib::params::{PARAMETERS, parameter_name, to_vector, with_vector};
@@ -10,24 +11,6 @@ use hexcal::model::pose::{rotation_derivatives, rotation_from_euler};
 use hexcal::model::{FkFailure, FkOptions, Pose};
 use nalgebra::{Rotation3, Vector3};
 use proptest::prelude::*;
-
-/// Poses in a box around home larger than the simulator's (±25 mm, ±12°), kept when the
-/// legs are inside the stroke: "anywhere in the reachable workspace".
-fn reachable_pose() -> impl Strategy<Value = Pose> {
-    let r = sspm();
-    (
-        -25.0..25.0f64,
-        -25.0..25.0f64,
-        -22.0..22.0f64,
-        -0.21..0.21f64,
-        -0.21..0.21f64,
-        -0.21..0.21f64,
-    )
-        .prop_map(|(x, y, z, a, b, g)| Pose::new(x, y, 100.0 + z, a, b, g))
-        .prop_filter("legs inside the stroke", move |p| {
-            r.legs_outside_stroke(&r.inverse_kinematics(p)).is_empty()
-        })
-}
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]

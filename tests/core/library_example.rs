@@ -72,8 +72,8 @@ fn the_readme_example_is_identify_on_the_jugglebot() {
     // The case the example is for: the paper's defaults are not identify's on this robot.
     let options = IdentifySettings::default().to_options(&doc.robot).unwrap();
     assert_ne!(
-        options.noise.cmm_angle_rad,
-        IdentifyOptions::default().noise.cmm_angle_rad
+        options.noise.angle_noise_rad,
+        IdentifyOptions::default().noise.angle_noise_rad
     );
     check(
         "assets/datasets/jugglebot/robot.toml",

@@ -78,7 +78,7 @@ fn tracker_truth(
 ) -> TrackerExperiment {
     let options = TrackerOptions {
         sim: SimOptions {
-            cmm_position_mm: noise_mm,
+            position_noise_mm: noise_mm,
             ..SimOptions::default()
         },
         target: MeasuredKind::Point,
@@ -116,7 +116,7 @@ fn calibrate_tracker(
     let options = IdentifyOptions {
         parts,
         noise: NoiseModel {
-            cmm_position_mm: noise_mm,
+            position_noise_mm: noise_mm,
             ..NoiseModel::default()
         },
         ..IdentifyOptions::default()

@@ -36,8 +36,8 @@ const TRACKER_NOISE_MM: f64 = 0.002;
 /// `sessions` placements of the instrument.
 fn tracker_options(kind: MeasuredKind, sessions: usize, noise_free: bool) -> TrackerOptions {
     let sim = SimOptions {
-        cmm_position_mm: TRACKER_NOISE_MM,
-        cmm_angle_rad: TRACKER_NOISE_MM / 40.0,
+        position_noise_mm: TRACKER_NOISE_MM,
+        angle_noise_rad: TRACKER_NOISE_MM / 40.0,
         ..Default::default()
     };
     TrackerOptions {
@@ -62,8 +62,8 @@ fn all_parts(method: Method) -> IdentifyOptions {
         parts: ModelParts::ALL,
         noise: NoiseModel {
             leg_mm: 0.0091 / 12f64.sqrt(),
-            cmm_position_mm: TRACKER_NOISE_MM,
-            cmm_angle_rad: TRACKER_NOISE_MM / 40.0,
+            position_noise_mm: TRACKER_NOISE_MM,
+            angle_noise_rad: TRACKER_NOISE_MM / 40.0,
         },
         ..Default::default()
     }
@@ -1017,7 +1017,7 @@ fn simulate_writes_a_tracker_experiment_and_keeps_the_cmm_one() {
         &nominal,
         TrackerOptions {
             sim: SimOptions {
-                cmm_position_mm: 0.002,
+                position_noise_mm: 0.002,
                 ..Default::default()
             },
             target: MeasuredKind::Point,

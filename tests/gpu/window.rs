@@ -7,8 +7,6 @@
 
 use crate::common;
 
-use std::process::Command;
-
 fn display_available() -> Result<(), String> {
     match std::env::var("DISPLAY") {
         Ok(d) if !d.is_empty() => Ok(()),
@@ -35,7 +33,7 @@ fn the_window_opens_identifies_and_writes_a_screenshot() {
     let dir = tempfile::tempdir().unwrap();
     let shot = dir.path().join("shot.png");
     let runtime = tempfile::tempdir().unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_hexcal"))
+    let out = common::cli::command()
         .args(["--identify", "--screenshot"])
         .arg(&shot)
         .env("XDG_RUNTIME_DIR", runtime.path())
@@ -76,7 +74,7 @@ fn a_killed_window_leaves_a_recovery_file_that_the_next_start_offers() {
     let runtime = tempfile::tempdir().unwrap();
     let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/datasets/jugglebot");
     let window = |args: &[&std::ffi::OsStr]| {
-        Command::new(env!("CARGO_BIN_EXE_hexcal"))
+        common::cli::command()
             .args(args)
             .env("HEXCAL_RECOVERY_DIR", state.path())
             .env("XDG_DATA_HOME", state.path())
@@ -137,7 +135,7 @@ fn the_window_calibrates_another_robot_from_its_files_without_an_error() {
     let shot = dir.path().join("jugglebot.png");
     let runtime = tempfile::tempdir().unwrap();
     let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/datasets/jugglebot");
-    let out = Command::new(env!("CARGO_BIN_EXE_hexcal"))
+    let out = common::cli::command()
         .arg("--robot")
         .arg(data.join("robot.toml"))
         .arg("--measurements")

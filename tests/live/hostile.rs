@@ -14,7 +14,9 @@ use hexcal::cmm::probing::ProbeSetup;
 
 use crate::common::proxy::{Fault, proxy};
 
-use super::measure::{SimulatedCmm, hexcal, move_to_state, robot, serve};
+use super::measure::{SimulatedCmm, move_to_state, serve};
+use crate::common;
+use crate::common::fixtures::sspm_path;
 
 /// The points one plate is probed at (the default set-up).
 fn per_plate() -> usize {
@@ -39,10 +41,10 @@ struct Bench {
 fn bench(n: usize) -> Bench {
     let dir = tempfile::tempdir().unwrap();
     let files = dir.path().join("files");
-    let run = hexcal()
+    let run = common::cli::command()
         .args(["simulate", "--seed", "3"])
         .arg("--robot")
-        .arg(robot())
+        .arg(sspm_path())
         .arg("--out-dir")
         .arg(&files)
         .output()
@@ -72,10 +74,10 @@ impl Bench {
     }
 
     fn measure(&self, address: &str, resume: bool) -> Run {
-        let mut c = hexcal();
+        let mut c = common::cli::command();
         c.arg("measure")
             .arg("--robot")
-            .arg(robot())
+            .arg(sspm_path())
             .arg("--plan")
             .arg(&self.plan)
             .args(["--cmm", address, "--timeout", "3"])
@@ -350,10 +352,10 @@ fn plan_path_and_stroke_are_checked_before_the_first_move() {
         .collect();
     std::fs::write(&b.plan, bad).unwrap();
     let moved = b.dir.path().join("moved");
-    let mut c = hexcal();
+    let mut c = common::cli::command();
     c.arg("measure")
         .arg("--robot")
-        .arg(robot())
+        .arg(sspm_path())
         .arg("--plan")
         .arg(&b.plan)
         .args(["--cmm", "127.0.0.1:1"])
@@ -389,10 +391,10 @@ fn a_straight_move_in_pose_space_that_leaves_the_stroke_is_refused_before_the_fi
     .unwrap();
     let moved = dir.path().join("moved");
     let measure = |command: &str| {
-        let mut c = hexcal();
+        let mut c = common::cli::command();
         c.arg("measure")
             .arg("--robot")
-            .arg(robot())
+            .arg(sspm_path())
             .arg("--plan")
             .arg(&plan)
             .args(["--cmm", "127.0.0.1:1"])
@@ -432,11 +434,11 @@ fn shell_code_in_a_pose_id_runs_nothing() {
     std::fs::write(&b.plan, plan).unwrap();
     let log = b.dir.path().join("ids.log");
     let cmm = b.cmm("ids");
-    let mut c = hexcal();
+    let mut c = common::cli::command();
     c.current_dir(b.dir.path())
         .arg("measure")
         .arg("--robot")
-        .arg(robot())
+        .arg(sspm_path())
         .arg("--plan")
         .arg(&b.plan)
         .args(["--cmm", &cmm.address, "--timeout", "5"])

@@ -4,26 +4,16 @@
 //! `--resume`; and the client's faults against scripted servers (refused, silent, dropped,
 //! malformed, overlong, another tag), each one message naming what happened.
 
+use crate::common;
+use crate::common::fixtures::sspm_path;
 use std::io::{BufRead as _, BufReader, Write as _};
 use std::net::TcpListener;
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::path::Path;
+use std::process::{Child, Stdio};
 use std::time::Duration;
 
 use hexcal::ippdme::{Client, ClientError};
 use proptest::prelude::*;
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-pub(super) fn hexcal() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_hexcal"))
-}
-
-pub(super) fn robot() -> PathBuf {
-    root().join("assets/robots/sspm.toml")
-}
 
 /// `hexcal simulate --serve-ippdme 0`, with the port it printed.
 pub(super) struct SimulatedCmm {
@@ -44,7 +34,7 @@ pub(super) fn serve(dir: &Path, state: &Path, seed: u64) -> SimulatedCmm {
 
 /// [`serve`] with more of `simulate`'s options for the true robot.
 pub(super) fn serve_with(dir: &Path, state: &Path, seed: u64, options: &[&str]) -> SimulatedCmm {
-    let mut child = hexcal()
+    let mut child = common::cli::command()
         .args([
             "simulate",
             "--serve-ippdme",
@@ -54,7 +44,7 @@ pub(super) fn serve_with(dir: &Path, state: &Path, seed: u64, options: &[&str]) 
         ])
         .args(options)
         .arg("--robot")
-        .arg(robot())
+        .arg(sspm_path())
         .arg("--robot-state")
         .arg(state)
         .arg("--out-dir")
@@ -81,10 +71,10 @@ pub(super) fn serve_with(dir: &Path, state: &Path, seed: u64, options: &[&str]) 
 }
 
 fn identify_validation_rms(measurements: &Path, validation: &Path, json: &Path) -> f64 {
-    let out = hexcal()
+    let out = common::cli::command()
         .arg("identify")
         .arg("--robot")
-        .arg(robot())
+        .arg(sspm_path())
         .arg("--measurements")
         .arg(measurements)
         .arg("--validate")
@@ -111,10 +101,10 @@ fn measure(
     move_command: &str,
     resume: bool,
 ) -> std::process::Output {
-    let mut c = hexcal();
+    let mut c = common::cli::command();
     c.arg("measure")
         .arg("--robot")
-        .arg(robot())
+        .arg(sspm_path())
         .arg("--plan")
         .arg(plan)
         .args(["--cmm", address, "--timeout", "20"])
@@ -141,10 +131,10 @@ fn a_live_calibration_is_as_accurate_as_one_through_files() {
     let dir = tempfile::tempdir().unwrap();
     let files = dir.path().join("files");
     let live = dir.path().join("live");
-    let run = hexcal()
+    let run = common::cli::command()
         .args(["simulate", "--seed", "5"])
         .arg("--robot")
-        .arg(robot())
+        .arg(sspm_path())
         .arg("--out-dir")
         .arg(&files)
         .output()
@@ -197,10 +187,10 @@ fn a_server_killed_at_pose_4_leaves_3_poses_and_resume_finishes() {
     let dir = tempfile::tempdir().unwrap();
     let state = dir.path().join("state");
     let files = dir.path().join("files");
-    let run = hexcal()
+    let run = common::cli::command()
         .args(["simulate", "--seed", "2"])
         .arg("--robot")
-        .arg(robot())
+        .arg(sspm_path())
         .arg("--out-dir")
         .arg(&files)
         .output()
@@ -223,7 +213,7 @@ fn a_server_killed_at_pose_4_leaves_3_poses_and_resume_finishes() {
     assert!(error.starts_with("error: "), "{stderr}");
     assert!(error.contains("pose 4"), "{error}");
     assert!(error.contains("3 of 13 poses measured and kept"), "{error}");
-    let robot_model = hexcal::io::read_robot(&robot()).unwrap().robot;
+    let robot_model = hexcal::io::read_robot(&sspm_path()).unwrap().robot;
     let kept = hexcal::io::read_measurements(&out, &robot_model)
         .unwrap()
         .measurements;

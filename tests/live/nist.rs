@@ -296,7 +296,7 @@ fn a_thirteen_pose_measure_run_gives_the_predicted_frames_moved_by_the_tip() {
     std::fs::write(&plan, text).unwrap();
     let out = dir.path().join("M.csv");
     let features = dir.path().join("F.csv");
-    let run = Command::new(env!("CARGO_BIN_EXE_hexcal"))
+    let run = common::cli::command()
         .arg("measure")
         .arg("--robot")
         .arg(&robot_path)

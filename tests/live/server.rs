@@ -4,6 +4,7 @@
 //! disconnects, stop), and as `hexcal simulate --serve-ippdme` (the same truth.toml, a
 //! point measured through the binary, bad files named).
 
+use crate::common;
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
 use std::path::{Path, PathBuf};
@@ -78,7 +79,7 @@ fn homogeneous(p: &Pose) -> Matrix4<f64> {
 #[test]
 fn a_session_measures_the_true_plates_within_the_noise() {
     let c = cmm(SimOptions::default());
-    let sigma = SimOptions::default().cmm_position_mm;
+    let sigma = SimOptions::default().position_noise_mm;
     let mut client = connect(&c);
     client.start_session().unwrap();
     assert_eq!(client.dme_version().unwrap(), "1.4");
@@ -495,7 +496,7 @@ impl Drop for Served {
 }
 
 fn hexcal() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_hexcal"))
+    common::cli::command()
 }
 
 fn serve(args: &[&str]) -> Served {

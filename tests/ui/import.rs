@@ -7,8 +7,8 @@
 // The window and the renderer come with the `gui` feature.
 #![cfg(feature = "gui")]
 
+use crate::common;
 use std::path::Path;
-use std::process::Command;
 
 use eframe::egui::{Key, accesskit::Role};
 use egui_kittest::kittest::{By, NodeT as _, Queryable};
@@ -23,7 +23,7 @@ use crate::common::ui::{
 fn simulated(inch: bool) -> tempfile::TempDir {
     let dir = tempfile::tempdir().expect("a temp dir");
     let robot = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/sspm.toml");
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_hexcal"));
+    let mut cmd = common::cli::command();
     cmd.args(["simulate", "--features", "--noise-free", "--robot"])
         .arg(&robot)
         .arg("--out-dir")
@@ -463,7 +463,7 @@ fn the_wizard_runs_on_the_workbench_without_a_window() {
 #[test]
 fn the_wizards_checks_read_as_hexcal_frames_prints_them() {
     let sim = simulated(false);
-    let out = Command::new(env!("CARGO_BIN_EXE_hexcal"))
+    let out = common::cli::command()
         .arg("frames")
         .arg("--features")
         .arg(sim.path().join("features.csv"))

@@ -7,8 +7,8 @@
 //! in for by `HexcalApp::dialog_chosen`.
 #![cfg(feature = "gui")]
 
+use crate::common;
 use std::path::Path;
-use std::process::Command;
 
 use eframe::egui::Key;
 use egui_kittest::kittest::Queryable;
@@ -185,7 +185,7 @@ fn the_window_chooses_the_jugglebots_model_parts_from_the_data() {
 
     // Issue 24: the command line, after the same plain run, prints the same sentence and the
     // command that identifies with the same parts.
-    let out = Command::new(env!("CARGO_BIN_EXE_hexcal"))
+    let out = common::cli::command()
         .args(["identify", "--robot"])
         .arg(jugglebot("robot.toml"))
         .arg("--measurements")
@@ -319,7 +319,7 @@ fn the_window_the_summary_and_the_report_show_one_run_alike() {
         .to_vec()
     };
     let hexcal = |args: &[String]| {
-        let out = Command::new(env!("CARGO_BIN_EXE_hexcal"))
+        let out = common::cli::command()
             .current_dir(root)
             .args(args)
             .output()
@@ -411,7 +411,7 @@ fn the_jugglebot_reads_in_millimetres_to_its_sigmas_digits_in_every_front_end() 
     let dir = tempfile::tempdir().unwrap();
     let page = dir.path().join("j.html");
     let run_hexcal = |args: &[&str]| {
-        let out = Command::new(env!("CARGO_BIN_EXE_hexcal"))
+        let out = common::cli::command()
             .current_dir(root)
             .args(args)
             .output()

@@ -10,6 +10,9 @@ use crate::calib::setup::{Layout, ModelParts};
 use crate::measurement::{MeasuredKind, numbered_sessions};
 use crate::model::{Pose, Robot, Tool};
 
+/// A laser tracker's or motion capture's σ per axis when none is given (mm): a few µm.
+pub const TRACKER_NOISE_MM: f64 = 0.005;
+
 /// What measures the calibration poses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Instrument {
@@ -65,7 +68,7 @@ impl Instrument {
     pub fn default_noise_mm(self) -> f64 {
         match self {
             Instrument::Cmm => PAPER_CMM_NOISE_MM,
-            Instrument::Points | Instrument::Frames => 0.005,
+            Instrument::Points | Instrument::Frames => TRACKER_NOISE_MM,
         }
     }
 
@@ -97,8 +100,8 @@ pub fn instrument_noise(instrument: Instrument, sigma_mm: f64, robot: &Robot) ->
         }
     };
     NoiseModel {
-        cmm_position_mm: sigma_mm,
-        cmm_angle_rad: sigma_mm / plate,
+        position_noise_mm: sigma_mm,
+        angle_noise_rad: sigma_mm / plate,
         ..NoiseModel::default()
     }
 }

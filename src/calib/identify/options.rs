@@ -73,9 +73,9 @@ pub struct NoiseModel {
     /// Leg-length noise (mm): the clearance band `δ` uniform over ±δ/2 has σ = δ/√12.
     pub leg_mm: f64,
     /// CMM position noise per axis (mm).
-    pub cmm_position_mm: f64,
+    pub position_noise_mm: f64,
     /// CMM orientation noise per axis (rad).
-    pub cmm_angle_rad: f64,
+    pub angle_noise_rad: f64,
 }
 
 /// The paper's legs (Sec. 4): a clearance band of 8.3–9.9 µm, 9.1 µm mid band (full width,
@@ -97,8 +97,8 @@ impl Default for NoiseModel {
     fn default() -> Self {
         Self {
             leg_mm: PAPER_LEG_CLEARANCE_MM / 12f64.sqrt(),
-            cmm_position_mm: PAPER_CMM_NOISE_MM,
-            cmm_angle_rad: PAPER_CMM_NOISE_MM / PAPER_PLATE_MM,
+            position_noise_mm: PAPER_CMM_NOISE_MM,
+            angle_noise_rad: PAPER_CMM_NOISE_MM / PAPER_PLATE_MM,
         }
     }
 }
@@ -115,8 +115,9 @@ impl NoiseModel {
     ) -> Self {
         Self {
             leg_mm: leg_clearance_mm / 12f64.sqrt(),
-            cmm_position_mm: position_mm,
-            cmm_angle_rad: angle_rad.unwrap_or_else(|| Self::default_angle_rad(robot, position_mm)),
+            position_noise_mm: position_mm,
+            angle_noise_rad: angle_rad
+                .unwrap_or_else(|| Self::default_angle_rad(robot, position_mm)),
         }
     }
 

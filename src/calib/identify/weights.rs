@@ -32,8 +32,8 @@ fn whitening_top3(cov: &Matrix6<f64>) -> Option<Matrix6<f64>> {
 fn cmm_covariance(noise: &NoiseModel) -> Matrix6<f64> {
     let mut s = Matrix6::zeros();
     for k in 0..3 {
-        s[(k, k)] = noise.cmm_position_mm.powi(2);
-        s[(3 + k, 3 + k)] = noise.cmm_angle_rad.powi(2);
+        s[(k, k)] = noise.position_noise_mm.powi(2);
+        s[(3 + k, 3 + k)] = noise.angle_noise_rad.powi(2);
     }
     s
 }
