@@ -12,7 +12,7 @@ use hexcal::measurement::{Measurement, PoseId};
 use hexcal::model::{LEGS, Pose};
 use hexcal::sim::{self, Experiment, SimOptions, Simulator};
 
-use super::SimulateArgs;
+use super::flags::SimulateArgs;
 
 /// The experiment and the files the flags ask for, in `--out-dir`.
 pub(super) fn run(a: &SimulateArgs, doc: &io::RobotDocument, options: SimOptions) -> Result<()> {

@@ -14,7 +14,7 @@ use hexcal::sim::cmm_world::CmmWorld;
 use hexcal::sim::{SimOptions, Simulator};
 
 use super::cmm::{cmm_header, write_truth};
-use super::{SimulateArgs, leg_errors};
+use super::flags::{SimulateArgs, leg_errors};
 
 /// `--serve-ippdme`: truth.toml as without it (the true robot is drawn first, from the
 /// same seed and options), then the simulated CMM until the process is killed.

@@ -13,7 +13,7 @@ use hexcal::sim::tracker::{ToolChoice, TrackerExperiment, TrackerOptions};
 use hexcal::sim::{self, SimOptions};
 
 use super::super::values::{ToolRule, non_negative, parse_tool};
-use super::{SimulateArgs, leg_errors};
+use super::flags::{SimulateArgs, leg_errors};
 
 fn floats(v: &[f64]) -> toml::Value {
     toml::Value::Array(v.iter().map(|x| toml::Value::Float(*x)).collect())

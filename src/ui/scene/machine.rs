@@ -11,7 +11,7 @@ use crate::model::{LEGS, Robot};
 use crate::render::{Instance, OrbitCamera, Scene};
 
 use super::super::colors::{WARNING_SRGB, srgb};
-use super::{empty_scene, v3};
+use super::convert::{empty_scene, v3};
 
 /// The import wizard's preview: features and frames in machine coordinates (MCS).
 pub struct McsSceneInput<'a> {

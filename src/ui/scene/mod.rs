@@ -2,53 +2,19 @@
 //! f64 becomes glam f32. Knows the look of things (colours, sizes), not how they are drawn.
 //! One file a picture: `workbench` the robot with its measured poses (the 3D view),
 //! `overlays` what the analyses and the live measurement add to it, `machine` the import
-//! wizard's view of the CMM's features in machine coordinates; here what they share.
+//! wizard's view of the CMM's features in machine coordinates; `convert` what they share.
 
+mod convert;
 mod machine;
 mod overlays;
 #[cfg(test)]
 mod tests;
 mod workbench;
 
-use glam::{Mat3, Mat4, Vec3};
-
-use crate::model::Pose;
-use crate::render::{OrbitCamera, Scene};
-
-use super::colors::{BACKGROUND_SRGB, srgb};
+pub use convert::{empty_scene, v3, world_from_pose};
 
 pub use machine::{McsSceneInput, TableGrid, build_mcs_scene, mcs_bounds, table_grid};
 pub use overlays::{add_cloud, add_ghost_platforms, add_map_tiles, add_pivot, add_touched_points};
 pub use workbench::{
     DETAIL_LIMIT, SceneInput, build_scene, grid_mm, measured_bounds, scene_bounds,
 };
-
-/// `world_from_platform` of a pose as a glam matrix (world = the base frame).
-pub fn world_from_pose(pose: &Pose) -> Mat4 {
-    let r = pose.rotation();
-    let col = |j: usize| Vec3::new(r[(0, j)] as f32, r[(1, j)] as f32, r[(2, j)] as f32);
-    let m = Mat3::from_cols(col(0), col(1), col(2));
-    Mat4::from_cols(
-        m.x_axis.extend(0.0),
-        m.y_axis.extend(0.0),
-        m.z_axis.extend(0.0),
-        v3(&pose.position).extend(1.0),
-    )
-}
-
-pub fn v3(v: &nalgebra::Vector3<f64>) -> Vec3 {
-    Vec3::new(v.x as f32, v.y as f32, v.z as f32)
-}
-
-/// A scene with the camera, the light (over the viewer's shoulder) and the background.
-pub fn empty_scene(camera: &OrbitCamera, aspect: f32) -> Scene {
-    let [br, bg, bb] = BACKGROUND_SRGB;
-    Scene {
-        clip_from_world: camera.clip_from_world(aspect),
-        eye_position: camera.eye(),
-        light_direction: (camera.target() - camera.eye()).normalize_or_zero()
-            + Vec3::new(0.3, -0.2, -0.8),
-        background: srgb(br, bg, bb, 1.0),
-        ..Default::default()
-    }
-}

@@ -9,7 +9,7 @@ use crate::render::{Instance, Scene};
 
 use super::super::colors::{error_color, srgb};
 use super::super::state::view::robot_size;
-use super::{v3, world_from_pose};
+use super::convert::{v3, world_from_pose};
 
 /// A repeatability cloud: every point at `barycentre + magnification · deviation`, coloured
 /// by its distance from the barycentre (the error scale up to the largest), with the

@@ -9,7 +9,7 @@ use crate::render::{Instance, OrbitCamera, Scene};
 
 use super::super::colors::{OUTLIER_SRGB, error_color, leg_color, srgb, stroke_fraction};
 use super::super::state::view::{ErrorShow, OverlayPose, robot_size};
-use super::{empty_scene, v3, world_from_pose};
+use super::convert::{empty_scene, v3, world_from_pose};
 
 /// Everything the 3D view shows this frame.
 pub struct SceneInput<'a> {
