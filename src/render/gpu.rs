@@ -8,32 +8,11 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use bytemuck::{Pod, Zeroable};
-use wgpu::util::DeviceExt;
+use super::pipelines::{self, COLOR_FORMAT, DEPTH_FORMAT, FrameUniforms, GpuMesh};
+use super::scene::{FrameCamera, Instance, Scene, Shape};
 
-use super::mesh::{Vertex, mesh_for};
-use super::scene::{FrameCamera, Instance, LineVertex, Scene, Shape};
-
-/// Colour format of the offscreen target (stored sRGB-encoded, blended in linear).
-pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
-pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// Samples per pixel when multisampling is on (4 is the count every adapter supports).
 pub const MSAA_SAMPLES: u32 = 4;
-
-/// Uniforms shared by the mesh and line shaders. 96 bytes.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable)]
-struct FrameUniforms {
-    clip_from_world: [[f32; 4]; 4],
-    eye_position: [f32; 4],
-    light_direction: [f32; 4],
-}
-
-struct GpuMesh {
-    vertices: wgpu::Buffer,
-    indices: wgpu::Buffer,
-    index_count: u32,
-}
 
 struct Targets {
     size: [u32; 2],
@@ -120,18 +99,6 @@ pub struct Renderer {
     frames_drawn: u64,
 }
 
-fn shader(device: &wgpu::Device, name: &str) -> wgpu::ShaderModule {
-    let source = super::shaders::SHADERS
-        .iter()
-        .find(|(n, _)| *n == name)
-        .map(|(_, s)| *s)
-        .unwrap_or_default();
-    device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some(name),
-        source: wgpu::ShaderSource::Wgsl(source.into()),
-    })
-}
-
 impl Renderer {
     /// Builds pipelines and meshes. `output_format` is the format of the pass the image is
     /// blitted into (the window's), or `None` when it is only read back; `msaa` turns 4×
@@ -142,245 +109,22 @@ impl Renderer {
         msaa: bool,
     ) -> Self {
         let samples = if msaa { MSAA_SAMPLES } else { 1 };
-        let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("hexcal frame"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: wgpu::BufferSize::new(
-                        std::mem::size_of::<FrameUniforms>() as u64
-                    ),
-                },
-                count: None,
-            }],
-        });
-        let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("hexcal frame uniforms"),
-            size: std::mem::size_of::<FrameUniforms>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let frame_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("hexcal frame"),
-            layout: &frame_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: uniforms.as_entire_binding(),
-            }],
-        });
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("hexcal 3d"),
-            bind_group_layouts: &[Some(&frame_layout)],
-            immediate_size: 0,
-        });
-
-        let depth = Some(wgpu::DepthStencilState {
-            format: DEPTH_FORMAT,
-            depth_write_enabled: Some(true),
-            depth_compare: Some(wgpu::CompareFunction::Less),
-            stencil: wgpu::StencilState::default(),
-            bias: wgpu::DepthBiasState::default(),
-        });
-        let multisample = wgpu::MultisampleState {
-            count: samples,
-            mask: !0,
-            alpha_to_coverage_enabled: false,
-        };
-        // Opaque geometry replaces; only the translucent pass blends. A software
-        // rasteriser pays for blending on every sample, so this matters there.
-        let color_target = [Some(wgpu::ColorTargetState {
-            format: COLOR_FORMAT,
-            blend: None,
-            write_mask: wgpu::ColorWrites::ALL,
-        })];
-        let blended_target = [Some(wgpu::ColorTargetState {
-            format: COLOR_FORMAT,
-            blend: Some(wgpu::BlendState::ALPHA_BLENDING),
-            write_mask: wgpu::ColorWrites::ALL,
-        })];
-
-        let mesh_module = shader(device, "mesh.wgsl");
-        let mesh_buffers = [
-            Some(wgpu::VertexBufferLayout {
-                array_stride: std::mem::size_of::<Vertex>() as u64,
-                step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
-            }),
-            Some(wgpu::VertexBufferLayout {
-                array_stride: std::mem::size_of::<Instance>() as u64,
-                step_mode: wgpu::VertexStepMode::Instance,
-                attributes: &wgpu::vertex_attr_array![
-                    2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4
-                ],
-            }),
-        ];
-        // Opaque and translucent meshes differ only in blending and depth writes.
-        let mesh_pipeline_with = |label, targets: &[Option<wgpu::ColorTargetState>], write| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(label),
-                layout: Some(&layout),
-                vertex: wgpu::VertexState {
-                    module: &mesh_module,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &mesh_buffers,
-                },
-                primitive: wgpu::PrimitiveState {
-                    topology: wgpu::PrimitiveTopology::TriangleList,
-                    cull_mode: None,
-                    ..Default::default()
-                },
-                depth_stencil: depth.clone().map(|d| wgpu::DepthStencilState {
-                    depth_write_enabled: Some(write),
-                    ..d
-                }),
-                multisample,
-                fragment: Some(wgpu::FragmentState {
-                    module: &mesh_module,
-                    entry_point: Some("fs_main"),
-                    compilation_options: Default::default(),
-                    targets,
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
-        };
-        let mesh_pipeline = mesh_pipeline_with("hexcal meshes", &color_target, true);
-        let translucent_pipeline =
-            mesh_pipeline_with("hexcal translucent meshes", &blended_target, false);
-
-        let line_module = shader(device, "line.wgsl");
-        let line_buffers = [Some(wgpu::VertexBufferLayout {
-            array_stride: std::mem::size_of::<LineVertex>() as u64,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &wgpu::vertex_attr_array![0 => Float32x4, 1 => Float32x4],
-        })];
-        let line_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("hexcal lines"),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &line_module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &line_buffers,
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::LineList,
-                ..Default::default()
-            },
-            depth_stencil: depth,
-            multisample,
-            fragment: Some(wgpu::FragmentState {
-                module: &line_module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &color_target,
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-
-        let blit_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("hexcal blit"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
-            ],
-        });
-        let blit_pipeline = output_format.map(|format| {
-            let module = shader(device, "blit.wgsl");
-            let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("hexcal blit"),
-                bind_group_layouts: &[Some(&blit_layout)],
-                immediate_size: 0,
-            });
-            let entry = if format.is_srgb() {
-                "fs_to_srgb_target"
-            } else {
-                "fs_to_linear_target"
-            };
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("hexcal blit"),
-                layout: Some(&layout),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &[],
-                },
-                primitive: wgpu::PrimitiveState::default(),
-                depth_stencil: None,
-                multisample: wgpu::MultisampleState::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some(entry),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format,
-                        blend: None,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
-        });
-        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-            label: Some("hexcal blit"),
-            mag_filter: wgpu::FilterMode::Nearest,
-            min_filter: wgpu::FilterMode::Nearest,
-            ..Default::default()
-        });
-
-        let meshes = Shape::ALL
-            .iter()
-            .map(|&shape| {
-                let data = mesh_for(shape);
-                let mesh = GpuMesh {
-                    vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                        label: Some("hexcal mesh vertices"),
-                        contents: bytemuck::cast_slice(&data.vertices),
-                        usage: wgpu::BufferUsages::VERTEX,
-                    }),
-                    indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                        label: Some("hexcal mesh indices"),
-                        contents: bytemuck::cast_slice(&data.indices),
-                        usage: wgpu::BufferUsages::INDEX,
-                    }),
-                    index_count: data.indices.len() as u32,
-                };
-                (shape, mesh)
-            })
-            .collect();
-
+        let frame = pipelines::frame_binding(device);
+        let scene = pipelines::scene_pipelines(device, &frame.layout, samples);
+        let blit_layout = pipelines::blit_layout(device);
+        let blit_pipeline =
+            output_format.map(|format| pipelines::blit_pipeline(device, &blit_layout, format));
         Self {
             samples,
-            mesh_pipeline,
-            translucent_pipeline,
-            line_pipeline,
+            mesh_pipeline: scene.mesh,
+            translucent_pipeline: scene.translucent,
+            line_pipeline: scene.line,
             blit_pipeline,
             blit_layout,
-            sampler,
-            uniforms,
-            frame_bind_group,
-            meshes,
+            sampler: pipelines::blit_sampler(device),
+            uniforms: frame.uniforms,
+            frame_bind_group: frame.bind_group,
+            meshes: pipelines::meshes(device),
             instances: GrowBuffer::new(device, "hexcal instances", wgpu::BufferUsages::VERTEX),
             lines: GrowBuffer::new(device, "hexcal lines", wgpu::BufferUsages::VERTEX),
             targets: None,

@@ -10,10 +10,12 @@ pub mod camera;
 mod gpu;
 pub mod headless;
 pub mod mesh;
+mod pipelines;
 pub mod scene;
 mod shaders;
 
 pub use camera::OrbitCamera;
-pub use gpu::{COLOR_FORMAT, DEPTH_FORMAT, MSAA_SAMPLES, Renderer};
+pub use gpu::{MSAA_SAMPLES, Renderer};
+pub use pipelines::{COLOR_FORMAT, DEPTH_FORMAT};
 pub use scene::{FrameCamera, Instance, LineVertex, Scene, Shape};
 pub use shaders::SHADERS;
