@@ -204,3 +204,14 @@ impl<'a> Presentation<'a> {
         }
     }
 }
+
+/// The error colour scale's stops (sRGB, a short viridis: 0 → dark blue, 1 → yellow), so
+/// that a colour means the same error in the window's 3D view and maps and in the report's
+/// heat maps.
+pub const ERROR_SCALE_SRGB: [[u8; 3]; 5] = [
+    [68, 1, 84],
+    [59, 82, 139],
+    [33, 145, 140],
+    [94, 201, 98],
+    [253, 231, 37],
+];

@@ -27,7 +27,7 @@ mod table;
 mod tables;
 pub mod units;
 
-pub use figures::{Curve, LOG_BELOW, PoseFigure, PoseSeries, SeriesKind};
+pub use figures::{Curve, ERROR_SCALE_SRGB, LOG_BELOW, PoseFigure, PoseSeries, SeriesKind};
 pub use model::{Gauge, Legs, Outliers, Paragraph, RegisteredBefore, SCALE_FLAG_SIGMAS};
 pub use run::Presentation;
 pub use sentences::{Source, data_sentence, units_note};

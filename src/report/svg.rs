@@ -324,20 +324,16 @@ pub fn histogram(
     s
 }
 
-/// Viridis-like colour for `t` in 0..1, as `#rrggbb`.
+/// The error colour scale's colour for `t` in 0..1 (`present::ERROR_SCALE_SRGB`), as
+/// `#rrggbb`.
 pub fn scale_color(t: f64) -> String {
-    const STOPS: [[f64; 3]; 5] = [
-        [68.0, 1.0, 84.0],
-        [59.0, 82.0, 139.0],
-        [33.0, 145.0, 140.0],
-        [94.0, 201.0, 98.0],
-        [253.0, 231.0, 37.0],
-    ];
+    const STOPS: [[u8; 3]; 5] = crate::present::ERROR_SCALE_SRGB;
     let t = t.clamp(0.0, 1.0) * (STOPS.len() - 1) as f64;
     let i = (t.floor() as usize).min(STOPS.len() - 2);
     let f = t - i as f64;
+    let (a, b) = (STOPS[i], STOPS[i + 1]);
     let c: Vec<u8> = (0..3)
-        .map(|k| (STOPS[i][k] + (STOPS[i + 1][k] - STOPS[i][k]) * f).round() as u8)
+        .map(|k| (f64::from(a[k]) + (f64::from(b[k]) - f64::from(a[k])) * f).round() as u8)
         .collect();
     format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2])
 }

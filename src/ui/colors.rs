@@ -43,15 +43,10 @@ pub fn leg_color(fraction: f64) -> [f32; 4] {
     std::array::from_fn(|i| calm[i] + (near[i] - calm[i]) * edge)
 }
 
-/// Error colour scale (a short viridis): 0 → dark blue, 1 → yellow.
+/// The error colour scale (`present::ERROR_SCALE_SRGB`, as the report draws it): 0 → dark
+/// blue, 1 → yellow.
 pub fn error_color(t: f32) -> [f32; 4] {
-    const STOPS: [[u8; 3]; 5] = [
-        [68, 1, 84],
-        [59, 82, 139],
-        [33, 145, 140],
-        [94, 201, 98],
-        [253, 231, 37],
-    ];
+    const STOPS: [[u8; 3]; 5] = crate::present::ERROR_SCALE_SRGB;
     let t = t.clamp(0.0, 1.0) * (STOPS.len() - 1) as f32;
     let i = (t.floor() as usize).min(STOPS.len() - 2);
     let f = t - i as f32;
