@@ -100,6 +100,8 @@ run frames-no-plan frames --features tests/fixtures/cmm/qif-community-pts-sample
 run simulate-serve-conflict simulate --robot $robot --serve-ippdme 0 --tracker --out-dir OUT/sim
 run simulate-bad-tool simulate --robot $robot --tool 1,2 --out-dir OUT/sim
 run plan-bad-tool plan --robot $robot --poses 8 --tool 1,2,3,4,5,6 --out OUT/t.csv
+run plan-bad-box plan --robot $robot --poses 8 --box 1,2 --out OUT/t.csv
+run plan-bad-instrument plan --robot $robot --instrument foo --out OUT/t.csv
 run clearance-bad-band clearance --robot $robot --joint-clearance 5:1
 run bad-robot identify --robot $demo/measurements.csv --measurements $demo/measurements.csv
 run bad-measurements identify --robot $robot --measurements $robot

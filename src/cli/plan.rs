@@ -10,7 +10,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 
 use hexcal::analysis::plan::{
@@ -95,22 +95,20 @@ fn noise_help() -> String {
 }
 
 /// `--box`: four non-negative numbers, mm and degrees.
-fn parse_box(s: &str) -> Result<CandidateBox, String> {
+fn parse_box(s: &str) -> Result<CandidateBox> {
     let v: Vec<f64> = s
         .split(',')
         .map(|w| w.trim().parse::<f64>())
         .collect::<Result<_, _>>()
-        .map_err(|_| format!("expected XY,Z,TILT,YAW (mm, mm, °, °), found '{s}'"))?;
+        .map_err(|_| anyhow!("expected XY,Z,TILT,YAW (mm, mm, °, °), found '{s}'"))?;
     let [xy, z, tilt, yaw] = v[..] else {
-        return Err(format!(
+        bail!(
             "expected four numbers XY,Z,TILT,YAW (mm, mm, °, °), found {} in '{s}'",
             v.len()
-        ));
+        );
     };
     if let Some(bad) = v.iter().find(|x| !(x.is_finite() && **x >= 0.0)) {
-        return Err(format!(
-            "each half-width must be a finite, non-negative number, found {bad}"
-        ));
+        bail!("each half-width must be a finite, non-negative number, found {bad}");
     }
     Ok(CandidateBox {
         xy_mm: xy,
@@ -121,8 +119,8 @@ fn parse_box(s: &str) -> Result<CandidateBox, String> {
     })
 }
 
-fn parse_instrument(s: &str) -> Result<Instrument, String> {
-    Instrument::parse(s).ok_or_else(|| format!("expected cmm, points or frames, found '{s}'"))
+fn parse_instrument(s: &str) -> Result<Instrument> {
+    Instrument::parse(s).ok_or_else(|| anyhow!("expected cmm, points or frames, found '{s}'"))
 }
 
 /// `--tool`: three numbers, or six for an instrument that measures frames.

@@ -99,7 +99,7 @@ fn dmis_in_inches_with_site_labels_becomes_the_measurement_set_and_identifies() 
         panic!("frames: {:?}", w.preview)
     };
     assert_eq!(p.poses.len(), 13);
-    assert!(w.used_rows().unwrap_err().contains("plan"));
+    assert!(w.used_rows().unwrap_err().to_string().contains("plan"));
 
     // 3. The plan.
     drop_file(&mut h, &sim.path().join("plan.csv"));
@@ -171,7 +171,7 @@ fn roles_are_typed_or_chosen_per_label_family_and_saved_as_a_map() {
     );
     assert_eq!(w.map_origin, "edited");
     assert_eq!(w.unmatched, 13, "the 13 marker holes match nothing now");
-    let e = w.used_rows().unwrap_err();
+    let e = w.used_rows().unwrap_err().to_string();
     assert!(e.contains("platform_marker"), "{e}");
     h.get_by_label("13 features match no role (they are ignored)");
 
@@ -311,7 +311,11 @@ fn a_bad_file_is_reported_and_the_wizard_keeps_what_it_had() {
     std::fs::write(&bad_plan, format!("{plan}{extra}\n")).unwrap();
     drop_file(&mut h, &bad_plan);
     let w = wizard(&h);
-    let e = w.plan_error.clone().unwrap_or_default();
+    let e = w
+        .plan_error
+        .as_ref()
+        .map(ToString::to_string)
+        .unwrap_or_default();
     assert!(e.contains("99") && e.contains("without features"), "{e}");
     assert!(w.used_rows().is_err());
 

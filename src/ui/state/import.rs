@@ -43,6 +43,37 @@ pub struct Preview {
     pub checks: Vec<PoseChecks>,
 }
 
+/// Pose ids in the plan without features, or with features but not in the plan.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{}: {}", path.display(), list(errors))]
+pub struct PlanMismatch {
+    pub path: PathBuf,
+    pub errors: Vec<AssembleError>,
+}
+
+fn list(errors: &[AssembleError]) -> String {
+    errors
+        .iter()
+        .map(ToString::to_string)
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// Why the wizard has no measurement set to give yet: what the user must do first.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum NotReady {
+    #[error("choose the plan file (commanded legs or poses per pose id)")]
+    NoPlan,
+    #[error("add a features file")]
+    NoFeatures,
+    #[error(transparent)]
+    Features(AssembleError),
+    #[error(transparent)]
+    Plan(PlanMismatch),
+    #[error("every pose is left out: tick at least one")]
+    AllLeftOut,
+}
+
 /// The wizard's whole state.
 pub struct ImportWizard {
     pub files: Vec<ImportedFile>,
@@ -57,9 +88,9 @@ pub struct ImportWizard {
     /// used unless its checks flag it.
     pub overrides: BTreeMap<PoseId, bool>,
     /// The frames, or why they cannot be built.
-    pub preview: Option<Result<Preview, String>>,
+    pub preview: Option<Result<Preview, AssembleError>>,
     /// Pose ids in the plan without features or the other way round.
-    pub plan_error: Option<String>,
+    pub plan_error: Option<PlanMismatch>,
     pub limits: CheckLimits,
     pub selected: Option<usize>,
     pub hovered: Option<usize>,
@@ -246,24 +277,22 @@ impl ImportWizard {
             self.preview = None;
             return;
         }
-        let built = feature_pose_ids(&self.features, &self.map)
-            .and_then(|ids| {
-                if ids.is_empty() {
-                    // No platform feature matched: name the first role that found nothing.
-                    return Err(AssembleError::MissingRole {
-                        pose: "any".into(),
-                        role: Role::PlatformCenter.name(),
-                        pattern: self
-                            .map
-                            .patterns
-                            .get(&Role::PlatformCenter)
-                            .cloned()
-                            .unwrap_or_default(),
-                    });
-                }
-                assemble(&self.features, &self.map, &ids)
-            })
-            .map_err(|e| e.to_string());
+        let built = feature_pose_ids(&self.features, &self.map).and_then(|ids| {
+            if ids.is_empty() {
+                // No platform feature matched: name the first role that found nothing.
+                return Err(AssembleError::MissingRole {
+                    pose: "any".into(),
+                    role: Role::PlatformCenter.name(),
+                    pattern: self
+                        .map
+                        .patterns
+                        .get(&Role::PlatformCenter)
+                        .cloned()
+                        .unwrap_or_default(),
+                });
+            }
+            assemble(&self.features, &self.map, &ids)
+        });
         self.preview = Some(built.map(|poses| {
             let checks = check_poses(&poses, &self.limits);
             Preview { poses, checks }
@@ -279,15 +308,18 @@ impl ImportWizard {
             };
             let missing: Vec<&&PoseId> = want.difference(&have).collect();
             let extra: Vec<&&PoseId> = have.difference(&want).collect();
-            let mut errs = Vec::new();
+            let mut errors = Vec::new();
             if !missing.is_empty() {
-                errs.push(AssembleError::PlanWithoutFeatures(list(missing)).to_string());
+                errors.push(AssembleError::PlanWithoutFeatures(list(missing)));
             }
             if !extra.is_empty() {
-                errs.push(AssembleError::FeaturesWithoutPlan(list(extra)).to_string());
+                errors.push(AssembleError::FeaturesWithoutPlan(list(extra)));
             }
-            if !errs.is_empty() {
-                self.plan_error = Some(format!("{}: {}", plan.path.display(), errs.join("; ")));
+            if !errors.is_empty() {
+                self.plan_error = Some(PlanMismatch {
+                    path: plan.path.clone(),
+                    errors,
+                });
             }
         }
         if let Some(Ok(p)) = &self.preview
@@ -321,18 +353,15 @@ impl ImportWizard {
 
     /// The plan rows of the used poses with their measured frames, in plan order, or why
     /// there are none yet.
-    pub fn used_rows(&self) -> Result<Vec<(PoseId, Commanded, crate::model::Pose)>, String> {
-        let plan = self
-            .plan
-            .as_ref()
-            .ok_or("choose the plan file (commanded legs or poses per pose id)")?;
+    pub fn used_rows(&self) -> Result<Vec<(PoseId, Commanded, crate::model::Pose)>, NotReady> {
+        let plan = self.plan.as_ref().ok_or(NotReady::NoPlan)?;
         let preview = match &self.preview {
-            None => return Err("add a features file".into()),
-            Some(Err(e)) => return Err(e.clone()),
+            None => return Err(NotReady::NoFeatures),
+            Some(Err(e)) => return Err(NotReady::Features(e.clone())),
             Some(Ok(p)) => p,
         };
         if let Some(e) = &self.plan_error {
-            return Err(e.clone());
+            return Err(NotReady::Plan(e.clone()));
         }
         let index: BTreeMap<&PoseId, usize> = preview
             .poses
@@ -350,14 +379,16 @@ impl ImportWizard {
             })
             .collect();
         if rows.is_empty() {
-            return Err("every pose is left out: tick at least one".into());
+            return Err(NotReady::AllLeftOut);
         }
         Ok(rows)
     }
 
     /// The measurement CSV of the used poses, and their number.
     pub fn measurement_csv(&self) -> Result<(String, usize), WorkbenchError> {
-        let rows = self.used_rows().map_err(WorkbenchError::NeedsFirst)?;
+        let rows = self
+            .used_rows()
+            .map_err(|e| WorkbenchError::needs(e.to_string()))?;
         let left_out: Vec<String> = match &self.preview {
             Some(Ok(p)) => p
                 .checks

@@ -51,7 +51,7 @@ pub fn panel(ui: &mut egui::Ui, w: &mut ImportWizard, requests: &mut Vec<Request
             .add_enabled(csv.is_ok(), egui::Button::new("Use as measurements"))
             .on_hover_text("Replace the measurement set with these frames (then Identify)");
         let r = match &csv {
-            Err(e) => r.on_disabled_hover_text(e),
+            Err(e) => r.on_disabled_hover_text(e.to_string()),
             Ok(_) => r,
         };
         if r.clicked() {
@@ -235,7 +235,7 @@ pub fn panel(ui: &mut egui::Ui, w: &mut ImportWizard, requests: &mut Vec<Request
         }
     });
     if let Some(e) = &w.plan_error {
-        ui.colored_label(WARN, e);
+        ui.colored_label(WARN, e.to_string());
     }
     ui.separator();
 
@@ -247,7 +247,7 @@ pub fn panel(ui: &mut egui::Ui, w: &mut ImportWizard, requests: &mut Vec<Request
             ui.label("add a features file");
         }
         Some(Err(e)) => {
-            ui.colored_label(WARN, e);
+            ui.colored_label(WARN, e.to_string());
         }
         Some(Ok(_)) => checks_table(ui, w),
     }
