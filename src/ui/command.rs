@@ -174,7 +174,9 @@ impl Command {
         Command::CancelIdentify,
     ];
 
-    /// The table: name in the menus, name on a button, hint and shortcut.
+    /// The table: name in the menus, name on a button, hint and shortcut. Long because it
+    /// is the one table of every command (rerun's `UICommand`), one arm a command, so that a
+    /// new command is one arm here; split, its rows would be said in two places.
     pub fn spec(self) -> CommandSpec {
         let (text, button, hint, shortcut) = match self {
             Command::NewDemoRobot => (

@@ -128,6 +128,8 @@ pub struct DialogSpec {
 }
 
 impl Dialog {
+    /// Each dialog's title, filter, extensions and kind. Long because it is the one table of
+    /// every file dialog, one arm a purpose; split, a purpose would be said in two places.
     pub fn spec(&self) -> DialogSpec {
         use DialogKind::{Open, OpenMany, Save};
         let (title, filter, extensions, kind): (_, _, &'static [&'static str], _) = match self {

@@ -28,8 +28,22 @@ fn heading(ui: &mut egui::Ui, n: usize, text: &str, done: bool) {
     });
 }
 
-/// The wizard in the side panel.
+/// The wizard in the side panel: what it gives and whether it is ready, then its four
+/// steps in order, each ticked when done.
 pub fn panel(ui: &mut egui::Ui, w: &mut ImportWizard, requests: &mut Vec<Request>) {
+    header(ui, w, requests);
+    ui.separator();
+    files_step(ui, w, requests);
+    ui.separator();
+    roles_step(ui, w, requests);
+    ui.separator();
+    plan_step(ui, w, requests);
+    ui.separator();
+    frames_step(ui, w);
+}
+
+/// The title, Cancel, and what the wizard gives (Use as measurements, Save) or why not yet.
+fn header(ui: &mut egui::Ui, w: &ImportWizard, requests: &mut Vec<Request>) {
     ui.horizontal(|ui| {
         ui.heading("Import CMM features");
         ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
@@ -75,8 +89,10 @@ pub fn panel(ui: &mut egui::Ui, w: &mut ImportWizard, requests: &mut Vec<Request
             ui.small(format!("not ready: {e}"));
         }
     }
-    ui.separator();
+}
 
+/// 1. The feature files read, their formats and counts.
+fn files_step(ui: &mut egui::Ui, w: &mut ImportWizard, requests: &mut Vec<Request>) {
     // 1. Files.
     heading(ui, 1, "Feature files", !w.files.is_empty());
     ui.horizontal(|ui| {
@@ -132,8 +148,10 @@ pub fn panel(ui: &mut egui::Ui, w: &mut ImportWizard, requests: &mut Vec<Request
     if let Some(i) = remove {
         w.remove_file(i);
     }
-    ui.separator();
+}
 
+/// 2. The label map: each role's pattern and how many features it matches.
+fn roles_step(ui: &mut egui::Ui, w: &mut ImportWizard, requests: &mut Vec<Request>) {
     // 2. Roles.
     let counts = w.counts.clone();
     let unmatched = w.unmatched;
@@ -197,8 +215,10 @@ pub fn panel(ui: &mut egui::Ui, w: &mut ImportWizard, requests: &mut Vec<Request
             .default_open(unmatched > 0)
             .show(ui, |ui| families_table(ui, w));
     }
-    ui.separator();
+}
 
+/// 3. The plan: what was commanded at each pose.
+fn plan_step(ui: &mut egui::Ui, w: &ImportWizard, requests: &mut Vec<Request>) {
     // 3. Plan.
     heading(ui, 3, "Plan", w.plan.is_some() && w.plan_error.is_none());
     ui.horizontal(|ui| {
@@ -237,9 +257,10 @@ pub fn panel(ui: &mut egui::Ui, w: &mut ImportWizard, requests: &mut Vec<Request
     if let Some(e) = &w.plan_error {
         ui.colored_label(WARN, e.to_string());
     }
-    ui.separator();
+}
 
-    // 4. Frames and checks.
+/// 4. The frames built and their checks.
+fn frames_step(ui: &mut egui::Ui, w: &mut ImportWizard) {
     let ok = matches!(&w.preview, Some(Ok(_)));
     heading(ui, 4, "Frames and checks", ok);
     match &w.preview {

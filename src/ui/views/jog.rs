@@ -29,11 +29,58 @@ pub fn jog(
         ));
         return;
     };
-    // The model jogged now; the calibrated one only once there is one.
-    let model = |j: &JogState| match (j.model, calibrated) {
-        (JogModel::Calibrated, Some(c)) => c,
-        _ => nominal,
+    let models = Models {
+        nominal,
+        calibrated,
     };
+    choices(ui, jog, &models);
+    ui.separator();
+    let (_, step_mm, step_deg) = JOG_STEPS[jog.step];
+    match jog.mode {
+        JogMode::Pose => {
+            pose_grid(ui, jog, models.jogged(jog), step_mm, step_deg);
+            pivot_row(ui, jog, nominal);
+        }
+        JogMode::Legs => {
+            legs_grid(ui, jog, models.jogged(jog), step_mm);
+            ui.small("Forward kinematics is warm-started from the current pose.");
+        }
+    }
+    ui.horizontal(|ui| {
+        if ui
+            .button("Reset to home")
+            .on_hover_text("Home: the robot file's start pose")
+            .clicked()
+        {
+            jog.reset(models.jogged(jog));
+        }
+    });
+    if let Some(msg) = &jog.message {
+        ui.colored_label(egui::Color32::from_rgb(240, 120, 90), msg);
+    }
+    status(ui, jog, models.jogged(jog));
+}
+
+/// The nominal model, and the calibrated one once identified.
+struct Models<'a> {
+    nominal: &'a Robot,
+    calibrated: Option<&'a Robot>,
+}
+
+impl<'a> Models<'a> {
+    /// The model jogged now; the calibrated one only once there is one.
+    fn jogged(&self, j: &JogState) -> &'a Robot {
+        match (j.model, self.calibrated) {
+            (JogModel::Calibrated, Some(c)) => c,
+            _ => self.nominal,
+        }
+    }
+}
+
+/// Which model, what is commanded (pose or legs), the step, and in pose mode the axes.
+fn choices(ui: &mut egui::Ui, jog: &mut JogState, models: &Models<'_>) {
+    let calibrated = models.calibrated;
+    let model = |j: &JogState| models.jogged(j);
     ui.horizontal(|ui| {
         ui.label("Model:");
         let has_cal = calibrated.is_some();
@@ -81,65 +128,48 @@ pub fn jog(
                 );
         });
     }
-    ui.separator();
-    let (_, step_mm, step_deg) = JOG_STEPS[jog.step];
-    match jog.mode {
-        JogMode::Pose => {
-            let robot = model(jog);
-            pose_grid(ui, jog, robot, step_mm, step_deg);
-            pivot_row(ui, jog, nominal);
-        }
-        JogMode::Legs => {
-            let mut legs = jog.legs;
-            let mut changed = false;
-            egui::Grid::new("jog-legs")
-                .num_columns(4)
-                .striped(true)
-                .show(ui, |ui| {
-                    for (i, l) in legs.iter_mut().enumerate() {
-                        let label = ui.label(format!("l{} (mm)", i + 1));
-                        if ui.small_button("−").clicked() {
-                            *l -= step_mm;
-                            changed = true;
-                        }
-                        changed |= ui
-                            .add(
-                                egui::DragValue::new(l)
-                                    .speed(step_mm.max(0.001))
-                                    .min_decimals(3),
-                            )
-                            .labelled_by(label.id)
-                            .changed();
-                        if ui.small_button("+").clicked() {
-                            *l += step_mm;
-                            changed = true;
-                        }
-                        ui.end_row();
-                    }
-                });
-            if changed {
-                let robot = model(jog);
-                jog.jog_legs(robot, legs);
+}
+
+/// The six leg lengths, each with − and + steps; a change moves the platform by forward
+/// kinematics.
+fn legs_grid(ui: &mut egui::Ui, jog: &mut JogState, robot: &Robot, step_mm: f64) {
+    let mut legs = jog.legs;
+    let mut changed = false;
+    egui::Grid::new("jog-legs")
+        .num_columns(4)
+        .striped(true)
+        .show(ui, |ui| {
+            for (i, l) in legs.iter_mut().enumerate() {
+                let label = ui.label(format!("l{} (mm)", i + 1));
+                if ui.small_button("−").clicked() {
+                    *l -= step_mm;
+                    changed = true;
+                }
+                changed |= ui
+                    .add(
+                        egui::DragValue::new(l)
+                            .speed(step_mm.max(0.001))
+                            .min_decimals(3),
+                    )
+                    .labelled_by(label.id)
+                    .changed();
+                if ui.small_button("+").clicked() {
+                    *l += step_mm;
+                    changed = true;
+                }
+                ui.end_row();
             }
-            ui.small("Forward kinematics is warm-started from the current pose.");
-        }
+        });
+    if changed {
+        jog.jog_legs(robot, legs);
     }
-    ui.horizontal(|ui| {
-        if ui
-            .button("Reset to home")
-            .on_hover_text("Home: the robot file's start pose")
-            .clicked()
-        {
-            let robot = model(jog);
-            jog.reset(robot);
-        }
-    });
-    if let Some(msg) = &jog.message {
-        ui.colored_label(egui::Color32::from_rgb(240, 120, 90), msg);
-    }
+}
+
+/// The legs against the stroke, the Jacobian's condition number and the forward
+/// kinematics' iterations at the jog pose.
+fn status(ui: &mut egui::Ui, jog: &JogState, robot: &Robot) {
     ui.separator();
     ui.label(egui::RichText::new("Legs against the stroke").strong());
-    let robot = model(jog);
     let lengths = robot.inverse_kinematics(&jog.pose);
     for (i, &len) in lengths.iter().enumerate().take(LEGS) {
         let f = stroke_fraction(robot, len);

@@ -4,13 +4,15 @@
 use eframe::egui;
 use egui_plot::{BarChart, Legend, Plot};
 
-use crate::analysis::clearance::ClearanceModel;
+use crate::analysis::clearance::{ClearanceModel, PAPER_BACKLASH_MM, PAPER_JOINT_CLEARANCE_MM};
 use crate::model::{LEGS, Pose, Robot};
-use crate::present::analyses;
+use crate::present::{Table, analyses};
 use crate::ui::state::analysis::AnalysisState;
 
 use super::widgets::{histogram, progress_row};
 
+/// The clearance model per leg and what it gives at the jog pose: the worst case per axis,
+/// the 64 corners and a Monte Carlo draw.
 pub(super) fn section(
     ui: &mut egui::Ui,
     a: &mut AnalysisState,
@@ -26,6 +28,35 @@ pub(super) fn section(
         .as_ref()
         .ok()
         .map(|c| analyses::clearance_legs(c).short_names());
+    legs_grid(ui, a, legs.as_ref());
+    if ui
+        .button("Paper's values")
+        .on_hover_text(format!(
+            "ΔB {} µm and ΔU {} µm (the upper end of {}–{} µm) on every leg",
+            micrometres(PAPER_BACKLASH_MM),
+            micrometres(PAPER_JOINT_CLEARANCE_MM.1),
+            micrometres(PAPER_JOINT_CLEARANCE_MM.0),
+            micrometres(PAPER_JOINT_CLEARANCE_MM.1)
+        ))
+        .clicked()
+    {
+        a.model = ClearanceModel::default();
+    }
+    let c = match at {
+        Ok(c) => c,
+        Err(e) => {
+            ui.colored_label(egui::Color32::from_rgb(240, 120, 100), e.to_string());
+            return;
+        }
+    };
+    ui.label(c.axes_text());
+    ui.label(c.corners_text());
+    monte_carlo(ui, a, robot, jog, wake);
+}
+
+/// Per leg: the backlash and joint clearance to edit (µm), then the table's figures at the
+/// jog pose (the model's δ alone where there is no J⁻¹).
+fn legs_grid(ui: &mut egui::Ui, a: &mut AnalysisState, legs: Option<&Table>) {
     let headings = analyses::clearance_legs_headings();
     egui::Grid::new("clearance-legs")
         .striped(true)
@@ -69,7 +100,7 @@ pub(super) fn section(
                 {
                     a.model.joint_clearance_mm[i] = u * 1e-3;
                 }
-                match legs.as_ref().and_then(|t| t.rows.get(i)) {
+                match legs.and_then(|t| t.rows.get(i)) {
                     Some(row) => {
                         for cell in &row.cells {
                             ui.monospace(cell.text());
@@ -85,22 +116,16 @@ pub(super) fn section(
                 ui.end_row();
             }
         });
-    if ui
-        .button("Paper's values")
-        .on_hover_text("ΔB 3 µm and ΔU 3.45 µm (the upper end of 2.65–3.45 µm) on every leg")
-        .clicked()
-    {
-        a.model = ClearanceModel::default();
-    }
-    let c = match at {
-        Ok(c) => c,
-        Err(e) => {
-            ui.colored_label(egui::Color32::from_rgb(240, 120, 100), e.to_string());
-            return;
-        }
-    };
-    ui.label(c.axes_text());
-    ui.label(c.corners_text());
+}
+
+/// The Monte Carlo draw: its size, its job, and its histograms per axis.
+fn monte_carlo(
+    ui: &mut egui::Ui,
+    a: &mut AnalysisState,
+    robot: &Robot,
+    jog: &Pose,
+    wake: impl Fn() + Send + Sync + 'static,
+) {
     ui.horizontal(|ui| {
         let samples = ui.label("Monte Carlo samples");
         ui.add(
@@ -144,4 +169,9 @@ pub(super) fn section(
                 }
             });
     }
+}
+
+/// A paper figure in µm as the paper writes it (3, 3.45), free of binary fractions' tails.
+fn micrometres(mm: f64) -> String {
+    crate::present::units::significant(mm * 1e3, 3)
 }

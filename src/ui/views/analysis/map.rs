@@ -10,6 +10,8 @@ use crate::ui::state::analysis::{AnalysisState, SliceKind};
 
 use super::widgets::progress_row;
 
+/// The map's settings, its job, and the map once computed; the pose to jog to when the
+/// user clicks a reachable cell.
 pub(super) fn section(
     ui: &mut egui::Ui,
     a: &mut AnalysisState,
@@ -17,6 +19,37 @@ pub(super) fn section(
     jog: &Pose,
     wake: impl Fn() + Send + Sync + 'static,
 ) -> Option<Pose> {
+    settings(ui, a, jog);
+    if a.map_job.is_none() && ui.button("Compute map").clicked() {
+        a.start_map(robot, wake);
+    }
+    if let Some(j) = &a.map_job {
+        let done = j.done();
+        if progress_row(
+            ui,
+            j.fraction(),
+            format!("{done}/{} rows", j.total),
+            "Cancel map",
+        ) {
+            j.cancel();
+        }
+    }
+    if a.map
+        .as_ref()
+        .is_some_and(|m| matches!(m.slice, Slice::Height { .. }))
+    {
+        ui.checkbox(&mut a.show_map_3d, "Map at its height in 3D");
+    }
+    let map = a.map.as_ref()?;
+    let side = ui.available_width().min(360.0);
+    let texture = texture(ui, map, a.map_generation);
+    let action = heat_map(ui, map, &texture, side, robot, jog);
+    legend(ui, map, side);
+    action
+}
+
+/// The slice (x–y at a height or α–β), its size, the value mapped and the cells.
+fn settings(ui: &mut egui::Ui, a: &mut AnalysisState, jog: &Pose) {
     ui.horizontal(|ui| {
         ui.selectable_value(&mut a.slice_kind, SliceKind::Height, "x–y at a height");
         ui.selectable_value(&mut a.slice_kind, SliceKind::Tilt, "α–β tilt");
@@ -71,34 +104,16 @@ pub(super) fn section(
         ui.add(egui::DragValue::new(&mut a.map_n).range(10..=1000))
             .labelled_by(cells.id);
     });
-    if a.map_job.is_none() && ui.button("Compute map").clicked() {
-        a.start_map(robot, wake);
-    }
-    if let Some(j) = &a.map_job {
-        let done = j.done();
-        if progress_row(
-            ui,
-            j.fraction(),
-            format!("{done}/{} rows", j.total),
-            "Cancel map",
-        ) {
-            j.cancel();
-        }
-    }
-    if a.map
-        .as_ref()
-        .is_some_and(|m| matches!(m.slice, Slice::Height { .. }))
-    {
-        ui.checkbox(&mut a.show_map_3d, "Map at its height in 3D");
-    }
-    let map = a.map.as_ref()?;
-    // The image is made once per map and kept in egui's memory with the map's number.
+}
+
+/// The map as an image, made once per map and kept in egui's memory with the map's number.
+fn texture(ui: &egui::Ui, map: &ClearanceMap, generation: u64) -> egui::TextureHandle {
     let key = egui::Id::unique("clearance-map-texture");
     let cached = ui
         .ctx()
         .data(|d| d.get_temp::<(u64, egui::TextureHandle)>(key))
-        .filter(|(g, _)| *g == a.map_generation);
-    let texture = match cached {
+        .filter(|(g, _)| *g == generation);
+    match cached {
         Some((_, t)) => t,
         None => {
             let t = ui.ctx().load_texture(
@@ -106,19 +121,27 @@ pub(super) fn section(
                 map_image(map),
                 egui::TextureOptions::NEAREST,
             );
-            let g = a.map_generation;
-            ui.ctx().data_mut(|d| d.insert_temp(key, (g, t.clone())));
+            ui.ctx()
+                .data_mut(|d| d.insert_temp(key, (generation, t.clone())));
             t
         }
-    };
-    let side = ui.available_width().min(360.0);
+    }
+}
+
+/// The heat map with the jog pose marked; hovering names a cell's value, clicking a
+/// reachable one returns its pose.
+fn heat_map(
+    ui: &mut egui::Ui,
+    map: &ClearanceMap,
+    texture: &egui::TextureHandle,
+    side: f32,
+    robot: &Robot,
+    jog: &Pose,
+) -> Option<Pose> {
     let response = ui
         .add(egui::Image::new((texture.id(), egui::vec2(side, side))).sense(egui::Sense::click()));
     let rect = response.rect;
-    let (unit, scale) = match map.slice {
-        Slice::Height { .. } => ("mm", 1.0),
-        Slice::Tilt { .. } => ("°", 180.0 / std::f64::consts::PI),
-    };
+    let (unit, scale) = slice_unit(map.slice);
     // Where the jog pose is on the map.
     let (jx, jy) = match map.slice {
         Slice::Height { .. } => (jog.position.x, jog.position.y),
@@ -175,6 +198,12 @@ pub(super) fn section(
             action = Some(pose);
         }
     }
+    action
+}
+
+/// The colour bar with the values at its ends, and the axes' names and ranges.
+fn legend(ui: &mut egui::Ui, map: &ClearanceMap, side: f32) {
+    let (unit, scale) = slice_unit(map.slice);
     // Colour bar and axes.
     if let Some((lo, hi)) = map.value_range() {
         let (bar, _) = ui.allocate_exact_size(egui::vec2(side, 12.0), egui::Sense::hover());
@@ -213,7 +242,14 @@ pub(super) fn section(
         map.unreachable,
         map.singular
     ));
-    action
+}
+
+/// The unit of a slice's axes and the factor from mm or rad to it.
+fn slice_unit(slice: Slice) -> (&'static str, f64) {
+    match slice {
+        Slice::Height { .. } => ("mm", 1.0),
+        Slice::Tilt { .. } => ("°", 180.0 / std::f64::consts::PI),
+    }
 }
 
 fn value_name(v: MapValue) -> &'static str {
