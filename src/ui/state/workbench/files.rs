@@ -217,79 +217,11 @@ impl Workbench {
     /// Replaces everything with a session's contents; on failure nothing changes. Sets
     /// that do not fit the session's robot are kept and marked, as on a robot change.
     pub fn apply_session(&mut self, s: Session, origin: &Path) -> Result<(), WorkbenchError> {
-        let in_session = |e: WorkbenchError| match e {
-            WorkbenchError::File(mut f) => {
-                f.message = format!("{} (in session {})", f.message, origin.display());
-                WorkbenchError::File(f)
-            }
-            e => e,
-        };
-        let method = Method::parse(&s.method).ok_or_else(|| {
-            io::FileError::new(
-                origin,
-                format!(
-                    "key 'method': expected fk-loop or ik-residual, found \"{}\"",
-                    s.method
-                ),
-            )
-        })?;
         // Parse everything before changing anything.
-        let robot = match (&s.robot_toml, &s.robot_name) {
-            (Some(toml), name) => Some(
-                RobotEntry::parse(toml.clone(), name.clone().unwrap_or_else(|| "robot".into()))
-                    .map_err(in_session)?,
-            ),
-            (None, _) => None,
-        };
-        let points = match &s.points_csv {
-            Some(csv) => Some(
-                RepeatabilitySet::parse(
-                    csv,
-                    s.points_name.clone().unwrap_or_else(|| "points".into()),
-                )
-                .map_err(in_session)?,
-            ),
-            None => None,
-        };
-        let accuracy_set = |csv: &Option<String>, name: &Option<String>| match csv {
-            Some(csv) => AccuracySet::parse(csv, name.clone().unwrap_or_else(|| "accuracy".into()))
-                .map(Some)
-                .map_err(in_session),
-            None => Ok(None),
-        };
-        let accuracy = accuracy_set(&s.accuracy_csv, &s.accuracy_name)?;
-        let accuracy_earlier = accuracy_set(&s.accuracy_earlier_csv, &s.accuracy_earlier_name)?;
-        let mut clearance = crate::analysis::clearance::ClearanceModel::default();
-        if let (Some(b), Some(u)) = (s.backlash_mm, s.joint_clearance_mm) {
-            clearance.backlash_mm = b;
-            clearance.joint_clearance_mm = u;
-            clearance.validate().map_err(|e| {
-                io::FileError::new(origin, format!("{e}"))
-                    .field("keys 'backlash_mm', 'joint_clearance_mm'")
-            })?;
-        }
-        let axes = match s.jog_axes.as_deref() {
-            None => Axes::Base,
-            Some(a) => Axes::parse(a).ok_or_else(|| {
-                io::FileError::new(
-                    origin,
-                    format!("key 'jog_axes': expected \"base\" or \"platform\", found \"{a}\""),
-                )
-            })?,
-        };
-        let pivot = match s.jog_pivot_mm {
-            Some(p) if p.iter().all(|v| v.is_finite()) => Some(Vector3::from(p)),
-            Some(_) => {
-                return Err(io::FileError::new(
-                    origin,
-                    "key 'jog_pivot_mm': expected three finite numbers (mm)",
-                )
-                .into());
-            }
-            None => None,
-        };
+        let parsed = parse_session(&s, origin)?;
+        let in_session = |e| in_session(e, origin);
         let mut doc = Document {
-            robot,
+            robot: parsed.robot,
             ..Document::empty()
         };
         // A set that does not fit the session's robot is kept aside, as on a robot change.
@@ -320,25 +252,127 @@ impl Workbench {
         for note in kept_aside {
             self.notes.warning(note);
         }
-        if let Some(p) = points {
+        if let Some(p) = parsed.points {
             self.analysis.set_repeatability(p);
         }
-        self.analysis.accuracy = accuracy;
-        self.analysis.accuracy_earlier = accuracy_earlier;
-        self.analysis.model = clearance;
-        self.settings = s.identify.unwrap_or_default().settings(method);
+        self.analysis.accuracy = parsed.accuracy;
+        self.analysis.accuracy_earlier = parsed.accuracy_earlier;
+        self.analysis.model = parsed.clearance;
+        self.settings = s.identify.unwrap_or_default().settings(parsed.method);
         self.view.camera = s.camera;
         self.view.magnification = s.magnification.clamp(1.0, 10_000.0);
         self.view.fit = None;
-        if let Some(p) = pivot {
+        if let Some(p) = parsed.pivot {
             self.jog.pivot = p;
         }
-        self.jog.axes = axes;
+        self.jog.axes = parsed.axes;
         if s.identified && self.doc.identification_inputs().is_ok() {
             // Identification is deterministic and takes milliseconds: run it again rather
             // than trusting stored numbers.
             self.identify_blocking()?;
         }
         Ok(())
+    }
+}
+
+/// What a session file gives besides its data sets, each part checked.
+struct ParsedSession {
+    method: Method,
+    robot: Option<RobotEntry>,
+    points: Option<RepeatabilitySet>,
+    accuracy: Option<AccuracySet>,
+    accuracy_earlier: Option<AccuracySet>,
+    clearance: crate::analysis::clearance::ClearanceModel,
+    axes: Axes,
+    pivot: Option<Vector3<f64>>,
+}
+
+/// Every part of `s` parsed and checked, or the first that is not, naming the session
+/// file `origin`.
+fn parse_session(s: &Session, origin: &Path) -> Result<ParsedSession, WorkbenchError> {
+    let in_session = |e| in_session(e, origin);
+    let method = Method::parse(&s.method).ok_or_else(|| {
+        io::FileError::new(
+            origin,
+            format!(
+                "key 'method': expected fk-loop or ik-residual, found \"{}\"",
+                s.method
+            ),
+        )
+    })?;
+    let robot = match (&s.robot_toml, &s.robot_name) {
+        (Some(toml), name) => Some(
+            RobotEntry::parse(toml.clone(), name.clone().unwrap_or_else(|| "robot".into()))
+                .map_err(in_session)?,
+        ),
+        (None, _) => None,
+    };
+    let points = match &s.points_csv {
+        Some(csv) => Some(
+            RepeatabilitySet::parse(
+                csv,
+                s.points_name.clone().unwrap_or_else(|| "points".into()),
+            )
+            .map_err(in_session)?,
+        ),
+        None => None,
+    };
+    let accuracy_set = |csv: &Option<String>, name: &Option<String>| match csv {
+        Some(csv) => AccuracySet::parse(csv, name.clone().unwrap_or_else(|| "accuracy".into()))
+            .map(Some)
+            .map_err(in_session),
+        None => Ok(None),
+    };
+    let accuracy = accuracy_set(&s.accuracy_csv, &s.accuracy_name)?;
+    let accuracy_earlier = accuracy_set(&s.accuracy_earlier_csv, &s.accuracy_earlier_name)?;
+    let mut clearance = crate::analysis::clearance::ClearanceModel::default();
+    if let (Some(b), Some(u)) = (s.backlash_mm, s.joint_clearance_mm) {
+        clearance.backlash_mm = b;
+        clearance.joint_clearance_mm = u;
+        clearance.validate().map_err(|e| {
+            io::FileError::new(origin, format!("{e}"))
+                .field("keys 'backlash_mm', 'joint_clearance_mm'")
+        })?;
+    }
+    let axes = match s.jog_axes.as_deref() {
+        None => Axes::Base,
+        Some(a) => Axes::parse(a).ok_or_else(|| {
+            io::FileError::new(
+                origin,
+                format!("key 'jog_axes': expected \"base\" or \"platform\", found \"{a}\""),
+            )
+        })?,
+    };
+    let pivot = match s.jog_pivot_mm {
+        Some(p) if p.iter().all(|v| v.is_finite()) => Some(Vector3::from(p)),
+        Some(_) => {
+            return Err(io::FileError::new(
+                origin,
+                "key 'jog_pivot_mm': expected three finite numbers (mm)",
+            )
+            .into());
+        }
+        None => None,
+    };
+    Ok(ParsedSession {
+        method,
+        robot,
+        points,
+        accuracy,
+        accuracy_earlier,
+        clearance,
+        axes,
+        pivot,
+    })
+}
+
+/// A file error inside a session names the session too.
+fn in_session(e: WorkbenchError, origin: &Path) -> WorkbenchError {
+    match e {
+        WorkbenchError::File(mut f) => {
+            f.message = format!("{} (in session {})", f.message, origin.display());
+            WorkbenchError::File(f)
+        }
+        e => e,
     }
 }
