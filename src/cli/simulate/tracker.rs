@@ -80,17 +80,36 @@ pub(super) fn run(a: &SimulateArgs, doc: &io::RobotDocument, base: SimOptions) -
     io::write_measurements(&m, &rows(&exp.calibration), &header)?;
     io::write_measurements(&v, &rows(&exp.validation), &header)?;
 
+    let extra = truth_extra(doc, &exp, points);
+    io::write_robot(&t, &exp.simulator.truth, &extra, &header)?;
+    write_gross(&g, &exp)?;
+    eprintln!(
+        "wrote {} calibration poses ({} with gross errors) to {}, {} validation poses to {}, the true robot, frames and gross poses to {} and {}",
+        exp.calibration.len(),
+        exp.gross.len(),
+        m.display(),
+        exp.validation.len(),
+        v.display(),
+        t.display(),
+        g.display()
+    );
+    Ok(())
+}
+
+/// What truth.toml holds besides the true robot: the clearance, the instrument's noise, the
+/// gross poses and each session's true frame, for an identification to be judged against.
+fn truth_extra(doc: &io::RobotDocument, exp: &TrackerExperiment, points: bool) -> toml::Table {
     let s = &exp.simulator;
     let mut extra = doc.extra.clone();
     extra.insert("simulated_leg_clearance_mm".into(), floats(&s.clearance));
     extra.insert(
         "simulated_instrument_noise_mm".into(),
-        toml::Value::Float(options.sim.position_noise_mm),
+        toml::Value::Float(exp.options.sim.position_noise_mm),
     );
     if !points {
         extra.insert(
             "simulated_instrument_angle_noise_rad".into(),
-            toml::Value::Float(options.sim.angle_noise_rad),
+            toml::Value::Float(exp.options.sim.angle_noise_rad),
         );
     }
     extra.insert(
@@ -117,8 +136,11 @@ pub(super) fn run(a: &SimulateArgs, doc: &io::RobotDocument, base: SimOptions) -
             toml::Value::Table(frames),
         );
     }
-    io::write_robot(&t, &s.truth, &extra, &header)?;
+    extra
+}
 
+/// gross.csv: the gross error added to each such pose, in the instrument's frame.
+fn write_gross(g: &std::path::Path, exp: &TrackerExperiment) -> Result<()> {
     let mut csv = String::from(
         "# gross errors added to the measured positions, in the instrument's frame (mm)\npose,session,dx,dy,dz\n",
     );
@@ -129,16 +151,6 @@ pub(super) fn run(a: &SimulateArgs, doc: &io::RobotDocument, base: SimOptions) -
         ));
     }
     io::write_atomic(&g, csv.as_bytes())?;
-    eprintln!(
-        "wrote {} calibration poses ({} with gross errors) to {}, {} validation poses to {}, the true robot, frames and gross poses to {} and {}",
-        exp.calibration.len(),
-        exp.gross.len(),
-        m.display(),
-        exp.validation.len(),
-        v.display(),
-        t.display(),
-        g.display()
-    );
     Ok(())
 }
 
