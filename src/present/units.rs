@@ -14,51 +14,30 @@ pub struct Unit {
     pub scale: f64,
 }
 
+impl Unit {
+    pub const fn new(symbol: &'static str, scale: f64) -> Self {
+        Self { symbol, scale }
+    }
+}
+
 /// Position errors and small lengths (from mm).
-pub const UM: Unit = Unit {
-    symbol: "µm",
-    scale: 1e3,
-};
+pub const UM: Unit = Unit::new("µm", 1e3);
 /// Joint coordinates, frame positions, leg lengths.
-pub const MM: Unit = Unit {
-    symbol: "mm",
-    scale: 1.0,
-};
+pub const MM: Unit = Unit::new("mm", 1.0);
 /// Errors of a robot that misses by metres.
-pub const M: Unit = Unit {
-    symbol: "m",
-    scale: 1e-3,
-};
+pub const M: Unit = Unit::new("m", 1e-3);
 /// Angle errors (from rad).
-pub const MRAD: Unit = Unit {
-    symbol: "mrad",
-    scale: 1e3,
-};
+pub const MRAD: Unit = Unit::new("mrad", 1e3);
 /// Frame and tool angles (from rad).
-pub const DEGREE: Unit = Unit {
-    symbol: "°",
-    scale: 180.0 / std::f64::consts::PI,
-};
+pub const DEGREE: Unit = Unit::new("°", 180.0 / std::f64::consts::PI);
 /// A leg scale (from a ratio): 1 ppm is 1 µm per metre of travel.
-pub const PPM: Unit = Unit {
-    symbol: "ppm",
-    scale: 1e6,
-};
+pub const PPM: Unit = Unit::new("ppm", 1e6);
 /// A quadratic leg term (from 1/mm).
-pub const PPM_PER_MM: Unit = Unit {
-    symbol: "ppm/mm",
-    scale: 1e6,
-};
+pub const PPM_PER_MM: Unit = Unit::new("ppm/mm", 1e6);
 /// A count of standard deviations: a standardized residual, a change over its σ.
-pub const SIGMA: Unit = Unit {
-    symbol: "σ",
-    scale: 1.0,
-};
+pub const SIGMA: Unit = Unit::new("σ", 1.0);
 /// A plain number: a weight between 0 and 1, a factor.
-pub const PLAIN: Unit = Unit {
-    symbol: "",
-    scale: 1.0,
-};
+pub const PLAIN: Unit = Unit::new("", 1.0);
 
 /// The unit a parameter of the layout is shown in: mm, degrees, ppm, ppm/mm.
 pub fn of_parameter(u: ParameterUnit) -> Unit {
