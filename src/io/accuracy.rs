@@ -10,8 +10,8 @@
 
 use std::path::Path;
 
-use super::FileError;
 use super::csv_files::{CMD_COLUMNS, Table};
+use super::error::FileError;
 use super::text::read_text;
 use crate::analysis::accuracy::CommandedMeasurement;
 use crate::model::Pose;

@@ -5,8 +5,8 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::FileError;
 use super::atomic::write_atomic;
+use super::error::FileError;
 use crate::analysis::accuracy::Accuracy;
 use crate::analysis::clearance::{ClearanceAtPose, MonteCarlo};
 use crate::analysis::plan::{DesignQuality, Plan};

@@ -3,7 +3,7 @@
 use std::io::Write;
 use std::path::Path;
 
-use super::FileError;
+use super::error::FileError;
 
 /// Writes `contents` to `path` through a temporary file in the same directory and a rename,
 /// so readers see either the old file or the complete new one, never a partial file.

@@ -10,8 +10,8 @@ use std::path::Path;
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::FileError;
 use super::atomic::write_atomic;
+use super::error::FileError;
 use super::text::{LineCursor, parse_finite, read_text};
 use crate::measurement::{DEFAULT_SESSION, MeasuredKind, Measurement, PoseId};
 use crate::model::pose::orthonormality_error;

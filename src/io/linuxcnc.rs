@@ -14,8 +14,8 @@ use std::fmt::Write as _;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
-use super::FileError;
 use super::atomic::write_atomic;
+use super::error::FileError;
 use super::text::read_text;
 use crate::controller::linuxcnc::{DeployedJoint, Deployment, Genhex, LinearUnits};
 use crate::model::{LEGS, Robot};

@@ -5,27 +5,21 @@
 
 use std::path::Path;
 
-use super::FileError;
-use super::text::{key_line, line_of_offset, parse_finite, read_text};
+use super::error::FileError;
+use super::text::{key_line, parse_finite, read_text};
+use super::toml_file::{parse_toml_table, read_toml_text};
 use crate::cmm::probing::ProbeSetup;
 use crate::model::{LEGS, Pose};
 
 /// Reads a probe set-up file.
 pub fn read_probe_setup(path: &Path) -> Result<ProbeSetup, FileError> {
-    let text = read_text(path, "a probe set-up (TOML)")?;
+    let text = read_toml_text(path, "probe set-up")?;
     parse_probe_setup(&text, path)
 }
 
 /// Parses probe set-up text; `path` is only used in messages.
 pub fn parse_probe_setup(text: &str, path: &Path) -> Result<ProbeSetup, FileError> {
-    let table: toml::Table = toml::from_str(text).map_err(|e| {
-        let line = e.span().map(|s| line_of_offset(text, s.start));
-        FileError::new(
-            path,
-            format!("not a valid TOML probe set-up: {}", e.message().trim()),
-        )
-        .at_line_opt(line)
-    })?;
+    let table = parse_toml_table(text, path, "probe set-up")?;
     let err = |key: &str, msg: String| {
         FileError::new(path, msg)
             .field(format!("key '{key}'"))

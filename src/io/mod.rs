@@ -13,10 +13,10 @@ mod error;
 pub mod features;
 pub mod linuxcnc;
 pub mod live;
-pub mod qif;
 pub mod report;
 pub mod robot_file;
 mod text;
+mod toml_file;
 
 pub use atomic::write_atomic;
 pub use csv_files::{
@@ -27,6 +27,8 @@ pub use csv_files::{
     write_pose_table, write_poses, write_session_targets, write_targets,
 };
 pub use error::FileError;
+/// The QIF reader at the path it was first published at, `hexcal::io::qif`.
+pub use features::qif;
 pub use robot_file::{
     CALIBRATED_FROM, RobotDocument, naming_nominal, parse_robot, read_robot, robot_to_toml,
     write_robot,

@@ -6,8 +6,8 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::FileError;
 use super::atomic::write_atomic;
+use super::error::FileError;
 use crate::calib::{
     CalibrationRun, ErrorSummary, Identification, ModelChoice, PARAMETERS, ParameterSet, PoseError,
     SetErrors,

@@ -8,9 +8,10 @@ use std::path::Path;
 
 use nalgebra::Vector3;
 
-use super::FileError;
 use super::atomic::write_atomic;
-use super::text::{key_line, line_of_offset, read_text};
+use super::error::FileError;
+use super::text::key_line;
+use super::toml_file::{parse_toml_table, read_toml_text};
 use crate::model::{LEGS, Pose, Robot, Tool};
 
 const KNOWN_KEYS: [&str; 12] = [
@@ -37,20 +38,13 @@ pub struct RobotDocument {
 
 /// Reads and checks a robot file.
 pub fn read_robot(path: &Path) -> Result<RobotDocument, FileError> {
-    let text = read_text(path, "a robot file (TOML)")?;
+    let text = read_toml_text(path, "robot file")?;
     parse_robot(&text, path)
 }
 
 /// Parses robot-file text; `path` is only used in messages.
 pub fn parse_robot(text: &str, path: &Path) -> Result<RobotDocument, FileError> {
-    let table: toml::Table = toml::from_str(text).map_err(|e| {
-        let line = e.span().map(|s| line_of_offset(text, s.start));
-        FileError::new(
-            path,
-            format!("not a valid TOML robot file: {}", e.message().trim()),
-        )
-        .at_line_opt(line)
-    })?;
+    let table = parse_toml_table(text, path, "robot file")?;
     let err = |key: &str, msg: String| {
         FileError::new(path, msg)
             .field(format!("key '{key}'"))

@@ -5,7 +5,7 @@
 use std::io::BufRead;
 use std::path::Path;
 
-use super::FileError;
+use super::error::FileError;
 
 fn cannot_read(path: &Path, what: &str, e: &std::io::Error) -> FileError {
     let why = match e.kind() {

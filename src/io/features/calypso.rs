@@ -7,7 +7,7 @@ use nalgebra::Vector3;
 
 use super::file::{FeatureFile, FeatureFormat, Line, source};
 use crate::cmm::{Feature, Geometry};
-use crate::io::FileError;
+use crate::io::error::FileError;
 use crate::io::text::{TextLines, parse_finite};
 
 /// The pose number in a file name: the last run of digits (`pose_07_chr.txt` → `07`).

@@ -8,7 +8,7 @@ use nalgebra::Vector3;
 
 use super::file::{FeatureFile, FeatureFormat, Line, source};
 use crate::cmm::{Feature, Geometry};
-use crate::io::FileError;
+use crate::io::error::FileError;
 use crate::io::text::{TextLines, parse_finite};
 
 /// Features CSV: `pose,feature,x,y,z` with optional `i,j,k` (normal) and `d` (diameter).

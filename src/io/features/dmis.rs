@@ -8,7 +8,7 @@ use nalgebra::Vector3;
 
 use super::file::{FeatureFile, FeatureFormat, Line, source};
 use crate::cmm::{Feature, Geometry};
-use crate::io::FileError;
+use crate::io::error::FileError;
 use crate::io::text::{TextLines, parse_finite};
 
 /// One DMIS statement with continuations joined and comments removed.

@@ -7,7 +7,7 @@
 use std::path::Path;
 
 use crate::cmm::Feature;
-use crate::io::FileError;
+use crate::io::error::FileError;
 
 /// The formats a features file can be in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -6,8 +6,8 @@ use std::path::Path;
 
 use crate::cmm::Role;
 use crate::cmm::assemble::LabelMap;
-use crate::io::FileError;
-use crate::io::text::{line_of_offset, read_text};
+use crate::io::error::FileError;
+use crate::io::toml_file::{parse_toml_table, read_toml_text};
 
 /// A label map as TOML, in role order, that [`parse_label_map`] reads back.
 pub fn label_map_to_toml(map: &LabelMap, comment: &str) -> String {
@@ -28,25 +28,18 @@ pub fn label_map_to_toml(map: &LabelMap, comment: &str) -> String {
 
 /// Writes a label map atomically.
 pub fn write_label_map(path: &Path, map: &LabelMap, comment: &str) -> Result<(), FileError> {
-    crate::io::write_atomic(path, label_map_to_toml(map, comment).as_bytes())
+    crate::io::atomic::write_atomic(path, label_map_to_toml(map, comment).as_bytes())
 }
 
 /// Reads a label map (TOML: role = "pattern"). Roles not given keep their default (the
 /// role name); an unknown key is an error naming it.
 pub fn read_label_map(path: &Path) -> Result<LabelMap, FileError> {
-    let text = read_text(path, "a label map (TOML)")?;
+    let text = read_toml_text(path, "label map")?;
     parse_label_map(&text, path)
 }
 
 pub fn parse_label_map(text: &str, path: &Path) -> Result<LabelMap, FileError> {
-    let table: toml::Table = toml::from_str(text).map_err(|e| {
-        let line = e.span().map(|s| line_of_offset(text, s.start));
-        FileError::new(
-            path,
-            format!("not a valid TOML label map: {}", e.message().trim()),
-        )
-        .at_line_opt(line)
-    })?;
+    let table = parse_toml_table(text, path, "label map")?;
     let mut map = LabelMap::default();
     for (key, value) in &table {
         let line = text

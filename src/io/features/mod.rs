@@ -10,11 +10,11 @@ mod csv;
 mod dmis;
 mod file;
 mod label_map;
-pub(super) mod qif;
+pub mod qif;
 
 use std::path::Path;
 
-use crate::io::FileError;
+use crate::io::error::FileError;
 use crate::io::text::{TextLines, open_text};
 
 pub use self::csv::{

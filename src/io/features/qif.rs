@@ -21,7 +21,7 @@ use quick_xml::events::Event;
 
 use super::file::{FeatureFile, FeatureFormat};
 use crate::cmm::{Feature, Geometry};
-use crate::io::FileError;
+use crate::io::error::FileError;
 use crate::io::text::open_text;
 
 const WHAT: &str = "a QIF results file (XML)";
