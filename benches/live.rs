@@ -28,7 +28,7 @@ fn world(legs: Legs) -> CmmWorld {
     CmmWorld::new(
         sim,
         &ProbeSetup::default(),
-        move || Ok(legs.lock().map_err(|e| e.to_string())?.to_owned()),
+        move || Ok::<_, String>(legs.lock().map_err(|e| e.to_string())?.to_owned()),
         1,
     )
 }

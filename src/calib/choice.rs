@@ -22,7 +22,7 @@ use super::identify::{
     CalibError, Identification, IdentifyOptions, identify_with_progress, poses_needed,
 };
 use super::metrics::{PoseError, pose_errors};
-use super::setup::{Layout, ModelParts, machine_size};
+use super::setup::{Layout, ModelParts, ModelPartsError, machine_size};
 use crate::measurement::{DEFAULT_SESSION, MeasuredKind, Measurement, PoseId, sessions};
 use crate::model::Robot;
 
@@ -31,6 +31,14 @@ pub const RULE: &str = "cv-one-standard-error";
 
 /// Folds of `--model auto` when `--cross-validate` does not say (docs/FORMATS.md).
 pub const DEFAULT_FOLDS: usize = 5;
+
+/// Why a `--model` value is neither parts nor `auto` ([`ModelRequest::parse`]): the parts'
+/// own reason, with `auto` offered.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ModelRequestError {
+    #[error("{0} (or auto, to choose them by cross-validation)")]
+    Parts(ModelPartsError),
+}
 
 /// What `--model` asks for: the parts named, or `auto`, the choice made here.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -41,13 +49,13 @@ pub enum ModelRequest {
 
 impl ModelRequest {
     /// `auto`, or what [`ModelParts::parse`] takes.
-    pub fn parse(s: &str) -> Result<Self, String> {
+    pub fn parse(s: &str) -> Result<Self, ModelRequestError> {
         if s.trim() == "auto" {
             return Ok(ModelRequest::Auto);
         }
         ModelParts::parse(s)
             .map(ModelRequest::Parts)
-            .map_err(|e| format!("{e} (or auto, to choose them by cross-validation)"))
+            .map_err(ModelRequestError::Parts)
     }
 }
 
@@ -790,7 +798,7 @@ mod tests {
                 ..Default::default()
             }))
         );
-        let e = ModelRequest::parse("joints,auto").unwrap_err();
+        let e = ModelRequest::parse("joints,auto").unwrap_err().to_string();
         assert!(e.contains("'auto'") && e.contains("or auto"), "{e}");
     }
 }

@@ -14,7 +14,7 @@ pub mod run;
 pub mod settings;
 pub mod setup;
 
-pub use choice::{CandidateScore, ModelChoice, ModelRequest, choose_model};
+pub use choice::{CandidateScore, ModelChoice, ModelRequest, ModelRequestError, choose_model};
 pub use cross::{CrossValidation, cross_validate};
 pub use fit::{NotFit, check_fit};
 pub use identify::{
@@ -30,4 +30,4 @@ pub use run::{
     UNEXPLAINED_VARIANCE,
 };
 pub use settings::{IdentifySettings, SettingsError};
-pub use setup::{Layout, ModelParts, SessionFrames};
+pub use setup::{Layout, ModelParts, ModelPartsError, SessionFrames};

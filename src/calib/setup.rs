@@ -58,6 +58,17 @@ pub const PART_NAMES: [(&str, &str); 5] = [
     ),
 ];
 
+/// Why a `--model` list is no model ([`ModelParts::parse`]).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ModelPartsError {
+    #[error(
+        "unknown model part '{0}'; expected a comma-separated list of joints, scale, quadratic, base-frame, tool"
+    )]
+    Unknown(String),
+    #[error("the model must include 'joints' (the paper's 42 parameters), e.g. joints,scale")]
+    NoJoints,
+}
+
 impl ModelParts {
     /// Every part on.
     pub const ALL: ModelParts = ModelParts {
@@ -68,7 +79,7 @@ impl ModelParts {
     };
 
     /// Parses `joints[,scale][,quadratic][,base-frame][,tool]` (any order).
-    pub fn parse(s: &str) -> Result<Self, String> {
+    pub fn parse(s: &str) -> Result<Self, ModelPartsError> {
         let mut parts = ModelParts::default();
         let mut joints = false;
         for name in s.split(',').map(str::trim) {
@@ -78,18 +89,11 @@ impl ModelParts {
                 "quadratic" => parts.quadratic = true,
                 "base-frame" => parts.base_frame = true,
                 "tool" => parts.tool = true,
-                other => {
-                    return Err(format!(
-                        "unknown model part '{other}'; expected a comma-separated list of joints, scale, quadratic, base-frame, tool"
-                    ));
-                }
+                other => return Err(ModelPartsError::Unknown(other.to_string())),
             }
         }
         if !joints {
-            return Err(
-                "the model must include 'joints' (the paper's 42 parameters), e.g. joints,scale"
-                    .into(),
-            );
+            return Err(ModelPartsError::NoJoints);
         }
         Ok(parts)
     }
@@ -638,10 +642,16 @@ mod tests {
         let p = ModelParts::parse("joints,tool,scale").unwrap();
         assert!(p.scale && p.tool && !p.quadratic && !p.base_frame);
         assert_eq!(p.names(), vec!["joints", "scale", "tool"]);
-        assert!(ModelParts::parse("scale").unwrap_err().contains("joints"));
+        assert!(
+            ModelParts::parse("scale")
+                .unwrap_err()
+                .to_string()
+                .contains("joints")
+        );
         assert!(
             ModelParts::parse("joints,wheels")
                 .unwrap_err()
+                .to_string()
                 .contains("wheels")
         );
         assert!(ModelParts::parse("joints").unwrap().is_joints_only());

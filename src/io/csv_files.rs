@@ -128,7 +128,7 @@ impl<'a> Table<'a> {
 
     fn number(&self, line: usize, rec: &csv::StringRecord, name: &str) -> Result<f64, FileError> {
         parse_finite(self.cell(rec, name)).map_err(|m| {
-            FileError::new(self.path, m)
+            FileError::new(self.path, m.to_string())
                 .field(format!("column '{name}'"))
                 .at_line(line)
         })

@@ -191,7 +191,7 @@ pub fn parse_robot_state(text: &str, path: &Path) -> Result<[f64; LEGS], FileErr
     let mut legs = [0.0; LEGS];
     for (i, c) in cells.iter().enumerate() {
         legs[i] = parse_finite(c).map_err(|m| {
-            FileError::new(path, m)
+            FileError::new(path, m.to_string())
                 .at_line(index + 1)
                 .field(format!("l{}", i + 1))
         })?;

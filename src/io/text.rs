@@ -158,16 +158,27 @@ pub fn line_of_offset(text: &str, pos: usize) -> usize {
         .count()
 }
 
-/// Parses a number cell: finite `f64` or an error message saying what was found.
-pub fn parse_finite(cell: &str) -> Result<f64, String> {
+/// Why a cell is not a number: what was found. The reader places it (file, line, column).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum CellError {
+    #[error("expected a number, found an empty cell")]
+    Empty,
+    #[error("expected a finite number, found '{0}'")]
+    NotFinite(String),
+    #[error("expected a number, found '{0}'")]
+    NotANumber(String),
+}
+
+/// Parses a number cell: finite `f64` or what was found instead.
+pub fn parse_finite(cell: &str) -> Result<f64, CellError> {
     let t = cell.trim();
     if t.is_empty() {
-        return Err("expected a number, found an empty cell".into());
+        return Err(CellError::Empty);
     }
     match t.parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
-        Ok(_) => Err(format!("expected a finite number, found '{t}'")),
-        Err(_) => Err(format!("expected a number, found '{t}'")),
+        Ok(_) => Err(CellError::NotFinite(t.to_string())),
+        Err(_) => Err(CellError::NotANumber(t.to_string())),
     }
 }
 

@@ -7,4 +7,4 @@ pub mod robot;
 
 pub use kinematics::{FkFailure, FkOptions, FkResult};
 pub use pose::{Axes, Pose};
-pub use robot::{LEGS, Robot, Tool};
+pub use robot::{LEGS, Robot, RobotError, Tool};

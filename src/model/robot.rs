@@ -11,6 +11,15 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::pose::Pose;
 
+/// Why a geometry is no robot ([`Robot::validate`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RobotError {
+    #[error("every coordinate must be a finite number")]
+    NotFinite,
+    #[error("leg_min ({leg_min}) must be a finite number below leg_max ({leg_max})")]
+    Stroke { leg_min: f64, leg_max: f64 },
+}
+
 /// Number of legs of a 6-SPS hexapod.
 pub const LEGS: usize = 6;
 
@@ -196,7 +205,7 @@ impl Robot {
     }
 
     /// Whether every number of the geometry is finite and the stroke is a real interval.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), RobotError> {
         let finite = self
             .base_joints
             .iter()
@@ -212,13 +221,13 @@ impl Robot {
             && self.tool.is_none_or(|t| t.is_finite())
             && self.home.is_finite();
         if !finite {
-            return Err("every coordinate must be a finite number".into());
+            return Err(RobotError::NotFinite);
         }
         if !(self.leg_min.is_finite() && self.leg_max.is_finite() && self.leg_min < self.leg_max) {
-            return Err(format!(
-                "leg_min ({}) must be a finite number below leg_max ({})",
-                self.leg_min, self.leg_max
-            ));
+            return Err(RobotError::Stroke {
+                leg_min: self.leg_min,
+                leg_max: self.leg_max,
+            });
         }
         Ok(())
     }

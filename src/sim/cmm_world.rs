@@ -156,23 +156,28 @@ impl PlateSolid {
 }
 
 /// The commanded legs, read at each `PtMeas`: `Ok(None)` while there are none yet (the
-/// robot stands at home), `Err` with a message naming the source when they cannot be read.
+/// robot stands at home), `Err` ([`WorldError::Legs`], the source's own message naming it)
+/// when they cannot be read.
 pub trait LegSource: Send {
-    fn commanded_legs(&mut self) -> Result<Option<[f64; LEGS]>, String>;
+    fn commanded_legs(&mut self) -> Result<Option<[f64; LEGS]>, WorldError>;
 }
 
-impl<F> LegSource for F
+/// Any closure is a source; its error (a file's, say: the front end's type, which this layer
+/// cannot name) is kept as its message.
+impl<F, E> LegSource for F
 where
-    F: FnMut() -> Result<Option<[f64; LEGS]>, String> + Send,
+    F: FnMut() -> Result<Option<[f64; LEGS]>, E> + Send,
+    E: std::fmt::Display,
 {
-    fn commanded_legs(&mut self) -> Result<Option<[f64; LEGS]>, String> {
-        self()
+    fn commanded_legs(&mut self) -> Result<Option<[f64; LEGS]>, WorldError> {
+        self().map_err(|e| WorldError::Legs(e.to_string()))
     }
 }
 
 /// Why the platform is nowhere.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum WorldError {
+    /// The leg source's message: it comes from a front end (a file read), which names it.
     #[error("{0}")]
     Legs(String),
     #[error(
@@ -293,7 +298,7 @@ impl CmmWorld {
 
     /// `base_from_platform` of the true robot at the commanded legs now.
     pub fn platform_pose(&mut self) -> Result<Pose, WorldError> {
-        let commanded = match self.legs.commanded_legs().map_err(WorldError::Legs)? {
+        let commanded = match self.legs.commanded_legs()? {
             Some(l) => l,
             None => self.home_legs(),
         };
@@ -421,7 +426,7 @@ mod tests {
         CmmWorld::new(sim, &ProbeSetup::default(), legs, 3)
     }
 
-    fn at_home() -> Result<Option<[f64; LEGS]>, String> {
+    fn at_home() -> Result<Option<[f64; LEGS]>, WorldError> {
         Ok(None)
     }
 
@@ -549,7 +554,8 @@ mod tests {
     #[test]
     fn the_platform_follows_the_legs_and_a_miss_is_surface_not_found() {
         use std::sync::{Arc, Mutex};
-        let legs: Arc<Mutex<Result<Option<[f64; LEGS]>, String>>> = Arc::new(Mutex::new(Ok(None)));
+        let legs: Arc<Mutex<Result<Option<[f64; LEGS]>, WorldError>>> =
+            Arc::new(Mutex::new(Ok(None)));
         let source = Arc::clone(&legs);
         let mut w = world(SimOptions::default(), move || {
             source.lock().unwrap().clone()
@@ -567,7 +573,9 @@ mod tests {
         let far = probing(Vector3::new(0.0, 0.0, 1000.0), Vector3::z());
         assert_eq!(w.probe(&far), Err(MachineError::SurfaceNotFound));
         // Legs that cannot be read: the message, not a panic.
-        *legs.lock().unwrap() = Err("state.txt: line 1: expected 6 leg lengths".into());
+        *legs.lock().unwrap() = Err(WorldError::Legs(
+            "state.txt: line 1: expected 6 leg lengths".into(),
+        ));
         let setup = ProbeSetup::default();
         let t = plate_targets(Plate::Base, &setup.mcs_from_base(), &setup).features[0][0];
         let on_base = probing(t.point, t.ijk);

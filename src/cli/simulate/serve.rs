@@ -66,13 +66,11 @@ pub(super) fn run(
 /// does not exist (the robot stands at home), the reader's message when it is bad.
 fn state_reader(
     path: PathBuf,
-) -> impl FnMut() -> std::result::Result<Option<[f64; LEGS]>, String> + Send {
+) -> impl FnMut() -> std::result::Result<Option<[f64; LEGS]>, io::FileError> + Send {
     move || {
         if !Path::new(&path).exists() {
             return Ok(None);
         }
-        io::live::read_robot_state(&path)
-            .map(Some)
-            .map_err(|e| e.to_string())
+        io::live::read_robot_state(&path).map(Some)
     }
 }

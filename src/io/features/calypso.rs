@@ -123,9 +123,11 @@ pub(super) fn calypso_from_lines(
                 .at_line(n));
             }
         };
-        let v = parse_finite(cell(c_actual))
-            .map_err(|m| FileError::new(path, m).field("column 'actual'").at_line(n))?
-            * scale;
+        let v = parse_finite(cell(c_actual)).map_err(|m| {
+            FileError::new(path, m.to_string())
+                .field("column 'actual'")
+                .at_line(n)
+        })? * scale;
         if !v.is_finite() {
             return Err(
                 FileError::new(path, "the value is out of range once converted to mm")

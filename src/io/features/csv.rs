@@ -131,7 +131,7 @@ pub(super) fn csv_from_lines(
         let cell = |c: usize| rec.get(c).unwrap_or("");
         let num = |c: usize, name: &str| {
             parse_finite(cell(c)).map_err(|m| {
-                FileError::new(path, m)
+                FileError::new(path, m.to_string())
                     .field(format!("column '{name}'"))
                     .at_line(line)
             })
