@@ -1,255 +1,16 @@
-//! The measurement set-up around the robot (docs/MODEL.md, "Beyond the paper"; docs/FORMATS.md,
-//! "Identification of real set-ups"): which parts of the model are identified, the pose of
-//! the base frame in each session's instrument frame (`meas_from_base`), the target on the
-//! platform (`platform_from_target`, the robot's [`Tool`]), and the layout of the parameter
-//! vector the solver sees. A measured pose is
-//! `meas_from_base · base_from_platform(legs) · platform_from_target`.
-//!
-//! The paper's set-up (a CMM probing the base plate, the platform frame measured, no tool) is
-//! the case with no frames and no tool, and every function here then computes exactly what
-//! the 42-parameter code did, so old files give the same bytes.
-//!
-//! The file is over 700 lines with its unit tests, which stay beside the private items they
-//! check; the code itself is under.
+//! The parameter vector the solver sees ([`Layout`]): the paper's 42 first (their indices
+//! those of `ΔS`), then the leg scales, the quadratic terms, each session's frame and the
+//! tool; each column's name, [`Unit`] and effect scale, the vector read from and written to
+//! a robot and its frames, and the gauge directions (rigid motions the data cannot see)
+//! with a basis of their complement.
 
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, SymmetricEigen, Vector3};
+use nalgebra::{DMatrix, DVector, SymmetricEigen, Vector3};
 
-use super::params::{PARAMETERS, base_joint_index, platform_joint_index};
+use super::frames::SessionFrames;
+use super::parts::ModelParts;
+use crate::calib::params::{self, PARAMETERS, base_joint_index, platform_joint_index};
 use crate::measurement::{MeasuredKind, Measurement};
-use crate::model::pose::rotation_vector_between;
 use crate::model::{LEGS, Pose, Robot, Tool};
-
-/// The optional parts of the model `identify --model` names; `joints` (the paper's 42) is
-/// always in it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-#[serde(default)]
-pub struct ModelParts {
-    /// `leg_scale`: one conversion (scale) error per leg.
-    pub scale: bool,
-    /// `leg_quadratic`: one quadratic term per leg.
-    pub quadratic: bool,
-    /// `base-frame`: the instrument's frame per session.
-    pub base_frame: bool,
-    /// `tool`: the measured target on the platform.
-    pub tool: bool,
-}
-
-/// The names `--model` takes, with the sentence the window shows beside each.
-pub const PART_NAMES: [(&str, &str); 5] = [
-    (
-        "joints",
-        "the paper's 42: leg offsets, base and platform joint centres (always fitted)",
-    ),
-    (
-        "scale",
-        "one conversion factor per leg: screw lead, encoder or spool counts per mm",
-    ),
-    (
-        "quadratic",
-        "one smooth nonlinearity per leg, growing with the square of the travel",
-    ),
-    (
-        "base-frame",
-        "where each session's instrument (tracker, motion capture) sat relative to the base",
-    ),
-    (
-        "tool",
-        "where the measured reflector, marker or frame sits on the platform",
-    ),
-];
-
-/// Why a `--model` list is no model ([`ModelParts::parse`]).
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-pub enum ModelPartsError {
-    #[error(
-        "unknown model part '{0}'; expected a comma-separated list of joints, scale, quadratic, base-frame, tool"
-    )]
-    Unknown(String),
-    #[error("the model must include 'joints' (the paper's 42 parameters), e.g. joints,scale")]
-    NoJoints,
-}
-
-impl ModelParts {
-    /// Every part on.
-    pub const ALL: ModelParts = ModelParts {
-        scale: true,
-        quadratic: true,
-        base_frame: true,
-        tool: true,
-    };
-
-    /// Parses `joints[,scale][,quadratic][,base-frame][,tool]` (any order).
-    pub fn parse(s: &str) -> Result<Self, ModelPartsError> {
-        let mut parts = ModelParts::default();
-        let mut joints = false;
-        for name in s.split(',').map(str::trim) {
-            match name {
-                "joints" => joints = true,
-                "scale" => parts.scale = true,
-                "quadratic" => parts.quadratic = true,
-                "base-frame" => parts.base_frame = true,
-                "tool" => parts.tool = true,
-                other => return Err(ModelPartsError::Unknown(other.to_string())),
-            }
-        }
-        if !joints {
-            return Err(ModelPartsError::NoJoints);
-        }
-        Ok(parts)
-    }
-
-    /// The parts as `--model` and the JSON's `"model"` name them, `joints` first.
-    pub fn names(&self) -> Vec<&'static str> {
-        let mut out = vec!["joints"];
-        let flags = [self.scale, self.quadratic, self.base_frame, self.tool];
-        for (on, (name, _)) in flags.iter().zip(PART_NAMES.iter().skip(1)) {
-            if *on {
-                out.push(name);
-            }
-        }
-        out
-    }
-
-    /// Whether this is the paper's model alone.
-    pub fn is_joints_only(&self) -> bool {
-        *self == ModelParts::default()
-    }
-
-    /// Whether the instruments have to be registered (frames or tool fitted).
-    pub fn registers(&self) -> bool {
-        self.base_frame || self.tool
-    }
-}
-
-/// The instrument's frame in each session: `meas_from_base`, fitted or given.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct SessionFrames {
-    /// `(session, meas_from_base)` in order of first appearance in the data.
-    pub frames: Vec<(String, Pose)>,
-}
-
-impl SessionFrames {
-    /// No frames: every session measures in the base frame.
-    pub fn none() -> Self {
-        Self::default()
-    }
-
-    /// Identity frames for each session of `data`.
-    pub fn identity_for(data: &[Measurement]) -> Self {
-        Self {
-            frames: crate::measurement::sessions(data)
-                .into_iter()
-                .map(|s| (s, Pose::default()))
-                .collect(),
-        }
-    }
-
-    pub fn get(&self, session: &str) -> Option<&Pose> {
-        self.frames
-            .iter()
-            .find(|(s, _)| s == session)
-            .map(|(_, p)| p)
-    }
-
-    pub fn index(&self, session: &str) -> Option<usize> {
-        self.frames.iter().position(|(s, _)| s == session)
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.frames.is_empty()
-    }
-}
-
-/// What a robot, its tool and the session frames predict for a measured row.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Predicted {
-    /// The platform in the base frame (`base_from_platform`), from forward kinematics.
-    pub platform: Pose,
-    /// What the instrument should have measured, in its own frame (for a point target only
-    /// the position means anything).
-    pub measured: Pose,
-}
-
-/// The target in the instrument frame for platform `x`: `meas_from_base · x · tool`, or `x`
-/// itself (untouched, so that the paper's case is computed exactly as before).
-pub fn target_pose(frame: Option<&Pose>, x: &Pose, tool: Option<&Tool>) -> Pose {
-    let with_tool = match tool {
-        None => *x,
-        Some(t) => {
-            let r = x.rotation();
-            Pose::from_position_rotation(x.position + r * t.position(), &(r * t.rotation()))
-        }
-    };
-    match frame {
-        None => with_tool,
-        Some(m) => {
-            let rm = m.rotation();
-            Pose::from_position_rotation(
-                m.position + rm * with_tool.position,
-                &(rm * with_tool.rotation()),
-            )
-        }
-    }
-}
-
-/// The platform in the base frame that would show `measured` to the instrument:
-/// `meas_from_base⁻¹ · measured · tool⁻¹` (frames only).
-pub fn platform_from_measured(frame: Option<&Pose>, measured: &Pose, tool: Option<&Tool>) -> Pose {
-    let in_base = match frame {
-        None => *measured,
-        Some(m) => {
-            let rmt = m.rotation().transpose();
-            Pose::from_position_rotation(
-                rmt * (measured.position - m.position),
-                &(rmt * measured.rotation()),
-            )
-        }
-    };
-    match tool {
-        None => in_base,
-        Some(t) => {
-            let r = in_base.rotation() * t.rotation().transpose();
-            Pose::from_position_rotation(in_base.position - r * t.position(), &r)
-        }
-    }
-}
-
-/// Residual `measured − predicted`: `[Δp; Δω]` (Δω the instrument-frame rotation vector)
-/// for a frame, `Δp` alone for a point.
-pub fn target_residual(kind: MeasuredKind, measured: &Pose, predicted: &Pose) -> DVector<f64> {
-    let dp = measured.position - predicted.position;
-    match kind {
-        MeasuredKind::Point => DVector::from_column_slice(dp.as_slice()),
-        MeasuredKind::Frame => {
-            let dw = rotation_vector_between(&predicted.rotation(), &measured.rotation());
-            DVector::from_column_slice(&[dp.x, dp.y, dp.z, dw.x, dw.y, dw.z])
-        }
-    }
-}
-
-fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
-    v.cross_matrix()
-}
-
-/// How a small motion of the platform `[δp; δω]` (base frame) moves the measured target
-/// `[δp; δω]` (instrument frame): `[Rm, −Rm [R t]×; 0, Rm]`. `None` when it is the identity.
-pub fn target_from_platform_motion(
-    frame: Option<&Pose>,
-    platform: &Pose,
-    tool: Option<&Tool>,
-) -> Option<Matrix6<f64>> {
-    if frame.is_none() && tool.is_none() {
-        return None;
-    }
-    let rm = frame.map_or(Matrix3::identity(), |m| m.rotation());
-    let lever = tool.map_or(Vector3::zeros(), |t| platform.rotation() * t.position());
-    let mut a = Matrix6::zeros();
-    a.fixed_view_mut::<3, 3>(0, 0).copy_from(&rm);
-    a.fixed_view_mut::<3, 3>(0, 3)
-        .copy_from(&(-rm * skew(&lever)));
-    a.fixed_view_mut::<3, 3>(3, 3).copy_from(&rm);
-    Some(a)
-}
 
 /// Units of a parameter, for tables and for the scale it is judged on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -364,7 +125,7 @@ impl Layout {
     /// Name of column `k`: `δl1`, `b1.x`, `s1`, `q1`, `frame[default].α`, `tool.x`.
     pub fn name(&self, k: usize) -> String {
         match &self.params[k] {
-            Param::Joint(j) => super::params::parameter_name(*j),
+            Param::Joint(j) => params::parameter_name(*j),
             Param::Scale(i) => format!("s{}", i + 1),
             Param::Quadratic(i) => format!("q{}", i + 1),
             Param::Frame(s, c) => format!("frame[{}].{}", self.sessions[*s], AXES[*c]),
@@ -414,7 +175,7 @@ impl Layout {
 
     /// The model's parameters as one vector.
     pub fn to_vector(&self, robot: &Robot, frames: &SessionFrames) -> DVector<f64> {
-        let joints = super::params::to_vector(robot);
+        let joints = params::to_vector(robot);
         let tool = robot.tool.map(|t| t.to_vec()).unwrap_or_default();
         DVector::from_iterator(
             self.len(),
@@ -453,7 +214,7 @@ impl Layout {
         frames: &SessionFrames,
         v: &DVector<f64>,
     ) -> (Robot, SessionFrames) {
-        let mut out = super::params::with_vector(robot, &v.rows(0, PARAMETERS).into_owned());
+        let mut out = params::with_vector(robot, &v.rows(0, PARAMETERS).into_owned());
         let mut frames = frames.clone();
         for (k, p) in self.params.iter().enumerate() {
             match p {
@@ -570,17 +331,6 @@ fn moved(base: &Pose, v: &DVector<f64>, k: usize) -> Pose {
     Pose::from_position_rotation(Vector3::new(v[k], v[k + 1], v[k + 2]), &r)
 }
 
-/// The left Jacobian of SO(3): `d/dε exp(w + ε δ) = [J(w) δ]× exp(w)`, the angular velocity
-/// a change of a rotation vector gives.
-pub fn left_jacobian(w: &Vector3<f64>) -> Matrix3<f64> {
-    let t = w.norm();
-    let k = w.cross_matrix();
-    if t < 1e-8 {
-        return Matrix3::identity() + k * 0.5;
-    }
-    Matrix3::identity() + k * ((1.0 - t.cos()) / (t * t)) + k * k * ((t - t.sin()) / (t * t * t))
-}
-
 /// The robot file's `tool` numbers as a [`Tool`]: six are a frame, fewer a point.
 pub fn tool_from_vec(v: &[f64]) -> Tool {
     if v.len() >= 6 {
@@ -603,94 +353,9 @@ pub fn machine_size(robot: &Robot) -> f64 {
         .max(robot.platform_radius())
 }
 
-/// The best rigid motion `(R, t)` with `R a_j + t ≈ b_j` (Kabsch): the first guess of a
-/// session's frame from positions alone. `None` for fewer than 3 points or collinear ones.
-pub fn rigid_fit(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> Option<Pose> {
-    if a.len() < 3 || a.len() != b.len() {
-        return None;
-    }
-    let n = a.len() as f64;
-    let ca = a.iter().sum::<Vector3<f64>>() / n;
-    let cb = b.iter().sum::<Vector3<f64>>() / n;
-    let mut h = Matrix3::zeros();
-    for (p, q) in a.iter().zip(b) {
-        h += (p - ca) * (q - cb).transpose();
-    }
-    let svd = h.svd(true, true);
-    let (u, vt) = (svd.u?, svd.v_t?);
-    // Collinear points leave a rotation about their line free.
-    let sv = svd.singular_values;
-    if sv.iter().filter(|s| **s > 1e-9 * sv.max()).count() < 2 {
-        return None;
-    }
-    let mut d = Matrix3::identity();
-    if (vt.transpose() * u.transpose()).determinant() < 0.0 {
-        d[(2, 2)] = -1.0;
-    }
-    let r = vt.transpose() * d * u.transpose();
-    let t = cb - r * ca;
-    Some(Pose::from_position_rotation(t, &r))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use approx::assert_relative_eq;
-
-    #[test]
-    fn parts_parse_and_name() {
-        let p = ModelParts::parse("joints,tool,scale").unwrap();
-        assert!(p.scale && p.tool && !p.quadratic && !p.base_frame);
-        assert_eq!(p.names(), vec!["joints", "scale", "tool"]);
-        assert!(
-            ModelParts::parse("scale")
-                .unwrap_err()
-                .to_string()
-                .contains("joints")
-        );
-        assert!(
-            ModelParts::parse("joints,wheels")
-                .unwrap_err()
-                .to_string()
-                .contains("wheels")
-        );
-        assert!(ModelParts::parse("joints").unwrap().is_joints_only());
-    }
-
-    #[test]
-    fn target_and_platform_are_inverse() {
-        let m = Pose::new(100.0, -50.0, 20.0, 0.1, -0.2, 1.3);
-        let x = Pose::new(1.0, 2.0, 300.0, 0.05, 0.02, -0.1);
-        let t = Tool::Frame(Pose::new(5.0, -3.0, 40.0, 0.3, 0.0, 0.2));
-        let seen = target_pose(Some(&m), &x, Some(&t));
-        let back = platform_from_measured(Some(&m), &seen, Some(&t));
-        assert_relative_eq!(back.position, x.position, epsilon = 1e-10);
-        assert_relative_eq!(back.rotation(), x.rotation(), epsilon = 1e-12);
-    }
-
-    #[test]
-    fn target_motion_matches_finite_differences() {
-        let m = Pose::new(100.0, -50.0, 20.0, 0.1, -0.2, 1.3);
-        let x = Pose::new(1.0, 2.0, 300.0, 0.05, 0.02, -0.1);
-        let t = Tool::Point(Vector3::new(10.0, 20.0, 30.0));
-        let a = target_from_platform_motion(Some(&m), &x, Some(&t)).unwrap();
-        let base = target_pose(Some(&m), &x, Some(&t));
-        for k in 0..6 {
-            let h = 1e-6;
-            let mut d = nalgebra::Vector6::zeros();
-            d[k] = h;
-            let moved = Pose::from_position_rotation(
-                x.position + d.fixed_rows::<3>(0),
-                &(nalgebra::Rotation3::new(d.fixed_rows::<3>(3).into_owned()).matrix()
-                    * x.rotation()),
-            );
-            let seen = target_pose(Some(&m), &moved, Some(&t));
-            let r = target_residual(MeasuredKind::Frame, &seen, &base) / h;
-            for row in 0..6 {
-                assert_relative_eq!(r[row], a[(row, k)], epsilon = 1e-5, max_relative = 1e-5);
-            }
-        }
-    }
 
     #[test]
     fn layout_round_trips_and_names() {
@@ -729,32 +394,5 @@ mod tests {
         for d in layout.gauge_directions(&robot) {
             assert!((basis.transpose() * d).amax() < 1e-9);
         }
-    }
-
-    #[test]
-    fn left_jacobian_matches_finite_differences() {
-        for w in [Vector3::new(0.3, -0.2, 0.9), Vector3::new(1e-10, 0.0, 0.0)] {
-            let j = left_jacobian(&w);
-            let r = *nalgebra::Rotation3::new(w).matrix();
-            for c in 0..3 {
-                let h = 1e-7;
-                let mut wh = w;
-                wh[c] += h;
-                let d = rotation_vector_between(&r, nalgebra::Rotation3::new(wh).matrix()) / h;
-                assert_relative_eq!(d, j.column(c).into_owned(), epsilon = 1e-6);
-            }
-        }
-    }
-
-    #[test]
-    fn rigid_fit_recovers_a_motion() {
-        let g = Pose::new(30.0, -20.0, 5.0, 0.3, -0.1, 2.0);
-        let a: Vec<Vector3<f64>> = (0..6)
-            .map(|i| Vector3::new(i as f64 * 10.0, (i * i) as f64, (i % 3) as f64 * 7.0))
-            .collect();
-        let b: Vec<Vector3<f64>> = a.iter().map(|p| g.position + g.rotation() * p).collect();
-        let fit = rigid_fit(&a, &b).unwrap();
-        assert_relative_eq!(fit.position, g.position, epsilon = 1e-9);
-        assert_relative_eq!(fit.rotation(), g.rotation(), epsilon = 1e-12);
     }
 }
