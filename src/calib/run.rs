@@ -144,7 +144,7 @@ impl CalibrationRun {
         )
     }
 
-    /// The run that goes on with the parts `choice` chose ([`choose_model`](super::choose_model),
+    /// The run that goes on with the parts `choice` chose ([`choose_model`],
     /// `--model auto`), exactly as if they had been given with `--cross-validate K`: the
     /// choice's fit and folds of those parts are taken over, not computed again, and the
     /// choice is kept for the table and the sentence. `options` as given to the choice.
