@@ -10,7 +10,7 @@
 
 use std::path::Path;
 
-use super::csv_files::{CMD_COLUMNS, Table};
+use super::csv_files::table::{CMD_COLUMNS, Table};
 use super::error::FileError;
 use super::text::read_text;
 use crate::analysis::accuracy::CommandedMeasurement;

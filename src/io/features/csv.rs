@@ -248,7 +248,7 @@ pub fn write_feature_rows(
 }
 
 fn csv_text(s: &str) -> String {
-    crate::io::csv_files::csv_field(s)
+    crate::io::csv_files::table::csv_field(s)
 }
 
 #[cfg(test)]
