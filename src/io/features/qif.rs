@@ -17,7 +17,7 @@ use std::path::Path;
 
 use nalgebra::Vector3;
 use quick_xml::Reader;
-use quick_xml::events::Event;
+use quick_xml::events::{BytesStart, Event};
 
 use super::file::{FeatureFile, FeatureFormat};
 use crate::cmm::{Feature, Geometry};
@@ -135,175 +135,254 @@ fn known_unit(name: &str) -> Option<f64> {
     })
 }
 
+/// The file read in four steps: the events scanned into items, actuals and units
+/// ([`Scan`]), the length unit settled, the actuals turned into features in mm, and each
+/// feature checked finite.
 fn qif_from_reader<R: BufRead>(input: R, path: &Path) -> Result<FeatureFile, FileError> {
-    let mut reader = Reader::from_reader(input);
-    let mut buf = Vec::new();
-    // Line of the next event: the newlines of every event so far (white space between tags
-    // is a text event, so all bytes pass through one).
-    let mut line = 1usize;
-    let mut stack: Vec<Vec<u8>> = Vec::new();
-    let mut root_seen = false;
-    let mut items: HashMap<String, String> = HashMap::new();
-    let mut item: OpenItem = None;
-    let mut actual: Option<Actual> = None;
-    let mut actuals: Vec<Actual> = Vec::new();
-    let mut skipped: Vec<(usize, String)> = Vec::new();
-    let mut leaf: Option<(Leaf, usize)> = None;
-    let mut text = String::new();
-    let mut unit_name: UnitNameRead = None;
-    let mut unit_factor: UnitFactorRead = None;
-    let err = |line: usize, m: String| FileError::new(path, m).at_line(line);
+    let scan = Scan::read(input, path)?;
+    let scale = length_scale(&scan.unit_name, scan.unit_factor, path)?;
+    let features = features_of(scan.actuals, &scan.items, scale, path)?;
+    check_finite(&features, path)?;
+    if features.is_empty() {
+        return Err(FileError::new(
+            path,
+            "no plane, circle, point, cylinder or sphere feature actuals in this QIF file",
+        ));
+    }
+    Ok(FeatureFile {
+        format: FeatureFormat::Qif,
+        features,
+        skipped: scan.skipped,
+    })
+}
 
-    loop {
-        let event = reader
-            .read_event_into(&mut buf)
-            .map_err(|e| err(line, format!("not well-formed XML ({e}), expected {WHAT}")))?;
-        let at = line;
-        line += event.iter().filter(|&&b| b == b'\n').count();
-        match event {
-            Event::Start(ref e) | Event::Empty(ref e) => {
-                let empty = matches!(event, Event::Empty(_));
-                let name = e.local_name().as_ref().to_vec();
-                if !root_seen {
-                    if name != b"QIFDocument" {
-                        return Err(err(
-                            at,
-                            format!(
-                                "the root element is <{}>, expected <QIFDocument> of {WHAT}",
-                                String::from_utf8_lossy(&name)
-                            ),
-                        ));
-                    }
-                    root_seen = true;
+/// What the event stream leaves: the feature items' names by id, the actuals in the file's
+/// length unit, the actuals not read (with their lines) and the length unit as given; while
+/// reading, the open elements and the leaf whose text is being gathered.
+struct Scan<'p> {
+    path: &'p Path,
+    stack: Vec<Vec<u8>>,
+    root_seen: bool,
+    items: HashMap<String, String>,
+    item: OpenItem,
+    actual: Option<Actual>,
+    actuals: Vec<Actual>,
+    skipped: Vec<(usize, String)>,
+    leaf: Option<(Leaf, usize)>,
+    text: String,
+    unit_name: UnitNameRead,
+    unit_factor: UnitFactorRead,
+}
+
+impl<'p> Scan<'p> {
+    fn err(&self, line: usize, m: String) -> FileError {
+        FileError::new(self.path, m).at_line(line)
+    }
+
+    /// Every event of `input`, then the checks that the document was one and is whole.
+    fn read<R: BufRead>(input: R, path: &'p Path) -> Result<Self, FileError> {
+        let mut s = Scan {
+            path,
+            stack: Vec::new(),
+            root_seen: false,
+            items: HashMap::new(),
+            item: None,
+            actual: None,
+            actuals: Vec::new(),
+            skipped: Vec::new(),
+            leaf: None,
+            text: String::new(),
+            unit_name: None,
+            unit_factor: None,
+        };
+        let mut reader = Reader::from_reader(input);
+        let mut buf = Vec::new();
+        // Line of the next event: the newlines of every event so far (white space between
+        // tags is a text event, so all bytes pass through one).
+        let mut line = 1usize;
+        loop {
+            let event = reader
+                .read_event_into(&mut buf)
+                .map_err(|e| s.err(line, format!("not well-formed XML ({e}), expected {WHAT}")))?;
+            let at = line;
+            line += event.iter().filter(|&&b| b == b'\n').count();
+            match event {
+                Event::Start(ref e) => s.start(e, false, at)?,
+                Event::Empty(ref e) => s.start(e, true, at)?,
+                Event::Text(ref t) if s.leaf.is_some() => {
+                    let t = t
+                        .decode()
+                        .map_err(|e| s.err(at, format!("text that is not UTF-8 ({e})")))?;
+                    s.text.push_str(&t);
                 }
-                let id = || {
-                    e.try_get_attribute("id").ok().flatten().and_then(|a| {
-                        a.normalized_value(quick_xml::XmlVersion::Implicit1_0)
-                            .ok()
-                            .map(|v| v.trim().to_string())
-                    })
-                };
-                let parent = stack.last().map(Vec::as_slice);
-                if name.ends_with(b"FeatureItem") && actual.is_none() {
-                    if let Some(id) = id() {
-                        item = Some((id, None));
-                    }
-                } else if let Some(kind) = Kind::of_actual(&name) {
-                    actual = Some(Actual {
-                        kind,
-                        id: id().unwrap_or_default(),
-                        line: at,
-                        item: None,
-                        location: None,
-                        normal: None,
-                        diameter: None,
-                        points: Vec::new(),
-                    });
-                } else if (name.ends_with(b"FeatureActual")
-                    || name.ends_with(b"CharacteristicActual"))
-                    && actual.is_none()
-                {
-                    skipped.push((at, String::from_utf8_lossy(&name).into_owned()));
+                Event::CData(ref t) if s.leaf.is_some() => {
+                    s.text.push_str(&String::from_utf8_lossy(t));
                 }
-                let in_linear_unit = stack.iter().any(|n| n.as_slice() == b"FileUnits")
-                    && stack.iter().any(|n| n.as_slice() == b"LinearUnit");
-                leaf = match name.as_slice() {
-                    b"FeatureName" if item.is_some() => Some(Leaf::FeatureName),
-                    b"FeatureItemId" if actual.is_some() => Some(Leaf::FeatureItemId),
-                    b"Location" if actual.is_some() => Some(Leaf::Location),
-                    b"Normal" if actual.is_some() => Some(Leaf::Normal),
-                    b"Diameter" if actual.is_some() => Some(Leaf::Diameter),
-                    b"AxisPoint" if actual.is_some() => Some(Leaf::AxisPoint),
-                    b"Direction" if actual.is_some() && parent == Some(b"Axis") => {
-                        Some(Leaf::Direction)
-                    }
-                    b"Point" if actual.is_some() && parent == Some(b"MeasurePoint") => {
-                        Some(Leaf::MeasuredPoint)
-                    }
-                    b"UnitName" if in_linear_unit => Some(Leaf::UnitName),
-                    b"Factor" if in_linear_unit => Some(Leaf::Factor),
-                    _ => None,
+                Event::GeneralRef(ref r) if s.leaf.is_some() => {
+                    let name = String::from_utf8_lossy(r).into_owned();
+                    let resolved = resolve_entity(&name)
+                        .ok_or_else(|| s.err(at, format!("unknown entity '&{name};'")))?;
+                    s.text.push_str(&resolved);
                 }
-                .map(|l| (l, at));
-                text.clear();
-                if empty {
-                    // An empty leaf has no text: read as such at once.
-                    if let Some((l, at)) = leaf.take() {
-                        finish_leaf(
-                            l,
-                            at,
-                            "",
-                            (&mut item, &mut actual),
-                            (&mut unit_name, &mut unit_factor),
-                            path,
-                        )?;
-                    }
-                    close(&name, &mut item, &mut actual, &mut actuals, &mut items);
-                } else {
-                    stack.push(name);
-                }
+                Event::End(ref e) => s.end(e.local_name().as_ref(), at)?,
+                Event::Eof => break,
+                _ => {}
             }
-            Event::Text(ref t) if leaf.is_some() => {
-                let s = t
-                    .decode()
-                    .map_err(|e| err(at, format!("text that is not UTF-8 ({e})")))?;
-                text.push_str(&s);
-            }
-            Event::CData(ref t) if leaf.is_some() => {
-                text.push_str(&String::from_utf8_lossy(t));
-            }
-            Event::GeneralRef(ref r) if leaf.is_some() => {
-                let name = String::from_utf8_lossy(r).into_owned();
-                text.push_str(
-                    &resolve_entity(&name)
-                        .ok_or_else(|| err(at, format!("unknown entity '&{name};'")))?,
-                );
-            }
-            Event::End(ref e) => {
-                let name = e.local_name().as_ref().to_vec();
-                if stack.last().map(Vec::as_slice) != Some(name.as_slice()) {
-                    return Err(err(
-                        at,
-                        format!(
-                            "</{}> closes an element that is not open",
-                            String::from_utf8_lossy(&name)
-                        ),
-                    ));
-                }
-                if let Some((l, l_at)) = leaf.take() {
-                    finish_leaf(
-                        l,
-                        l_at,
-                        &text,
-                        (&mut item, &mut actual),
-                        (&mut unit_name, &mut unit_factor),
-                        path,
-                    )?;
-                }
-                stack.pop();
-                close(&name, &mut item, &mut actual, &mut actuals, &mut items);
-            }
-            Event::Eof => break,
-            _ => {}
+            buf.clear();
         }
-        buf.clear();
+        if !s.root_seen {
+            return Err(s.err(1, format!("the file has no XML element, expected {WHAT}")));
+        }
+        if let Some(open) = s.stack.last() {
+            return Err(s.err(
+                line,
+                format!(
+                    "the file ends inside <{}>: it is cut short",
+                    String::from_utf8_lossy(open)
+                ),
+            ));
+        }
+        Ok(s)
     }
-    if !root_seen {
-        return Err(err(
-            1,
-            format!("the file has no XML element, expected {WHAT}"),
-        ));
+
+    /// An element opens (or, `empty`, opens and closes): an item, an actual, a skipped
+    /// actual or a leaf whose text is read.
+    fn start(&mut self, e: &BytesStart<'_>, empty: bool, at: usize) -> Result<(), FileError> {
+        let name = e.local_name().as_ref().to_vec();
+        if !self.root_seen {
+            if name != b"QIFDocument" {
+                return Err(self.err(
+                    at,
+                    format!(
+                        "the root element is <{}>, expected <QIFDocument> of {WHAT}",
+                        String::from_utf8_lossy(&name)
+                    ),
+                ));
+            }
+            self.root_seen = true;
+        }
+        let id = || {
+            e.try_get_attribute("id").ok().flatten().and_then(|a| {
+                a.normalized_value(quick_xml::XmlVersion::Implicit1_0)
+                    .ok()
+                    .map(|v| v.trim().to_string())
+            })
+        };
+        if name.ends_with(b"FeatureItem") && self.actual.is_none() {
+            if let Some(id) = id() {
+                self.item = Some((id, None));
+            }
+        } else if let Some(kind) = Kind::of_actual(&name) {
+            self.actual = Some(Actual {
+                kind,
+                id: id().unwrap_or_default(),
+                line: at,
+                item: None,
+                location: None,
+                normal: None,
+                diameter: None,
+                points: Vec::new(),
+            });
+        } else if (name.ends_with(b"FeatureActual") || name.ends_with(b"CharacteristicActual"))
+            && self.actual.is_none()
+        {
+            self.skipped
+                .push((at, String::from_utf8_lossy(&name).into_owned()));
+        }
+        self.leaf = self.leaf_of(&name).map(|l| (l, at));
+        self.text.clear();
+        if empty {
+            // An empty leaf has no text: read as such at once.
+            self.finish_leaf("")?;
+            self.close(&name);
+        } else {
+            self.stack.push(name);
+        }
+        Ok(())
     }
-    if let Some(open) = stack.last() {
-        return Err(err(
-            line,
-            format!(
-                "the file ends inside <{}>: it is cut short",
-                String::from_utf8_lossy(open)
+
+    /// Which leaf an element opening here is, if its text is read.
+    fn leaf_of(&self, name: &[u8]) -> Option<Leaf> {
+        let parent = self.stack.last().map(Vec::as_slice);
+        let in_actual = self.actual.is_some();
+        let in_linear_unit = self.stack.iter().any(|n| n.as_slice() == b"FileUnits")
+            && self.stack.iter().any(|n| n.as_slice() == b"LinearUnit");
+        match name {
+            b"FeatureName" if self.item.is_some() => Some(Leaf::FeatureName),
+            b"FeatureItemId" if in_actual => Some(Leaf::FeatureItemId),
+            b"Location" if in_actual => Some(Leaf::Location),
+            b"Normal" if in_actual => Some(Leaf::Normal),
+            b"Diameter" if in_actual => Some(Leaf::Diameter),
+            b"AxisPoint" if in_actual => Some(Leaf::AxisPoint),
+            b"Direction" if in_actual && parent == Some(b"Axis") => Some(Leaf::Direction),
+            b"Point" if in_actual && parent == Some(b"MeasurePoint") => Some(Leaf::MeasuredPoint),
+            b"UnitName" if in_linear_unit => Some(Leaf::UnitName),
+            b"Factor" if in_linear_unit => Some(Leaf::Factor),
+            _ => None,
+        }
+    }
+
+    /// An element closes: it must be the open one; its leaf's text is read.
+    fn end(&mut self, name: &[u8], at: usize) -> Result<(), FileError> {
+        if self.stack.last().map(Vec::as_slice) != Some(name) {
+            return Err(self.err(
+                at,
+                format!(
+                    "</{}> closes an element that is not open",
+                    String::from_utf8_lossy(name)
+                ),
+            ));
+        }
+        let text = std::mem::take(&mut self.text);
+        self.finish_leaf(&text)?;
+        self.text = text;
+        self.stack.pop();
+        self.close(name);
+        Ok(())
+    }
+
+    /// The open leaf, if any, read from `text`.
+    fn finish_leaf(&mut self, text: &str) -> Result<(), FileError> {
+        match self.leaf.take() {
+            Some((l, at)) => finish_leaf(
+                l,
+                at,
+                text,
+                (&mut self.item, &mut self.actual),
+                (&mut self.unit_name, &mut self.unit_factor),
+                self.path,
             ),
-        ));
+            None => Ok(()),
+        }
     }
-    let scale = match (&unit_name, unit_factor) {
+
+    /// The end of an element: an item's name or an actual is complete.
+    fn close(&mut self, name: &[u8]) {
+        let item = if name.ends_with(b"FeatureItem") && self.actual.is_none() {
+            self.item.take()
+        } else {
+            None
+        };
+        if let Some((id, label)) = item {
+            let label = label.unwrap_or_else(|| format!("{} {id}", String::from_utf8_lossy(name)));
+            self.items.insert(id, label);
+        } else if Kind::of_actual(name).is_some() {
+            if let Some(a) = self.actual.take() {
+                self.actuals.push(a);
+            }
+        }
+    }
+}
+
+/// mm per unit of the file's length unit: a known `UnitName`, else the `UnitConversion`
+/// factor to metres, else QIF's default, the millimetre.
+fn length_scale(
+    unit_name: &UnitNameRead,
+    unit_factor: UnitFactorRead,
+    path: &Path,
+) -> Result<f64, FileError> {
+    let err = |line: usize, m: String| FileError::new(path, m).at_line(line);
+    Ok(match (unit_name, unit_factor) {
         (Some((n, _)), _) if known_unit(n).is_some() => known_unit(n).unwrap_or(1.0),
         (_, Some((f, at))) => {
             if !(f > 0.0 && f.is_finite()) {
@@ -326,8 +405,17 @@ fn qif_from_reader<R: BufRead>(input: R, path: &Path) -> Result<FeatureFile, Fil
         }
         // QIF's default length unit is the millimetre.
         (None, None) => 1.0,
-    };
+    })
+}
 
+/// The actuals as features in mm, each labelled by its feature item's name.
+fn features_of(
+    actuals: Vec<Actual>,
+    items: &HashMap<String, String>,
+    scale: f64,
+    path: &Path,
+) -> Result<Vec<Feature>, FileError> {
+    let err = |line: usize, m: String| FileError::new(path, m).at_line(line);
     let mut features = Vec::new();
     for a in actuals {
         let element = a.kind.element();
@@ -412,7 +500,12 @@ fn qif_from_reader<R: BufRead>(input: R, path: &Path) -> Result<FeatureFile, Fil
             }),
         }
     }
-    for f in &features {
+    Ok(features)
+}
+
+/// Refuses a feature a unit conversion took out of range, naming it.
+fn check_finite(features: &[Feature], path: &Path) -> Result<(), FileError> {
+    for f in features {
         let ok = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
         let finite = match &f.geometry {
             Geometry::Point(p) => ok(p),
@@ -431,17 +524,7 @@ fn qif_from_reader<R: BufRead>(input: R, path: &Path) -> Result<FeatureFile, Fil
             ));
         }
     }
-    if features.is_empty() {
-        return Err(FileError::new(
-            path,
-            "no plane, circle, point, cylinder or sphere feature actuals in this QIF file",
-        ));
-    }
-    Ok(FeatureFile {
-        format: FeatureFormat::Qif,
-        features,
-        skipped,
-    })
+    Ok(())
 }
 
 /// A feature item being read: its id and, once read, its name.
@@ -450,27 +533,6 @@ type OpenItem = Option<(String, Option<String>)>;
 type UnitNameRead = Option<(String, usize)>;
 /// The length unit's conversion factor to metres as read, with its line.
 type UnitFactorRead = Option<(f64, usize)>;
-
-/// The end of an element: an item's name or an actual is complete.
-fn close(
-    name: &[u8],
-    item: &mut OpenItem,
-    actual: &mut Option<Actual>,
-    actuals: &mut Vec<Actual>,
-    items: &mut HashMap<String, String>,
-) {
-    if name.ends_with(b"FeatureItem")
-        && actual.is_none()
-        && let Some((id, label)) = item.take()
-    {
-        let label = label.unwrap_or_else(|| format!("{} {id}", String::from_utf8_lossy(name)));
-        items.insert(id, label);
-    } else if Kind::of_actual(name).is_some()
-        && let Some(a) = actual.take()
-    {
-        actuals.push(a);
-    }
-}
 
 /// Reads the text of a finished leaf into the item, the actual or the units.
 fn finish_leaf(
