@@ -45,118 +45,19 @@ pub fn read_robot(path: &Path) -> Result<RobotDocument, FileError> {
 /// Parses robot-file text; `path` is only used in messages.
 pub fn parse_robot(text: &str, path: &Path) -> Result<RobotDocument, FileError> {
     let table = parse_toml_table(text, path, "robot file")?;
-    let err = |key: &str, msg: String| {
-        FileError::new(path, msg)
-            .field(format!("key '{key}'"))
-            .at_line_opt(key_line(text, key))
+    let keys = Keys {
+        table: &table,
+        text,
+        path,
     };
-    let get = |key: &str| -> Result<&toml::Value, FileError> {
-        table
-            .get(key)
-            .ok_or_else(|| err(key, "missing; every robot file needs it".into()))
-    };
-    let number = |key: &str, v: &toml::Value| -> Result<f64, FileError> {
-        let x = match v {
-            toml::Value::Float(f) => *f,
-            toml::Value::Integer(i) => *i as f64,
-            other => {
-                return Err(err(
-                    key,
-                    format!("expected a number, found {}", other.type_str()),
-                ));
-            }
-        };
-        if x.is_finite() {
-            Ok(x)
-        } else {
-            Err(err(key, format!("expected a finite number, found {x}")))
-        }
-    };
-    let numbers = |key: &str, v: &toml::Value, n: usize| -> Result<Vec<f64>, FileError> {
-        let arr = v.as_array().ok_or_else(|| {
-            err(
-                key,
-                format!("expected an array of {n} numbers, found {}", v.type_str()),
-            )
-        })?;
-        if arr.len() != n {
-            return Err(err(
-                key,
-                format!("expected {n} numbers, found {}", arr.len()),
-            ));
-        }
-        arr.iter().map(|x| number(key, x)).collect()
-    };
-    let joints = |key: &str| -> Result<[Vector3<f64>; LEGS], FileError> {
-        let v = get(key)?;
-        let rows = v.as_array().ok_or_else(|| {
-            err(
-                key,
-                format!("expected {LEGS} rows of [x, y, z], found {}", v.type_str()),
-            )
-        })?;
-        if rows.len() != LEGS {
-            return Err(err(
-                key,
-                format!(
-                    "expected {LEGS} joints (rows of [x, y, z]), found {}",
-                    rows.len()
-                ),
-            ));
-        }
-        let mut out = [Vector3::zeros(); LEGS];
-        for (i, row) in rows.iter().enumerate() {
-            let xyz = numbers(key, row, 3).map_err(|e| FileError {
-                message: format!("joint {}: {}", i + 1, e.message),
-                ..e
-            })?;
-            out[i] = Vector3::new(xyz[0], xyz[1], xyz[2]);
-        }
-        Ok(out)
-    };
-
-    if let Some(units) = table.get("units") {
-        match units.as_str() {
-            Some("mm") => {}
-            Some(other) => {
-                return Err(err(
-                    "units",
-                    format!("only \"mm\" is accepted, found \"{other}\""),
-                ));
-            }
-            None => {
-                return Err(err(
-                    "units",
-                    format!("expected \"mm\", found {}", units.type_str()),
-                ));
-            }
-        }
-    }
-    let name = match table.get("name") {
-        None => String::new(),
-        Some(v) => v
-            .as_str()
-            .ok_or_else(|| err("name", format!("expected text, found {}", v.type_str())))?
-            .to_string(),
-    };
-    let base_joints = joints("base_joints")?;
-    let platform_joints = joints("platform_joints")?;
-    let leg_offsets = match table.get("leg_offsets") {
-        None => [0.0; LEGS],
-        Some(v) => {
-            let n = numbers("leg_offsets", v, LEGS)?;
-            std::array::from_fn(|i| n[i])
-        }
-    };
-    let per_leg = |key: &str| -> Result<Option<[f64; LEGS]>, FileError> {
-        table
-            .get(key)
-            .map(|v| numbers(key, v, LEGS).map(|n| std::array::from_fn(|i| n[i])))
-            .transpose()
-    };
-    let leg_scale = per_leg("leg_scale")?.unwrap_or([0.0; LEGS]);
+    keys.check_units()?;
+    let name = keys.name()?;
+    let base_joints = keys.joints("base_joints")?;
+    let platform_joints = keys.joints("platform_joints")?;
+    let leg_offsets = keys.per_leg("leg_offsets")?.unwrap_or([0.0; LEGS]);
+    let leg_scale = keys.per_leg("leg_scale")?.unwrap_or([0.0; LEGS]);
     if let Some(i) = leg_scale.iter().position(|s| *s <= -1.0) {
-        return Err(err(
+        return Err(keys.err(
             "leg_scale",
             format!(
                 "leg {}: expected a scale above −1 (the leg must lengthen when commanded longer), found {}",
@@ -165,37 +66,11 @@ pub fn parse_robot(text: &str, path: &Path) -> Result<RobotDocument, FileError> 
             ),
         ));
     }
-    let leg_quadratic = per_leg("leg_quadratic")?.unwrap_or([0.0; LEGS]);
-    let leg_reference = per_leg("leg_reference")?;
-    let tool = match table.get("tool") {
-        None => None,
-        Some(v) => {
-            let len = v.as_array().map_or(0, |a| a.len());
-            let n = numbers("tool", v, if len == 6 { 6 } else { 3 }).map_err(|e| FileError {
-                message: format!(
-                    "{} (tool is [x, y, z] for a point target or [x, y, z, α, β, γ] for a frame)",
-                    e.message
-                ),
-                ..e
-            })?;
-            Some(if n.len() == 6 {
-                Tool::Frame(Pose::from_array(std::array::from_fn(|i| n[i])))
-            } else {
-                Tool::Point(Vector3::new(n[0], n[1], n[2]))
-            })
-        }
-    };
-    let leg_min = number("leg_min", get("leg_min")?)?;
-    let leg_max = number("leg_max", get("leg_max")?)?;
-    if leg_min <= 0.0 || leg_min >= leg_max {
-        return Err(err(
-            "leg_max",
-            format!(
-                "expected 0 < leg_min < leg_max, found leg_min = {leg_min}, leg_max = {leg_max}"
-            ),
-        ));
-    }
-    let home = numbers("home", get("home")?, 6)?;
+    let leg_quadratic = keys.per_leg("leg_quadratic")?.unwrap_or([0.0; LEGS]);
+    let leg_reference = keys.per_leg("leg_reference")?;
+    let tool = keys.tool()?;
+    let (leg_min, leg_max) = keys.stroke()?;
+    let home = keys.numbers("home", keys.get("home")?, 6)?;
     let robot = Robot {
         name,
         base_joints,
@@ -209,26 +84,187 @@ pub fn parse_robot(text: &str, path: &Path) -> Result<RobotDocument, FileError> 
         leg_reference,
         tool,
     };
-    let home_legs = robot.inverse_kinematics(&robot.home);
-    if robot.jacobian(&robot.home).determinant().abs() < 1e-9 {
-        return Err(err(
-            "home",
-            "the home pose is singular for these joints (check base_joints and platform_joints)"
-                .into(),
-        ));
-    }
-    if home_legs.iter().any(|l| !l.is_finite()) {
-        return Err(err(
-            "home",
-            "the home pose gives non-finite leg lengths".into(),
-        ));
-    }
+    keys.check_home(&robot)?;
     let extra = table
         .iter()
         .filter(|(k, _)| !KNOWN_KEYS.contains(&k.as_str()))
         .map(|(k, v)| (k.clone(), v.clone()))
         .collect();
     Ok(RobotDocument { robot, extra })
+}
+
+/// A robot file's table with its text and path: each key read and checked, an error naming
+/// the key and its line.
+struct Keys<'a> {
+    table: &'a toml::Table,
+    text: &'a str,
+    path: &'a Path,
+}
+
+impl Keys<'_> {
+    fn err(&self, key: &str, msg: String) -> FileError {
+        FileError::new(self.path, msg)
+            .field(format!("key '{key}'"))
+            .at_line_opt(key_line(self.text, key))
+    }
+
+    fn get(&self, key: &str) -> Result<&toml::Value, FileError> {
+        self.table
+            .get(key)
+            .ok_or_else(|| self.err(key, "missing; every robot file needs it".into()))
+    }
+
+    fn number(&self, key: &str, v: &toml::Value) -> Result<f64, FileError> {
+        let x = match v {
+            toml::Value::Float(f) => *f,
+            toml::Value::Integer(i) => *i as f64,
+            other => {
+                return Err(self.err(
+                    key,
+                    format!("expected a number, found {}", other.type_str()),
+                ));
+            }
+        };
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(self.err(key, format!("expected a finite number, found {x}")))
+        }
+    }
+
+    fn numbers(&self, key: &str, v: &toml::Value, n: usize) -> Result<Vec<f64>, FileError> {
+        let arr = v.as_array().ok_or_else(|| {
+            self.err(
+                key,
+                format!("expected an array of {n} numbers, found {}", v.type_str()),
+            )
+        })?;
+        if arr.len() != n {
+            return Err(self.err(key, format!("expected {n} numbers, found {}", arr.len())));
+        }
+        arr.iter().map(|x| self.number(key, x)).collect()
+    }
+
+    /// Six joint centres `[[x, y, z], …]`.
+    fn joints(&self, key: &str) -> Result<[Vector3<f64>; LEGS], FileError> {
+        let v = self.get(key)?;
+        let rows = v.as_array().ok_or_else(|| {
+            self.err(
+                key,
+                format!("expected {LEGS} rows of [x, y, z], found {}", v.type_str()),
+            )
+        })?;
+        if rows.len() != LEGS {
+            return Err(self.err(
+                key,
+                format!(
+                    "expected {LEGS} joints (rows of [x, y, z]), found {}",
+                    rows.len()
+                ),
+            ));
+        }
+        let mut out = [Vector3::zeros(); LEGS];
+        for (i, row) in rows.iter().enumerate() {
+            let xyz = self.numbers(key, row, 3).map_err(|e| FileError {
+                message: format!("joint {}: {}", i + 1, e.message),
+                ..e
+            })?;
+            out[i] = Vector3::new(xyz[0], xyz[1], xyz[2]);
+        }
+        Ok(out)
+    }
+
+    /// An optional key of one number per leg.
+    fn per_leg(&self, key: &str) -> Result<Option<[f64; LEGS]>, FileError> {
+        self.table
+            .get(key)
+            .map(|v| {
+                self.numbers(key, v, LEGS)
+                    .map(|n| std::array::from_fn(|i| n[i]))
+            })
+            .transpose()
+    }
+
+    /// `units`, when given, is `"mm"`.
+    fn check_units(&self) -> Result<(), FileError> {
+        let Some(units) = self.table.get("units") else {
+            return Ok(());
+        };
+        match units.as_str() {
+            Some("mm") => Ok(()),
+            Some(other) => Err(self.err(
+                "units",
+                format!("only \"mm\" is accepted, found \"{other}\""),
+            )),
+            None => Err(self.err(
+                "units",
+                format!("expected \"mm\", found {}", units.type_str()),
+            )),
+        }
+    }
+
+    fn name(&self) -> Result<String, FileError> {
+        Ok(match self.table.get("name") {
+            None => String::new(),
+            Some(v) => v
+                .as_str()
+                .ok_or_else(|| self.err("name", format!("expected text, found {}", v.type_str())))?
+                .to_string(),
+        })
+    }
+
+    /// `tool`: three numbers a point target, six a frame.
+    fn tool(&self) -> Result<Option<Tool>, FileError> {
+        let Some(v) = self.table.get("tool") else {
+            return Ok(None);
+        };
+        let len = v.as_array().map_or(0, |a| a.len());
+        let n = self
+            .numbers("tool", v, if len == 6 { 6 } else { 3 })
+            .map_err(|e| FileError {
+                message: format!(
+                    "{} (tool is [x, y, z] for a point target or [x, y, z, α, β, γ] for a frame)",
+                    e.message
+                ),
+                ..e
+            })?;
+        Ok(Some(if n.len() == 6 {
+            Tool::Frame(Pose::from_array(std::array::from_fn(|i| n[i])))
+        } else {
+            Tool::Point(Vector3::new(n[0], n[1], n[2]))
+        }))
+    }
+
+    /// `leg_min` and `leg_max`, with `0 < leg_min < leg_max`.
+    fn stroke(&self) -> Result<(f64, f64), FileError> {
+        let leg_min = self.number("leg_min", self.get("leg_min")?)?;
+        let leg_max = self.number("leg_max", self.get("leg_max")?)?;
+        if leg_min <= 0.0 || leg_min >= leg_max {
+            return Err(self.err(
+                "leg_max",
+                format!(
+                    "expected 0 < leg_min < leg_max, found leg_min = {leg_min}, leg_max = {leg_max}"
+                ),
+            ));
+        }
+        Ok((leg_min, leg_max))
+    }
+
+    /// The home pose is no singularity of the joints and gives finite legs.
+    fn check_home(&self, robot: &Robot) -> Result<(), FileError> {
+        let home_legs = robot.inverse_kinematics(&robot.home);
+        if robot.jacobian(&robot.home).determinant().abs() < 1e-9 {
+            return Err(self.err(
+                "home",
+                "the home pose is singular for these joints (check base_joints and platform_joints)"
+                    .into(),
+            ));
+        }
+        if home_legs.iter().any(|l| !l.is_finite()) {
+            return Err(self.err("home", "the home pose gives non-finite leg lengths".into()));
+        }
+        Ok(())
+    }
 }
 
 fn vec3(v: &Vector3<f64>) -> toml::Value {
