@@ -18,7 +18,7 @@
 //! so they are kept once, split into the columns of all other parameters (already in the
 //! gauge-free basis) and the frame's six, which the session's rows of the basis map.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
@@ -26,6 +26,7 @@ use rayon::prelude::*;
 use super::design::{
     DesignQuality, Plan, PlanOptions, candidates, check_counts, too_few_candidates,
 };
+use super::exchange::{Design, Exchanged, exchange, ridge};
 use super::setup::PlanSetup;
 use crate::analysis::AnalysisError;
 use crate::calib::PARAMETERS;
@@ -277,30 +278,7 @@ pub(super) fn plan_for_setup(
     check_counts(options)?;
     let g = Rows::new(robot, &setup, options.noise);
     let free = g.free();
-    let (needed, by_sessions) = poses_needed(&setup, free);
-    if n < needed {
-        let kind = setup.instrument.kind();
-        let what = if kind == MeasuredKind::Point {
-            "point"
-        } else {
-            "frame"
-        };
-        return Err(AnalysisError::Plan(if by_sessions {
-            format!(
-                "{n} poses over {} sessions leave a session fewer than the {} {what}s that fix its frame: plan at least {needed}",
-                setup.sessions,
-                needed / setup.sessions
-            )
-        } else {
-            format!(
-                "{n} poses give {} equations ({} per {what}) for the {free} parameters of {} that the measurements determine ({} more are in the gauge): plan at least {needed}",
-                n * kind.rows(),
-                kind.rows(),
-                setup.parts.names().join(","),
-                g.layout.len() - free,
-            )
-        }));
-    }
+    check_enough_poses(&setup, n, &g)?;
     let poses = candidates(robot, &options.region, options.candidates, options.seed)?;
     let blocks: Vec<Block> = poses.par_iter().filter_map(|p| g.block(p, true)).collect();
     if blocks.len() < n {
@@ -323,69 +301,27 @@ pub(super) fn plan_for_setup(
         .enumerate()
         .map(|(k, b)| g.at(b, k % sessions).rows(0, 3).into_owned())
         .collect();
-    let rows_of = |design: &[usize]| -> Vec<DMatrix<f64>> {
-        design
-            .iter()
-            .enumerate()
-            .map(|(k, &i)| g.at(&blocks[i], k % sessions))
-            .collect()
+    let d = SetupRows {
+        g: &g,
+        blocks: &blocks,
+        sessions,
     };
     // The random design: the first n candidates, which are in random order.
-    let mut design: Vec<usize> = (0..n).collect();
-    let random_quality = quality(&g, &rows_of(&design), &check);
-    let mut history = vec![random_quality.log_det];
-    let mut exchanges = 0;
-    for sweep in 0..options.max_sweeps {
-        let mut changed = false;
-        for slot in 0..n {
-            if cancel.load(Ordering::Relaxed) {
-                return Err(AnalysisError::Cancelled);
-            }
-            let others: Vec<DMatrix<f64>> = design
-                .iter()
-                .enumerate()
-                .filter(|(k, _)| *k != slot)
-                .map(|(k, &i)| g.at(&blocks[i], k % sessions))
-                .collect();
-            let mut f = information(&others, free);
-            // Keeps a design that is rank-deficient without one of its poses factorable.
-            let t = f.trace() / free as f64;
-            for k in 0..free {
-                f[(k, k)] += 1e-9 * t.max(1e-300);
-            }
-            let Some(chol) = f.cholesky() else { continue };
-            let l = chol.l();
-            let s = slot % sessions;
-            let current = gain(&l, &g.at(&blocks[design[slot]], s));
-            let (best, best_gain) = blocks
-                .par_iter()
-                .enumerate()
-                .filter(|(i, _)| !design.contains(i))
-                .map(|(i, b)| (i, gain(&l, &g.at(b, s))))
-                .reduce(
-                    || (usize::MAX, f64::NEG_INFINITY),
-                    |a, b| {
-                        if b.1 > a.1 || (b.1 == a.1 && b.0 < a.0) {
-                            b
-                        } else {
-                            a
-                        }
-                    },
-                );
-            if best != usize::MAX && best_gain > current + 1e-9 {
-                design[slot] = best;
-                exchanges += 1;
-                changed = true;
-            }
-        }
-        let ld = log_det(&information(&rows_of(&design), free));
-        history.push(ld);
-        progress(sweep + 1, ld);
-        if !changed {
-            break;
-        }
-    }
-    let quality = quality(&g, &rows_of(&design), &check);
+    let random: Vec<usize> = (0..n).collect();
+    let random_quality = quality(&g, &d.rows_of(&random), &check);
+    let Exchanged {
+        design,
+        history,
+        exchanges,
+    } = exchange(
+        &d,
+        n,
+        random_quality.log_det,
+        options.max_sweeps,
+        cancel,
+        progress,
+    )?;
+    let quality = quality(&g, &d.rows_of(&design), &check);
     let names = setup.session_names();
     Ok(Plan {
         targets: design.iter().map(|&i| blocks[i].pose).collect(),
@@ -401,4 +337,82 @@ pub(super) fn plan_for_setup(
         setup,
         noise: options.noise,
     })
+}
+
+/// Refuses `n` poses too few for the set-up ([`poses_needed`]), saying whether the
+/// sessions or the parameters need more.
+fn check_enough_poses(setup: &PlanSetup, n: usize, g: &Rows) -> Result<(), AnalysisError> {
+    let free = g.free();
+    let (needed, by_sessions) = poses_needed(setup, free);
+    if n >= needed {
+        return Ok(());
+    }
+    let kind = setup.instrument.kind();
+    let what = if kind == MeasuredKind::Point {
+        "point"
+    } else {
+        "frame"
+    };
+    Err(AnalysisError::Plan(if by_sessions {
+        format!(
+            "{n} poses over {} sessions leave a session fewer than the {} {what}s that fix its frame: plan at least {needed}",
+            setup.sessions,
+            needed / setup.sessions
+        )
+    } else {
+        format!(
+            "{n} poses give {} equations ({} per {what}) for the {free} parameters of {} that the measurements determine ({} more are in the gauge): plan at least {needed}",
+            n * kind.rows(),
+            kind.rows(),
+            setup.parts.names().join(","),
+            g.layout.len() - free,
+        )
+    }))
+}
+
+/// A set-up's candidates for the exchange: slot `k` is measured in session `k mod N`.
+struct SetupRows<'a> {
+    g: &'a Rows,
+    blocks: &'a [Block],
+    sessions: usize,
+}
+
+impl SetupRows<'_> {
+    /// The rows of a design, each slot in its session.
+    fn rows_of(&self, design: &[usize]) -> Vec<DMatrix<f64>> {
+        design
+            .iter()
+            .enumerate()
+            .map(|(k, &i)| self.g.at(&self.blocks[i], k % self.sessions))
+            .collect()
+    }
+}
+
+impl Design for SetupRows<'_> {
+    /// The Cholesky factor `L` of the other slots' information.
+    type Slot = DMatrix<f64>;
+
+    fn candidates(&self) -> usize {
+        self.blocks.len()
+    }
+
+    fn without(&self, design: &[usize], slot: usize) -> Option<DMatrix<f64>> {
+        let others: Vec<DMatrix<f64>> = design
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| *k != slot)
+            .map(|(k, &i)| self.g.at(&self.blocks[i], k % self.sessions))
+            .collect();
+        let mut f = information(&others, self.g.free());
+        ridge(&mut f);
+        Some(f.cholesky()?.l())
+    }
+
+    fn gain(&self, l: &DMatrix<f64>, candidate: usize, slot: usize) -> f64 {
+        gain(l, &self.g.at(&self.blocks[candidate], slot % self.sessions))
+    }
+
+    fn log_det(&self, design: &[usize]) -> f64 {
+        log_det(&information(&self.rows_of(design), self.g.free()))
+    }
 }

@@ -10,9 +10,11 @@
 //! That is the paper's set-up, a CMM in the base frame ([`paper`], the fixed-size
 //! 42-parameter code, so its plans stay what they were to the last digit); [`instrument`]
 //! plans for any instrument, sessions, model parts and tool ([`setup`]) on the
-//! identification's own rows. [`design`] holds what both take and give.
+//! identification's own rows. [`design`] holds what both take and give; the exchange itself
+//! (`exchange`) is one, over either planner's rows.
 
 pub mod design;
+mod exchange;
 pub mod instrument;
 pub mod paper;
 pub mod setup;

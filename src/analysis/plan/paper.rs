@@ -4,7 +4,7 @@
 //! code plans were always made with, kept apart from the general one so that the paper's
 //! plans stay what they were to the last digit.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
 use nalgebra::{DMatrix, SMatrix};
 use rayon::prelude::*;
@@ -12,6 +12,7 @@ use rayon::prelude::*;
 use super::design::{
     DesignQuality, Plan, PlanOptions, candidates, check_counts, too_few_candidates,
 };
+use super::exchange::{Design, Exchanged, exchange, ridge};
 use crate::analysis::AnalysisError;
 use crate::calib::PARAMETERS;
 use crate::calib::error_model::{ParameterMatrix, pose_sensitivity};
@@ -112,6 +113,41 @@ pub fn quality(robot: &Robot, rows: &[&ParameterMatrix], check: &[Pose]) -> Desi
     }
 }
 
+/// The paper's candidates for the exchange: each one's six whitened rows.
+struct PaperRows<'a>(&'a [(Pose, ParameterMatrix)]);
+
+impl Design for PaperRows<'_> {
+    /// `L⁻ᵀ` of the other slots' information, made once for all the candidates ([`gain`]).
+    type Slot = Information;
+
+    fn candidates(&self) -> usize {
+        self.0.len()
+    }
+
+    fn without(&self, design: &[usize], slot: usize) -> Option<Information> {
+        let others: Vec<&ParameterMatrix> = design
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| *k != slot)
+            .map(|(_, &i)| &self.0[i].1)
+            .collect();
+        let mut f = information(&others);
+        ridge(&mut f);
+        let chol = f.cholesky()?;
+        let l_inv = chol.l().solve_lower_triangular(&Information::identity())?;
+        Some(l_inv.transpose())
+    }
+
+    fn gain(&self, u: &Information, candidate: usize, _slot: usize) -> f64 {
+        gain(u, &self.0[candidate].1)
+    }
+
+    fn log_det(&self, design: &[usize]) -> f64 {
+        let chosen: Vec<&ParameterMatrix> = design.iter().map(|&i| &self.0[i].1).collect();
+        log_det(&information(&chosen))
+    }
+}
+
 /// Plans the paper's set-up (see the module's doc).
 pub(super) fn plan_paper(
     robot: &Robot,
@@ -142,67 +178,20 @@ pub(super) fn plan_paper(
         options.seed.wrapping_add(0x5eed),
     )?;
     // The random design: the first n candidates, which are in random order.
-    let mut design: Vec<usize> = (0..n).collect();
-    let random_rows: Vec<&ParameterMatrix> = design.iter().map(|&i| &rows[i].1).collect();
+    let random_rows: Vec<&ParameterMatrix> = (0..n).map(|i| &rows[i].1).collect();
     let random_quality = quality(robot, &random_rows, &check);
-    let ridge = |f: &mut Information| {
-        // Keeps a design that is rank-deficient without one of its poses factorable.
-        let t = f.trace() / PARAMETERS as f64;
-        for k in 0..PARAMETERS {
-            f[(k, k)] += 1e-9 * t.max(1e-300);
-        }
-    };
-    let mut history = vec![random_quality.log_det];
-    let mut exchanges = 0;
-    for sweep in 0..options.max_sweeps {
-        let mut changed = false;
-        for slot in 0..n {
-            if cancel.load(Ordering::Relaxed) {
-                return Err(AnalysisError::Cancelled);
-            }
-            let others: Vec<&ParameterMatrix> = design
-                .iter()
-                .enumerate()
-                .filter(|(k, _)| *k != slot)
-                .map(|(_, &i)| &rows[i].1)
-                .collect();
-            let mut f = information(&others);
-            ridge(&mut f);
-            let Some(chol) = f.cholesky() else { continue };
-            let Some(l_inv) = chol.l().solve_lower_triangular(&Information::identity()) else {
-                continue;
-            };
-            let u = l_inv.transpose();
-            let current = gain(&u, &rows[design[slot]].1);
-            let (best, best_gain) = rows
-                .par_iter()
-                .enumerate()
-                .filter(|(i, _)| !design.contains(i))
-                .map(|(i, (_, a))| (i, gain(&u, a)))
-                .reduce(
-                    || (usize::MAX, f64::NEG_INFINITY),
-                    |a, b| {
-                        if b.1 > a.1 || (b.1 == a.1 && b.0 < a.0) {
-                            b
-                        } else {
-                            a
-                        }
-                    },
-                );
-            if best != usize::MAX && best_gain > current + 1e-9 {
-                design[slot] = best;
-                exchanges += 1;
-                changed = true;
-            }
-        }
-        let chosen: Vec<&ParameterMatrix> = design.iter().map(|&i| &rows[i].1).collect();
-        let ld = log_det(&information(&chosen));
-        history.push(ld);
-        progress(sweep + 1, ld);
-        if !changed {
-            break;
-        }
-    }
+    let Exchanged {
+        design,
+        history,
+        exchanges,
+    } = exchange(
+        &PaperRows(&rows),
+        n,
+        random_quality.log_det,
+        options.max_sweeps,
+        cancel,
+        progress,
+    )?;
     let chosen: Vec<&ParameterMatrix> = design.iter().map(|&i| &rows[i].1).collect();
     let quality = quality(robot, &chosen, &check);
     Ok(Plan {
