@@ -7,7 +7,7 @@ use nalgebra::Vector3;
 
 use super::file::{FeatureFile, FeatureFormat, Line, source};
 use crate::cmm::{Feature, Geometry};
-use crate::io::FileError;
+use crate::io::error::FileError;
 use crate::io::text::{TextLines, parse_finite};
 
 /// The pose number in a file name: the last run of digits (`pose_07_chr.txt` → `07`).
@@ -123,9 +123,11 @@ pub(super) fn calypso_from_lines(
                 .at_line(n));
             }
         };
-        let v = parse_finite(cell(c_actual))
-            .map_err(|m| FileError::new(path, m).field("column 'actual'").at_line(n))?
-            * scale;
+        let v = parse_finite(cell(c_actual)).map_err(|m| {
+            FileError::new(path, m.to_string())
+                .field("column 'actual'")
+                .at_line(n)
+        })? * scale;
         if !v.is_finite() {
             return Err(
                 FileError::new(path, "the value is out of range once converted to mm")

@@ -8,7 +8,7 @@ use nalgebra::Vector3;
 
 use super::file::{FeatureFile, FeatureFormat, Line, source};
 use crate::cmm::{Feature, Geometry};
-use crate::io::FileError;
+use crate::io::error::FileError;
 use crate::io::text::{TextLines, parse_finite};
 
 /// Features CSV: `pose,feature,x,y,z` with optional `i,j,k` (normal) and `d` (diameter).
@@ -131,7 +131,7 @@ pub(super) fn csv_from_lines(
         let cell = |c: usize| rec.get(c).unwrap_or("");
         let num = |c: usize, name: &str| {
             parse_finite(cell(c)).map_err(|m| {
-                FileError::new(path, m)
+                FileError::new(path, m.to_string())
                     .field(format!("column '{name}'"))
                     .at_line(line)
             })
@@ -248,7 +248,7 @@ pub fn write_feature_rows(
 }
 
 fn csv_text(s: &str) -> String {
-    crate::io::csv_files::csv_field(s)
+    crate::io::csv_files::table::csv_field(s)
 }
 
 #[cfg(test)]
