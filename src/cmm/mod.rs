@@ -264,7 +264,7 @@ impl PlateFrame {
     }
 }
 
-fn homogeneous(r: &Matrix3<f64>, t: &Vector3<f64>) -> Matrix4<f64> {
+pub(crate) fn homogeneous(r: &Matrix3<f64>, t: &Vector3<f64>) -> Matrix4<f64> {
     let mut m = Matrix4::identity();
     m.fixed_view_mut::<3, 3>(0, 0).copy_from(r);
     m.fixed_view_mut::<3, 1>(0, 3).copy_from(t);
