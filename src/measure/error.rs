@@ -1,0 +1,68 @@
+//! Where a live measurement stopped ([`Stage`]) and why ([`LiveError`]): the client's error
+//! with the stage it happened in, a measurement that cannot go on, no such tool or no probe,
+//! a set-up that cannot be probed with.
+
+use crate::cmm::probing::SetupError;
+use crate::ippdme::ClientError;
+use crate::measurement::PoseId;
+
+/// Where a failure happened.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Stage {
+    Session,
+    Base,
+    Pose(PoseId),
+}
+
+impl std::fmt::Display for Stage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Stage::Session => f.write_str("session"),
+            Stage::Base => f.write_str("base"),
+            Stage::Pose(p) => write!(f, "pose {p}"),
+        }
+    }
+}
+
+/// Why a live measurement stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum LiveError {
+    // The client's error is part of the message, not a source: the binary joins a chain
+    // of sources, and the window shows one string.
+    #[error("{stage}: {error}")]
+    Client { stage: Stage, error: ClientError },
+    #[error("{stage}: {message}")]
+    Measurement { stage: Stage, message: String },
+    #[error("the server has no tool '{asked}'; it lists {}", tools.join(", "))]
+    NoSuchTool { asked: String, tools: Vec<String> },
+    #[error("the server lists no probe (only {}): choose one with --tool", tools.join(", "))]
+    NoProbe { tools: Vec<String> },
+    #[error("the probe set-up: {0}")]
+    Setup(SetupError),
+}
+
+impl From<SetupError> for LiveError {
+    fn from(e: SetupError) -> Self {
+        LiveError::Setup(e)
+    }
+}
+
+impl LiveError {
+    pub(super) fn client(stage: &Stage, error: ClientError) -> Self {
+        LiveError::Client {
+            stage: stage.clone(),
+            error,
+        }
+    }
+
+    /// Whether it was an abort the user asked for.
+    pub fn is_abort(&self) -> bool {
+        matches!(
+            self,
+            LiveError::Client {
+                error: ClientError::Aborted { .. },
+                ..
+            }
+        )
+    }
+}
