@@ -91,6 +91,23 @@ impl<M: Machine> Server<M> {
                 let items = self.get(c)?;
                 data(out, items);
             }
+            "SetProp" => self.set_prop(c, out)?,
+            "GetProp" | "GetPropE" => {
+                let items = self.get_prop(c)?;
+                data(out, items);
+            }
+            // Errors, their state and daemons: the other half of the table.
+            _ => self.run_status(c, out)?,
+        }
+        Ok(())
+    }
+
+    /// The commands of the error state and of daemons (spec 6.3.1, 6.3.2.4), and the refusal
+    /// of any command this server does not know.
+    fn run_status(&mut self, c: &Command, out: &mut Lines) -> Result<(), ServerError> {
+        let data = |out: &mut Lines, items: Vec<Item>| out.push(ResponseKind::Data(items));
+        let flag = |b: bool| Item::Number(if b { 1.0 } else { 0.0 });
+        match c.name.as_str() {
             "GetErrStatusE" => {
                 no_args(c)?;
                 data(
@@ -124,11 +141,6 @@ impl<M: Machine> Server<M> {
                 // Every command runs to its end before the next line is read, so nothing is
                 // pending to abort; the server still waits for ClearAllErrors (6.3.1.5).
                 self.state.readiness = Readiness::Aborted;
-            }
-            "SetProp" => self.set_prop(c, out)?,
-            "GetProp" | "GetPropE" => {
-                let items = self.get_prop(c)?;
-                data(out, items);
             }
             "GetErrorInfo" => {
                 let code = match c.args.as_slice() {
