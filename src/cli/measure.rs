@@ -208,13 +208,7 @@ fn measure_all(
         Some(base) => session.set_base(base),
         None => {
             let base = session.measure_base(&mut on_event)?;
-            eprintln!(
-                "base: plane flatness {:.1} µm, mcs_from_base origin {:.3}, {:.3}, {:.3} mm",
-                base.frame.plane.flatness_max_mm * 1e3,
-                base.frame.origin().x,
-                base.frame.origin().y,
-                base.frame.origin().z
-            );
+            eprintln!("base: {}", base.describe());
             record.base = Some(base.clone());
             record.write(&a.out, a.features.as_deref(), comment)?;
         }

@@ -147,6 +147,15 @@ pub struct FittedPlane {
     pub points: usize,
 }
 
+impl FittedPlane {
+    /// A plate's flatness as every front end says it (live base and poses, the CLI, the
+    /// window, the import wizard): the largest distance of a point from the plane, which the
+    /// set-up's `max_flatness_mm` limits, in µm to a tenth.
+    pub fn describe(&self) -> String {
+        format!("plane flatness {:.1} µm", self.flatness_max_mm * 1e3)
+    }
+}
+
 fn sources(features: &[&Feature]) -> String {
     features
         .iter()

@@ -106,7 +106,7 @@ impl LiveSession {
             match self.frame_of(&base, &platform) {
                 Ok(measured) => {
                     let quality = PoseQuality {
-                        flatness_max_mm: platform.plane.flatness_max_mm,
+                        plane: platform.plane,
                         diameters_mm: platform.circles.map(|c| c.diameter_mm),
                         expected_diameter_mm: self.setup.reported_hole_diameter_mm(),
                         from_prediction_mm: (measured.pose.position - predicted.position).norm(),

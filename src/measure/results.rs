@@ -6,7 +6,8 @@ use nalgebra::Vector3;
 
 use super::Stage;
 use crate::cmm::{
-    Feature, FrameError, Geometry, MeasuredPose, PlateFrame, Role, fit_plane, plate_frame,
+    Feature, FittedPlane, FrameError, Geometry, MeasuredPose, PlateFrame, Role, fit_plane,
+    plate_frame,
 };
 use crate::measurement::PoseId;
 use crate::model::{LEGS, Pose};
@@ -63,12 +64,26 @@ impl BaseMeasurement {
         )?;
         Ok(BaseMeasurement { features, frame })
     }
+
+    /// The base's line, for the CLI and the window alike: its flatness
+    /// ([`FittedPlane::describe`]) and where its frame's origin is in the machine.
+    pub fn describe(&self) -> String {
+        let o = self.frame.origin();
+        format!(
+            "{}, mcs_from_base origin {:.3}, {:.3}, {:.3} mm",
+            self.frame.plane.describe(),
+            o.x,
+            o.y,
+            o.z
+        )
+    }
 }
 
 /// How well a measured pose agrees with itself and with the prediction.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PoseQuality {
-    pub flatness_max_mm: f64,
+    /// The platform's plane, fitted to its touched points (its flatness).
+    pub plane: FittedPlane,
     /// Measured diameters of the centre and the marker hole (mm).
     pub diameters_mm: [f64; 2],
     /// The diameter the server should report (nominal, less the tip when it reports tip
@@ -81,11 +96,12 @@ pub struct PoseQuality {
 }
 
 impl PoseQuality {
-    /// The progress line's text: flatness in µm, diameters and distance to the prediction.
+    /// The progress line's text, for the CLI and the window alike: the platform's flatness
+    /// ([`FittedPlane::describe`]), diameters and distance to the prediction.
     pub fn describe(&self) -> String {
         format!(
-            "plane flatness {:.1} µm, holes {:.3} / {:.3} mm (expected {:.3} mm), {:.3} mm from the prediction{}",
-            self.flatness_max_mm * 1e3,
+            "{}, holes {:.3} / {:.3} mm (expected {:.3} mm), {:.3} mm from the prediction{}",
+            self.plane.describe(),
             self.diameters_mm[0],
             self.diameters_mm[1],
             self.expected_diameter_mm,

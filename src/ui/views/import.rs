@@ -354,9 +354,9 @@ fn checks_table(ui: &mut egui::Ui, w: &mut ImportWizard) {
     let base_repeated = p.poses.iter().any(|(_, m)| m.base_per_pose);
     let base = &p.poses[0].1.base;
     ui.label(format!(
-        "{n} poses · base plane flatness {:.2} µm (max {:.2} µm) over {} points{}",
+        "{n} poses · base {} (rms {:.1} µm) over {} points{}",
+        base.plane.describe(),
         base.plane.flatness_rms_mm * 1e3,
-        base.plane.flatness_max_mm * 1e3,
         base.plane.points,
         if base_repeated {
             " · base probed per pose"

@@ -176,12 +176,11 @@ fn steps(
 ) {
     let m = &wb.measure;
     let can_probe = m.connected() && !m.busy() && !m.needs_clear();
-    let base_line = m.record.base.as_ref().map(|b| {
-        format!(
-            "Base measured: plane flatness {:.1} µm",
-            b.frame.plane.flatness_max_mm * 1e3
-        )
-    });
+    let base_line = m
+        .record
+        .base
+        .as_ref()
+        .map(|b| format!("Base measured: {}", b.describe()));
     ui.horizontal(|ui| {
         if ui
             .add_enabled(can_probe, egui::Button::new("Measure base"))

@@ -516,14 +516,7 @@ impl MeasureState {
                 }
             }
             Done::Base(base) => {
-                let o = base.frame.origin();
-                note(format!(
-                    "Base: plane flatness {:.1} µm, mcs_from_base origin {:.3}, {:.3}, {:.3} mm",
-                    base.frame.plane.flatness_max_mm * 1e3,
-                    o.x,
-                    o.y,
-                    o.z
-                ));
+                note(format!("Base: {}", base.describe()));
                 self.record.base = Some(base);
             }
             Done::Pose { index, outcome } => {
