@@ -4,9 +4,12 @@
 //! against are in the shared tools (`tools/ippdme-sim/`); docs/FORMATS.md, "Live
 //! measurement", says which commands hexcal sends and in what order.
 
+mod address;
 pub mod client;
+pub mod codes;
 pub mod protocol;
 pub mod server;
 
+pub use address::{DEFAULT_ADDRESS, PORT};
 pub use client::{AbortHandle, Client, ClientError, Reply};
 pub use protocol::{Command, DataItems, Item, Response, ResponseKind, ServerError, Tag};

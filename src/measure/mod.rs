@@ -24,11 +24,12 @@ mod results;
 mod session;
 mod timeout;
 
+/// "Surface not found": a reason to probe the pose again rather than to stop.
+pub use crate::ippdme::codes::SURFACE_NOT_FOUND;
 pub use error::{LiveError, Stage};
-pub use probe::SURFACE_NOT_FOUND;
 pub use results::{
     BaseMeasurement, LiveEvent, PoseMeasured, PoseOutcome, PoseQuality, features_of_base,
     touched_points,
 };
 pub use session::{LiveSession, ServerInfo};
-pub use timeout::{DEFAULT_TIMEOUT_S, MAX_TIMEOUT_S, reply_timeout};
+pub use timeout::{DEFAULT_TIMEOUT_S, MAX_TIMEOUT_S, TimeoutError, reply_timeout};

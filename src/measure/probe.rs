@@ -14,12 +14,9 @@ use crate::cmm::probing::{
 };
 use crate::cmm::{Feature, FrameError, MeasuredPose, PlateFeatures, Role, measure_pose};
 use crate::ippdme::ClientError;
+use crate::ippdme::codes::SURFACE_NOT_FOUND;
 use crate::measurement::PoseId;
 use crate::model::{LEGS, Pose, Robot};
-
-/// The error code of "Surface not found" (spec 8.2): the plate is not where the model
-/// puts it, a reason to probe the pose again rather than to stop.
-pub const SURFACE_NOT_FOUND: u16 = 1006;
 
 fn matrix_of(p: &Pose) -> Matrix4<f64> {
     homogeneous(&p.rotation(), &p.position)

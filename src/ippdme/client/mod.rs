@@ -25,6 +25,7 @@ use std::sync::atomic::{AtomicBool, AtomicU16, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
+use super::address::DEFAULT_ADDRESS;
 use super::protocol::{ServerError, Tag};
 
 mod abort;
@@ -34,6 +35,7 @@ mod limits;
 mod lines;
 mod transaction;
 
+pub use super::codes::EMERGENCY_STOP;
 pub use abort::AbortHandle;
 use abort::Shared;
 pub use error::ClientError;
@@ -41,7 +43,7 @@ use limits::TRANSCRIPT_LINES;
 pub use limits::{
     CLOSE_WAIT, MAX_DATA_BYTES, MAX_DATA_LINES, MAX_PT_MEAS_DATA, MAX_TRANSACTION_LINES,
 };
-pub use transaction::{EMERGENCY_STOP, Reply};
+pub use transaction::Reply;
 
 #[cfg(test)]
 mod tests;
@@ -80,7 +82,7 @@ impl Client {
         };
         let addrs: Vec<_> = addr
             .to_socket_addrs()
-            .map_err(|e| fail(format!("{e} (expected HOST:PORT, e.g. 127.0.0.1:1294)")))?
+            .map_err(|e| fail(format!("{e} (expected HOST:PORT, e.g. {DEFAULT_ADDRESS})")))?
             .collect();
         let mut last = fail("the address resolves to nothing".into());
         for a in addrs {

@@ -6,13 +6,11 @@
 use std::io::Write;
 use std::time::Instant;
 
+use super::super::codes::EMERGENCY_STOP;
 use super::super::protocol::{Command, Item, Response, ResponseKind, ServerError, Tag};
 use super::limits::{MAX_DATA_BYTES, MAX_DATA_LINES, MAX_PT_MEAS_DATA, UNSOLICITED_KEPT};
 use super::lines::shorten;
 use super::{Client, ClientError};
-
-/// "Emergency stop" (spec 8.2): a stop whatever severity the server gives it.
-pub const EMERGENCY_STOP: u16 = 500;
 
 /// What a completed transaction returned.
 #[derive(Debug, Clone, Default, PartialEq)]

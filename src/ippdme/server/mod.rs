@@ -19,7 +19,7 @@
 //!
 //! This file has the server, its state and the TCP loop; `commands` runs each command,
 //! `tools` holds the tool changer's table and parameters, `machine` the trait a machine
-//! implements, `errors` the spec's error numbers.
+//! implements, `errors` the errors it sends (their numbers are `ippdme::codes`).
 
 use std::io::{self, Read, Write};
 use std::net::{Shutdown, SocketAddr, TcpListener, TcpStream};
@@ -39,8 +39,10 @@ mod errors;
 mod machine;
 mod tools;
 
-use codes::*;
-pub use errors::{codes, error, spec_error};
+pub use super::codes;
+pub use super::codes::spec_error;
+use super::codes::*;
+pub use errors::error;
 pub use machine::{Machine, MachineError, Probing};
 use tools::{
     DEFAULT_PARAMS, DEFAULT_REPORT, RESERVED_TOOLS, ReportKey, Sub, TOOLS, ToolParams, ToolSpec,

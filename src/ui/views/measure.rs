@@ -16,6 +16,7 @@ use super::super::command::Command;
 use super::super::request::{Dialog, Request};
 use super::super::state::measure::PoseResult;
 use super::super::state::{Workbench, WorkbenchError};
+use crate::ippdme::PORT;
 
 /// The tab. Failures of what the user asks (a step refused) go to the status bar.
 pub fn panel(ui: &mut egui::Ui, wb: &mut Workbench, requests: &mut Vec<Request>) {
@@ -55,9 +56,9 @@ fn connection(
             egui::TextEdit::singleline(&mut m.address).desired_width(150.0),
         )
         .labelled_by(label.id)
-        .on_hover_text(
-            "host:port of the CMM's I++ DME server; `hexcal simulate --serve-ippdme 1294` serves a simulated CMM",
-        );
+        .on_hover_text(format!(
+            "host:port of the CMM's I++ DME server; `hexcal simulate --serve-ippdme {PORT}` serves a simulated CMM"
+        ));
         if !connected {
             if ui.add_enabled(!busy, egui::Button::new("Connect")).clicked() {
                 act(m.connect(wake.clone()));

@@ -38,9 +38,8 @@ use super::error::WorkbenchError;
 use super::jobs::{Job, Progress};
 use crate::ui::format::capitalised;
 
-/// The I++ DME port on this machine: where `hexcal simulate --serve-ippdme 1294` listens.
-pub const DEFAULT_ADDRESS: &str = "127.0.0.1:1294";
-pub use crate::measure::DEFAULT_TIMEOUT_S;
+pub use crate::ippdme::DEFAULT_ADDRESS;
+use crate::measure::DEFAULT_TIMEOUT_S;
 /// How many of the conversation's last lines the panel keeps.
 const TRANSCRIPT_LINES: usize = 60;
 
