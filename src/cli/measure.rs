@@ -200,8 +200,8 @@ fn measure_all(
     comment: &str,
 ) -> Result<Vec<String>> {
     let mut on_event = |e: &LiveEvent| {
-        if let LiveEvent::Retrying { stage, reason } = e {
-            eprintln!("{stage}: probing again: {reason}");
+        if let Some(line) = e.describe() {
+            eprintln!("{line}");
         }
     };
     match record.base.clone() {
@@ -218,7 +218,8 @@ fn measure_all(
     for (k, pose) in todo.iter().enumerate() {
         let id = &pose.id;
         move_robot(template, pose)?;
-        match session.measure_pose(id, &pose.legs, robot, &mut on_event)? {
+        let outcome = session.measure_pose(id, &pose.legs, robot, &mut on_event)?;
+        match &outcome {
             PoseOutcome::Measured(p) => {
                 record.poses.push(RecordedPose {
                     target: pose.target,
@@ -228,16 +229,10 @@ fn measure_all(
                     .write(&a.out, a.features.as_deref(), comment)
                     .map_err(|e| anyhow!(e))
                     .with_context(|| format!("pose {id}: writing the measured pose"))?;
-                eprintln!("pose {id} ({} of {total}): {}", k + 1, p.quality.describe());
             }
-            PoseOutcome::LeftOut { id, reason } => {
-                eprintln!(
-                    "pose {id} ({} of {total}): left out after two probings: {reason}",
-                    k + 1
-                );
-                left_out.push(format!("pose {id}: {reason}"));
-            }
+            PoseOutcome::LeftOut { id, reason } => left_out.push(format!("pose {id}: {reason}")),
         }
+        eprintln!("pose {id} ({} of {total}): {}", k + 1, outcome.describe());
     }
     Ok(left_out)
 }

@@ -28,6 +28,19 @@ pub enum LiveEvent {
     Retrying { stage: Stage, reason: String },
 }
 
+impl LiveEvent {
+    /// The line the CLI prints and the window shows as a warning: a retry's, with its
+    /// reason; a touch has none (it is progress, not news).
+    pub fn describe(&self) -> Option<String> {
+        match self {
+            LiveEvent::Touched { .. } => None,
+            LiveEvent::Retrying { stage, reason } => {
+                Some(format!("{stage}: probing again: {reason}"))
+            }
+        }
+    }
+}
+
 /// The base, measured once: its features and its frame (`mcs_from_base`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct BaseMeasurement {
@@ -137,6 +150,19 @@ pub enum PoseOutcome {
         id: PoseId,
         reason: String,
     },
+}
+
+impl PoseOutcome {
+    /// What became of the pose, for the CLI's line and the window's note alike: its
+    /// quality ([`PoseQuality::describe`]), or that it was left out and why.
+    pub fn describe(&self) -> String {
+        match self {
+            PoseOutcome::Measured(p) => p.quality.describe(),
+            PoseOutcome::LeftOut { reason, .. } => {
+                format!("left out after two probings: {reason}")
+            }
+        }
+    }
 }
 
 /// The features file's base rows and platform rows of a measured pose, in the features

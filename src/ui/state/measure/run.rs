@@ -19,9 +19,9 @@ impl MeasureState {
         }
         let address = self.address.trim().to_string();
         if address.is_empty() {
-            return Err(WorkbenchError::needs(
-                "give the server's address as host:port, e.g. 127.0.0.1:1294",
-            ));
+            return Err(WorkbenchError::needs(format!(
+                "give the server's address as host:port, e.g. {DEFAULT_ADDRESS}"
+            )));
         }
         let timeout = self.timeout()?;
         if self.record_address.as_deref() != Some(address.as_str()) {
@@ -398,6 +398,10 @@ impl MeasureState {
     fn drain_events(&mut self, out: &mut MeasurePoll) {
         let Some(rx) = &self.events else { return };
         for e in rx.try_iter() {
+            if let Some(text) = e.describe() {
+                eprintln!("{text}");
+                out.notes.push(Note::Warning(text));
+            }
             match e {
                 LiveEvent::Touched {
                     stage, role, point, ..
@@ -409,11 +413,7 @@ impl MeasureState {
                     });
                     self.generation += 1;
                 }
-                LiveEvent::Retrying { stage, reason } => {
-                    let text = format!("{stage}: probing again: {reason}");
-                    eprintln!("{text}");
-                    out.notes.push(Note::Warning(text));
-                }
+                LiveEvent::Retrying { .. } => {}
             }
         }
     }
@@ -520,9 +520,9 @@ impl MeasureState {
                 self.record.base = Some(base);
             }
             Done::Pose { index, outcome } => {
+                let line = outcome.describe();
                 match outcome {
                     PoseOutcome::Measured(p) => {
-                        let line = p.quality.describe();
                         note(format!("Pose {}: {line}", p.id));
                         let recorded = RecordedPose {
                             target: self.plan.get(index).and_then(|planned| planned.target),
@@ -536,7 +536,7 @@ impl MeasureState {
                         out.poses_changed = true;
                     }
                     PoseOutcome::LeftOut { id, reason } => {
-                        let text = format!("Pose {id} left out after two probings: {reason}");
+                        let text = format!("Pose {id} {line}");
                         eprintln!("{text}");
                         out.notes.push(Note::Warning(text));
                         self.set_line(id, PoseResult::LeftOut(reason));
