@@ -14,7 +14,9 @@ use hexcal::io;
 use hexcal::measure::moves::MoveTemplate;
 use hexcal::measure::plan::{PlannedPose, check_plan, check_straight_moves, plan_of_rows};
 use hexcal::measure::record::{LiveRecord, RecordedPose};
-use hexcal::measure::{DEFAULT_TIMEOUT_S, LiveEvent, LiveSession, PoseOutcome, reply_timeout};
+use hexcal::measure::{
+    DEFAULT_TIMEOUT_S, LiveEvent, LiveSession, PoseOutcome, not_probes_words, reply_timeout,
+};
 
 use super::common::read_robot;
 
@@ -38,9 +40,8 @@ pub struct MeasureArgs {
     /// Probe set-up (TOML): where the robot stands and how the plates are probed.
     #[arg(long, value_name = "S.toml")]
     pub setup: Option<PathBuf>,
-    /// Tool to probe with (default: the first that EnumTools lists other than NoTool and
-    /// RefTool).
-    #[arg(long, value_name = "NAME")]
+    // The help is made from the code's list of the tools the default probe skips.
+    #[arg(long, value_name = "NAME", help = tool_help())]
     pub tool: Option<String>,
     /// Run before each pose through `sh -c`, with {pose} and {l1} … {l6} (and for a plan of
     /// target poses {x} {y} {z} mm, {a} {b} {c} degrees) each replaced by one quoted word,
@@ -54,6 +55,14 @@ pub struct MeasureArgs {
     /// Longest wait for one command's reply (s, at most a day).
     #[arg(long, value_name = "SECONDS", default_value_t = DEFAULT_TIMEOUT_S)]
     pub timeout: f64,
+}
+
+/// `--tool`'s help, with the tools the default probe skips as the code has them.
+fn tool_help() -> String {
+    format!(
+        "Tool to probe with (default: the first that EnumTools lists other than {})",
+        not_probes_words()
+    )
 }
 
 fn move_robot(template: Option<&MoveTemplate>, pose: &PlannedPose) -> Result<()> {

@@ -31,5 +31,5 @@ pub use results::{
     BaseMeasurement, LiveEvent, PoseMeasured, PoseOutcome, PoseQuality, features_of_base,
     touched_points,
 };
-pub use session::{LiveSession, ServerInfo};
+pub use session::{LiveSession, NOT_PROBES, ServerInfo, default_probe, not_probes_words};
 pub use timeout::{DEFAULT_TIMEOUT_S, MAX_TIMEOUT_S, TimeoutError, reply_timeout};

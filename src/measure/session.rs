@@ -10,9 +10,29 @@ use super::{BaseMeasurement, LiveError, Stage};
 use crate::cmm::probing::ProbeSetup;
 use crate::ippdme::{AbortHandle, Client};
 
-/// Tools a measurement never uses (spec 6.3.2.14: `NoTool` cannot measure, `RefTool` is the
-/// server's reference).
-const NOT_PROBES: [&str; 3] = ["NoTool", "RefTool", "UnDefTool"];
+/// Tools the default probe is never (spec 6.3.2.14: `NoTool` cannot measure, `RefTool` is
+/// the server's reference, `UnDefTool` what a failed tool change leaves). The one list:
+/// `hexcal measure --tool`'s help says it with [`not_probes_words`], and docs/FORMATS.md
+/// names the same tools (a unit test reads it).
+pub const NOT_PROBES: [&str; 3] = ["NoTool", "RefTool", "UnDefTool"];
+
+/// The probe a session takes when none is asked for: the first tool the server lists
+/// (`EnumTools()`) that is none of [`NOT_PROBES`].
+pub fn default_probe(tools: &[String]) -> Option<&str> {
+    tools
+        .iter()
+        .map(String::as_str)
+        .find(|t| !NOT_PROBES.contains(t))
+}
+
+/// [`NOT_PROBES`] as a sentence says them: `NoTool, RefTool and UnDefTool`.
+pub fn not_probes_words() -> String {
+    match NOT_PROBES.split_last() {
+        Some((last, [])) => last.to_string(),
+        Some((last, rest)) => format!("{} and {last}", rest.join(", ")),
+        None => String::new(),
+    }
+}
 
 /// What the server said about itself when the session opened.
 #[derive(Debug, Clone, PartialEq)]
@@ -106,12 +126,8 @@ impl LiveSession {
                     tools: self.info.tools.clone(),
                 });
             }
-            None => self
-                .info
-                .tools
-                .iter()
-                .find(|t| !NOT_PROBES.contains(&t.as_str()))
-                .cloned()
+            None => default_probe(&self.info.tools)
+                .map(str::to_string)
                 .ok_or_else(|| LiveError::NoProbe {
                     tools: self.info.tools.clone(),
                 })?,
@@ -193,5 +209,34 @@ impl LiveSession {
         if stands {
             self.client.end_after_fault();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_default_probe_skips_the_tools_that_cannot_measure() {
+        let tools = |names: &[&str]| names.iter().map(|n| n.to_string()).collect::<Vec<_>>();
+        let listed = tools(&["NoTool", "RefTool", "UnDefTool", "Probe1", "Probe2"]);
+        assert_eq!(default_probe(&listed), Some("Probe1"));
+        assert_eq!(default_probe(&tools(&["NoTool", "UnDefTool"])), None);
+        assert_eq!(not_probes_words(), "NoTool, RefTool and UnDefTool");
+    }
+
+    #[test]
+    fn formats_md_names_the_tools_the_default_probe_skips() {
+        let docs = include_str!("../../docs/FORMATS.md");
+        let quoted: Vec<String> = NOT_PROBES.iter().map(|t| format!("`{t}`")).collect();
+        let (last, rest) = quoted.split_last().unwrap();
+        let words = format!("other than {} and {last}", rest.join(", "));
+        assert!(
+            docs.split_whitespace()
+                .collect::<Vec<_>>()
+                .join(" ")
+                .contains(&words),
+            "docs/FORMATS.md should say the default probe is the first tool {words}"
+        );
     }
 }
