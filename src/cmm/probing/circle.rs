@@ -4,7 +4,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::plate::PlateError;
+use super::error::PlateError;
 use crate::cmm::{FittedPlane, Role};
 
 /// A hole's least-squares circle: centre (projected onto the plate's plane), diameter and

@@ -8,10 +8,11 @@
 //! No I/O and no protocol here: `crate::measure` drives a CMM with these targets.
 //!
 //! One thing a file: `setup` the set-up and its checks, `program` a plate's targets and path,
-//! `circle` the hole fit, `plate` the features a plate's touches give; unit tests in
-//! `tests.rs`.
+//! `circle` the hole fit, `plate` the features a plate's touches give, `error` why it gives
+//! none; unit tests in `tests.rs`.
 
 mod circle;
+mod error;
 mod plate;
 mod program;
 mod setup;
@@ -19,7 +20,8 @@ mod setup;
 /// Kept at this path for `measure`, which builds its frames with it.
 pub(crate) use crate::cmm::homogeneous;
 pub use circle::{FittedCircle, fit_circle};
-pub use plate::{DIAMETER_TOLERANCE, PlateError, PlateResult, plate_features};
+pub use error::PlateError;
+pub use plate::{DIAMETER_TOLERANCE, PlateResult, plate_features};
 pub use program::{Plate, PlateProgram, Target, plate_targets};
 pub use setup::{DEFAULT_MAX_FLATNESS_MM, ProbeSetup, SetupError};
 

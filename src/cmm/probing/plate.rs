@@ -1,48 +1,18 @@
 //! A plate's features from its touched points ([`plate_features`], [`PlateResult`]): the
 //! plane's points as they are, each hole's centre as the least-squares circle of its wall,
-//! the flatness and the holes' diameters checked ([`PlateError`] says why a plate gives no
-//! features).
+//! the flatness and the holes' diameters checked.
 
 use nalgebra::Vector3;
 
 use super::circle::{FittedCircle, fit_circle};
+use super::error::PlateError;
 use super::program::PlateProgram;
 use super::setup::ProbeSetup;
-use crate::cmm::{Feature, FittedPlane, FrameError, Geometry, fit_plane};
+use crate::cmm::{Feature, FittedPlane, Geometry, fit_plane};
 
 /// A hole whose measured diameter differs from the nominal one by more than this fraction
 /// is not the hole the prediction points at (docs/FORMATS.md: "a diameter 10 % off").
 pub const DIAMETER_TOLERANCE: f64 = 0.10;
-
-/// Why a plate's touched points give no features.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum PlateError {
-    #[error(transparent)]
-    Plane(#[from] FrameError),
-    #[error("{role}: {found} wall point(s), a circle needs 3")]
-    TooFewWallPoints { role: &'static str, found: usize },
-    #[error("{role}: the wall points lie on no circle (collinear)")]
-    DegenerateCircle { role: &'static str },
-    #[error(
-        "{role}: plane flatness {:.1} µm, above the set-up's limit of {:.1} µm (max_flatness_mm): a point is not on the face",
-        flatness_mm * 1e3,
-        limit_mm * 1e3
-    )]
-    Flatness {
-        role: &'static str,
-        flatness_mm: f64,
-        limit_mm: f64,
-    },
-    #[error(
-        "{role}: diameter {measured_mm:.3} mm, expected {expected_mm:.3} mm (more than {percent:.0} % off): not the hole the prediction points at"
-    )]
-    Diameter {
-        role: &'static str,
-        measured_mm: f64,
-        expected_mm: f64,
-        percent: f64,
-    },
-}
 
 /// A plate's features from its touched points (in the program's order): the plane's points,
 /// and each hole as a circle feature with the plane's normal and its diameter. The holes'

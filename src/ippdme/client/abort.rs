@@ -1,39 +1,18 @@
 //! Stopping what the server does: [`AbortHandle`] sends `AbortE()` from any thread while
-//! the client waits (with the state it shares with the client: event tags, the abort under
-//! way), the client's own `AbortE()` and its completion, and the end of a session after a
-//! fault.
+//! the client waits, the client's own `AbortE()` and its completion, and the end of a session
+//! after a fault.
 
 use std::io::Write;
 use std::net::TcpStream;
-use std::sync::atomic::{AtomicBool, AtomicU16, Ordering};
+use std::sync::atomic::Ordering;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use super::super::protocol::Tag;
+use super::connection::{Client, Shared};
+use super::error::ClientError;
 use super::limits::CLOSE_WAIT;
 use super::transaction::Phase;
-use super::{Client, ClientError};
-
-/// What the client and its abort handles share: the next event tag and the abort under way.
-pub(super) struct Shared {
-    pub(super) next_event: AtomicU16,
-    /// The tag of an `AbortE()` sent and not yet complete.
-    pub(super) pending_abort: Mutex<Option<Tag>>,
-    pub(super) abort_requested: AtomicBool,
-}
-
-impl Shared {
-    pub(super) fn event_tag(&self) -> Tag {
-        // E0001..E9999, wrapping; E0000 is the server's.
-        let step = |n: u16| if n >= 9999 { 1 } else { n + 1 };
-        let previous = self
-            .next_event
-            .fetch_update(Ordering::SeqCst, Ordering::SeqCst, |n| Some(step(n)))
-            .unwrap_or(0);
-        let n = step(previous);
-        Tag::Event(n)
-    }
-}
 
 /// Sends `AbortE()` from any thread while the client waits for a reply.
 #[derive(Clone)]
@@ -61,6 +40,13 @@ impl AbortHandle {
 }
 
 impl Client {
+    pub fn abort_handle(&self) -> AbortHandle {
+        AbortHandle {
+            writer: Arc::clone(&self.writer),
+            shared: Arc::clone(&self.shared),
+        }
+    }
+
     pub(super) fn abort_pending(&self) -> bool {
         self.shared
             .pending_abort

@@ -6,9 +6,10 @@ use std::sync::atomic::Ordering;
 use nalgebra::Vector3;
 
 use super::super::protocol::{Command, DataItems, Item};
+use super::connection::Client;
+use super::error::ClientError;
 use super::lines::shorten;
 use super::transaction::Reply;
-use super::{Client, ClientError};
 
 impl Client {
     fn one_line<'a>(

@@ -7,8 +7,9 @@ use std::io::Read;
 use std::time::Instant;
 
 use super::super::protocol::{MAX_LINE, Response, SyntaxError, parse_response};
+use super::connection::Client;
+use super::error::ClientError;
 use super::limits::MAX_TRANSACTION_LINES;
-use super::{Client, ClientError};
 
 /// A line as a message shows it: at most 200 bytes, then its length.
 pub(super) fn shorten(line: &str) -> String {

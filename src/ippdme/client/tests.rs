@@ -1,6 +1,11 @@
 //! The client's unit tests on private state: how tags wrap.
 
-use super::*;
+use std::net::TcpStream;
+use std::sync::atomic::Ordering;
+use std::time::Duration;
+
+use super::super::protocol::Tag;
+use super::Client;
 
 fn pair() -> Client {
     let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();

@@ -8,9 +8,10 @@ use std::time::Instant;
 
 use super::super::codes::EMERGENCY_STOP;
 use super::super::protocol::{Command, Item, Response, ResponseKind, ServerError, Tag};
+use super::connection::Client;
+use super::error::ClientError;
 use super::limits::{MAX_DATA_BYTES, MAX_DATA_LINES, MAX_PT_MEAS_DATA, UNSOLICITED_KEPT};
 use super::lines::shorten;
-use super::{Client, ClientError};
 
 /// What a completed transaction returned.
 #[derive(Debug, Clone, Default, PartialEq)]
