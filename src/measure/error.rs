@@ -1,9 +1,12 @@
 //! Where a live measurement stopped ([`Stage`]) and why ([`LiveError`]): the client's error
 //! with the stage it happened in, a measurement that cannot go on, no such tool or no probe,
-//! a set-up that cannot be probed with.
+//! a set-up that cannot be probed with; and why a plate disagrees with the prediction
+//! ([`Disagreement`]), which is no stop: the pose is probed again, then left out.
 
-use crate::cmm::probing::SetupError;
-use crate::ippdme::ClientError;
+use nalgebra::Vector3;
+
+use crate::cmm::probing::{PlateError, SetupError};
+use crate::ippdme::{ClientError, ServerError};
 use crate::measurement::PoseId;
 
 /// Where a failure happened.
@@ -65,4 +68,42 @@ impl LiveError {
             }
         )
     }
+}
+
+/// Why a plate's probing disagrees with the prediction: a touch that is not where it was
+/// sent, no surface where the plate should be, touches that give no plate's features.
+#[derive(Debug, thiserror::Error)]
+pub enum Disagreement {
+    #[error("{role} point {index}: {why}")]
+    Touch {
+        role: &'static str,
+        /// 1-based, among the feature's points.
+        index: usize,
+        why: TouchError,
+    },
+    #[error("no surface found: {command}: {error}")]
+    NoSurface { command: String, error: ServerError },
+    #[error(transparent)]
+    Plate(#[from] PlateError),
+}
+
+/// Why one touch is not taken: its point is not where it was sent, or its reply's data
+/// cannot be taken as they are (the touch failed, the conversation did not).
+#[derive(Debug, thiserror::Error)]
+pub enum TouchError {
+    #[error("the server reported a point that is not finite")]
+    NotFinite,
+    #[error(
+        "the probe reported ({:.3}, {:.3}, {:.3}) mm, {off_mm:.3} mm from its target (the set-up allows {tolerance_mm:.3} mm)",
+        point.x,
+        point.y,
+        point.z
+    )]
+    FarOff {
+        point: Vector3<f64>,
+        off_mm: f64,
+        tolerance_mm: f64,
+    },
+    #[error("{0}")]
+    BadData(ClientError),
 }

@@ -26,7 +26,7 @@ mod timeout;
 
 /// "Surface not found": a reason to probe the pose again rather than to stop.
 pub use crate::ippdme::codes::SURFACE_NOT_FOUND;
-pub use error::{LiveError, Stage};
+pub use error::{Disagreement, LiveError, Stage, TouchError};
 pub use results::{
     BaseMeasurement, LiveEvent, PoseMeasured, PoseOutcome, PoseQuality, features_of_base,
     touched_points,

@@ -6,11 +6,11 @@
 use nalgebra::{Matrix4, Vector3};
 
 use super::{
-    BaseMeasurement, LiveError, LiveEvent, LiveSession, PoseMeasured, PoseOutcome, PoseQuality,
-    Stage, plan,
+    BaseMeasurement, Disagreement, LiveError, LiveEvent, LiveSession, PoseMeasured, PoseOutcome,
+    PoseQuality, Stage, TouchError, plan,
 };
 use crate::cmm::probing::{
-    Plate, PlateError, PlateProgram, PlateResult, homogeneous, plate_features, plate_targets,
+    Plate, PlateProgram, PlateResult, homogeneous, plate_features, plate_targets,
 };
 use crate::cmm::{Feature, FrameError, MeasuredPose, PlateFeatures, Role, measure_pose};
 use crate::ippdme::ClientError;
@@ -96,7 +96,7 @@ impl LiveSession {
             let platform = match self.probe_and_fit(&program, &stage, Some(&pose_name), on_event)? {
                 Ok(p) => p,
                 Err(why) => {
-                    reason = why;
+                    reason = why.to_string();
                     continue;
                 }
             };
@@ -152,7 +152,7 @@ impl LiveSession {
         measure_pose(base_features, platform_features)
     }
 
-    /// Probes a plate's program. `Ok(Err(reason))` when the plate disagrees with the
+    /// Probes a plate's program. `Ok(Err(disagreement))` when the plate disagrees with the
     /// prediction (no surface where expected, a touch far from its target or not a point,
     /// a plane not flat, a hole of the wrong size): the caller may probe again. A path that
     /// leaves the set-up's work volume is refused before anything is sent; other server
@@ -163,7 +163,7 @@ impl LiveSession {
         stage: &Stage,
         pose: Option<&str>,
         on_event: &mut dyn FnMut(&LiveEvent),
-    ) -> Result<Result<PlateResult, String>, LiveError> {
+    ) -> Result<Result<PlateResult, Disagreement>, LiveError> {
         if let Some(why) = plan::program_problem(program, &self.setup) {
             return Err(LiveError::Measurement {
                 stage: stage.clone(),
@@ -171,15 +171,16 @@ impl LiveSession {
             });
         }
         match self.probe_plate(program, stage, on_event) {
-            Ok(Ok(touched)) => Ok(plate_features(program, &touched, pose, &self.setup)
-                .map_err(|e: PlateError| e.to_string())),
+            Ok(Ok(touched)) => Ok(
+                plate_features(program, &touched, pose, &self.setup).map_err(Disagreement::from)
+            ),
             Ok(Err(why)) => Ok(Err(why)),
             Err(ClientError::Server { command, error }) if error.code == SURFACE_NOT_FOUND => {
                 // The server is in its error state until cleared; the pose may be retried.
                 self.client
                     .clear_all_errors()
                     .map_err(|e| LiveError::client(stage, e))?;
-                Ok(Err(format!("no surface found: {command}: {error}")))
+                Ok(Err(Disagreement::NoSurface { command, error }))
             }
             Err(e) => Err(LiveError::client(stage, e)),
         }
@@ -192,7 +193,7 @@ impl LiveSession {
         program: &PlateProgram,
         stage: &Stage,
         on_event: &mut dyn FnMut(&LiveEvent),
-    ) -> Result<Result<Touched, String>, ClientError> {
+    ) -> Result<Result<Touched, Disagreement>, ClientError> {
         let n = program.normal;
         let clearance = self.setup.clearance_mm;
         let tolerance = self.setup.point_tolerance();
@@ -216,7 +217,7 @@ impl LiveSession {
                     Ok(p) => check_touch(&p, &(t.point + t.ijk * tip), tolerance).map(|()| p),
                     // A whole reply whose data cannot be taken: the touch failed, the
                     // conversation did not.
-                    Err(e @ ClientError::BadData { .. }) => Err(e.to_string()),
+                    Err(e @ ClientError::BadData { .. }) => Err(TouchError::BadData(e)),
                     Err(e) => return Err(e),
                 };
                 let p = match checked {
@@ -228,11 +229,11 @@ impl LiveSession {
                             c.goto(&program.hole_bottoms[k - 1])?;
                             c.goto(&program.safe_points[k])?;
                         }
-                        return Ok(Err(format!(
-                            "{} point {}: {why}",
-                            t.role.name(),
-                            touched[k].len() + 1
-                        )));
+                        return Ok(Err(Disagreement::Touch {
+                            role: t.role.name(),
+                            index: touched[k].len() + 1,
+                            why,
+                        }));
                     }
                 };
                 index += 1;
@@ -266,16 +267,17 @@ type Touched = [Vec<Vector3<f64>>; 3];
 
 /// Whether a touched point is where it was sent, within `tolerance` (mm): a point farther
 /// off is another surface, or no touch at all, and is never built into a feature.
-fn check_touch(p: &Vector3<f64>, target: &Vector3<f64>, tolerance: f64) -> Result<(), String> {
+fn check_touch(p: &Vector3<f64>, target: &Vector3<f64>, tolerance: f64) -> Result<(), TouchError> {
     let off = (p - target).norm();
     if !off.is_finite() {
-        return Err("the server reported a point that is not finite".into());
+        return Err(TouchError::NotFinite);
     }
     if off > tolerance {
-        return Err(format!(
-            "the probe reported ({:.3}, {:.3}, {:.3}) mm, {off:.3} mm from its target (the set-up allows {tolerance:.3} mm)",
-            p.x, p.y, p.z
-        ));
+        return Err(TouchError::FarOff {
+            point: *p,
+            off_mm: off,
+            tolerance_mm: tolerance,
+        });
     }
     Ok(())
 }
