@@ -14,7 +14,9 @@ use hexcal::io;
 use hexcal::measure::moves::MoveTemplate;
 use hexcal::measure::plan::{PlannedPose, check_plan, check_straight_moves, plan_of_rows};
 use hexcal::measure::record::{LiveRecord, RecordedPose};
-use hexcal::measure::{DEFAULT_TIMEOUT_S, LiveEvent, LiveSession, PoseOutcome, reply_timeout};
+use hexcal::measure::{
+    DEFAULT_TIMEOUT_S, LiveEvent, LiveSession, PoseOutcome, not_probes_words, reply_timeout,
+};
 
 use super::common::read_robot;
 
@@ -38,9 +40,8 @@ pub struct MeasureArgs {
     /// Probe set-up (TOML): where the robot stands and how the plates are probed.
     #[arg(long, value_name = "S.toml")]
     pub setup: Option<PathBuf>,
-    /// Tool to probe with (default: the first that EnumTools lists other than NoTool and
-    /// RefTool).
-    #[arg(long, value_name = "NAME")]
+    // The help is made from the code's list of the tools the default probe skips.
+    #[arg(long, value_name = "NAME", help = tool_help())]
     pub tool: Option<String>,
     /// Run before each pose through `sh -c`, with {pose} and {l1} … {l6} (and for a plan of
     /// target poses {x} {y} {z} mm, {a} {b} {c} degrees) each replaced by one quoted word,
@@ -54,6 +55,14 @@ pub struct MeasureArgs {
     /// Longest wait for one command's reply (s, at most a day).
     #[arg(long, value_name = "SECONDS", default_value_t = DEFAULT_TIMEOUT_S)]
     pub timeout: f64,
+}
+
+/// `--tool`'s help, with the tools the default probe skips as the code has them.
+fn tool_help() -> String {
+    format!(
+        "Tool to probe with (default: the first that EnumTools lists other than {})",
+        not_probes_words()
+    )
 }
 
 fn move_robot(template: Option<&MoveTemplate>, pose: &PlannedPose) -> Result<()> {
@@ -200,21 +209,15 @@ fn measure_all(
     comment: &str,
 ) -> Result<Vec<String>> {
     let mut on_event = |e: &LiveEvent| {
-        if let LiveEvent::Retrying { stage, reason } = e {
-            eprintln!("{stage}: probing again: {reason}");
+        if let Some(line) = e.describe() {
+            eprintln!("{line}");
         }
     };
     match record.base.clone() {
         Some(base) => session.set_base(base),
         None => {
             let base = session.measure_base(&mut on_event)?;
-            eprintln!(
-                "base: plane flatness {:.1} µm, mcs_from_base origin {:.3}, {:.3}, {:.3} mm",
-                base.frame.plane.flatness_max_mm * 1e3,
-                base.frame.origin().x,
-                base.frame.origin().y,
-                base.frame.origin().z
-            );
+            eprintln!("base: {}", base.describe());
             record.base = Some(base.clone());
             record.write(&a.out, a.features.as_deref(), comment)?;
         }
@@ -224,7 +227,8 @@ fn measure_all(
     for (k, pose) in todo.iter().enumerate() {
         let id = &pose.id;
         move_robot(template, pose)?;
-        match session.measure_pose(id, &pose.legs, robot, &mut on_event)? {
+        let outcome = session.measure_pose(id, &pose.legs, robot, &mut on_event)?;
+        match &outcome {
             PoseOutcome::Measured(p) => {
                 record.poses.push(RecordedPose {
                     target: pose.target,
@@ -234,16 +238,10 @@ fn measure_all(
                     .write(&a.out, a.features.as_deref(), comment)
                     .map_err(|e| anyhow!(e))
                     .with_context(|| format!("pose {id}: writing the measured pose"))?;
-                eprintln!("pose {id} ({} of {total}): {}", k + 1, p.quality.describe());
             }
-            PoseOutcome::LeftOut { id, reason } => {
-                eprintln!(
-                    "pose {id} ({} of {total}): left out after two probings: {reason}",
-                    k + 1
-                );
-                left_out.push(format!("pose {id}: {reason}"));
-            }
+            PoseOutcome::LeftOut { id, reason } => left_out.push(format!("pose {id}: {reason}")),
         }
+        eprintln!("pose {id} ({} of {total}): {}", k + 1, outcome.describe());
     }
     Ok(left_out)
 }
