@@ -14,7 +14,7 @@ use eframe::egui;
 use super::super::colors::{CAUTION, GOOD, WARN};
 use super::super::command::Command;
 use super::super::request::{Dialog, Request};
-use super::super::state::measure::PoseResult;
+use super::super::state::measure::{PlannedPose, PoseResult};
 use super::super::state::{Workbench, WorkbenchError};
 use crate::ippdme::PORT;
 
@@ -177,6 +177,21 @@ fn steps(
 ) {
     let m = &wb.measure;
     let can_probe = m.connected() && !m.busy() && !m.needs_clear();
+    base_step(ui, wb, can_probe, wake, act);
+    let next = next_pose(ui, wb);
+    pose_actions(ui, wb, can_probe, next.is_some(), wake, act);
+    progress(ui, wb);
+}
+
+/// Measure base, and what the base's measurement found.
+fn base_step(
+    ui: &mut egui::Ui,
+    wb: &mut Workbench,
+    can_probe: bool,
+    wake: &(impl Fn() + Clone + Send + Sync + 'static),
+    act: &mut impl FnMut(Result<(), WorkbenchError>),
+) {
+    let m = &wb.measure;
     let base_line = m
         .record
         .base
@@ -195,6 +210,10 @@ fn steps(
             None => ui.weak("Base not measured"),
         };
     });
+}
+
+/// The next pose of the plan, its commanded legs, and the choice of another; the pose.
+fn next_pose(ui: &mut egui::Ui, wb: &mut Workbench) -> Option<PlannedPose> {
     let m = &wb.measure;
     let next = m.next_pose().cloned();
     let (n, k) = (m.plan.len(), m.next);
@@ -246,16 +265,25 @@ fn steps(
             wb.measure.choose_next(chosen);
         }
     }
+    next
+}
+
+/// Run the move command, measure the pose the robot is at, or measure the rest.
+fn pose_actions(
+    ui: &mut egui::Ui,
+    wb: &mut Workbench,
+    can_probe: bool,
+    has_next: bool,
+    wake: &(impl Fn() + Clone + Send + Sync + 'static),
+    act: &mut impl FnMut(Result<(), WorkbenchError>),
+) {
     let has_move = wb.measure.next_move_line().is_some();
     let has_base = wb.measure.record.base.is_some();
     ui.horizontal(|ui| {
         let idle = !wb.measure.busy();
         if has_move
             && ui
-                .add_enabled(
-                    idle && next.is_some(),
-                    egui::Button::new("Run the move command"),
-                )
+                .add_enabled(idle && has_next, egui::Button::new("Run the move command"))
                 .on_hover_text(match wb.measure.next_move_line() {
                     Some(Ok(line)) => line,
                     Some(Err(e)) => e.to_string(),
@@ -267,7 +295,7 @@ fn steps(
         }
         if ui
             .add_enabled(
-                can_probe && has_base && next.is_some(),
+                can_probe && has_base && has_next,
                 egui::Button::new("The robot is there: measure"),
             )
             .on_disabled_hover_text("Connect, measure the base and choose a plan first")
@@ -290,6 +318,10 @@ fn steps(
             act(wb.measure.measure_rest(wake.clone()));
         }
     }
+}
+
+/// The running step's progress, and Abort.
+fn progress(ui: &mut egui::Ui, wb: &mut Workbench) {
     if let Some((fraction, text)) = wb.measure.progress() {
         ui.horizontal(|ui| {
             match fraction {
@@ -423,12 +455,9 @@ fn results(
                 ui.label(format!("pose {}", l.id));
                 match &l.result {
                     PoseResult::Measured(q) => ui.add(egui::Label::new(q).wrap()),
-                    PoseResult::LeftOut(why) => ui.add(
-                        egui::Label::new(
-                            egui::RichText::new(format!("left out: {why}")).color(CAUTION),
-                        )
-                        .wrap(),
-                    ),
+                    PoseResult::LeftOut(why) => {
+                        ui.add(egui::Label::new(egui::RichText::new(why).color(CAUTION)).wrap())
+                    }
                 };
                 ui.end_row();
             }

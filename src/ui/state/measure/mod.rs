@@ -48,7 +48,8 @@ const TRANSCRIPT_LINES: usize = 60;
 pub enum PoseResult {
     /// Its quality line ([`crate::measure::PoseQuality::describe`]).
     Measured(String),
-    /// Probed twice and disagreeing with the prediction both times: why.
+    /// Probed twice and disagreeing with the prediction both times: its line
+    /// ([`crate::measure::PoseOutcome::describe`], the reason in it).
     LeftOut(String),
 }
 

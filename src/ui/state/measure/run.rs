@@ -535,11 +535,11 @@ impl MeasureState {
                         self.set_line(p.id.clone(), PoseResult::Measured(line));
                         out.poses_changed = true;
                     }
-                    PoseOutcome::LeftOut { id, reason } => {
+                    PoseOutcome::LeftOut { id, .. } => {
                         let text = format!("Pose {id} {line}");
                         eprintln!("{text}");
                         out.notes.push(Note::Warning(text));
-                        self.set_line(id, PoseResult::LeftOut(reason));
+                        self.set_line(id, PoseResult::LeftOut(line));
                     }
                 }
                 self.next = self.first_to_do(index + 1);
