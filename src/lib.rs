@@ -7,7 +7,7 @@
 //! `gui` (on by default); `default-features = false` leaves them, and every GPU and window
 //! crate, out.
 //!
-//! One calibration, as `hexcal identify` runs it (the README's "Without the window"):
+//! One calibration, as `hexcal identify` runs it (the README's library example):
 //!
 //! ```
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {

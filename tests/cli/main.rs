@@ -15,5 +15,6 @@ mod controller;
 mod features;
 mod help;
 mod ik;
+mod readme;
 mod real_setups;
 mod report;

@@ -29,7 +29,7 @@ pub struct CandidateBox {
 }
 
 impl Default for CandidateBox {
-    /// The box forward kinematics was swept over (README): ±40 mm, ±26° tilt, ±46° yaw,
+    /// The box forward kinematics was swept over (docs/SETUPS.md): ±40 mm, ±26° tilt, ±46° yaw,
     /// cut to the stroke.
     fn default() -> Self {
         Self {

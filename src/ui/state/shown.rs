@@ -2,7 +2,7 @@
 //! series, made from the run's [`Presentation`] once when the document changes (a run
 //! arrives or goes, a validation set is added, the robot changes; [`Document::generation`]
 //! counts each) and drawn from every frame after. Making them is what cost a frame 8–11 ms
-//! once a run was on screen (README, Performance); laying out what is made here costs the
+//! once a run was on screen (docs/PERFORMANCE.md); laying out what is made here costs the
 //! views no formatting. No egui: what is kept is text, tables and numbers.
 
 use crate::calib::PoseError;
