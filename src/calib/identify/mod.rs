@@ -47,7 +47,7 @@ pub use results::{Combination, Identification, Outlier, Registered};
 pub(crate) use solver::solver_jacobian;
 pub use weights::{euler_to_rotation_rows, pose_covariance, whitened_sensitivity};
 
-use crate::calib::setup::{Layout, SessionFrames, machine_size};
+use crate::calib::setup::{Layout, ModelParts, SessionFrames, machine_size};
 use crate::measurement::{MeasuredKind, Measurement};
 use crate::model::{Pose, Robot, Tool};
 use registration::{first_frames, register};
@@ -62,67 +62,16 @@ pub fn identify_with_progress(
     options: &IdentifyOptions,
     progress: &mut dyn FnMut(usize, f64) -> bool,
 ) -> Result<Identification, CalibError> {
-    let kind = data.first().map_or(MeasuredKind::Frame, |m| m.kind);
-    if let Some(m) = data.iter().find(|m| m.kind != kind) {
-        return Err(CalibError::MixedKinds {
-            pose: m.id.clone(),
-            line: m.line,
-        });
-    }
-    if kind == MeasuredKind::Point && options.method == Method::IkResidual {
-        return Err(CalibError::PointsNeedFkLoop);
-    }
+    let kind = check_kinds(data, options)?;
     let parts = options.parts;
     let layout = Layout::for_data(parts, data);
     let basis = layout.gauge_free_basis(start);
     let free = basis.as_ref().map_or(layout.len(), |b| b.ncols());
-    let rows_per_pose = kind.rows();
-    let needed = poses_needed(free, rows_per_pose);
-    if data.len() < needed {
-        return Err(if parts.is_joints_only() && kind == MeasuredKind::Frame {
-            CalibError::too_few(data.len())
-        } else {
-            CalibError::TooFewPoses {
-                found: data.len(),
-                needed,
-                rows: rows_per_pose,
-                parameters: free,
-            }
-        });
-    }
-
-    let mut start_robot = start.clone();
-    if parts.tool && start_robot.tool.is_none() {
-        start_robot.tool = Some(if kind == MeasuredKind::Point {
-            Tool::Point(Vector3::zeros())
-        } else {
-            Tool::Frame(Pose::default())
-        });
-    }
-    let mut start_frames = if parts.base_frame {
-        first_frames(&start_robot, data)
-    } else {
-        SessionFrames::none()
-    };
+    check_enough_poses(data.len(), parts, kind, free)?;
     let scale = layout.solver_scale(start);
     let threshold = options.max_relative_std * machine_size(start);
-
-    // Register the instruments to the nominal joints first: the "before" of such a set-up,
-    // and a start from which the joints' corrections are small.
-    let registered = if parts.registers() {
-        let (robot, frames) = register(
-            data,
-            &layout,
-            (&start_robot, &start_frames),
-            parts.base_frame,
-            options,
-        )?;
-        start_robot = robot.clone();
-        start_frames = frames.clone();
-        Some(Registered { robot, frames })
-    } else {
-        None
-    };
+    let (start_robot, start_frames, registered) =
+        starting_model(start, data, &layout, kind, options)?;
 
     let mut problem = Problem::new(
         data,
@@ -148,43 +97,14 @@ pub fn identify_with_progress(
         })?;
         offset += fit.iterations;
         if options.robust {
-            // Re-weighted before the noise is judged: a gross pose is not noise the others
-            // have, and must not make good directions look undetermined.
-            for _ in 0..20 {
-                let r = problem.standardized(&fit.residual);
-                let new: Vec<f64> = r
-                    .iter()
-                    .map(|&r| if r <= HUBER_K { 1.0 } else { HUBER_K / r })
-                    .collect();
-                let change = new
-                    .iter()
-                    .zip(&robust_weights)
-                    .map(|(a, b)| (a - b).abs())
-                    .fold(0.0, f64::max);
-                robust_weights = new;
-                problem.set_robust_weights(&robust_weights);
-                let history = fit.cost_history.clone();
-                let next = solver.fit(&mut problem, fit.x.clone(), &mut |i, c| {
-                    progress(offset + i, c)
-                })?;
-                offset += next.iterations;
-                fit = LmFit {
-                    cost_history: history
-                        .into_iter()
-                        .chain(next.cost_history.iter().copied().skip(1))
-                        .collect(),
-                    ..next
-                };
-                if change < 1e-3 {
-                    break;
-                }
-            }
-            // The noise the fit shows is that of the poses it kept whole.
-            if let Some(vf) =
-                problem.inlier_variance_factor(&fit.residual, fit.rank, &robust_weights)
-            {
-                fit.variance_factor = vf;
-            }
+            fit = reweighted(
+                &solver,
+                &mut problem,
+                fit,
+                &mut robust_weights,
+                &mut offset,
+                progress,
+            )?;
         }
         rounds += 1;
         let factor = fit.variance_factor.max(1.0).sqrt();
@@ -195,17 +115,7 @@ pub fn identify_with_progress(
     }
 
     let standardized = problem.standardized(&fit.residual);
-    let outliers = data
-        .iter()
-        .zip(&standardized)
-        .zip(&robust_weights)
-        .filter(|((_, r), _)| **r > OUTLIER_LIMIT)
-        .map(|((m, r), w)| Outlier {
-            id: m.id.clone(),
-            weight: *w,
-            standardized_residual: *r,
-        })
-        .collect();
+    let outliers = outliers_of(data, &standardized, &robust_weights);
     let (robot, frames) = problem.model(&fit.x);
     let mut id = report(robot, frames, &layout, &fit, &solver, options);
     id.iterations = offset;
@@ -216,6 +126,151 @@ pub fn identify_with_progress(
     id.outliers = outliers;
     id.gauge = layout.len() - free;
     Ok(id)
+}
+
+/// The one kind of measurement in `data` (frames or points), which the method can use.
+fn check_kinds(
+    data: &[Measurement],
+    options: &IdentifyOptions,
+) -> Result<MeasuredKind, CalibError> {
+    let kind = data.first().map_or(MeasuredKind::Frame, |m| m.kind);
+    if let Some(m) = data.iter().find(|m| m.kind != kind) {
+        return Err(CalibError::MixedKinds {
+            pose: m.id.clone(),
+            line: m.line,
+        });
+    }
+    if kind == MeasuredKind::Point && options.method == Method::IkResidual {
+        return Err(CalibError::PointsNeedFkLoop);
+    }
+    Ok(kind)
+}
+
+/// Whether `poses` poses of `kind` give enough rows for the `free` parameters.
+fn check_enough_poses(
+    poses: usize,
+    parts: ModelParts,
+    kind: MeasuredKind,
+    free: usize,
+) -> Result<(), CalibError> {
+    let rows_per_pose = kind.rows();
+    let needed = poses_needed(free, rows_per_pose);
+    if poses >= needed {
+        return Ok(());
+    }
+    Err(if parts.is_joints_only() && kind == MeasuredKind::Frame {
+        CalibError::too_few(poses)
+    } else {
+        CalibError::TooFewPoses {
+            found: poses,
+            needed,
+            rows: rows_per_pose,
+            parameters: free,
+        }
+    })
+}
+
+/// Where the fit starts: `start` with a tool at the platform's origin when one is fitted
+/// and none is given, each session's first frame, and with frames or a tool the
+/// instruments registered to the nominal joints first (the "before" of such a set-up, and
+/// a start from which the joints' corrections are small).
+fn starting_model(
+    start: &Robot,
+    data: &[Measurement],
+    layout: &Layout,
+    kind: MeasuredKind,
+    options: &IdentifyOptions,
+) -> Result<(Robot, SessionFrames, Option<Registered>), CalibError> {
+    let parts = options.parts;
+    let mut start_robot = start.clone();
+    if parts.tool && start_robot.tool.is_none() {
+        start_robot.tool = Some(if kind == MeasuredKind::Point {
+            Tool::Point(Vector3::zeros())
+        } else {
+            Tool::Frame(Pose::default())
+        });
+    }
+    let start_frames = if parts.base_frame {
+        first_frames(&start_robot, data)
+    } else {
+        SessionFrames::none()
+    };
+    if !parts.registers() {
+        return Ok((start_robot, start_frames, None));
+    }
+    let (robot, frames) = register(
+        data,
+        layout,
+        (&start_robot, &start_frames),
+        parts.base_frame,
+        options,
+    )?;
+    Ok((
+        robot.clone(),
+        frames.clone(),
+        Some(Registered { robot, frames }),
+    ))
+}
+
+/// `--robust`: Huber weights from the standardized residuals and the fit redone from where it
+/// is, until the weights settle (20 rounds at most); its cost history goes on from `fit`'s.
+/// Re-weighted before the noise is judged: a gross pose is not noise the others have, and
+/// must not make good directions look undetermined.
+fn reweighted(
+    solver: &Solver<'_>,
+    problem: &mut Problem<'_>,
+    mut fit: LmFit,
+    robust_weights: &mut Vec<f64>,
+    offset: &mut usize,
+    progress: &mut dyn FnMut(usize, f64) -> bool,
+) -> Result<LmFit, CalibError> {
+    for _ in 0..20 {
+        let r = problem.standardized(&fit.residual);
+        let new: Vec<f64> = r
+            .iter()
+            .map(|&r| if r <= HUBER_K { 1.0 } else { HUBER_K / r })
+            .collect();
+        let change = new
+            .iter()
+            .zip(robust_weights.iter())
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        *robust_weights = new;
+        problem.set_robust_weights(robust_weights);
+        let history = fit.cost_history.clone();
+        let at = *offset;
+        let next = solver.fit(problem, fit.x.clone(), &mut |i, c| progress(at + i, c))?;
+        *offset += next.iterations;
+        fit = LmFit {
+            cost_history: history
+                .into_iter()
+                .chain(next.cost_history.iter().copied().skip(1))
+                .collect(),
+            ..next
+        };
+        if change < 1e-3 {
+            break;
+        }
+    }
+    // The noise the fit shows is that of the poses it kept whole.
+    if let Some(vf) = problem.inlier_variance_factor(&fit.residual, fit.rank, robust_weights) {
+        fit.variance_factor = vf;
+    }
+    Ok(fit)
+}
+
+/// The poses whose standardized residual is beyond [`OUTLIER_LIMIT`], with their weights.
+fn outliers_of(data: &[Measurement], standardized: &[f64], robust_weights: &[f64]) -> Vec<Outlier> {
+    data.iter()
+        .zip(standardized)
+        .zip(robust_weights)
+        .filter(|((_, r), _)| **r > OUTLIER_LIMIT)
+        .map(|((m, r), w)| Outlier {
+            id: m.id.clone(),
+            weight: *w,
+            standardized_residual: *r,
+        })
+        .collect()
 }
 
 /// [`identify_with_progress`] without progress reports.
