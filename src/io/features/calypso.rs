@@ -51,30 +51,7 @@ pub(super) fn calypso_from_lines(
             "the file is empty, expected a CALYPSO table",
         ));
     };
-    let cols: Vec<String> = header
-        .split('\t')
-        .map(|c| c.trim().to_ascii_lowercase())
-        .collect();
-    let col = |name: &str| cols.iter().position(|c| c == name);
-    let need = |name: &str| {
-        col(name).ok_or_else(|| {
-            FileError::new(path, "missing from the CALYPSO header")
-                .field(format!("column '{name}'"))
-                .at_line(h)
-        })
-    };
-    let (c_actual, c_feature) = (need("actual")?, need("featureid")?);
-    // The characteristic's kind: `type` in most versions, `idsymbol` in some.
-    let kind_cols: Vec<usize> = ["type", "idsymbol", "id"]
-        .iter()
-        .filter_map(|n| col(n))
-        .collect();
-    if kind_cols.is_empty() {
-        return Err(FileError::new(path, "missing from the CALYPSO header")
-            .field("column 'type'")
-            .at_line(h));
-    }
-    let c_unit = col("unit");
+    let columns = Columns::of_header(h, &header, path)?;
     let pose = pose_from_file_name(path);
     // featureid → (first line, [x, y, z])
     let mut order: Vec<String> = Vec::new();
@@ -87,54 +64,9 @@ pub(super) fn calypso_from_lines(
             ended = true;
             break;
         }
-        let cells: Vec<&str> = line.split('\t').collect();
-        let cell = |c: usize| cells.get(c).map_or("", |s| s.trim());
-        let axis = kind_cols.iter().find_map(|&c| {
-            let k = cell(c).to_ascii_lowercase();
-            if k.ends_with("xvalue") {
-                Some(0)
-            } else if k.ends_with("yvalue") {
-                Some(1)
-            } else if k.ends_with("zvalue") {
-                Some(2)
-            } else {
-                None
-            }
-        });
-        let Some(axis) = axis else { continue };
-        let feature = cell(c_feature).to_string();
-        if feature.is_empty() {
-            return Err(
-                FileError::new(path, "expected a feature id, found an empty cell")
-                    .field("column 'featureid'")
-                    .at_line(n),
-            );
-        }
-        let scale = match c_unit.map(|c| cell(c).to_ascii_lowercase()) {
-            None => 1.0,
-            Some(u) if u.is_empty() || u == "mm" => 1.0,
-            Some(u) if u == "inch" || u == "in" => 25.4,
-            Some(u) => {
-                return Err(FileError::new(
-                    path,
-                    format!("unknown unit '{u}', expected mm or inch"),
-                )
-                .field("column 'unit'")
-                .at_line(n));
-            }
+        let Some((feature, axis, v)) = columns.value(n, &line, path)? else {
+            continue;
         };
-        let v = parse_finite(cell(c_actual)).map_err(|m| {
-            FileError::new(path, m.to_string())
-                .field("column 'actual'")
-                .at_line(n)
-        })? * scale;
-        if !v.is_finite() {
-            return Err(
-                FileError::new(path, "the value is out of range once converted to mm")
-                    .field("column 'actual'")
-                    .at_line(n),
-            );
-        }
         let entry = found.entry(feature.clone()).or_insert_with(|| {
             order.push(feature.clone());
             (n, [None; 3])
@@ -185,6 +117,108 @@ pub(super) fn calypso_from_lines(
         features,
         skipped: Vec::new(),
     })
+}
+
+/// The columns of a CALYPSO table that are read, by index.
+struct Columns {
+    actual: usize,
+    feature: usize,
+    /// The characteristic's kind: `type` in most versions, `idsymbol` in some.
+    kind: Vec<usize>,
+    unit: Option<usize>,
+}
+
+impl Columns {
+    /// The header's columns (tab-separated, any case), the required ones checked.
+    fn of_header(h: usize, header: &str, path: &Path) -> Result<Columns, FileError> {
+        let cols: Vec<String> = header
+            .split('\t')
+            .map(|c| c.trim().to_ascii_lowercase())
+            .collect();
+        let col = |name: &str| cols.iter().position(|c| c == name);
+        let need = |name: &str| {
+            col(name).ok_or_else(|| {
+                FileError::new(path, "missing from the CALYPSO header")
+                    .field(format!("column '{name}'"))
+                    .at_line(h)
+            })
+        };
+        let (actual, feature) = (need("actual")?, need("featureid")?);
+        let kind: Vec<usize> = ["type", "idsymbol", "id"]
+            .iter()
+            .filter_map(|n| col(n))
+            .collect();
+        if kind.is_empty() {
+            return Err(FileError::new(path, "missing from the CALYPSO header")
+                .field("column 'type'")
+                .at_line(h));
+        }
+        Ok(Columns {
+            actual,
+            feature,
+            kind,
+            unit: col("unit"),
+        })
+    }
+
+    /// Row `n`'s coordinate: its feature id, axis (0 x, 1 y, 2 z) and value in mm; `None`
+    /// for a characteristic that is no x, y or z value.
+    fn value(
+        &self,
+        n: usize,
+        line: &str,
+        path: &Path,
+    ) -> Result<Option<(String, usize, f64)>, FileError> {
+        let cells: Vec<&str> = line.split('\t').collect();
+        let cell = |c: usize| cells.get(c).map_or("", |s| s.trim());
+        let axis = self.kind.iter().find_map(|&c| {
+            let k = cell(c).to_ascii_lowercase();
+            if k.ends_with("xvalue") {
+                Some(0)
+            } else if k.ends_with("yvalue") {
+                Some(1)
+            } else if k.ends_with("zvalue") {
+                Some(2)
+            } else {
+                None
+            }
+        });
+        let Some(axis) = axis else { return Ok(None) };
+        let feature = cell(self.feature).to_string();
+        if feature.is_empty() {
+            return Err(
+                FileError::new(path, "expected a feature id, found an empty cell")
+                    .field("column 'featureid'")
+                    .at_line(n),
+            );
+        }
+        let scale = match self.unit.map(|c| cell(c).to_ascii_lowercase()) {
+            None => 1.0,
+            Some(u) if u.is_empty() || u == "mm" => 1.0,
+            Some(u) if u == "inch" || u == "in" => 25.4,
+            Some(u) => {
+                return Err(FileError::new(
+                    path,
+                    format!("unknown unit '{u}', expected mm or inch"),
+                )
+                .field("column 'unit'")
+                .at_line(n));
+            }
+        };
+        let v = parse_finite(cell(self.actual)).map_err(|m| {
+            FileError::new(path, m.to_string())
+                .field("column 'actual'")
+                .at_line(n)
+        })? * scale;
+        if !v.is_finite() {
+            return Err(
+                FileError::new(path, "the value is out of range once converted to mm")
+                    .field("column 'actual'")
+                    .at_line(n),
+            );
+        }
+        Ok(Some((feature, axis, v)))
+    }
 }
 
 #[cfg(test)]

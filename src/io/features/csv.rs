@@ -99,26 +99,7 @@ pub(super) fn csv_from_lines(
         Ok(h) => h.clone(),
         Err(e) => return Err(fail(e, "header")),
     };
-    let header_line = file_line(1);
-    let col = |name: &str| header.iter().position(|h| h.eq_ignore_ascii_case(name));
-    let need = |name: &str| {
-        col(name).ok_or_else(|| {
-            FileError::new(
-                path,
-                "missing from the header; expected pose,feature,x,y,z[,i,j,k][,d]",
-            )
-            .field(format!("column '{name}'"))
-            .at_line(header_line)
-        })
-    };
-    let (cp, cf, cx, cy, cz) = (
-        need("pose")?,
-        need("feature")?,
-        need("x")?,
-        need("y")?,
-        need("z")?,
-    );
-    let (ci, cj, ck, cd) = (col("i"), col("j"), col("k"), col("d"));
+    let columns = Columns::of_header(&header, file_line(1), path)?;
     let mut features = Vec::new();
     let mut rec = csv::StringRecord::new();
     loop {
@@ -128,6 +109,66 @@ pub(super) fn csv_from_lines(
             Err(e) => return Err(fail(e, "row")),
         }
         let line = rec.position().map_or(0, |p| file_line(p.line()));
+        features.push(columns.feature(&rec, line, path)?);
+    }
+    if features.is_empty() {
+        return Err(FileError::new(
+            path,
+            "no feature rows, expected pose,feature,x,y,z rows",
+        ));
+    }
+    Ok(FeatureFile {
+        format: FeatureFormat::Csv,
+        features,
+        skipped: Vec::new(),
+    })
+}
+
+/// The columns of a features CSV, by index: `pose,feature,x,y,z` and the optional normal
+/// `i,j,k` and diameter `d`.
+struct Columns {
+    pose: usize,
+    feature: usize,
+    xyz: [usize; 3],
+    ijk: [Option<usize>; 3],
+    d: Option<usize>,
+}
+
+impl Columns {
+    /// The header's columns (any case, any order), the required ones checked.
+    fn of_header(
+        header: &csv::StringRecord,
+        header_line: usize,
+        path: &Path,
+    ) -> Result<Columns, FileError> {
+        let col = |name: &str| header.iter().position(|h| h.eq_ignore_ascii_case(name));
+        let need = |name: &str| {
+            col(name).ok_or_else(|| {
+                FileError::new(
+                    path,
+                    "missing from the header; expected pose,feature,x,y,z[,i,j,k][,d]",
+                )
+                .field(format!("column '{name}'"))
+                .at_line(header_line)
+            })
+        };
+        Ok(Columns {
+            pose: need("pose")?,
+            feature: need("feature")?,
+            xyz: [need("x")?, need("y")?, need("z")?],
+            ijk: [col("i"), col("j"), col("k")],
+            d: col("d"),
+        })
+    }
+
+    /// A row as a feature: a point, a plane when it has a normal, a circle when it has a
+    /// diameter.
+    fn feature(
+        &self,
+        rec: &csv::StringRecord,
+        line: usize,
+        path: &Path,
+    ) -> Result<Feature, FileError> {
         let cell = |c: usize| rec.get(c).unwrap_or("");
         let num = |c: usize, name: &str| {
             parse_finite(cell(c)).map_err(|m| {
@@ -136,7 +177,7 @@ pub(super) fn csv_from_lines(
                     .at_line(line)
             })
         };
-        let label = cell(cf).to_string();
+        let label = cell(self.feature).to_string();
         if label.is_empty() {
             return Err(
                 FileError::new(path, "expected a feature label, found an empty cell")
@@ -144,8 +185,10 @@ pub(super) fn csv_from_lines(
                     .at_line(line),
             );
         }
+        let [cx, cy, cz] = self.xyz;
         let p = Vector3::new(num(cx, "x")?, num(cy, "y")?, num(cz, "z")?);
         let present = |c: Option<usize>| c.is_some_and(|c| !cell(c).is_empty());
+        let [ci, cj, ck] = self.ijk;
         let normal = if present(ci) || present(cj) || present(ck) {
             match (ci, cj, ck) {
                 (Some(i), Some(j), Some(k)) => {
@@ -160,7 +203,7 @@ pub(super) fn csv_from_lines(
         } else {
             None
         };
-        let diameter = match cd {
+        let diameter = match self.d {
             Some(c) if !cell(c).is_empty() => Some(num(c, "d")?),
             _ => None,
         };
@@ -176,25 +219,14 @@ pub(super) fn csv_from_lines(
             },
             (None, None) => Geometry::Point(p),
         };
-        let pose = cell(cp).to_string();
-        features.push(Feature {
+        let pose = cell(self.pose).to_string();
+        Ok(Feature {
             label,
             pose: (!pose.is_empty()).then_some(pose),
             geometry,
             source: source(path, line),
-        });
+        })
     }
-    if features.is_empty() {
-        return Err(FileError::new(
-            path,
-            "no feature rows, expected pose,feature,x,y,z rows",
-        ));
-    }
-    Ok(FeatureFile {
-        format: FeatureFormat::Csv,
-        features,
-        skipped: Vec::new(),
-    })
 }
 
 /// The features as a features CSV (mm), as `hexcal features` prints them.

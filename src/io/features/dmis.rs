@@ -75,8 +75,10 @@ pub(super) fn dmis_from_lines(
     lines: impl Iterator<Item = Line>,
     path: &Path,
 ) -> Result<FeatureFile, FileError> {
-    let mut scale = 1.0;
-    let mut degrees = true;
+    let mut units = Units {
+        scale: 1.0,
+        degrees: true,
+    };
     let mut features = Vec::new();
     let mut skipped = Vec::new();
     statements(lines, path, |st| {
@@ -84,131 +86,18 @@ pub(super) fn dmis_from_lines(
         let err = |m: String| FileError::new(path, m).at_line(line);
         let upper = st.text.to_ascii_uppercase();
         if let Some(rest) = upper.strip_prefix("UNITS/") {
-            let parts: Vec<&str> = rest.split(',').map(str::trim).collect();
-            scale = match parts.first().copied() {
-                Some("MM") => 1.0,
-                Some("INCH") => 25.4,
-                Some(u) => {
-                    return Err(err(format!(
-                        "unknown length unit '{u}' in UNITS/, expected MM or INCH"
-                    )));
-                }
-                None => return Err(err("UNITS/ names no unit, expected MM or INCH".into())),
-            };
-            if let Some(a) = parts.get(1) {
-                degrees = match *a {
-                    "ANGDEC" => true,
-                    "ANGRAD" => false,
-                    other => {
-                        return Err(err(format!(
-                            "angle unit '{other}' is not supported, expected ANGDEC or ANGRAD"
-                        )));
-                    }
-                };
-            }
+            units = units.set(rest, &err)?;
             return Ok(());
         }
-        let Some((lhs, rhs)) = st.text.split_once('=') else {
-            skipped.push((line, first_word(&st.text)));
-            return Ok(());
-        };
-        let lhs = lhs.trim();
-        let rhs = rhs.trim();
-        let is_actual = lhs.len() > 3
-            && lhs.get(..3).is_some_and(|p| p.eq_ignore_ascii_case("FA("))
-            && lhs.ends_with(')');
-        if !is_actual || !rhs.to_ascii_uppercase().starts_with("FEAT/") {
-            skipped.push((line, first_word(&st.text)));
-            return Ok(());
+        match actual(&st.text, units, &err)? {
+            Read::Feature(label, geometry) => features.push(Feature {
+                label,
+                pose: None,
+                geometry,
+                source: source(path, line),
+            }),
+            Read::Skipped(what) => skipped.push((line, what)),
         }
-        let label = lhs[3..lhs.len() - 1].trim().to_string();
-        if label.is_empty() {
-            return Err(err("FA() has an empty label".into()));
-        }
-        let args: Vec<&str> = rhs[5..].split(',').map(str::trim).collect();
-        let kind = args[0].to_ascii_uppercase();
-        let mut rest: Vec<&str> = args[1..].to_vec();
-        // INNER/OUTER of circles and cylinders says which side was probed; the centre is the same.
-        if matches!(kind.as_str(), "CIRCLE" | "CYLNDR")
-            && rest
-                .first()
-                .is_some_and(|a| a.eq_ignore_ascii_case("INNER") || a.eq_ignore_ascii_case("OUTER"))
-        {
-            rest.remove(0);
-        }
-        let coords = match rest.first().map(|s| s.to_ascii_uppercase()) {
-            Some(c) if c == "CART" || c == "POL" => c,
-            other => {
-                return Err(err(format!(
-                    "FA({label}) = FEAT/{kind}: expected CART or POL, found '{}'",
-                    other.unwrap_or_default()
-                )));
-            }
-        };
-        let nums: Vec<f64> = rest[1..]
-            .iter()
-            .enumerate()
-            .map(|(k, s)| {
-                parse_finite(s)
-                    .map_err(|m| err(format!("FA({label}) = FEAT/{kind}, value {}: {m}", k + 1)))
-            })
-            .collect::<Result<_, _>>()?;
-        let need = |n: usize| -> Result<(), FileError> {
-            if nums.len() < n {
-                Err(err(format!(
-                    "FA({label}) = FEAT/{kind}: expected at least {n} numbers after {coords}, found {}",
-                    nums.len()
-                )))
-            } else {
-                Ok(())
-            }
-        };
-        let position = |nums: &[f64]| {
-            let (a, b, c) = (nums[0], nums[1], nums[2]);
-            let p = if coords == "POL" {
-                let ang = if degrees { b.to_radians() } else { b };
-                Vector3::new(a * ang.cos(), a * ang.sin(), c)
-            } else {
-                Vector3::new(a, b, c)
-            };
-            p * scale
-        };
-        let geometry = match kind.as_str() {
-            "POINT" => {
-                need(3)?;
-                Geometry::Point(position(&nums))
-            }
-            "PLANE" => {
-                need(6)?;
-                Geometry::Plane {
-                    point: position(&nums),
-                    normal: Vector3::new(nums[3], nums[4], nums[5]),
-                }
-            }
-            "CIRCLE" | "CYLNDR" => {
-                need(7)?;
-                Geometry::Circle {
-                    center: position(&nums),
-                    normal: Some(Vector3::new(nums[3], nums[4], nums[5])),
-                    diameter: Some(nums[6] * scale),
-                }
-            }
-            other => {
-                skipped.push((line, format!("FEAT/{other}")));
-                return Ok(());
-            }
-        };
-        finite_in_mm(&geometry).map_err(|what| {
-            err(format!(
-                "FA({label}) = FEAT/{kind}: the {what} is out of range once converted to mm"
-            ))
-        })?;
-        features.push(Feature {
-            label,
-            pose: None,
-            geometry,
-            source: source(path, line),
-        });
         Ok(())
     })?;
     if features.is_empty() {
@@ -222,6 +111,144 @@ pub(super) fn dmis_from_lines(
         features,
         skipped,
     })
+}
+
+/// The units `UNITS/` set: mm per length unit, and whether angles are in degrees.
+#[derive(Debug, Clone, Copy)]
+struct Units {
+    scale: f64,
+    degrees: bool,
+}
+
+impl Units {
+    /// After `UNITS/rest` (`MM|INCH[, ANGDEC|ANGRAD]`); the angle unit stays when not given.
+    fn set(self, rest: &str, err: &impl Fn(String) -> FileError) -> Result<Units, FileError> {
+        let parts: Vec<&str> = rest.split(',').map(str::trim).collect();
+        let scale = match parts.first().copied() {
+            Some("MM") => 1.0,
+            Some("INCH") => 25.4,
+            Some(u) => {
+                return Err(err(format!(
+                    "unknown length unit '{u}' in UNITS/, expected MM or INCH"
+                )));
+            }
+            None => return Err(err("UNITS/ names no unit, expected MM or INCH".into())),
+        };
+        let degrees = match parts.get(1) {
+            None => self.degrees,
+            Some(&"ANGDEC") => true,
+            Some(&"ANGRAD") => false,
+            Some(other) => {
+                return Err(err(format!(
+                    "angle unit '{other}' is not supported, expected ANGDEC or ANGRAD"
+                )));
+            }
+        };
+        Ok(Units { scale, degrees })
+    }
+}
+
+/// What a statement other than `UNITS/` is.
+enum Read {
+    /// A feature actual: its label and geometry (mm).
+    Feature(String, Geometry),
+    /// Anything else, by its first word (or `FEAT/KIND` of an actual not read).
+    Skipped(String),
+}
+
+/// A statement as a feature actual `FA(label) = FEAT/KIND, [INNER|OUTER,] CART|POL, …`.
+fn actual(text: &str, units: Units, err: &impl Fn(String) -> FileError) -> Result<Read, FileError> {
+    let Some((lhs, rhs)) = text.split_once('=') else {
+        return Ok(Read::Skipped(first_word(text)));
+    };
+    let lhs = lhs.trim();
+    let rhs = rhs.trim();
+    let is_actual = lhs.len() > 3
+        && lhs.get(..3).is_some_and(|p| p.eq_ignore_ascii_case("FA("))
+        && lhs.ends_with(')');
+    if !is_actual || !rhs.to_ascii_uppercase().starts_with("FEAT/") {
+        return Ok(Read::Skipped(first_word(text)));
+    }
+    let label = lhs[3..lhs.len() - 1].trim().to_string();
+    if label.is_empty() {
+        return Err(err("FA() has an empty label".into()));
+    }
+    let args: Vec<&str> = rhs[5..].split(',').map(str::trim).collect();
+    let kind = args[0].to_ascii_uppercase();
+    let mut rest: Vec<&str> = args[1..].to_vec();
+    // INNER/OUTER of circles and cylinders says which side was probed; the centre is the same.
+    if matches!(kind.as_str(), "CIRCLE" | "CYLNDR")
+        && rest
+            .first()
+            .is_some_and(|a| a.eq_ignore_ascii_case("INNER") || a.eq_ignore_ascii_case("OUTER"))
+    {
+        rest.remove(0);
+    }
+    let coords = match rest.first().map(|s| s.to_ascii_uppercase()) {
+        Some(c) if c == "CART" || c == "POL" => c,
+        other => {
+            return Err(err(format!(
+                "FA({label}) = FEAT/{kind}: expected CART or POL, found '{}'",
+                other.unwrap_or_default()
+            )));
+        }
+    };
+    let nums: Vec<f64> = rest[1..]
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            parse_finite(s)
+                .map_err(|m| err(format!("FA({label}) = FEAT/{kind}, value {}: {m}", k + 1)))
+        })
+        .collect::<Result<_, _>>()?;
+    let need = |n: usize| -> Result<(), FileError> {
+        if nums.len() < n {
+            Err(err(format!(
+                "FA({label}) = FEAT/{kind}: expected at least {n} numbers after {coords}, found {}",
+                nums.len()
+            )))
+        } else {
+            Ok(())
+        }
+    };
+    let position = |nums: &[f64]| {
+        let (a, b, c) = (nums[0], nums[1], nums[2]);
+        let p = if coords == "POL" {
+            let ang = if units.degrees { b.to_radians() } else { b };
+            Vector3::new(a * ang.cos(), a * ang.sin(), c)
+        } else {
+            Vector3::new(a, b, c)
+        };
+        p * units.scale
+    };
+    let geometry = match kind.as_str() {
+        "POINT" => {
+            need(3)?;
+            Geometry::Point(position(&nums))
+        }
+        "PLANE" => {
+            need(6)?;
+            Geometry::Plane {
+                point: position(&nums),
+                normal: Vector3::new(nums[3], nums[4], nums[5]),
+            }
+        }
+        "CIRCLE" | "CYLNDR" => {
+            need(7)?;
+            Geometry::Circle {
+                center: position(&nums),
+                normal: Some(Vector3::new(nums[3], nums[4], nums[5])),
+                diameter: Some(nums[6] * units.scale),
+            }
+        }
+        other => return Ok(Read::Skipped(format!("FEAT/{other}"))),
+    };
+    finite_in_mm(&geometry).map_err(|what| {
+        err(format!(
+            "FA({label}) = FEAT/{kind}: the {what} is out of range once converted to mm"
+        ))
+    })?;
+    Ok(Read::Feature(label, geometry))
 }
 
 /// Which part of a converted geometry is not finite, if any: a finite number in inches
