@@ -186,9 +186,7 @@ impl PlanSetup {
                 self.parts.names().join(",")
             )));
         }
-        if let Some(t) = self.tool
-            && !t.is_finite()
-        {
+        if self.tool.is_some_and(|t| !t.is_finite()) {
             return Err(AnalysisError::Plan(
                 "the tool must be finite numbers (mm, rad)".into(),
             ));

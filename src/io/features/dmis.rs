@@ -51,8 +51,10 @@ fn statements(
                 })
             }
         }
-        if !continues && let Some(s) = current.take() {
-            each(s)?;
+        if !continues {
+            if let Some(s) = current.take() {
+                each(s)?;
+            }
         }
     }
     if let Some(s) = current {

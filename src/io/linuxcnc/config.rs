@@ -85,15 +85,11 @@ pub(super) fn ini_reference(value: &str) -> Option<(&str, &str)> {
 }
 
 pub(super) fn read_config_text(path: &Path, what: &str) -> Result<String, FileError> {
-    if let Ok(meta) = std::fs::metadata(path)
-        && meta.len() > MAX_CONFIG_BYTES
-    {
+    let size = std::fs::metadata(path).map_or(0, |m| m.len());
+    if size > MAX_CONFIG_BYTES {
         return Err(FileError::new(
             path,
-            format!(
-                "is {} bytes; {what} is at most {MAX_CONFIG_BYTES} bytes",
-                meta.len()
-            ),
+            format!("is {size} bytes; {what} is at most {MAX_CONFIG_BYTES} bytes"),
         ));
     }
     read_text(path, what)

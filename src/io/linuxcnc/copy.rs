@@ -53,10 +53,11 @@ impl LinuxCncConfig {
         let mut end = None;
         for (_, start, raw) in lines_with_offsets(&self.ini.text) {
             let t = raw.trim();
-            if let Some(rest) = t.strip_prefix('[')
-                && let Some(close) = rest.find(']')
-            {
-                current = rest[..close].trim().to_string();
+            let header = t
+                .strip_prefix('[')
+                .and_then(|rest| rest.find(']').map(|close| &rest[..close]));
+            if let Some(name) = header {
+                current = name.trim().to_string();
                 if current == section {
                     end = Some(start + raw.len());
                 }
