@@ -101,43 +101,49 @@ pub fn parse_probe_setup(text: &str, path: &Path) -> Result<ProbeSetup, FileErro
                     s.points_per_circle = n;
                 }
             }
-            _ => {
-                let slot: &mut f64 = match k {
-                    "base_points_radius_mm" => &mut s.base_points_radius_mm,
-                    "platform_points_radius_mm" => &mut s.platform_points_radius_mm,
-                    "base_marker_mm" => &mut s.base_marker_mm,
-                    "platform_marker_mm" => &mut s.platform_marker_mm,
-                    "hole_diameter_mm" => &mut s.hole_diameter_mm,
-                    "hole_depth_mm" => &mut s.hole_depth_mm,
-                    "clearance_mm" => &mut s.clearance_mm,
-                    "tip_radius_mm" => &mut s.tip_radius_mm,
-                    "max_flatness_mm" => &mut s.max_flatness_mm,
-                    "move_speed_mm_s" | "probe_speed_mm_s" | "move_accel_mm_s2"
-                    | "probe_accel_mm_s2" | "approach_mm" | "point_tolerance_mm" => {
-                        let x = number(k, v)?;
-                        *match k {
-                            "move_speed_mm_s" => &mut s.move_speed_mm_s,
-                            "probe_speed_mm_s" => &mut s.probe_speed_mm_s,
-                            "move_accel_mm_s2" => &mut s.move_accel_mm_s2,
-                            "probe_accel_mm_s2" => &mut s.probe_accel_mm_s2,
-                            "point_tolerance_mm" => &mut s.point_tolerance_mm,
-                            _ => &mut s.approach_mm,
-                        } = Some(x);
-                        continue;
-                    }
-                    _ => {
-                        return Err(err(
-                            k,
-                            format!("unknown key; a probe set-up has {}", SETUP_KEYS.join(", ")),
-                        ));
-                    }
-                };
-                *slot = number(k, v)?;
-            }
+            _ => match number_slot(&mut s, k) {
+                Some(Slot::Required(slot)) => *slot = number(k, v)?,
+                Some(Slot::Optional(slot)) => *slot = Some(number(k, v)?),
+                None => {
+                    return Err(err(
+                        k,
+                        format!("unknown key; a probe set-up has {}", SETUP_KEYS.join(", ")),
+                    ));
+                }
+            },
         }
     }
     s.validate().map_err(|e| err(e.key, e.message))?;
     Ok(s)
+}
+
+/// Where a key of one number goes in a probe set-up: a value with a default, or one that
+/// is absent unless given.
+enum Slot<'s> {
+    Required(&'s mut f64),
+    Optional(&'s mut Option<f64>),
+}
+
+/// The slot of a key of one number; `None` for a key that is not one.
+fn number_slot<'s>(s: &'s mut ProbeSetup, key: &str) -> Option<Slot<'s>> {
+    Some(match key {
+        "base_points_radius_mm" => Slot::Required(&mut s.base_points_radius_mm),
+        "platform_points_radius_mm" => Slot::Required(&mut s.platform_points_radius_mm),
+        "base_marker_mm" => Slot::Required(&mut s.base_marker_mm),
+        "platform_marker_mm" => Slot::Required(&mut s.platform_marker_mm),
+        "hole_diameter_mm" => Slot::Required(&mut s.hole_diameter_mm),
+        "hole_depth_mm" => Slot::Required(&mut s.hole_depth_mm),
+        "clearance_mm" => Slot::Required(&mut s.clearance_mm),
+        "tip_radius_mm" => Slot::Required(&mut s.tip_radius_mm),
+        "max_flatness_mm" => Slot::Required(&mut s.max_flatness_mm),
+        "move_speed_mm_s" => Slot::Optional(&mut s.move_speed_mm_s),
+        "probe_speed_mm_s" => Slot::Optional(&mut s.probe_speed_mm_s),
+        "move_accel_mm_s2" => Slot::Optional(&mut s.move_accel_mm_s2),
+        "probe_accel_mm_s2" => Slot::Optional(&mut s.probe_accel_mm_s2),
+        "point_tolerance_mm" => Slot::Optional(&mut s.point_tolerance_mm),
+        "approach_mm" => Slot::Optional(&mut s.approach_mm),
+        _ => return None,
+    })
 }
 
 /// The keys of a probe set-up, in the order docs/FORMATS.md lists them.
