@@ -148,10 +148,10 @@ pub fn parameters(out: &mut String, page: &Page<'_>) {
     let Some(run) = page.run() else { return };
     out.push_str("<h2 id=\"parameters\">Identified parameters</h2>");
     table(out, &run.parameters(), &[]);
-    if page.beyond_the_paper().is_some() {
-        if let Some(n) = run.other_parameters_note() {
-            note(out, &n);
-        }
+    if page.beyond_the_paper().is_some()
+        && let Some(n) = run.other_parameters_note()
+    {
+        note(out, &n);
     }
 }
 

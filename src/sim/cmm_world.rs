@@ -302,10 +302,10 @@ impl CmmWorld {
             Some(l) => l,
             None => self.home_legs(),
         };
-        if let Some((legs, pose)) = &self.reached {
-            if *legs == commanded {
-                return Ok(*pose);
-            }
+        if let Some((legs, pose)) = &self.reached
+            && *legs == commanded
+        {
+            return Ok(*pose);
         }
         let clearance = self.simulator.draw_clearance();
         // Started where the nominal model puts these legs, the true robot stays on the

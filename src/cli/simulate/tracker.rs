@@ -150,7 +150,7 @@ fn write_gross(g: &std::path::Path, exp: &TrackerExperiment) -> Result<()> {
             e.id, e.session, e.offset.x, e.offset.y, e.offset.z
         ));
     }
-    io::write_atomic(&g, csv.as_bytes())?;
+    io::write_atomic(g, csv.as_bytes())?;
     Ok(())
 }
 

@@ -51,10 +51,8 @@ fn statements(
                 })
             }
         }
-        if !continues {
-            if let Some(s) = current.take() {
-                each(s)?;
-            }
+        if !continues && let Some(s) = current.take() {
+            each(s)?;
         }
     }
     if let Some(s) = current {

@@ -366,10 +366,10 @@ impl<'p> Scan<'p> {
         if let Some((id, label)) = item {
             let label = label.unwrap_or_else(|| format!("{} {id}", String::from_utf8_lossy(name)));
             self.items.insert(id, label);
-        } else if Kind::of_actual(name).is_some() {
-            if let Some(a) = self.actual.take() {
-                self.actuals.push(a);
-            }
+        } else if Kind::of_actual(name).is_some()
+            && let Some(a) = self.actual.take()
+        {
+            self.actuals.push(a);
         }
     }
 }
