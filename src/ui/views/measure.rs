@@ -57,7 +57,7 @@ fn connection(
         )
         .labelled_by(label.id)
         .on_hover_text(format!(
-            "host:port of the CMM's I++ DME server; `hexcal simulate --serve-ippdme {PORT}` serves a simulated CMM"
+            "host:port of the CMM's I++ DME server; `hexcal simulate --robot R.toml --serve-ippdme {PORT} --robot-state STATE.txt --out-dir DIR` serves a simulated CMM"
         ));
         if !connected {
             if ui.add_enabled(!busy, egui::Button::new("Connect")).clicked() {
