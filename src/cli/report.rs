@@ -74,7 +74,11 @@ pub fn run(a: ReportArgs) -> Result<()> {
     };
     let deployed = match &a.accuracy {
         Some(p) => {
-            let rows = read_commanded_poses(p)?;
+            let file = read_commanded_poses(p)?;
+            for w in &file.warnings {
+                eprintln!("warning: {w}");
+            }
+            let rows = file.rows;
             Some((
                 p.display().to_string(),
                 accuracy(&rows).with_context(|| format!("{}", p.display()))?,

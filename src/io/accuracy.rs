@@ -1,7 +1,7 @@
 //! The measurement CSV of poses commanded as targets (docs/FORMATS.md, "Measurement CSV" and
 //! "Accuracy after deployment"): per row its `pose` id, the commanded pose `cmd_x …
-//! cmd_gamma` and the measured frame (`x, y, z` and `r11..r33` or `alpha, beta, gamma`) or
-//! point (`x, y, z` alone), as `hexcal measure` writes for a plan of target poses. Leg
+//! cmd_gamma` and the measured frame (`x, y, z` and `r11..r33`, `alpha, beta, gamma` or `qw,
+//! qx, qy, qz`) or point (`x, y, z` alone), as `hexcal measure` writes for a plan of target poses. Leg
 //! columns are ignored: accuracy compares where the robot was sent with where it went, so
 //! it needs no robot model and reads no legs.
 //!
@@ -10,7 +10,7 @@
 
 use std::path::Path;
 
-use super::csv_files::table::{CMD_COLUMNS, Table};
+use super::csv_files::table::{CMD_COLUMNS, Table, quaternion_norm_warning};
 use super::error::FileError;
 use super::text::read_text;
 use crate::analysis::accuracy::CommandedMeasurement;
@@ -18,19 +18,24 @@ use crate::model::Pose;
 
 const WHAT: &str = "a measurement CSV of commanded target poses (pose, cmd_x … cmd_gamma, x, y, z[, r11..r33 or alpha, beta, gamma])";
 
+/// The rows of a measurement CSV of commanded target poses, with warnings that do not stop
+/// the analysis (quaternions far from unit norm, naming the lines).
+#[derive(Debug, Clone)]
+pub struct CommandedPoses {
+    pub rows: Vec<CommandedMeasurement>,
+    pub warnings: Vec<String>,
+}
+
 /// Reads every row of a measurement CSV of commanded target poses, in file order: its id, its
 /// commanded pose and what was measured. A file without all six `cmd_*` columns (legs alone
 /// say nothing of the target they were meant for) is refused with one message naming them.
-pub fn read_commanded_poses(path: &Path) -> Result<Vec<CommandedMeasurement>, FileError> {
+pub fn read_commanded_poses(path: &Path) -> Result<CommandedPoses, FileError> {
     let text = read_text(path, WHAT)?;
     parse_commanded_poses(&text, path)
 }
 
 /// [`read_commanded_poses`] on text already in memory; `path` is only used in messages.
-pub fn parse_commanded_poses(
-    text: &str,
-    path: &Path,
-) -> Result<Vec<CommandedMeasurement>, FileError> {
+pub fn parse_commanded_poses(text: &str, path: &Path) -> Result<CommandedPoses, FileError> {
     if text.trim().is_empty() {
         return Err(FileError::new(
             path,
@@ -52,14 +57,17 @@ pub fn parse_commanded_poses(
         .at_line(t.header_line));
     }
     t.require(&["x", "y", "z"], "the measured position x, y, z")?;
-    let kind = t.measured_kind()?;
-    t.rows
+    let columns = t.measured_columns()?;
+    let kind = columns.kind();
+    let mut off_norm = Vec::new();
+    let rows = t
+        .rows
         .iter()
         .zip(ids)
         .map(|((line, rec), id)| {
             let line = *line;
             let commanded = Pose::from_array(t.numbers(line, rec, &CMD_COLUMNS)?);
-            let measured = t.measured_pose(line, rec, kind)?;
+            let measured = t.measured_pose(line, rec, columns, &mut off_norm)?;
             Ok(CommandedMeasurement {
                 id,
                 commanded,
@@ -68,7 +76,13 @@ pub fn parse_commanded_poses(
                 line,
             })
         })
-        .collect()
+        .collect::<Result<Vec<_>, FileError>>()?;
+    Ok(CommandedPoses {
+        rows,
+        warnings: quaternion_norm_warning(path, &off_norm)
+            .into_iter()
+            .collect(),
+    })
 }
 
 #[cfg(test)]
@@ -79,7 +93,7 @@ mod tests {
     use crate::measurement::MeasuredKind;
 
     fn parse(text: &str) -> Result<Vec<CommandedMeasurement>, FileError> {
-        parse_commanded_poses(text, Path::new("m.csv"))
+        parse_commanded_poses(text, Path::new("m.csv")).map(|f| f.rows)
     }
 
     #[test]
@@ -160,9 +174,11 @@ mod tests {
             (Some(3), Some("column 'cmd_beta'"))
         );
         let e = parse(&format!("{head},alpha,beta\n1,0,0,100,0,0,0,0,0,100,0,0\n")).unwrap_err();
-        assert_eq!(e.field.as_deref(), Some("column 'gamma'"));
+        assert_eq!(e.field.as_deref(), Some("columns 'alpha', 'beta'"));
+        assert!(e.message.contains("missing column 'gamma'"), "{e}");
         let e = parse(&format!("{head},r11\n1,0,0,100,0,0,0,0,0,100,1\n")).unwrap_err();
-        assert_eq!(e.field.as_deref(), Some("column 'r12'"));
+        assert_eq!(e.field.as_deref(), Some("column 'r11'"));
+        assert!(e.message.contains("'r12'"), "{e}");
         assert!(parse(" \n").unwrap_err().to_string().contains("empty"));
         let e = parse(&format!(
             "{head}\n1,0,0,100,0,0,0,0,0,100\n1,0,0,100,0,0,0,0,0,1\n"

@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::table::{CMD_COLUMNS, LEG_COLUMNS, Table, join, positive_legs};
+use super::table::{CMD_COLUMNS, LEG_COLUMNS, Table, join, positive_legs, quaternion_norm_warning};
 use crate::io::atomic::write_atomic;
 use crate::io::error::FileError;
 use crate::io::text::read_text;
@@ -16,7 +16,8 @@ use crate::model::{Pose, Robot};
 #[derive(Debug, Clone)]
 pub struct MeasurementFile {
     pub measurements: Vec<Measurement>,
-    /// E.g. commanded legs outside the stroke, naming the poses.
+    /// E.g. commanded legs outside the stroke, naming the poses, or quaternions far from unit
+    /// norm, naming the lines.
     pub warnings: Vec<String>,
 }
 
@@ -56,10 +57,12 @@ pub fn parse_measurements(
         )?;
     }
     t.require(&["x", "y", "z"], "the measured position x, y, z")?;
-    let kind = t.measured_kind()?;
+    let columns = t.measured_columns()?;
+    let kind = columns.kind();
 
     let mut measurements = Vec::with_capacity(t.rows.len());
     let mut outside = Vec::new();
+    let mut off_norm = Vec::new();
     for ((line, rec), id) in t.rows.iter().zip(ids) {
         let line = *line;
         let commanded_legs = if use_legs {
@@ -69,7 +72,7 @@ pub fn parse_measurements(
             robot.commanded_legs(&cmd)
         };
         positive_legs(path, line, &commanded_legs)?;
-        let measured = t.measured_pose(line, rec, kind)?;
+        let measured = t.measured_pose(line, rec, columns, &mut off_norm)?;
         let real = robot.geometric_from_commanded(&commanded_legs);
         if !robot.legs_outside_stroke(&real).is_empty() {
             outside.push(format!("{id} (line {line})"));
@@ -97,6 +100,7 @@ pub fn parse_measurements(
             outside.join(", ")
         ));
     }
+    warnings.extend(quaternion_norm_warning(path, &off_norm));
     Ok(MeasurementFile {
         measurements,
         warnings,

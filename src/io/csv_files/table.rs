@@ -1,12 +1,13 @@
 //! What every CSV format of `io` shares: a table read by header name in any order (`#`
 //! comments skipped, extra columns ignored, each bad cell named by file, line and column),
-//! the column names, the checks of measured rotations and leg lengths, and the writers'
-//! cells (shortest round-trip floats, quoted text).
+//! the column names, the measured orientation's columns (a rotation matrix, angles or a
+//! quaternion, each checked) and the leg lengths' checks, and the writers' cells (shortest
+//! round-trip floats, quoted text).
 
 use std::collections::HashMap;
 use std::path::Path;
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
 use crate::io::error::FileError;
 use crate::io::text::{LineCursor, parse_finite, read_text};
@@ -36,6 +37,74 @@ const ANGLE_COLUMNS: [&str; 3] = ["alpha", "beta", "gamma"];
 pub(crate) const ROTATION_COLUMNS: [&str; 9] = [
     "r11", "r12", "r13", "r21", "r22", "r23", "r31", "r32", "r33",
 ];
+
+/// A measured orientation as a Hamilton quaternion, found by name (so `qx,qy,qz,qw` reads
+/// the same).
+pub(crate) const QUATERNION_COLUMNS: [&str; 4] = ["qw", "qx", "qy", "qz"];
+
+/// Largest `|‖q‖ − 1|` of a measured quaternion read without a warning (it is normalised
+/// either way). Motion-capture exports of six decimals are off by about 1e-6; a norm off by
+/// more than 1e-3 is more than rounding (a column mixed up, a scale), worth telling.
+pub const QUATERNION_NORM_TOLERANCE: f64 = 1e-3;
+
+/// Header names that say "orientation" in a way hexcal does not read (scalar-first or -last
+/// is ambiguous for `q0..q3`; roll/pitch/yaw and `rx, ry, rz` have no agreed order or
+/// meaning): without a known orientation in the file, reading it as points would drop the
+/// orientation without a word, so it is refused instead.
+const UNKNOWN_ORIENTATION_COLUMNS: [&str; 15] = [
+    "q0", "q1", "q2", "q3", "q4", "qr", "qi", "qj", "qk", "roll", "pitch", "yaw", "rx", "ry", "rz",
+];
+
+/// Every way of giving the measured orientation, for messages.
+const ORIENTATION_EXPECTED: &str = "expected all of r11..r33, all of alpha, beta, gamma or all of qw, qx, qy, qz for a measured frame, or none of them (x, y, z alone) for a point measurement";
+
+/// The measured orientation's columns of a measurement file (docs/FORMATS.md, "Measurement
+/// CSV"). When a file holds more than one complete kind, the first of this order is read
+/// (the matrix, then the angles, then the quaternion), as files were read before
+/// quaternions were accepted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum MeasuredColumns {
+    /// `x, y, z` alone.
+    Point,
+    /// `r11..r33`.
+    Matrix,
+    /// `alpha, beta, gamma`.
+    Angles,
+    /// `qw, qx, qy, qz`.
+    Quaternion,
+}
+
+impl MeasuredColumns {
+    pub(crate) fn kind(self) -> MeasuredKind {
+        match self {
+            Self::Point => MeasuredKind::Point,
+            _ => MeasuredKind::Frame,
+        }
+    }
+}
+
+/// `column 'a'` or `columns 'a', 'b'`.
+fn columns_phrase(names: &[&str]) -> String {
+    let quoted: Vec<String> = names.iter().map(|n| format!("'{n}'")).collect();
+    let plural = if names.len() == 1 { "" } else { "s" };
+    format!("column{plural} {}", quoted.join(", "))
+}
+
+/// The lines whose quaternion was far from unit norm, as one warning, or none.
+pub(crate) fn quaternion_norm_warning(path: &Path, off: &[(usize, f64)]) -> Option<String> {
+    if off.is_empty() {
+        return None;
+    }
+    let lines: Vec<String> = off
+        .iter()
+        .map(|(line, norm)| format!("line {line} (‖q‖ = {norm:.6})"))
+        .collect();
+    Some(format!(
+        "{}: quaternion qw, qx, qy, qz far from unit norm (|‖q‖ − 1| > {QUATERNION_NORM_TOLERANCE:e}), normalised on read: {}",
+        path.display(),
+        lines.join(", ")
+    ))
+}
 
 /// A CSV table with its header indexed by name.
 pub(crate) struct Table<'a> {
@@ -148,70 +217,123 @@ impl<'a> Table<'a> {
         Ok(out)
     }
 
-    /// Pose ids of every row, refusing duplicates.
-    /// What a measurement file measured: a frame when the header has any rotation column
-    /// (`r11..r33` or `alpha, beta, gamma`), a point (`x, y, z` alone, docs/FORMATS.md, point
-    /// measurements) when it has none; a partial set is a damaged file, refused naming the
-    /// first missing column.
-    pub(crate) fn measured_kind(&self) -> Result<MeasuredKind, FileError> {
-        let any_matrix = ROTATION_COLUMNS.iter().any(|c| self.has(c));
-        let any_angle = ANGLE_COLUMNS.iter().any(|c| self.has(c));
-        if !(any_matrix || any_angle) {
-            return Ok(MeasuredKind::Point);
-        }
-        if self.has_all(&ROTATION_COLUMNS) {
-            return Ok(MeasuredKind::Frame);
-        }
-        if any_matrix || !any_angle {
-            self.require(
-                &ROTATION_COLUMNS,
-                "a measured rotation r11..r33 (or alpha, beta, gamma)",
-            )?;
-        } else {
-            self.require(
+    /// What a measurement file measured (docs/FORMATS.md, point measurements when `x, y, z`
+    /// come alone). An orientation partly there (some of `r11..r33`, of the angles or of the
+    /// quaternion) or of a kind not read (`q0`, `roll`, …) is refused naming the columns
+    /// found, never read as points, which would drop the orientation without a word.
+    pub(crate) fn measured_columns(&self) -> Result<MeasuredColumns, FileError> {
+        let kinds: [(&[&str], MeasuredColumns, &str); 3] = [
+            (&ROTATION_COLUMNS, MeasuredColumns::Matrix, "r11..r33"),
+            (
                 &ANGLE_COLUMNS,
-                "measured angles alpha, beta, gamma (or r11..r33)",
-            )?;
+                MeasuredColumns::Angles,
+                "alpha, beta, gamma",
+            ),
+            (
+                &QUATERNION_COLUMNS,
+                MeasuredColumns::Quaternion,
+                "qw, qx, qy, qz",
+            ),
+        ];
+        for (names, columns, set) in kinds {
+            let (present, missing): (Vec<&str>, Vec<&str>) =
+                names.iter().copied().partition(|c| self.has(c));
+            if missing.is_empty() {
+                return Ok(columns);
+            }
+            if !present.is_empty() {
+                return Err(FileError::new(
+                    self.path,
+                    format!(
+                        "the measured orientation is only partly there (of {set}, missing {}); {ORIENTATION_EXPECTED}",
+                        columns_phrase(&missing)
+                    ),
+                )
+                .field(columns_phrase(&present))
+                .at_line(self.header_line));
+            }
         }
-        Ok(MeasuredKind::Frame)
+        let unknown: Vec<&str> = UNKNOWN_ORIENTATION_COLUMNS
+            .iter()
+            .copied()
+            .filter(|c| self.has(c))
+            .collect();
+        if !unknown.is_empty() {
+            return Err(FileError::new(
+                self.path,
+                format!(
+                    "these look like a measured orientation of a kind hexcal does not read; {ORIENTATION_EXPECTED} (rename or drop these columns)"
+                ),
+            )
+            .field(columns_phrase(&unknown))
+            .at_line(self.header_line));
+        }
+        Ok(MeasuredColumns::Point)
     }
 
-    /// The measured pose of a row of a measurement file of `kind`: `x, y, z` and the rotation
-    /// `r11..r33` (checked to be one) or the angles; a point's angles are zero and unused.
+    /// The measured pose of a row of a measurement file with `columns`: `x, y, z` and the
+    /// rotation `r11..r33` (checked to be one), the angles, or the quaternion (normalised; a
+    /// norm far from 1 is added to `off_norm` with its line, a zero one refused); a point's
+    /// angles are zero and unused.
     pub(crate) fn measured_pose(
         &self,
         line: usize,
         rec: &csv::StringRecord,
-        kind: MeasuredKind,
+        columns: MeasuredColumns,
+        off_norm: &mut Vec<(usize, f64)>,
     ) -> Result<Pose, FileError> {
         let position = Vector3::from(self.numbers(line, rec, &["x", "y", "z"])?);
-        if kind == MeasuredKind::Point {
-            return Ok(Pose {
+        match columns {
+            MeasuredColumns::Point => Ok(Pose {
                 position,
                 angles: Vector3::zeros(),
-            });
-        }
-        if !self.has_all(&ROTATION_COLUMNS) {
-            return Ok(Pose {
+            }),
+            MeasuredColumns::Angles => Ok(Pose {
                 position,
                 angles: Vector3::from(self.numbers(line, rec, &ANGLE_COLUMNS)?),
-            });
+            }),
+            MeasuredColumns::Matrix => {
+                let m = Matrix3::from_row_slice(&self.numbers(line, rec, &ROTATION_COLUMNS)?);
+                let (err, det) = orthonormality_error(&m);
+                if err > ORTHONORMAL_TOLERANCE || det <= 0.0 {
+                    return Err(FileError::new(
+                        self.path,
+                        format!(
+                            "the rotation matrix is not a rotation: max |RᵀR − I| = {err:.2e} (tolerance {ORTHONORMAL_TOLERANCE:e}), det = {det:.6}"
+                        ),
+                    )
+                    .field("columns 'r11'..'r33'")
+                    .at_line(line));
+                }
+                Ok(Pose::from_position_rotation(position, &m))
+            }
+            MeasuredColumns::Quaternion => {
+                let [w, x, y, z] = self.numbers(line, rec, &QUATERNION_COLUMNS)?;
+                let q = Quaternion::new(w, x, y, z);
+                let norm = q.norm();
+                // Finite cells can still overflow the norm (1e200 each).
+                if norm == 0.0 || !norm.is_finite() {
+                    return Err(FileError::new(
+                        self.path,
+                        format!(
+                            "the quaternion has norm {norm}, not a rotation; expected a unit quaternion (w first by name, Hamilton)"
+                        ),
+                    )
+                    .field(columns_phrase(&QUATERNION_COLUMNS))
+                    .at_line(line));
+                }
+                if (norm - 1.0).abs() > QUATERNION_NORM_TOLERANCE {
+                    off_norm.push((line, norm));
+                }
+                // Hamilton, active: R·v rotates v, so R is base_from_platform's rotation,
+                // the same matrix r11..r33 would hold.
+                let r = UnitQuaternion::from_quaternion(q).to_rotation_matrix();
+                Ok(Pose::from_position_rotation(position, r.matrix()))
+            }
         }
-        let m = Matrix3::from_row_slice(&self.numbers(line, rec, &ROTATION_COLUMNS)?);
-        let (err, det) = orthonormality_error(&m);
-        if err > ORTHONORMAL_TOLERANCE || det <= 0.0 {
-            return Err(FileError::new(
-                self.path,
-                format!(
-                    "the rotation matrix is not a rotation: max |RᵀR − I| = {err:.2e} (tolerance {ORTHONORMAL_TOLERANCE:e}), det = {det:.6}"
-                ),
-            )
-            .field("columns 'r11'..'r33'")
-            .at_line(line));
-        }
-        Ok(Pose::from_position_rotation(position, &m))
     }
 
+    /// Pose ids of every row, refusing duplicates.
     pub(crate) fn pose_ids(&self) -> Result<Vec<PoseId>, FileError> {
         self.require(&["pose"], "a 'pose' id column")?;
         let mut seen: HashMap<PoseId, usize> = HashMap::new();

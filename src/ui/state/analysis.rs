@@ -68,15 +68,17 @@ pub struct AccuracySet {
     /// The measurement CSV as read, kept for sessions.
     pub text: String,
     pub result: Accuracy,
+    /// The reader's warnings (quaternions far from unit norm), shown with the result.
+    pub warnings: Vec<String>,
 }
 
 impl AccuracySet {
     /// Reads a measurement CSV of commanded targets (`cmd_x … cmd_gamma`) and computes the
     /// accuracy of each target.
     pub fn parse(text: &str, name: String) -> Result<Self, WorkbenchError> {
-        let rows = io::accuracy::parse_commanded_poses(text, Path::new(&name))?;
-        let result =
-            accuracy(&rows).map_err(|e| WorkbenchError::analysis_in(format!("{name}: "), e))?;
+        let file = io::accuracy::parse_commanded_poses(text, Path::new(&name))?;
+        let result = accuracy(&file.rows)
+            .map_err(|e| WorkbenchError::analysis_in(format!("{name}: "), e))?;
         eprintln!(
             "read {} rows of {} targets from {name}",
             result.rows,
@@ -86,6 +88,7 @@ impl AccuracySet {
             name,
             text: text.to_string(),
             result,
+            warnings: file.warnings,
         })
     }
 }

@@ -9,6 +9,7 @@ use egui_plot::{Bar, BarChart, Legend, Plot};
 
 use crate::analysis::accuracy::Accuracy;
 use crate::present::analyses;
+use crate::ui::colors::CAUTION;
 use crate::ui::request::{Dialog, Request};
 use crate::ui::state::analysis::AnalysisState;
 
@@ -44,6 +45,9 @@ pub(super) fn section(ui: &mut egui::Ui, a: &mut AnalysisState, requests: &mut V
         return;
     };
     ui.small(format!("from {}", set.name));
+    for w in &set.warnings {
+        ui.colored_label(CAUTION, w);
+    }
     ui.label(analyses::accuracy_summary(&set.result));
     let earlier = a.accuracy_earlier.as_ref();
     if let Some(e) = earlier {
