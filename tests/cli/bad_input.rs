@@ -176,6 +176,19 @@ impl Csv {
     }
 }
 
+/// Renames header columns `(from, to)`, the cells kept.
+fn rename_columns(m: &mut Csv, names: &[(&str, &str)]) {
+    let header: Vec<String> = m
+        .columns()
+        .into_iter()
+        .map(|c| match names.iter().find(|(from, _)| *from == c) {
+            Some((_, to)) => to.to_string(),
+            None => c,
+        })
+        .collect();
+    m.lines[m.header] = header.join(",");
+}
+
 /// Runs identify on the demo robot and `m.csv` and checks the failure contract.
 fn identify_fails(m: impl AsRef<[u8]>, needles: &[&str]) -> String {
     let s = Sandbox::with_robot();
@@ -208,6 +221,32 @@ const MEASUREMENT_CASES: &[CsvCase] = &[
             ])
         },
     ),
+    // Read as point measurements before quaternions were read, the orientation dropped.
+    ("three of the four quaternion columns", |m| {
+        for c in ["r21", "r22", "r23", "r31", "r32", "r33"] {
+            m.drop_column(c);
+        }
+        rename_columns(m, &[("r11", "qw"), ("r12", "qx"), ("r13", "qy")]);
+        needles(&[
+            &at("m.csv", m.header_line()),
+            "columns 'qw', 'qx', 'qy'",
+            "partly there",
+            "missing column 'qz'",
+            "expected all of r11..r33",
+        ])
+    }),
+    ("orientation columns of a kind not read", |m| {
+        for c in ["r21", "r22", "r23", "r31", "r32", "r33"] {
+            m.drop_column(c);
+        }
+        rename_columns(m, &[("r11", "roll"), ("r12", "pitch"), ("r13", "yaw")]);
+        needles(&[
+            &at("m.csv", m.header_line()),
+            "columns 'roll', 'pitch', 'yaw'",
+            "does not read",
+            "expected",
+        ])
+    }),
     ("a leg column missing, without a commanded pose", |m| {
         for c in [
             "cmd_x",

@@ -14,6 +14,8 @@ const FEATURES_CSV: &str = "pose,feature,x,y,z,i,j,k,d\nbase,base_plane,1,2,3,,,
 const CALYPSO: &str = "planid\tid\ttype\tactual\tfeatureid\np\tA.X\txValue\t1.5\tA\np\tA.Y\tyValue\t2.5\tA\np\tA.Z\tzValue\t3.5\tA\nEND\n";
 const ROBOT: &str = include_str!("../../assets/robots/sspm.toml");
 const MEASUREMENTS: &str = include_str!("../../assets/datasets/sspm-demo/measurements.csv");
+/// A measurement CSV of commanded poses with quaternions, one of them far from unit norm.
+const QUATERNIONS: &str = "# mocap\npose,cmd_x,cmd_y,cmd_z,cmd_alpha,cmd_beta,cmd_gamma,x,y,qx,z,qy,qz,qw\n1,0,0,100,0,0,0.1,0.1,0,0,100.2,0,0.05,0.9987\n2,1,0,100,0.01,0,0,1,0,0.005,100,0,0,1.5\n";
 /// A small QIF 3 results file: units, items, a plane with points and its fit, a circle, a
 /// cylinder and a point, and a characteristic actual to skip.
 const QIF: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
@@ -57,6 +59,7 @@ fn all_parsers(text: &str) {
         .expect("the shipped robot parses")
         .robot;
     let _ = io::parse_measurements(text, p, &robot);
+    let _ = io::accuracy::parse_commanded_poses(text, p);
 }
 
 proptest! {
@@ -104,6 +107,11 @@ proptest! {
 
     #[test]
     fn mutated_measurements_never_panic(text in mutated(MEASUREMENTS)) {
+        all_parsers(&text);
+    }
+
+    #[test]
+    fn mutated_quaternion_measurements_never_panic(text in mutated(QUATERNIONS)) {
         all_parsers(&text);
     }
 }

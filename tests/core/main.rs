@@ -15,6 +15,7 @@ mod identification;
 mod io_formats;
 mod kinematics;
 mod library_example;
+mod measured_orientation;
 mod plan;
 mod qif;
 mod real_setups;
