@@ -28,7 +28,11 @@ pub struct AccuracyArgs {
 }
 
 pub fn run(a: AccuracyArgs) -> Result<()> {
-    let rows = read_commanded_poses(&a.measurements)?;
+    let file = read_commanded_poses(&a.measurements)?;
+    for w in &file.warnings {
+        eprintln!("warning: {w}");
+    }
+    let rows = file.rows;
     let result = accuracy(&rows).map_err(|e| {
         // Point at the target's first row.
         let line = match &e {
