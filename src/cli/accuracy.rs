@@ -19,7 +19,8 @@ use super::common::{fixed_table, print_stdout};
 #[derive(Args, Debug)]
 pub struct AccuracyArgs {
     /// Measurement CSV of poses commanded as targets: pose, cmd_x … cmd_gamma and the measured
-    /// x, y, z (with r11..r33 or alpha, beta, gamma for a frame), as `hexcal measure` writes.
+    /// x, y, z (with r11..r33, alpha, beta, gamma or qw, qx, qy, qz for a frame), as `hexcal
+    /// measure` writes.
     #[arg(long, value_name = "M.csv")]
     pub measurements: PathBuf,
     /// Write the results as JSON.
