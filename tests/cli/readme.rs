@@ -38,8 +38,11 @@ fn run(recipe: &str) -> String {
         bin.display(),
         std::env::var("PATH").unwrap_or_default()
     );
+    // A server the recipe started in the background is stopped however the recipe ends, so
+    // that no stale one holds its port for the next run.
+    let script = format!("trap 'kill $(jobs -p) 2>/dev/null || true' EXIT\n{recipe}");
     let out = Command::new("bash")
-        .args(["-e", "-c", recipe])
+        .args(["-e", "-c", &script])
         .current_dir(dir.path())
         .env("PATH", path)
         .output()
