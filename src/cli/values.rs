@@ -55,7 +55,8 @@ fn numbers(flag: &str, s: &str, expected: &str) -> Result<Vec<f64>> {
     Ok(v)
 }
 
-/// How many comma-separated parts `s` has, or a message that `count` were expected.
+/// Whether `s` has `count` comma-separated parts; if not, a message saying `what` was
+/// expected.
 fn check_count(flag: &str, s: &str, count: usize, what: &str) -> Result<()> {
     let found = s.split(',').count();
     if found != count {
