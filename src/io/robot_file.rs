@@ -10,6 +10,7 @@ use nalgebra::Vector3;
 
 use super::atomic::write_atomic;
 use super::error::FileError;
+use super::text::comment_block;
 use super::text::key_line;
 use super::toml_file::{parse_toml_table, read_toml_text};
 use crate::model::{LEGS, Pose, Robot, Tool};
@@ -274,10 +275,7 @@ fn vec3(v: &Vector3<f64>) -> toml::Value {
 /// The robot file text of `robot`, keeping `extra` keys. Numbers round-trip exactly.
 pub fn robot_to_toml(robot: &Robot, extra: &toml::Table, comment: &str) -> String {
     use std::fmt::Write;
-    let mut s = String::new();
-    for line in comment.lines() {
-        let _ = writeln!(s, "# {line}");
-    }
+    let mut s = comment_block(comment);
     let name = toml::Value::String(robot.name.clone());
     let _ = writeln!(s, "name = {name}");
     let _ = writeln!(s, "units = \"mm\"");

@@ -1,6 +1,7 @@
 //! Loading a text file with the checks every reader shares: missing, empty, binary; whole
 //! (small files: robots, measurements) or as a stream of numbered lines (CMM exports, which
-//! run to hundreds of megabytes and are never held in memory whole).
+//! run to hundreds of megabytes and are never held in memory whole); and the `#` comment
+//! block every file hexcal writes opens with, which every reader skips.
 
 use std::io::BufRead;
 use std::path::Path;
@@ -231,4 +232,9 @@ impl<'a> LineCursor<'a> {
         }
         line
     }
+}
+
+/// `comment` as the `#` lines that open a written file, one per line of it.
+pub fn comment_block(comment: &str) -> String {
+    comment.lines().map(|line| format!("# {line}\n")).collect()
 }

@@ -4,6 +4,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use super::super::text::comment_block;
 use super::table::join;
 use crate::io::atomic::write_atomic;
 use crate::io::error::FileError;
@@ -14,10 +15,7 @@ pub fn write_correction_table(
     rows: &[crate::analysis::table::TableRow],
     comment: &str,
 ) -> Result<(), FileError> {
-    let mut s = String::new();
-    for line in comment.lines() {
-        let _ = writeln!(s, "# {line}");
-    }
+    let mut s = comment_block(comment);
     s.push_str("pose,x,y,z,alpha,beta,gamma,l1,l2,l3,l4,l5,l6,dl1,dl2,dl3,dl4,dl5,dl6\n");
     for (i, r) in rows.iter().enumerate() {
         let _ = writeln!(
@@ -39,10 +37,7 @@ pub fn write_pose_table(
     rows: &[crate::analysis::table::PoseTableRow],
     comment: &str,
 ) -> Result<(), FileError> {
-    let mut s = String::new();
-    for line in comment.lines() {
-        let _ = writeln!(s, "# {line}");
-    }
+    let mut s = comment_block(comment);
     s.push_str("pose,x,y,z,alpha,beta,gamma,cmd_x,cmd_y,cmd_z,cmd_alpha,cmd_beta,cmd_gamma\n");
     for (i, r) in rows.iter().enumerate() {
         let _ = writeln!(

@@ -5,6 +5,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use super::super::text::comment_block;
 use super::table::{CMD_COLUMNS, LEG_COLUMNS, Table, join, positive_legs, quaternion_norm_warning};
 use crate::io::atomic::write_atomic;
 use crate::io::error::FileError;
@@ -115,10 +116,7 @@ pub fn write_measurements(
     rows: &[(Measurement, Option<Pose>)],
     comment: &str,
 ) -> Result<(), FileError> {
-    let mut s = String::new();
-    for line in comment.lines() {
-        let _ = writeln!(s, "# {line}");
-    }
+    let mut s = comment_block(comment);
     let with_cmd = rows.iter().all(|(_, c)| c.is_some());
     let points = !rows.is_empty() && rows.iter().all(|(m, _)| m.kind == MeasuredKind::Point);
     let with_session = rows.iter().any(|(m, _)| m.session != DEFAULT_SESSION);

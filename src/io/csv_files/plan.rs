@@ -5,6 +5,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use super::super::text::comment_block;
 use super::table::{CMD_COLUMNS, LEG_COLUMNS, POSE_COLUMNS, Table, csv_field, join, positive_legs};
 use crate::io::atomic::write_atomic;
 use crate::io::error::FileError;
@@ -126,10 +127,7 @@ pub fn write_measured_plan(
 
 /// The text [`write_measured_plan`] writes.
 pub fn measured_plan_csv(rows: &[(PoseId, Commanded, Pose)], comment: &str) -> String {
-    let mut s = String::new();
-    for line in comment.lines() {
-        let _ = writeln!(s, "# {line}");
-    }
+    let mut s = comment_block(comment);
     let columns = PlanColumns::of(rows);
     s.push_str(measured_plan_header(columns));
     s.push('\n');

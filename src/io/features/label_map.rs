@@ -7,14 +7,12 @@ use std::path::Path;
 use crate::cmm::Role;
 use crate::cmm::assemble::LabelMap;
 use crate::io::error::FileError;
+use crate::io::text::comment_block;
 use crate::io::toml_file::{parse_toml_table, read_toml_text};
 
 /// A label map as TOML, in role order, that [`parse_label_map`] reads back.
 pub fn label_map_to_toml(map: &LabelMap, comment: &str) -> String {
-    let mut s = String::new();
-    for line in comment.lines() {
-        let _ = writeln!(s, "# {line}");
-    }
+    let mut s = comment_block(comment);
     for (role, pattern) in &map.patterns {
         let _ = writeln!(
             s,
